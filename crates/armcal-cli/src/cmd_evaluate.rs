@@ -1,0 +1,142 @@
+//! `armcal evaluate`: score a plan.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use armcal::information::{Accuracy, Information};
+use armcal::{Arm, Error, Plan};
+use serde_json::json;
+
+use crate::common::{deg, num, print_json, robot, sigma};
+use crate::table::{sig, Table};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Robot file (TOML).
+    #[arg(long, value_name = "FILE")]
+    robot: PathBuf,
+    /// Plan (CSV with header q1..qn, degrees).
+    #[arg(long, value_name = "FILE")]
+    plan: PathBuf,
+    /// Measurement sigma (length unit); default: the robot file's.
+    #[arg(long, value_name = "S")]
+    sigma: Option<f64>,
+    /// Print one JSON document instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let arm = robot(&a.robot)?;
+    let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
+    let s = sigma(a.sigma, &arm, false)?;
+    let info = Information::new(&arm, &plan);
+    let id = info.identifiability();
+    let acc = Accuracy::predict(&arm, &plan, &info, s).ok();
+    if a.json {
+        print_json(&to_json(&info, acc.as_ref()))?;
+    } else {
+        print!("{}", render(&arm, &plan, &info, acc.as_ref()));
+    }
+    if !id.identifiable() {
+        eprintln!("armcal: the plan is not identifiable: {id}");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The JSON document of SPEC.md `evaluate --json`.
+pub fn to_json(info: &Information, acc: Option<&Accuracy>) -> serde_json::Value {
+    let id = info.identifiability();
+    json!({
+        "n": info.n(),
+        "m": info.m(),
+        "identifiable": id.identifiable(),
+        "rank": info.rank(),
+        "reason": (!id.identifiable()).then(|| id.to_string()),
+        "det_c": num(info.det_c_prime()),
+        "det_s": num(info.det_s_prime()),
+        "det_d": num(info.det_d_prime()),
+        "d_efficiency": num(info.d_efficiency()),
+        "max_offdiag": num(info.max_offdiag()),
+        "condition_number": num(info.condition_number()),
+        "predicted": acc.map(|a| json!({
+            "sigma": a.sigma,
+            "dl_std": a.covariance.dl_std(),
+            "dtheta_std": deg(&a.covariance.dtheta_std()),
+            "dq_std": deg(&a.covariance.dq_std()),
+            "base_std": a.covariance.base_std(),
+            "endeffector_rms": a.endeffector_rms,
+        })),
+    })
+}
+
+fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>) -> String {
+    let id = info.identifiability();
+    let mut s = format!(
+        "armcal evaluate: {}, {} links, {} poses\n\n",
+        arm.name().unwrap_or("robot"),
+        info.n(),
+        info.m()
+    );
+    let mut t = Table::new(&["quantity", "value", "optimum"]);
+    t.row(vec![
+        "identifiable".into(),
+        id.identifiable().to_string(),
+        "true".into(),
+    ]);
+    t.row(vec![
+        "rank of ΣJᵀJ".into(),
+        info.rank().to_string(),
+        info.params().to_string(),
+    ]);
+    t.row(vec!["D-efficiency".into(), sig(info.d_efficiency(), 6), "1".into()]);
+    t.row(vec!["det C′".into(), sig(info.det_c_prime(), 6), "1".into()]);
+    t.row(vec!["det S′".into(), sig(info.det_s_prime(), 6), "0".into()]);
+    t.row(vec!["det D′".into(), sig(info.det_d_prime(), 6), "1".into()]);
+    t.row(vec![
+        "max |c_jk|, |s_jk| / m".into(),
+        sig(info.max_offdiag(), 3),
+        "0".into(),
+    ]);
+    t.row(vec![
+        "condition number of G".into(),
+        sig(info.condition_number(), 4),
+        "1".into(),
+    ]);
+    t.row(vec![
+        "largest |q_j|, j ≥ 2 (deg)".into(),
+        sig(plan.max_relative_angle().to_degrees(), 4),
+        String::new(),
+    ]);
+    s.push_str(&t.render());
+    match acc {
+        Some(a) => {
+            s.push_str(&format!(
+                "\nPredicted accuracy after calibration at σ = {} (σ²(ΣJᵀJ)⁻¹):\n",
+                sig(a.sigma, 4)
+            ));
+            let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
+            let (dl, dt, dq) = (a.covariance.dl_std(), a.covariance.dtheta_std(), a.covariance.dq_std());
+            for k in 0..info.n() {
+                t.row(vec![
+                    (k + 1).to_string(),
+                    sig(dl[k], 4),
+                    sig(dt[k].to_degrees(), 4),
+                    sig(dq[k].to_degrees(), 4),
+                ]);
+            }
+            s.push_str(&t.render());
+            if let Some(b) = a.covariance.base_std() {
+                s.push_str(&format!("σ(x0) = {}, σ(y0) = {}\n", sig(b[0], 4), sig(b[1], 4)));
+            }
+            s.push_str(&format!(
+                "end-effector RMS error over the plan's poses: {}\n",
+                sig(a.endeffector_rms, 4)
+            ));
+        }
+        None => s.push_str(&format!("\nNot identifiable: {id}\n")),
+    }
+    s
+}

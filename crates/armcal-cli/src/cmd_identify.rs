@@ -1,0 +1,164 @@
+//! `armcal identify`: calibrate from measurements.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use armcal::identification::{identify, IterativeOptions, Method};
+use armcal::{Error, Identification};
+use serde_json::json;
+
+use crate::common::{deg, emit, num, print_json, robot};
+use crate::table::{sig, Table};
+
+/// Estimator choice on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
+pub enum MethodArg {
+    /// Complex linear least squares: exact, no iteration (NOTES.md §2).
+    #[default]
+    Exact,
+    /// The paper's Gauss–Newton iteration (Steps 1–5).
+    Iterative,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Exact => Method::Exact,
+            MethodArg::Iterative => Method::Iterative,
+        }
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Robot file (TOML).
+    #[arg(long, value_name = "FILE")]
+    robot: PathBuf,
+    /// Measurements (CSV with header q1..qn,x,y; degrees and length unit).
+    #[arg(long, value_name = "FILE")]
+    data: PathBuf,
+    /// Estimator.
+    #[arg(long, value_enum, default_value_t = MethodArg::Exact)]
+    method: MethodArg,
+    /// Write the identified errors as a TOML errors file (atomically).
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Print one JSON document instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let arm = robot(&a.robot)?;
+    let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
+    let res = identify(&arm, &data, a.method.into(), &IterativeOptions::default())?;
+    if let Some(out) = &a.output {
+        let comment = format!(
+            "identified by armcal {} ({} estimator) from {} poses of {}",
+            env!("CARGO_PKG_VERSION"),
+            res.method.name(),
+            res.m,
+            a.data.display()
+        );
+        emit(Some(out), &armcal::io::errors_to_toml(&res.errors, Some(&comment)))?;
+    }
+    if a.json {
+        print_json(&to_json(&res))?;
+    } else {
+        print!("{}", render(&arm, &res));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The JSON document of SPEC.md `identify --json`.
+pub fn to_json(r: &Identification) -> serde_json::Value {
+    let cov = r.covariance.as_ref();
+    json!({
+        "n": r.n,
+        "m": r.m,
+        "method": r.method.name(),
+        "iterations": r.iterations(),
+        "dl": r.errors.dl,
+        "dl_std": cov.map(|c| c.dl_std()),
+        "dtheta": deg(&r.dtheta),
+        "dtheta_std": cov.map(|c| deg(&c.dtheta_std())),
+        "dq": deg(&r.errors.dq),
+        "dq_std": cov.map(|c| deg(&c.dq_std())),
+        "base": r.errors.base,
+        "base_std": cov.and_then(|c| c.base_std()),
+        "sigma_hat": r.sigma_hat,
+        "rms_residual": num(r.rms_residual),
+        "max_residual": num(r.max_residual),
+        "condition_number": num(r.condition_number),
+        "converged": r.report.as_ref().is_none_or(|rep| rep.was_successful()),
+    })
+}
+
+fn render(arm: &armcal::Arm, r: &Identification) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "armcal identify: {}, {} links, {} poses, {} estimator{}\n\n",
+        arm.name().unwrap_or("robot"),
+        r.n,
+        r.m,
+        r.method.name(),
+        r.report.as_ref().map_or(String::new(), |rep| format!(" ({rep})"))
+    ));
+    let cov = r.covariance.as_ref();
+    let mut t = Table::new(&["parameter", "estimate", "std error", "95% interval"]);
+    let mut add = |name: String, v: f64, sd: Option<f64>, digits: usize| {
+        let (se, ci) = match sd {
+            Some(sd) => (
+                sig(sd, 3),
+                format!("[{}, {}]", fixed(v - 1.96 * sd, digits), fixed(v + 1.96 * sd, digits)),
+            ),
+            None => ("n/a".into(), "n/a".into()),
+        };
+        t.row(vec![name, fixed(v, digits), se, ci]);
+    };
+    for k in 0..r.n {
+        add(
+            format!("Δl{} (length)", k + 1),
+            r.errors.dl[k],
+            cov.map(|c| c.dl_std()[k]),
+            4,
+        );
+    }
+    for k in 0..r.n {
+        add(
+            format!("Δθ{} (deg)", k + 1),
+            r.dtheta[k].to_degrees(),
+            cov.map(|c| c.dtheta_std()[k].to_degrees()),
+            5,
+        );
+    }
+    for k in 0..r.n {
+        add(
+            format!("Δq{} (deg)", k + 1),
+            r.errors.dq[k].to_degrees(),
+            cov.map(|c| c.dq_std()[k].to_degrees()),
+            5,
+        );
+    }
+    if let Some(b) = r.errors.base {
+        let bs = cov.and_then(|c| c.base_std());
+        add("x0 (length)".into(), b[0], bs.map(|v| v[0]), 4);
+        add("y0 (length)".into(), b[1], bs.map(|v| v[1]), 4);
+    }
+    s.push_str(&t.render());
+    s.push('\n');
+    s.push_str(&format!(
+        "σ̂ = {}   RMS residual = {}   max residual = {}   cond(G) = {}\n",
+        r.sigma_hat.map_or("n/a (no redundancy: 2m = p)".into(), |v| sig(v, 4)),
+        sig(r.rms_residual, 4),
+        sig(r.max_residual, 4),
+        sig(r.condition_number, 3)
+    ));
+    s.push_str("Δθ_k = Δq_1 + … + Δq_k is the link orientation offset; Δq_k are the joint zero offsets.\n");
+    s
+}
+
+fn fixed(v: f64, d: usize) -> String {
+    format!("{v:.d$}")
+}

@@ -1,0 +1,267 @@
+//! `armcal plan`: design a calibration plan.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{bail, Result};
+use armcal::criteria::Criterion;
+use armcal::design::{design, poses_for_target, DesignOptions, DesignedPlan, PlanMethod};
+use armcal::information::Information;
+use armcal::{Arm, Error};
+use serde_json::json;
+
+use crate::common::{deg, emit, num, print_json, robot};
+use crate::table::{sig, Table};
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum MethodArg {
+    /// A closed form when one fits the limits and region, else optimize.
+    Auto,
+    /// Fourier plan: frequencies distinct modulo m.
+    Fourier,
+    /// Two-level ±90° plan (factorial or balanced fraction).
+    TwoLevel,
+    /// Numerical exact design by coordinate exchange.
+    Optimize,
+    /// Uniform random feasible poses (the baseline).
+    Random,
+}
+
+impl From<MethodArg> for PlanMethod {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Auto => PlanMethod::Auto,
+            MethodArg::Fourier => PlanMethod::Fourier,
+            MethodArg::TwoLevel => PlanMethod::TwoLevel,
+            MethodArg::Optimize => PlanMethod::Optimize,
+            MethodArg::Random => PlanMethod::Random,
+        }
+    }
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum CriterionArg {
+    /// D-optimal: maximise det G.
+    D,
+    /// A-optimal: minimise tr G⁻¹.
+    A,
+    /// E-optimal: maximise λ_min(G).
+    E,
+    /// G-optimal: minimise the worst predicted end-effector variance.
+    G,
+}
+
+impl From<CriterionArg> for Criterion {
+    fn from(c: CriterionArg) -> Self {
+        match c {
+            CriterionArg::D => Criterion::D,
+            CriterionArg::A => Criterion::A,
+            CriterionArg::E => Criterion::E,
+            CriterionArg::G => Criterion::G,
+        }
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Robot file (TOML).
+    #[arg(long, value_name = "FILE")]
+    robot: PathBuf,
+    /// Number of poses M (or give --target-dl-std / --target-dtheta-std).
+    #[arg(long, value_name = "M")]
+    points: Option<usize>,
+    /// Design method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
+    method: MethodArg,
+    /// Optimality criterion for --method optimize.
+    #[arg(long, value_enum, default_value_t = CriterionArg::D)]
+    criterion: CriterionArg,
+    /// Seed of the random starts and random plans.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Random starts of the exchange algorithm.
+    #[arg(long, default_value_t = 10)]
+    starts: usize,
+    /// Choose the smallest M whose optimal plan gives σ(Δl_k) ≤ X (length unit).
+    #[arg(long, value_name = "X")]
+    target_dl_std: Option<f64>,
+    /// Choose the smallest M whose optimal plan gives σ(Δθ_k) ≤ Y (degrees).
+    #[arg(long, value_name = "Y")]
+    target_dtheta_std: Option<f64>,
+    /// Measurement sigma for the predicted accuracy; default: the robot file's.
+    #[arg(long, value_name = "S")]
+    sigma: Option<f64>,
+    /// Skip the efficiency certificate.
+    #[arg(long)]
+    no_certificate: bool,
+    /// Write the plan CSV here (atomically); `-` writes it to stdout.
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Print one JSON document instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let arm = robot(&a.robot)?;
+    let opts = DesignOptions {
+        method: a.method.into(),
+        criterion: a.criterion.into(),
+        seed: a.seed,
+        starts: a.starts,
+        certify: !a.no_certificate,
+        ..DesignOptions::default()
+    };
+    opts.validate().map_err(Error::from)?;
+    let sigma = match a.sigma.or(arm.sigma()) {
+        Some(s) if s.is_finite() && s > 0.0 => Some(s),
+        Some(s) => return Err(Error::Data(armcal::error::DataError::BadSigma { value: s }).into()),
+        None => None,
+    };
+    let targeted = a.target_dl_std.is_some() || a.target_dtheta_std.is_some();
+    let (d, chosen_m) = if targeted {
+        let Some(s) = sigma else {
+            return Err(Error::Data(armcal::error::DataError::NoSigma).into());
+        };
+        let (m, d) = poses_for_target(
+            &arm,
+            s,
+            a.target_dl_std,
+            a.target_dtheta_std.map(f64::to_radians),
+            &opts,
+        )?;
+        (d, Some(m))
+    } else {
+        let Some(m) = a.points else {
+            bail!(Error::Options(armcal::error::OptionsError::Conflict(
+                "give --points M, or a target with --target-dl-std / --target-dtheta-std"
+            )));
+        };
+        (design(&arm, m, &opts)?, None)
+    };
+    let csv = armcal::io::plan_to_csv(&d.plan);
+    let to_stdout = a.output.as_ref().is_some_and(|p| p.as_os_str() == "-");
+    if let Some(out) = &a.output {
+        if !to_stdout {
+            emit(Some(out), &csv)?;
+        }
+    }
+    if to_stdout {
+        emit(None, &csv)?;
+    } else if a.json {
+        print_json(&to_json(&arm, &d, sigma))?;
+    } else {
+        print!("{}", render(&arm, &d, sigma, chosen_m));
+    }
+    let info = Information::new(&arm, &d.plan);
+    if !info.identifiability().identifiable() {
+        eprintln!("armcal: the plan is not identifiable: {}", info.identifiability());
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value {
+    let info = Information::new(arm, &d.plan);
+    let cov = sigma.and_then(|s| info.covariance(s).ok());
+    let cert = d.certificate.as_ref();
+    json!({
+        "n": arm.n(),
+        "m": d.plan.m(),
+        "method": d.method.name(),
+        "criterion": d.criterion.name(),
+        "d_efficiency": num(d.d_efficiency),
+        "certified_lower_bound": cert.map(|c| num(c.lower_bound)),
+        "poses": d.plan.poses().map(deg).collect::<Vec<_>>(),
+        "max_abs_q_deg": d.plan.max_relative_angle().to_degrees(),
+        "inside_region": d.inside_region,
+        "efficiency_one_possible": d.limitations.is_empty(),
+        "limitations": d.limitations.iter().map(|l| l.to_string()).collect::<Vec<_>>(),
+        "fallbacks": d.fallbacks.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
+        "certificate": cert.map(|c| json!({
+            "lower_bound": num(c.lower_bound),
+            "max_variance_bound": num(c.max_variance_bound),
+            "approximate_efficiency": num(c.approximate_efficiency),
+            "support": c.support,
+            "cells": c.cells,
+        })),
+        "predicted": cov.map(|c| json!({
+            "sigma": sigma,
+            "dl_std": c.dl_std(),
+            "dtheta_std": deg(&c.dtheta_std()),
+            "dq_std": deg(&c.dq_std()),
+            "base_std": c.base_std(),
+        })),
+    })
+}
+
+fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usize>) -> String {
+    let mut s = String::new();
+    if let Some(m) = chosen_m {
+        s.push_str(&format!("{m} poses reach the target accuracy.\n"));
+    }
+    s.push_str(&format!(
+        "armcal plan: {}, {} links, {} poses, method {} (criterion {})\n",
+        arm.name().unwrap_or("robot"),
+        arm.n(),
+        d.plan.m(),
+        d.method.name(),
+        d.criterion.name()
+    ));
+    for f in &d.fallbacks {
+        s.push_str(&format!("  closed form not used: {f}\n"));
+    }
+    s.push('\n');
+    let mut t = Table::new(&["quantity", "value"]);
+    t.row(vec!["D-efficiency (vs Hadamard bound)".into(), sig(d.d_efficiency, 6)]);
+    if let Some(c) = &d.certificate {
+        t.row(vec![
+            "certified lower bound (vs best plan under limits)".into(),
+            sig(c.lower_bound, 6),
+        ]);
+    }
+    t.row(vec![
+        "largest |q_j|, j ≥ 2 (deg)".into(),
+        sig(d.plan.max_relative_angle().to_degrees(), 4),
+    ]);
+    t.row(vec![
+        "every pose inside the region".into(),
+        if arm.region().is_some() {
+            d.inside_region.to_string()
+        } else {
+            "no region given".into()
+        },
+    ]);
+    s.push_str(&t.render());
+    for l in &d.limitations {
+        s.push_str(&format!("note: {l}\n"));
+    }
+    let info = Information::new(arm, &d.plan);
+    let (sg, label) = match sigma {
+        Some(v) => (v, format!("σ = {}", sig(v, 4))),
+        None => (1.0, "σ = 1 (no sigma given: values are per unit sigma)".into()),
+    };
+    if let Ok(c) = info.covariance(sg) {
+        s.push_str(&format!("\nPredicted accuracy at {label}:\n"));
+        let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
+        let (dl, dt, dq) = (c.dl_std(), c.dtheta_std(), c.dq_std());
+        for k in 0..arm.n() {
+            t.row(vec![
+                (k + 1).to_string(),
+                sig(dl[k], 4),
+                sig(dt[k].to_degrees(), 4),
+                sig(dq[k].to_degrees(), 4),
+            ]);
+        }
+        s.push_str(&t.render());
+    }
+    if d.plan.m() <= 40 {
+        s.push_str("\nPoses (deg):\n");
+        let mut t = Table::new(&armcal::io::header(arm.n(), false));
+        for q in d.plan.poses() {
+            t.row(q.iter().map(|a| format!("{:.3}", a.to_degrees())).collect());
+        }
+        s.push_str(&t.render());
+    }
+    s
+}

@@ -1,0 +1,404 @@
+//! The planar n-link arm of the paper, model (1), and its geometric errors.
+//!
+//! The end-effector of an n-link planar arm with nominal link lengths l_k and joint
+//! angles q_j is
+//!
+//! ```text
+//! x = Σ_k (l_k + Δl_k) cos θ_k,   y = Σ_k (l_k + Δl_k) sin θ_k,
+//! θ_k = Σ_{j≤k} (q_j + Δq_j)                                  (paper, eq. 1)
+//! ```
+//!
+//! plus, when the arm's base is not at the measuring device's origin, a base offset
+//! (x₀, y₀) (NOTES.md §2). The 2n geometric errors are Δl_k and the joint zero offsets
+//! Δq_k; the identifiable absolute link orientation offsets are Δθ_k = Σ_{j≤k} Δq_j
+//! (NOTES.md §1). Angles are radians everywhere in the library.
+
+use std::f64::consts::PI;
+
+use crate::error::{ArmError, DataError};
+
+/// The largest number of links armcal accepts. Larger arms are certainly typing
+/// mistakes (and would make the n×n algebra meaningless for a planar arm).
+pub const MAX_LINKS: usize = 1000;
+
+/// The range of one joint, in radians. An unrestricted joint has `min = -π, max = π`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointRange {
+    /// Lowest admissible angle (rad).
+    pub min: f64,
+    /// Highest admissible angle (rad).
+    pub max: f64,
+}
+
+impl JointRange {
+    /// The unrestricted range (−π, π].
+    pub const FULL: JointRange = JointRange { min: -PI, max: PI };
+
+    /// Width max − min, in radians.
+    pub fn width(&self) -> f64 {
+        self.max - self.min
+    }
+
+    /// True when the range covers a whole turn, so that every direction is reachable.
+    pub fn is_full(&self) -> bool {
+        self.width() >= 2.0 * PI - 1e-12
+    }
+
+    /// True when `q` lies in the range (with a tolerance of a few ulps of π).
+    pub fn contains(&self, q: f64) -> bool {
+        let tol = 8.0 * f64::EPSILON * PI;
+        q >= self.min - tol && q <= self.max + tol
+    }
+
+    /// The middle of the range.
+    pub fn middle(&self) -> f64 {
+        0.5 * (self.min + self.max)
+    }
+
+    /// Brings the angle `q` into the range by adding multiples of 2π, if some shift fits.
+    pub fn wrap_into(&self, q: f64) -> Option<f64> {
+        let k = ((self.min - q) / (2.0 * PI)).ceil();
+        let shifted = q + k * 2.0 * PI;
+        if self.contains(shifted) {
+            Some(shifted.min(self.max).max(self.min))
+        } else {
+            None
+        }
+    }
+}
+
+/// An axis-aligned box in the base frame where the measuring device sees the
+/// end-effector (the robot file's `[region]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Region {
+    /// `[x_min, x_max]` in the length unit.
+    pub x: [f64; 2],
+    /// `[y_min, y_max]` in the length unit.
+    pub y: [f64; 2],
+}
+
+impl Region {
+    /// True when the point lies in the box (boundary included, with a relative
+    /// tolerance of 1e-12 of the box size).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        let tx = 1e-12 * (self.x[1] - self.x[0]).abs().max(1.0);
+        let ty = 1e-12 * (self.y[1] - self.y[0]).abs().max(1.0);
+        p[0] >= self.x[0] - tx && p[0] <= self.x[1] + tx && p[1] >= self.y[0] - ty && p[1] <= self.y[1] + ty
+    }
+}
+
+/// The fields of an arm description before validation, in library units (radians).
+/// Named fields, all public: build it with struct syntax and `..Default::default()`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ArmSpec {
+    /// Optional display name.
+    pub name: Option<String>,
+    /// Nominal link lengths l_1..l_n, each finite and > 0.
+    pub lengths: Vec<f64>,
+    /// Optional lower joint limits, one per joint (rad).
+    pub joint_min: Option<Vec<f64>>,
+    /// Optional upper joint limits, one per joint (rad).
+    pub joint_max: Option<Vec<f64>>,
+    /// Also identify the base position (x₀, y₀).
+    pub base_offset: bool,
+    /// Default measurement standard deviation of x and y (length unit).
+    pub sigma: Option<f64>,
+    /// Where the measuring device sees the end-effector.
+    pub region: Option<Region>,
+}
+
+/// A validated planar n-link arm: the nominal geometry and the experiment's constraints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm {
+    name: Option<String>,
+    lengths: Vec<f64>,
+    limits: Vec<JointRange>,
+    restricted: bool,
+    base_offset: bool,
+    sigma: Option<f64>,
+    region: Option<Region>,
+}
+
+impl Arm {
+    /// Validates a specification: at least one link, every length finite and positive,
+    /// limit arrays of length n with finite entries and min ≤ max, sigma > 0, and a
+    /// non-empty finite region.
+    pub fn new(spec: ArmSpec) -> Result<Arm, ArmError> {
+        let n = spec.lengths.len();
+        if n == 0 {
+            return Err(ArmError::NoLinks);
+        }
+        if n > MAX_LINKS {
+            return Err(ArmError::TooManyLinks {
+                found: n,
+                max: MAX_LINKS,
+            });
+        }
+        for (k, &l) in spec.lengths.iter().enumerate() {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(ArmError::BadLength { link: k + 1, value: l });
+            }
+        }
+        let check = |v: &Option<Vec<f64>>, field: &'static str| -> Result<(), ArmError> {
+            if let Some(v) = v {
+                if v.len() != n {
+                    return Err(ArmError::LimitCount {
+                        field,
+                        expected: n,
+                        found: v.len(),
+                    });
+                }
+                for (j, &x) in v.iter().enumerate() {
+                    if !x.is_finite() {
+                        return Err(ArmError::BadLimit {
+                            joint: j + 1,
+                            field,
+                            value: x,
+                        });
+                    }
+                }
+            }
+            Ok(())
+        };
+        check(&spec.joint_min, "joint_min")?;
+        check(&spec.joint_max, "joint_max")?;
+        let mut limits = vec![JointRange::FULL; n];
+        let mut restricted = false;
+        for (j, lim) in limits.iter_mut().enumerate() {
+            if let Some(v) = &spec.joint_min {
+                lim.min = v[j];
+                restricted = true;
+            }
+            if let Some(v) = &spec.joint_max {
+                lim.max = v[j];
+                restricted = true;
+            }
+            if lim.min > lim.max {
+                return Err(ArmError::LimitOrder {
+                    joint: j + 1,
+                    min_deg: lim.min.to_degrees(),
+                    max_deg: lim.max.to_degrees(),
+                });
+            }
+        }
+        if let Some(s) = spec.sigma {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(ArmError::BadSigma { value: s });
+            }
+        }
+        if let Some(r) = &spec.region {
+            for (axis, [lo, hi]) in [("x", r.x), ("y", r.y)] {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(ArmError::BadRegion { axis, lo, hi });
+                }
+            }
+        }
+        Ok(Arm {
+            name: spec.name,
+            lengths: spec.lengths,
+            limits,
+            restricted,
+            base_offset: spec.base_offset,
+            sigma: spec.sigma,
+            region: spec.region,
+        })
+    }
+
+    /// An unrestricted arm with the given link lengths, no base offset, no region.
+    pub fn with_lengths(lengths: &[f64]) -> Result<Arm, ArmError> {
+        Arm::new(ArmSpec {
+            lengths: lengths.to_vec(),
+            ..ArmSpec::default()
+        })
+    }
+
+    /// The arm's specification (to derive a modified arm).
+    pub fn spec(&self) -> ArmSpec {
+        ArmSpec {
+            name: self.name.clone(),
+            lengths: self.lengths.clone(),
+            joint_min: self.restricted.then(|| self.limits.iter().map(|l| l.min).collect()),
+            joint_max: self.restricted.then(|| self.limits.iter().map(|l| l.max).collect()),
+            base_offset: self.base_offset,
+            sigma: self.sigma,
+            region: self.region,
+        }
+    }
+
+    /// Number of links n.
+    pub fn n(&self) -> usize {
+        self.lengths.len()
+    }
+    /// Optional display name.
+    pub fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+    /// Nominal link lengths l_k.
+    pub fn lengths(&self) -> &[f64] {
+        &self.lengths
+    }
+    /// Joint ranges (rad), unrestricted joints as [`JointRange::FULL`].
+    pub fn limits(&self) -> &[JointRange] {
+        &self.limits
+    }
+    /// True when the robot file gave joint limits.
+    pub fn has_limits(&self) -> bool {
+        self.restricted
+    }
+    /// True when the base position (x₀, y₀) is identified too.
+    pub fn base_offset(&self) -> bool {
+        self.base_offset
+    }
+    /// Default measurement sigma.
+    pub fn sigma(&self) -> Option<f64> {
+        self.sigma
+    }
+    /// The measuring device's field of view.
+    pub fn region(&self) -> Option<&Region> {
+        self.region.as_ref()
+    }
+    /// Reach Σ l_k, the outer radius of the workspace annulus.
+    pub fn reach(&self) -> f64 {
+        self.lengths.iter().sum()
+    }
+    /// Number of complex unknowns of the linear model (NOTES.md §2): n, or n+1 with a
+    /// base offset.
+    pub fn complex_params(&self) -> usize {
+        self.n() + usize::from(self.base_offset)
+    }
+    /// Number of real parameters p: 2n, or 2n+2 with a base offset.
+    pub fn params(&self) -> usize {
+        2 * self.complex_params()
+    }
+    /// Names of the real parameters in the library's order
+    /// (Δθ_1..Δθ_n, Δl_1..Δl_n, then x₀, y₀ with a base offset).
+    pub fn param_names(&self) -> Vec<String> {
+        let n = self.n();
+        let mut v: Vec<String> = (1..=n).map(|k| format!("Δθ{k}")).collect();
+        v.extend((1..=n).map(|k| format!("Δl{k}")));
+        if self.base_offset {
+            v.push("x0".into());
+            v.push("y0".into());
+        }
+        v
+    }
+    /// Checks that a pose has n finite angles inside the joint limits.
+    pub fn check_pose(&self, pose: usize, q: &[f64]) -> Result<(), DataError> {
+        if q.len() != self.n() {
+            return Err(DataError::PoseWidth {
+                pose,
+                expected: self.n(),
+                found: q.len(),
+            });
+        }
+        for (j, (&a, lim)) in q.iter().zip(&self.limits).enumerate() {
+            if !a.is_finite() {
+                return Err(DataError::NotFinite {
+                    pose,
+                    field: format!("q{}", j + 1),
+                    value: a,
+                });
+            }
+            if self.restricted && !lim.contains(a) {
+                return Err(DataError::OutsideLimits {
+                    pose,
+                    joint: j + 1,
+                    value_deg: a.to_degrees(),
+                    min_deg: lim.min.to_degrees(),
+                    max_deg: lim.max.to_degrees(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The geometric errors of an arm: the deviations of the real arm from its nominal model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeometricErrors {
+    /// Link length deviations Δl_k (length unit).
+    pub dl: Vec<f64>,
+    /// Joint zero offsets Δq_k (rad).
+    pub dq: Vec<f64>,
+    /// Base position (x₀, y₀) in the measuring device's frame, if any.
+    pub base: Option<[f64; 2]>,
+}
+
+impl GeometricErrors {
+    /// No errors: the nominal arm.
+    pub fn zero(n: usize) -> GeometricErrors {
+        GeometricErrors {
+            dl: vec![0.0; n],
+            dq: vec![0.0; n],
+            base: None,
+        }
+    }
+
+    /// Builds the errors from link orientation offsets: Δq_1 = Δθ_1 and
+    /// Δq_k = Δθ_k − Δθ_(k−1) (NOTES.md §1).
+    pub fn from_dtheta(dl: Vec<f64>, dtheta: &[f64], base: Option<[f64; 2]>) -> GeometricErrors {
+        let dq = dtheta
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| if k == 0 { t } else { t - dtheta[k - 1] })
+            .collect();
+        GeometricErrors { dl, dq, base }
+    }
+
+    /// Number of links.
+    pub fn n(&self) -> usize {
+        self.dl.len()
+    }
+
+    /// Absolute link orientation offsets Δθ_k = Σ_{j≤k} Δq_j (NOTES.md §1).
+    pub fn dtheta(&self) -> Vec<f64> {
+        self.dq
+            .iter()
+            .scan(0.0, |acc, &d| {
+                *acc += d;
+                Some(*acc)
+            })
+            .collect()
+    }
+
+    /// Checks that the errors have one entry per link of `arm` and are finite.
+    pub fn check(&self, arm: &Arm) -> Result<(), DataError> {
+        for (field, v) in [("dl", &self.dl), ("dq", &self.dq)] {
+            if v.len() != arm.n() {
+                return Err(DataError::ErrorsCount {
+                    field,
+                    expected: arm.n(),
+                    found: v.len(),
+                });
+            }
+            for (k, &x) in v.iter().enumerate() {
+                if !x.is_finite() {
+                    return Err(DataError::NotFinite {
+                        pose: 0,
+                        field: format!("{field}[{}]", k + 1),
+                        value: x,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The real parameter vector in the library's order
+    /// (Δθ_1..Δθ_n, Δl_1..Δl_n, [x₀, y₀] when `with_base`).
+    pub fn to_params(&self, with_base: bool) -> Vec<f64> {
+        let mut v = self.dtheta();
+        v.extend_from_slice(&self.dl);
+        if with_base {
+            let b = self.base.unwrap_or([0.0, 0.0]);
+            v.extend_from_slice(&b);
+        }
+        v
+    }
+
+    /// The inverse of [`GeometricErrors::to_params`].
+    pub fn from_params(n: usize, p: &[f64], with_base: bool) -> GeometricErrors {
+        let base = with_base.then(|| [p[2 * n], p[2 * n + 1]]);
+        GeometricErrors::from_dtheta(p[n..2 * n].to_vec(), &p[..n], base)
+    }
+}

@@ -1,0 +1,212 @@
+//! Typed errors of the armcal library.
+//!
+//! The library never prints and never decides exit codes: it returns these values and
+//! the binary turns them into messages. [`Error::is_input_error`] separates bad input
+//! (the user's file or arguments are wrong) from results that are not usable
+//! (a plan that does not identify every parameter, an iteration that did not converge).
+
+use std::path::PathBuf;
+
+use crate::identification::TerminationReport;
+use crate::information::Identifiability;
+
+/// A problem with the arm description itself.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArmError {
+    /// `lengths` is empty.
+    #[error("the arm has no links: `lengths` must hold at least one length")]
+    NoLinks,
+    /// More links than armcal supports.
+    #[error("the arm has {found} links; armcal supports at most {max}")]
+    TooManyLinks { found: usize, max: usize },
+    /// A link length is zero, negative or not finite.
+    #[error("link {link}: length {value} is not a finite positive number")]
+    BadLength { link: usize, value: f64 },
+    /// `joint_min` or `joint_max` has the wrong number of entries.
+    #[error("`{field}` has {found} entries but the arm has {expected} joints")]
+    LimitCount {
+        field: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A joint limit is not finite.
+    #[error("joint {joint}: `{field}` = {value} is not finite")]
+    BadLimit {
+        joint: usize,
+        field: &'static str,
+        value: f64,
+    },
+    /// `joint_min` exceeds `joint_max`.
+    #[error("joint {joint}: joint_min ({min_deg}°) is greater than joint_max ({max_deg}°)")]
+    LimitOrder { joint: usize, min_deg: f64, max_deg: f64 },
+    /// The sigma is not a finite positive number.
+    #[error("`sigma` = {value} is not a finite positive number")]
+    BadSigma { value: f64 },
+    /// A region bound is not finite or is empty.
+    #[error("region `{axis}` = [{lo}, {hi}] is not a finite interval with lo < hi")]
+    BadRegion { axis: &'static str, lo: f64, hi: f64 },
+}
+
+/// A problem with a plan, measurements or an errors vector in relation to an arm.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DataError {
+    /// A pose has the wrong number of joint angles.
+    #[error("pose {pose}: {found} joint angles, but the arm has {expected} joints")]
+    PoseWidth { pose: usize, expected: usize, found: usize },
+    /// A value is NaN or infinite.
+    #[error("pose {pose}: `{field}` is not finite ({value})")]
+    NotFinite { pose: usize, field: String, value: f64 },
+    /// The plan or data set is empty.
+    #[error("the plan has no poses")]
+    Empty,
+    /// An errors vector does not have one entry per link.
+    #[error("`{field}` has {found} entries but the arm has {expected} links")]
+    ErrorsCount {
+        field: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A pose violates a joint limit.
+    #[error("pose {pose}: q{joint} = {value_deg}° is outside the joint limits [{min_deg}°, {max_deg}°]")]
+    OutsideLimits {
+        pose: usize,
+        joint: usize,
+        value_deg: f64,
+        min_deg: f64,
+        max_deg: f64,
+    },
+    /// A sigma given on the command line or in code is not a finite positive number.
+    #[error("sigma = {value} is not a finite positive number")]
+    BadSigma { value: f64 },
+    /// No sigma is known: neither the robot file nor the command gives one.
+    #[error("no measurement sigma: give `sigma` in the robot file or --sigma on the command line")]
+    NoSigma,
+}
+
+/// A problem reading or writing a file. Every variant names the file; parse errors also
+/// name the line and the field.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The operating system refused (missing file, directory, permissions).
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not valid UTF-8.
+    #[error("{path}:{line}: the file is not valid UTF-8 text")]
+    NotUtf8 { path: PathBuf, line: usize },
+    /// A TOML syntax or schema error.
+    #[error("{path}:{line}:{column}: {message}")]
+    Toml {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// The TOML parsed but a value is not acceptable.
+    #[error("{path}: {source}")]
+    Arm {
+        path: PathBuf,
+        #[source]
+        source: ArmError,
+    },
+    /// The CSV has no header row.
+    #[error("{path}: the file is empty; expected a header row `{expected}`")]
+    MissingHeader { path: PathBuf, expected: String },
+    /// The CSV header is not the one expected.
+    #[error("{path}:{line}: header `{found}` does not match the expected `{expected}`")]
+    BadHeader {
+        path: PathBuf,
+        line: usize,
+        found: String,
+        expected: String,
+    },
+    /// A CSV row has the wrong number of fields.
+    #[error("{path}:{line}: {found} fields, expected {expected} ({header})")]
+    RowWidth {
+        path: PathBuf,
+        line: usize,
+        found: usize,
+        expected: usize,
+        header: String,
+    },
+    /// A CSV field is not a finite number.
+    #[error("{path}:{line}: column {column} (`{field}`): {problem}")]
+    BadField {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        field: String,
+        problem: String,
+    },
+    /// The data rows are fine but the content does not fit the arm.
+    #[error("{path}: {source}")]
+    Data {
+        path: PathBuf,
+        #[source]
+        source: DataError,
+    },
+    /// The CSV library reported a structural error.
+    #[error("{path}:{line}: {message}")]
+    Csv {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+}
+
+/// Options given to an algorithm are invalid (see the `validate()` methods).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptionsError {
+    /// A numeric option is out of its range.
+    #[error("option `{name}` = {value} is out of range: {requirement}")]
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        requirement: &'static str,
+    },
+    /// Options that do not go together.
+    #[error("{0}")]
+    Conflict(&'static str),
+}
+
+/// Every error of the armcal library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Arm(#[from] ArmError),
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error(transparent)]
+    Options(#[from] OptionsError),
+    /// The plan or data do not determine every parameter.
+    #[error("{0}")]
+    NotIdentifiable(Box<Identifiability>),
+    /// The iterative estimator stopped without converging.
+    #[error("the iterative identification did not converge: {0}")]
+    NotConverged(Box<TerminationReport>),
+    /// No plan of the requested kind satisfies the constraints.
+    #[error("{0}")]
+    Infeasible(crate::design::Infeasibility),
+    /// The run was cancelled (for example by Ctrl-C) before it finished.
+    #[error("cancelled before completion")]
+    Cancelled,
+}
+
+impl Error {
+    /// True when the error is the user's input (exit code 2 in the CLI); false when the
+    /// input was valid but the result is not usable (exit code 1).
+    pub fn is_input_error(&self) -> bool {
+        matches!(
+            self,
+            Error::Arm(_) | Error::Data(_) | Error::File(_) | Error::Options(_)
+        )
+    }
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

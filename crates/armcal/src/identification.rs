@@ -1,0 +1,361 @@
+//! Identification of the geometric errors from measurements: the exact complex linear
+//! least-squares solution (NOTES.md §2) and the paper's iterative algorithm (§III,
+//! Steps 1–5, eqs. (6)–(11)).
+//!
+//! Both minimise F = Σ_i ‖P_i − f(Q_i, ΔΠ)‖² of eq. (3). Written with complex link
+//! vectors z_k = (l_k + Δl_k)e^{iΔθ_k}, the model is u_i = Σ_k E_ik z_k (+ z₀), linear in
+//! z, so the exact estimator solves one linear least-squares problem by QR and reads
+//! Δl_k = |z_k| − l_k, Δθ_k = arg z_k. The iterative estimator linearises (6) at the
+//! current estimate and repeats the linear solve (11) until the step is negligible.
+
+use nalgebra::DVector;
+use num_complex::Complex64;
+
+use crate::arm::{Arm, GeometricErrors};
+use crate::error::{Error, OptionsError, Result};
+use crate::information::{design_row, Covariance, Information};
+use crate::kinematics::{identification_jacobian, position};
+use crate::linalg::LsAccumulator;
+use crate::plan::Measurements;
+
+/// Which estimator to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The non-iterative complex linear least-squares solution (NOTES.md §2).
+    #[default]
+    Exact,
+    /// The paper's Gauss–Newton iteration, Steps 1–5.
+    Iterative,
+}
+
+impl Method {
+    /// The name used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Exact => "exact",
+            Method::Iterative => "iterative",
+        }
+    }
+}
+
+/// Options of the iterative estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterativeOptions {
+    /// Stop after this many iterations (Step 5 gives up).
+    pub max_iterations: usize,
+    /// Stop when the largest step, in length units (Δl_k and l_k·Δθ_k and the base),
+    /// is below `step_tolerance · Σ l_k`. Default ε^{3/4} ≈ 1.8e-12.
+    pub step_tolerance: f64,
+}
+
+impl Default for IterativeOptions {
+    fn default() -> Self {
+        IterativeOptions {
+            max_iterations: 50,
+            step_tolerance: f64::EPSILON.powf(0.75),
+        }
+    }
+}
+
+impl IterativeOptions {
+    /// Checks the options: at least one iteration and a tolerance in [ε, 1).
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        if self.max_iterations == 0 {
+            return Err(OptionsError::OutOfRange {
+                name: "max_iterations",
+                value: 0.0,
+                requirement: "at least 1",
+            });
+        }
+        if !(self.step_tolerance >= f64::EPSILON && self.step_tolerance < 1.0) {
+            return Err(OptionsError::OutOfRange {
+                name: "step_tolerance",
+                value: self.step_tolerance,
+                requirement: "in [machine epsilon, 1)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why the iterative estimator stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Termination {
+    /// The step fell below the tolerance.
+    Converged,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// The iterate or the residual became non-finite.
+    Diverged,
+}
+
+/// How the iterative estimator ended (after the levenberg-marquardt crate's report).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TerminationReport {
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Iterations run (linear solves).
+    pub iterations: usize,
+    /// The last step's size in length units.
+    pub final_step: f64,
+    /// The residual sum of squares at the returned estimate.
+    pub rss: f64,
+}
+
+impl TerminationReport {
+    /// True when the iteration converged.
+    pub fn was_successful(&self) -> bool {
+        self.termination == Termination::Converged
+    }
+}
+
+impl std::fmt::Display for TerminationReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let why = match self.termination {
+            Termination::Converged => "converged",
+            Termination::MaxIterations => "reached the iteration limit",
+            Termination::Diverged => "diverged (non-finite values)",
+        };
+        write!(
+            f,
+            "{why} after {} iterations; last step {:.3e}, RSS {:.6e}",
+            self.iterations, self.final_step, self.rss
+        )
+    }
+}
+
+/// The result of an identification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identification {
+    /// The estimator used.
+    pub method: Method,
+    /// Links.
+    pub n: usize,
+    /// Poses.
+    pub m: usize,
+    /// The identified errors (Δl, Δq, base).
+    pub errors: GeometricErrors,
+    /// The identified link orientation offsets Δθ (rad).
+    pub dtheta: Vec<f64>,
+    /// σ̂ = √(RSS/(2m − p)); `None` when 2m = p (no redundancy).
+    pub sigma_hat: Option<f64>,
+    /// σ̂²(JᵀJ)⁻¹ with J at the estimate; `None` without σ̂.
+    pub covariance: Option<Covariance>,
+    /// Residual vectors P_i − f(Q_i, ΔΠ̂).
+    pub residuals: Vec<[f64; 2]>,
+    /// Residual sum of squares.
+    pub rss: f64,
+    /// Root mean square of the residual vector lengths.
+    pub rms_residual: f64,
+    /// Largest residual vector length.
+    pub max_residual: f64,
+    /// The iteration report (iterative estimator only).
+    pub report: Option<TerminationReport>,
+    /// Condition number of G = EᴴE for the data's poses.
+    pub condition_number: f64,
+}
+
+impl Identification {
+    /// Iterations used: 0 for the exact estimator.
+    pub fn iterations(&self) -> usize {
+        self.report.as_ref().map_or(0, |r| r.iterations)
+    }
+}
+
+/// Identifies the errors with the chosen method.
+pub fn identify(arm: &Arm, data: &Measurements, method: Method, options: &IterativeOptions) -> Result<Identification> {
+    match method {
+        Method::Exact => identify_exact(arm, data),
+        Method::Iterative => identify_iterative(arm, data, options),
+    }
+}
+
+fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information> {
+    data.plan.check(arm)?;
+    let info = Information::new(arm, &data.plan);
+    let id = info.identifiability();
+    if !id.identifiable() {
+        return Err(Error::NotIdentifiable(Box::new(id)));
+    }
+    Ok(info)
+}
+
+/// The exact estimator: min ‖u − E z‖ over complex z by a block-accumulated QR (memory
+/// O(p²) beyond the input), then Δl_k = |z_k| − l_k, Δθ_k = arg z_k, (x₀, y₀) = z₀.
+/// It is the global minimiser of (3): no iteration and no initial guess.
+pub fn identify_exact(arm: &Arm, data: &Measurements) -> Result<Identification> {
+    let info = check_inputs(arm, data)?;
+    let p = arm.complex_params();
+    let mut acc = LsAccumulator::<Complex64>::new(p);
+    let mut row = vec![Complex64::new(0.0, 0.0); p];
+    for (q, xy) in data.plan.poses().zip(&data.xy) {
+        design_row(arm, q, &mut row);
+        acc.push_row(&row, Complex64::new(xy[0], xy[1]));
+    }
+    let factor = acc.finish();
+    let z = factor
+        .solve()
+        .ok_or_else(|| Error::NotIdentifiable(Box::new(info.identifiability())))?;
+    let n = arm.n();
+    let dl: Vec<f64> = (0..n).map(|k| z[k].norm() - arm.lengths()[k]).collect();
+    let dtheta: Vec<f64> = (0..n).map(|k| z[k].arg()).collect();
+    let base = arm.base_offset().then(|| [z[n].re, z[n].im]);
+    let errors = GeometricErrors::from_dtheta(dl, &dtheta, base);
+    let h = factor.inverse_gram();
+    finish(
+        arm,
+        data,
+        Method::Exact,
+        errors,
+        dtheta,
+        None,
+        info.condition_number(),
+        |s2| {
+            h.as_ref()
+                .map(|h| Covariance::from_complex(h, &z.as_slice()[..n], arm.base_offset(), s2))
+        },
+    )
+}
+
+/// The paper's iterative identification (Steps 1–5): start from ΔΠ = 0; compute the
+/// model positions (1) and the residuals ΔP_i; solve the linearised problem (11),
+/// J_a·δ ≈ ΔP_a, by QR with J of (8) evaluated at the corrected model; update ΔΠ; repeat
+/// until the step is below the tolerance.
+pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOptions) -> Result<Identification> {
+    options.validate()?;
+    let info = check_inputs(arm, data)?;
+    let n = arm.n();
+    let p = arm.params();
+    let with_base = arm.base_offset();
+    let mut params = vec![0.0; p];
+    let scale_len = arm.reach();
+    let mut report = TerminationReport {
+        termination: Termination::MaxIterations,
+        iterations: 0,
+        final_step: f64::INFINITY,
+        rss: f64::INFINITY,
+    };
+    for it in 1..=options.max_iterations {
+        let current = GeometricErrors::from_params(n, &params, with_base);
+        let mut acc = LsAccumulator::<f64>::new(p);
+        for (q, xy) in data.plan.poses().zip(&data.xy) {
+            let f = position(arm, q, Some(&current));
+            let j = identification_jacobian(arm, q, &current);
+            let r0: Vec<f64> = j.row(0).iter().copied().collect();
+            let r1: Vec<f64> = j.row(1).iter().copied().collect();
+            acc.push_row(&r0, xy[0] - f[0]);
+            acc.push_row(&r1, xy[1] - f[1]);
+        }
+        let factor = acc.finish();
+        report.iterations = it;
+        report.rss = factor.rss;
+        let Some(step) = factor.solve() else {
+            report.termination = Termination::Diverged;
+            break;
+        };
+        if step.iter().any(|v| !v.is_finite()) {
+            report.termination = Termination::Diverged;
+            break;
+        }
+        let size = step_size(arm, &params, &step);
+        for (a, d) in params.iter_mut().zip(step.iter()) {
+            *a += d;
+        }
+        report.final_step = size;
+        if size <= options.step_tolerance * scale_len {
+            report.termination = Termination::Converged;
+            break;
+        }
+    }
+    if !report.was_successful() {
+        return Err(Error::NotConverged(Box::new(report)));
+    }
+    let errors = GeometricErrors::from_params(n, &params, with_base);
+    let dtheta = params[..n].to_vec();
+    // Covariance with J at the final estimate.
+    let at = errors.clone();
+    let cov_factor = {
+        let mut acc = LsAccumulator::<f64>::new(p);
+        for q in data.plan.poses() {
+            let j = identification_jacobian(arm, q, &at);
+            for r in 0..2 {
+                let row: Vec<f64> = j.row(r).iter().copied().collect();
+                acc.push_row(&row, 0.0);
+            }
+        }
+        acc.finish()
+    };
+    let inv = cov_factor.inverse_gram();
+    let mut result = finish(
+        arm,
+        data,
+        Method::Iterative,
+        errors,
+        dtheta,
+        Some(report),
+        info.condition_number(),
+        |s2| inv.as_ref().map(|m| Covariance::from_real(n, with_base, m * s2)),
+    )?;
+    if let Some(r) = result.report.as_mut() {
+        r.rss = result.rss;
+    }
+    Ok(result)
+}
+
+/// Step size in length units: max over k of |δΔl_k|, (l_k+Δl_k)·|δΔθ_k| and |δbase|.
+fn step_size(arm: &Arm, params: &[f64], step: &DVector<f64>) -> f64 {
+    let n = arm.n();
+    let mut s: f64 = 0.0;
+    for k in 0..n {
+        let l = arm.lengths()[k] + params[n + k];
+        s = s.max((step[k] * l).abs()).max(step[n + k].abs());
+    }
+    for v in step.iter().skip(2 * n) {
+        s = s.max(v.abs());
+    }
+    s
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    arm: &Arm,
+    data: &Measurements,
+    method: Method,
+    errors: GeometricErrors,
+    dtheta: Vec<f64>,
+    report: Option<TerminationReport>,
+    condition_number: f64,
+    covariance: impl FnOnce(f64) -> Option<Covariance>,
+) -> Result<Identification> {
+    let m = data.m();
+    let residuals: Vec<[f64; 2]> = data
+        .plan
+        .poses()
+        .zip(&data.xy)
+        .map(|(q, xy)| {
+            let f = position(arm, q, Some(&errors));
+            [xy[0] - f[0], xy[1] - f[1]]
+        })
+        .collect();
+    let rss: f64 = residuals.iter().map(|r| r[0] * r[0] + r[1] * r[1]).sum();
+    let rms_residual = (rss / m as f64).sqrt();
+    let max_residual = residuals.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);
+    let dof = 2 * m as i64 - arm.params() as i64;
+    let sigma_hat = (dof > 0).then(|| (rss / dof as f64).sqrt());
+    let covariance = sigma_hat.and_then(|s| covariance(s * s));
+    Ok(Identification {
+        method,
+        n: arm.n(),
+        m,
+        errors,
+        dtheta,
+        sigma_hat,
+        covariance,
+        residuals,
+        rss,
+        rms_residual,
+        max_residual,
+        report,
+        condition_number,
+    })
+}

@@ -1,0 +1,559 @@
+//! The information matrix (17)–(19), identifiability, and the accuracy of calibration
+//! (covariance (16), formulas (24)–(25), NOTES.md §1, §3 and §5).
+//!
+//! With E_pk = e^{iθ⁰_k(p)} (plus a column of ones for a base offset) the complex
+//! information matrix is G = EᴴE. The paper's real information matrix is
+//!
+//! ```text
+//! ΣJᵢᵀJᵢ = [ L·C·L   −L·S ]      c_jk = Σ_i cos(θ_j − θ_k) = Re G_jk
+//!          [ (−L·S)ᵀ   C  ]      s_jk = Σ_i sin(θ_j − θ_k) = −Im G_jk     (18)–(19)
+//! ```
+//! (the sign of the off-diagonal block is the convention of eq. (8): ∂x/∂Δθ = −l·sin θ).
+//! det ΣJᵀJ = Π l_k² · det(G)² and det G ≤ m^n (Hadamard), so the D-efficiency
+//! (det G / m^p)^{1/p} lies in [0, 1] and equals 1 exactly under condition (21).
+
+use std::fmt;
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use num_complex::Complex64;
+
+use crate::arm::Arm;
+use crate::kinematics::link_phasors_into;
+use crate::linalg::{LsAccumulator, LsFactor};
+use crate::plan::Plan;
+
+/// Fills `row` with the complex design row of pose `q`: e^{iθ_1}..e^{iθ_n}, then 1 for
+/// the base offset when enabled (NOTES.md §2).
+pub fn design_row(arm: &Arm, q: &[f64], row: &mut [Complex64]) {
+    link_phasors_into(q, &mut row[..arm.n()]);
+    if arm.base_offset() {
+        row[arm.n()] = Complex64::new(1.0, 0.0);
+    }
+}
+
+/// The complex design matrix E (m × p) of a plan.
+pub fn design_matrix(arm: &Arm, plan: &Plan) -> DMatrix<Complex64> {
+    let p = arm.complex_params();
+    let mut e = DMatrix::zeros(plan.m(), p);
+    let mut row = vec![Complex64::new(0.0, 0.0); p];
+    for (i, q) in plan.poses().enumerate() {
+        design_row(arm, q, &mut row);
+        for j in 0..p {
+            e[(i, j)] = row[j];
+        }
+    }
+    e
+}
+
+/// The information content of a plan for an arm (at the nominal model, where the
+/// paper evaluates it).
+#[derive(Debug, Clone)]
+pub struct Information {
+    n: usize,
+    m: usize,
+    base: bool,
+    lengths: Vec<f64>,
+    g: DMatrix<Complex64>,
+    factor: LsFactor<Complex64>,
+    singular: Vec<f64>,
+}
+
+impl Information {
+    /// Computes G = EᴴE and the QR factor of E for the plan.
+    pub fn new(arm: &Arm, plan: &Plan) -> Information {
+        let p = arm.complex_params();
+        let mut acc = LsAccumulator::<Complex64>::new(p);
+        let mut g = DMatrix::<Complex64>::zeros(p, p);
+        let mut row = vec![Complex64::new(0.0, 0.0); p];
+        for q in plan.poses() {
+            design_row(arm, q, &mut row);
+            for j in 0..p {
+                let cj = row[j].conj();
+                for k in 0..p {
+                    g[(j, k)] += cj * row[k];
+                }
+            }
+            acc.push_row(&row, Complex64::new(0.0, 0.0));
+        }
+        let factor = acc.finish();
+        let singular = factor.singular_values();
+        Information {
+            n: arm.n(),
+            m: plan.m(),
+            base: arm.base_offset(),
+            lengths: arm.lengths().to_vec(),
+            g,
+            factor,
+            singular,
+        }
+    }
+
+    /// Number of links.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Number of poses.
+    pub fn m(&self) -> usize {
+        self.m
+    }
+    /// Number of complex unknowns (n, or n+1 with a base offset).
+    pub fn complex_params(&self) -> usize {
+        self.n + usize::from(self.base)
+    }
+
+    /// The complex information matrix G = EᴴE (NOTES.md §2).
+    pub fn complex_matrix(&self) -> &DMatrix<Complex64> {
+        &self.g
+    }
+
+    /// C = [c_jk] of eq. (18) over the links (n × n).
+    pub fn c(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.n, self.n, |j, k| self.g[(j, k)].re)
+    }
+
+    /// S = [s_jk] of eq. (18), s_jk = Σ sin(θ_j − θ_k) (n × n, skew-symmetric).
+    pub fn s(&self) -> DMatrix<f64> {
+        DMatrix::from_fn(self.n, self.n, |j, k| -self.g[(j, k)].im)
+    }
+
+    /// The real information matrix ΣJᵢᵀJᵢ of eqs. (17)–(19), at the nominal model, in
+    /// the order (Δθ, Δl, x₀, y₀).
+    pub fn real_matrix(&self) -> DMatrix<f64> {
+        let n = self.n;
+        let p = 2 * self.complex_params();
+        let l = &self.lengths;
+        let mut a = DMatrix::zeros(p, p);
+        for j in 0..n {
+            for k in 0..n {
+                let c = self.g[(j, k)].re;
+                let s = -self.g[(j, k)].im;
+                a[(j, k)] = l[j] * l[k] * c; // L·C·L
+                a[(j, n + k)] = -l[j] * s; // Σ(−l_j sin θ_j cos θ_k + l_j cos θ_j sin θ_k)
+                a[(n + j, k)] = l[k] * s; // transpose entry: −l_k·s_kj = l_k·s_jk
+                a[(n + j, n + k)] = c;
+            }
+        }
+        if self.base {
+            // Column of ones: G_{k,0} = Σ e^{-iθ_k}.
+            for k in 0..n {
+                let g = self.g[(k, n)]; // Σ e^{-iθ_k}
+                let sum_cos = g.re;
+                let sum_sin = -g.im;
+                // ∂x/∂Δθ_k·1 summed: Σ −l_k sin θ_k ; ∂y/∂Δθ_k: Σ l_k cos θ_k
+                a[(k, 2 * n)] = -l[k] * sum_sin;
+                a[(k, 2 * n + 1)] = l[k] * sum_cos;
+                a[(n + k, 2 * n)] = sum_cos;
+                a[(n + k, 2 * n + 1)] = sum_sin;
+            }
+            for i in 0..2 * n {
+                a[(2 * n, i)] = a[(i, 2 * n)];
+                a[(2 * n + 1, i)] = a[(i, 2 * n + 1)];
+            }
+            a[(2 * n, 2 * n)] = self.m as f64;
+            a[(2 * n + 1, 2 * n + 1)] = self.m as f64;
+        }
+        a
+    }
+
+    /// D′: the information matrix (19) normalised by the link lengths and by m, so that
+    /// an optimal plan gives the identity (paper §V, Fig. 1).
+    pub fn normalized(&self) -> DMatrix<f64> {
+        let n = self.n;
+        let mut d = self.real_matrix();
+        let p = d.nrows();
+        let scale: Vec<f64> = (0..p)
+            .map(|i| if i < n { 1.0 / self.lengths[i] } else { 1.0 })
+            .collect();
+        for i in 0..p {
+            for j in 0..p {
+                d[(i, j)] *= scale[i] * scale[j] / self.m as f64;
+            }
+        }
+        d
+    }
+
+    /// det(C′) with C′ = C/m (NOTES.md §3: the paper's "/n" is a misprint).
+    pub fn det_c_prime(&self) -> f64 {
+        (self.c() / self.m as f64).determinant()
+    }
+
+    /// det(S′) with S′ = S/m. Zero for every plan when n is odd (S is skew-symmetric).
+    pub fn det_s_prime(&self) -> f64 {
+        if self.n % 2 == 1 {
+            return 0.0;
+        }
+        (self.s() / self.m as f64).determinant()
+    }
+
+    /// det(D′) = (det G / m^p)² (NOTES.md §3).
+    pub fn det_d_prime(&self) -> f64 {
+        self.normalized().determinant()
+    }
+
+    /// log det G, from the QR factor of E: Σ 2·log|R_kk|. −∞ when singular.
+    pub fn log_det_g(&self) -> f64 {
+        (0..self.complex_params())
+            .map(|k| 2.0 * self.factor.r[(k, k)].norm().ln())
+            .sum()
+    }
+
+    /// The D-efficiency (det ΣJᵀJ / (m^{2n}·Π l_k²))^{1/(2n)} = (det G / m^p)^{1/p},
+    /// against the Hadamard bound; 1 is a proven optimum (NOTES.md §3).
+    pub fn d_efficiency(&self) -> f64 {
+        let p = self.complex_params() as f64;
+        let v = ((self.log_det_g() - p * (self.m as f64).ln()) / p).exp();
+        if v.is_finite() {
+            v.min(1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// max over j≠k of |c_jk| and |s_jk|, divided by m (with the base column's sums
+    /// Σcos θ_k and Σsin θ_k included when the base offset is identified).
+    pub fn max_offdiag(&self) -> f64 {
+        let p = self.complex_params();
+        let mut mx: f64 = 0.0;
+        for j in 0..p {
+            for k in 0..p {
+                if j != k {
+                    let g = self.g[(j, k)];
+                    mx = mx.max(g.re.abs()).max(g.im.abs());
+                }
+            }
+        }
+        mx / self.m as f64
+    }
+
+    /// λ_max/λ_min of G, from the singular values of E (free of units). Infinite when
+    /// singular.
+    pub fn condition_number(&self) -> f64 {
+        let smax = self.singular.first().copied().unwrap_or(0.0);
+        let smin = self.singular.last().copied().unwrap_or(0.0);
+        if smin <= 0.0 {
+            f64::INFINITY
+        } else {
+            (smax / smin).powi(2)
+        }
+    }
+
+    /// Rank of ΣJᵀJ: twice the complex rank of E, 2n (2n+2) when identifiable.
+    pub fn rank(&self) -> usize {
+        2 * self.factor.rank()
+    }
+
+    /// Number of real parameters p.
+    pub fn params(&self) -> usize {
+        2 * self.complex_params()
+    }
+
+    /// Which parameters the plan identifies (NOTES.md §6: n orthogonal columns need
+    /// m ≥ n).
+    pub fn identifiability(&self) -> Identifiability {
+        let rank = self.rank();
+        let params = self.params();
+        let mut unidentified = Vec::new();
+        if rank < params {
+            // Null space of the normalised information matrix D′ (unit-consistent):
+            // directions along which the measurements do not change.
+            let d = self.normalized();
+            let eig = SymmetricEigen::new(d);
+            let mut idx: Vec<usize> = (0..params).collect();
+            idx.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+            let names = param_labels(self.n, self.base);
+            for &i in idx.iter().take(params - rank) {
+                let v = eig.eigenvectors.column(i);
+                let big = v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+                let mut terms: Vec<(String, f64)> = v
+                    .iter()
+                    .zip(&names)
+                    .filter(|(c, _)| c.abs() > 1e-6 * big)
+                    .map(|(&c, name)| (name.clone(), c))
+                    .collect();
+                // Sign convention: the largest coefficient positive.
+                if let Some(max) = terms.iter().map(|t| t.1).max_by(|a, b| a.abs().total_cmp(&b.abs())) {
+                    if max < 0.0 {
+                        for t in &mut terms {
+                            t.1 = -t.1;
+                        }
+                    }
+                }
+                unidentified.push(Combination { terms });
+            }
+        }
+        Identifiability {
+            n: self.n,
+            m: self.m,
+            base: self.base,
+            params,
+            rank,
+            min_poses: self.complex_params(),
+            unidentified,
+        }
+    }
+
+    /// The covariance σ²(ΣJᵀJ)⁻¹ of eq. (16) at the nominal model, or the
+    /// identifiability report when the plan is rank deficient.
+    pub fn covariance(&self, sigma: f64) -> Result<Covariance, Box<Identifiability>> {
+        let id = self.identifiability();
+        if !id.identifiable() {
+            return Err(Box::new(id));
+        }
+        let h = self.factor.inverse_gram().ok_or_else(|| Box::new(id.clone()))?;
+        let z: Vec<Complex64> = self.lengths.iter().map(|&l| Complex64::new(l, 0.0)).collect();
+        Ok(Covariance::from_complex(&h, &z, self.base, sigma * sigma))
+    }
+
+    /// G⁻¹ = R⁻¹R⁻ᴴ when the plan is identifiable.
+    pub fn inverse(&self) -> Option<DMatrix<Complex64>> {
+        if self.factor.rank() < self.complex_params() {
+            return None;
+        }
+        self.factor.inverse_gram()
+    }
+}
+
+/// Labels of the normalised parameters used in identifiability messages: l_k·Δθ_k is
+/// the end-of-link displacement, so every label is a length.
+fn param_labels(n: usize, base: bool) -> Vec<String> {
+    let mut v: Vec<String> = (1..=n).map(|k| format!("l{k}·Δθ{k}")).collect();
+    v.extend((1..=n).map(|k| format!("Δl{k}")));
+    if base {
+        v.push("x0".into());
+        v.push("y0".into());
+    }
+    v
+}
+
+/// A linear combination of parameters that the measurements cannot see.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Combination {
+    /// (parameter label, coefficient), coefficients of a unit vector.
+    pub terms: Vec<(String, f64)>,
+}
+
+impl fmt::Display for Combination {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, (name, c)) in self.terms.iter().enumerate() {
+            let sign = if *c < 0.0 {
+                "−"
+            } else if i > 0 {
+                "+"
+            } else {
+                ""
+            };
+            if i > 0 {
+                write!(f, " ")?;
+            }
+            write!(f, "{sign}{:.3}·{name}", c.abs())?;
+        }
+        Ok(())
+    }
+}
+
+/// Whether a plan identifies every parameter, and if not, what it cannot identify.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identifiability {
+    /// Links.
+    pub n: usize,
+    /// Poses.
+    pub m: usize,
+    /// Base offset identified.
+    pub base: bool,
+    /// Number of real parameters p.
+    pub params: usize,
+    /// Rank of ΣJᵀJ.
+    pub rank: usize,
+    /// The least number of poses that can identify every parameter.
+    pub min_poses: usize,
+    /// A basis of the unidentifiable directions (normalised parameters).
+    pub unidentified: Vec<Combination>,
+}
+
+impl Identifiability {
+    /// True when the rank is full.
+    pub fn identifiable(&self) -> bool {
+        self.rank == self.params
+    }
+}
+
+impl fmt::Display for Identifiability {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let what = if self.base {
+            format!("{}-link arm with a base offset", self.n)
+        } else {
+            format!("{}-link arm", self.n)
+        };
+        if self.identifiable() {
+            return write!(f, "the plan identifies all {} parameters of the {what}", self.params);
+        }
+        if self.m < self.min_poses {
+            write!(
+                f,
+                "{} pose{} identify at most {} of the {} parameters of a {what}; at least {} poses are needed",
+                self.m,
+                if self.m == 1 { "" } else { "s" },
+                (2 * self.m).min(self.params),
+                self.params,
+                self.min_poses
+            )?;
+        } else {
+            write!(
+                f,
+                "the plan's {} poses identify only {} of the {} parameters of the {what}: its poses do not differ enough (identical or aligned link orientations)",
+                self.m, self.rank, self.params
+            )?;
+        }
+        if !self.unidentified.is_empty() {
+            write!(f, "; not identifiable:")?;
+            for c in self.unidentified.iter().take(6) {
+                write!(f, " [{c}]")?;
+            }
+            if self.unidentified.len() > 6 {
+                write!(f, " and {} more", self.unidentified.len() - 6)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A covariance of the real parameters (Δθ_1..Δθ_n, Δl_1..Δl_n, x₀, y₀), with the
+/// derived standard deviations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Covariance {
+    n: usize,
+    base: bool,
+    /// p×p covariance matrix (rad², length², rad·length).
+    pub matrix: DMatrix<f64>,
+}
+
+impl Covariance {
+    /// The covariance of (Δθ, Δl, base) for the complex linear model with
+    /// H = (EᴴE)⁻¹, noise variance σ² per coordinate, evaluated at the link vectors
+    /// z_k = (l_k+Δl_k)e^{iΔθ_k}. This equals σ²(ΣJᵀJ)⁻¹ with J of eq. (8) evaluated at
+    /// z: with z = a + ib, cov(a, b) = σ²·[[Re H, −Im H], [Im H, Re H]], and
+    /// Δl_k = |z_k| − l_k, Δθ_k = arg z_k map it by their Jacobian.
+    pub fn from_complex(h: &DMatrix<Complex64>, z: &[Complex64], base: bool, sigma2: f64) -> Covariance {
+        let n = z.len();
+        let pc = n + usize::from(base);
+        let p = 2 * pc;
+        // For every real parameter: its complex unknown and its coefficients on (a, b).
+        let mut rows: Vec<(usize, f64, f64)> = vec![(0, 0.0, 0.0); p];
+        for k in 0..n {
+            let r = z[k].norm();
+            let (s, c) = (z[k].im / r, z[k].re / r);
+            rows[k] = (k, -s / r, c / r); // Δθ_k
+            rows[n + k] = (k, c, s); // Δl_k
+        }
+        if base {
+            rows[2 * n] = (n, 1.0, 0.0);
+            rows[2 * n + 1] = (n, 0.0, 1.0);
+        }
+        let mut m = DMatrix::zeros(p, p);
+        for i in 0..p {
+            let (u, ai, bi) = rows[i];
+            for j in 0..p {
+                let (v, aj, bj) = rows[j];
+                let hh = h[(u, v)];
+                // [ai bi]·[[Re, −Im],[Im, Re]]·[aj bj]ᵀ
+                let val = ai * (hh.re * aj - hh.im * bj) + bi * (hh.im * aj + hh.re * bj);
+                m[(i, j)] = sigma2 * val;
+            }
+        }
+        Covariance { n, base, matrix: m }
+    }
+
+    /// Wraps a real covariance matrix given in the library's parameter order.
+    pub fn from_real(n: usize, base: bool, matrix: DMatrix<f64>) -> Covariance {
+        Covariance { n, base, matrix }
+    }
+
+    /// Standard deviations of Δθ_k (rad).
+    pub fn dtheta_std(&self) -> Vec<f64> {
+        (0..self.n).map(|k| self.matrix[(k, k)].max(0.0).sqrt()).collect()
+    }
+    /// Standard deviations of Δl_k (length unit).
+    pub fn dl_std(&self) -> Vec<f64> {
+        (0..self.n)
+            .map(|k| self.matrix[(self.n + k, self.n + k)].max(0.0).sqrt())
+            .collect()
+    }
+    /// Covariance of the joint offsets Δq = A·Δθ with Δq_1 = Δθ_1,
+    /// Δq_k = Δθ_k − Δθ_(k−1) (NOTES.md §1): cov(Δq) = A·cov(Δθ)·Aᵀ.
+    pub fn dq_covariance(&self) -> DMatrix<f64> {
+        let n = self.n;
+        let ct = self.matrix.view((0, 0), (n, n));
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                1.0
+            } else if j + 1 == i {
+                -1.0
+            } else {
+                0.0
+            }
+        });
+        &a * ct * a.transpose()
+    }
+    /// Standard deviations of Δq_k (rad).
+    pub fn dq_std(&self) -> Vec<f64> {
+        let c = self.dq_covariance();
+        (0..self.n).map(|k| c[(k, k)].max(0.0).sqrt()).collect()
+    }
+    /// Standard deviations of (x₀, y₀), when a base offset is identified.
+    pub fn base_std(&self) -> Option<[f64; 2]> {
+        self.base.then(|| {
+            let i = 2 * self.n;
+            [
+                self.matrix[(i, i)].max(0.0).sqrt(),
+                self.matrix[(i + 1, i + 1)].max(0.0).sqrt(),
+            ]
+        })
+    }
+    /// The correlation matrix.
+    pub fn correlation(&self) -> DMatrix<f64> {
+        let p = self.matrix.nrows();
+        DMatrix::from_fn(p, p, |i, j| {
+            let d = (self.matrix[(i, i)] * self.matrix[(j, j)]).sqrt();
+            if d > 0.0 {
+                self.matrix[(i, j)] / d
+            } else {
+                0.0
+            }
+        })
+    }
+    /// Predicted end-effector variance tr(J₀·cov·J₀ᵀ) at a pose with identification
+    /// Jacobian `j0` (2×p).
+    pub fn endeffector_variance(&self, j0: &DMatrix<f64>) -> f64 {
+        (j0 * &self.matrix * j0.transpose()).trace()
+    }
+}
+
+/// The predicted accuracy of calibrating with a plan: σ²(ΣJᵀJ)⁻¹ in the general form
+/// (formula (25) is its value under an optimal plan) and the end-effector error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Accuracy {
+    /// Measurement sigma used.
+    pub sigma: f64,
+    /// The covariance of the parameters.
+    pub covariance: Covariance,
+    /// RMS over the plan's poses of √(tr(J₀·cov·J₀ᵀ)) (NOTES.md §5).
+    pub endeffector_rms: f64,
+}
+
+impl Accuracy {
+    /// Predicted accuracy of a plan at measurement sigma `sigma`.
+    pub fn predict(arm: &Arm, plan: &Plan, info: &Information, sigma: f64) -> Result<Accuracy, Box<Identifiability>> {
+        let covariance = info.covariance(sigma)?;
+        let zero = crate::arm::GeometricErrors::zero(arm.n());
+        let mean_sq = plan
+            .poses()
+            .map(|q| covariance.endeffector_variance(&crate::kinematics::identification_jacobian(arm, q, &zero)))
+            .sum::<f64>()
+            / plan.m() as f64;
+        Ok(Accuracy {
+            sigma,
+            covariance,
+            endeffector_rms: mean_sq.sqrt(),
+        })
+    }
+}

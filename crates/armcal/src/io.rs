@@ -1,0 +1,458 @@
+//! Files: the robot and errors TOML, plan and measurement CSV, and atomic writes.
+//!
+//! Units in files follow SPEC.md: angles in degrees, lengths in the robot's unit. Every
+//! parse error names the file, the line and the field. Outputs are written to a
+//! temporary file in the destination folder and renamed, so a reader never sees a
+//! half-written file and a failed command leaves none behind.
+
+use std::io::Write;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+
+use crate::arm::{Arm, ArmSpec, GeometricErrors, Region};
+use crate::error::{ArmError, DataError, FileError};
+use crate::plan::{Measurements, Plan};
+
+/// Largest admissible |joint angle| in a CSV file, in degrees (ten turns).
+pub const MAX_ANGLE_DEG: f64 = 3600.0;
+/// Largest admissible |coordinate| in a measurement file, in the length unit.
+pub const MAX_COORDINATE: f64 = 1e15;
+
+/// Reads a file as UTF-8 text, dropping a leading byte-order mark.
+pub fn read_text(path: &Path) -> Result<String, FileError> {
+    let bytes = std::fs::read(path).map_err(|source| FileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(s) => Ok(s.to_owned()),
+        Err(e) => {
+            let line = 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+            Err(FileError::NotUtf8 {
+                path: path.to_path_buf(),
+                line,
+            })
+        }
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..offset];
+    let line = 1 + before.matches('\n').count();
+    let col = 1 + before.rfind('\n').map_or(offset, |i| offset - i - 1);
+    (line, col)
+}
+
+fn toml_error(path: &Path, text: &str, e: toml::de::Error) -> FileError {
+    let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+    FileError::Toml {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message: e.message().trim().to_string(),
+    }
+}
+
+fn at(path: &Path, text: &str, span: Range<usize>, message: String) -> FileError {
+    let (line, column) = line_col(text, span.start);
+    FileError::Toml {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message,
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotToml {
+    name: Option<String>,
+    lengths: Spanned<Vec<f64>>,
+    joint_min: Option<Spanned<Vec<f64>>>,
+    joint_max: Option<Spanned<Vec<f64>>>,
+    #[serde(default)]
+    base_offset: bool,
+    sigma: Option<Spanned<f64>>,
+    region: Option<Spanned<RegionToml>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RegionToml {
+    x: [f64; 2],
+    y: [f64; 2],
+}
+
+/// Parses a robot file (SPEC.md "Robot file") from its text. `path` names it in errors.
+pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
+    let raw: RobotToml = toml::from_str(text).map_err(|e| toml_error(path, text, e))?;
+    let deg = |v: &Option<Spanned<Vec<f64>>>| v.as_ref().map(|s| s.get_ref().iter().map(|d| d.to_radians()).collect());
+    let spec = ArmSpec {
+        name: raw.name.clone(),
+        lengths: raw.lengths.get_ref().clone(),
+        joint_min: deg(&raw.joint_min),
+        joint_max: deg(&raw.joint_max),
+        base_offset: raw.base_offset,
+        sigma: raw.sigma.as_ref().map(|s| *s.get_ref()),
+        region: raw.region.as_ref().map(|r| Region {
+            x: r.get_ref().x,
+            y: r.get_ref().y,
+        }),
+    };
+    Arm::new(spec).map_err(|e| {
+        let span = match &e {
+            ArmError::NoLinks | ArmError::TooManyLinks { .. } | ArmError::BadLength { .. } => Some(raw.lengths.span()),
+            ArmError::LimitCount { field, .. } | ArmError::BadLimit { field, .. } => {
+                let s = if *field == "joint_min" {
+                    &raw.joint_min
+                } else {
+                    &raw.joint_max
+                };
+                s.as_ref().map(|s| s.span())
+            }
+            ArmError::LimitOrder { .. } => raw.joint_min.as_ref().map(|s| s.span()),
+            ArmError::BadSigma { .. } => raw.sigma.as_ref().map(|s| s.span()),
+            ArmError::BadRegion { .. } => raw.region.as_ref().map(|s| s.span()),
+        };
+        match span {
+            Some(span) => at(path, text, span, e.to_string()),
+            None => FileError::Arm {
+                path: path.to_path_buf(),
+                source: e,
+            },
+        }
+    })
+}
+
+/// Reads and validates a robot file.
+pub fn read_robot(path: &Path) -> Result<Arm, FileError> {
+    parse_robot(&read_text(path)?, path)
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct ErrorsToml {
+    dl: Spanned<Vec<f64>>,
+    dq: Spanned<Vec<f64>>,
+    base: Option<Spanned<[f64; 2]>>,
+}
+
+/// Parses a geometric errors file (SPEC.md): `dl` in the length unit, `dq` in degrees,
+/// optional `base`. The counts must match the arm's n.
+pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError> {
+    let raw: ErrorsToml = toml::from_str(text).map_err(|e| toml_error(path, text, e))?;
+    for (field, v) in [("dl", &raw.dl), ("dq", &raw.dq)] {
+        if v.get_ref().len() != arm.n() {
+            return Err(at(
+                path,
+                text,
+                v.span(),
+                DataError::ErrorsCount {
+                    field,
+                    expected: arm.n(),
+                    found: v.get_ref().len(),
+                }
+                .to_string(),
+            ));
+        }
+        if let Some(x) = v.get_ref().iter().find(|x| !x.is_finite()) {
+            return Err(at(
+                path,
+                text,
+                v.span(),
+                format!("`{field}` holds a value that is not finite ({x})"),
+            ));
+        }
+    }
+    if let Some(b) = &raw.base {
+        if b.get_ref().iter().any(|x| !x.is_finite()) {
+            return Err(at(
+                path,
+                text,
+                b.span(),
+                "`base` holds a value that is not finite".into(),
+            ));
+        }
+    }
+    Ok(GeometricErrors {
+        dl: raw.dl.get_ref().clone(),
+        dq: raw.dq.get_ref().iter().map(|d| d.to_radians()).collect(),
+        base: raw.base.map(|b| *b.get_ref()),
+    })
+}
+
+/// Reads a geometric errors file.
+pub fn read_errors(path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError> {
+    parse_errors(&read_text(path)?, path, arm)
+}
+
+/// Formats errors as the TOML of SPEC.md (degrees for `dq`).
+pub fn errors_to_toml(errors: &GeometricErrors, comment: Option<&str>) -> String {
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
+    let mut s = String::new();
+    if let Some(c) = comment {
+        for line in c.lines() {
+            s.push_str(&format!("# {line}\n"));
+        }
+    }
+    s.push_str(&format!("dl = [{}]\n", list(&errors.dl)));
+    let dq: Vec<f64> = errors.dq.iter().map(|r| r.to_degrees()).collect();
+    s.push_str(&format!("dq = [{}]\n", list(&dq)));
+    if let Some(b) = errors.base {
+        s.push_str(&format!("base = [{:?}, {:?}]\n", b[0], b[1]));
+    }
+    s
+}
+
+/// The column names of a plan (`q1..qn`) or of measurements (`q1..qn,x,y`).
+pub fn header(n: usize, with_xy: bool) -> Vec<String> {
+    let mut h: Vec<String> = (1..=n).map(|j| format!("q{j}")).collect();
+    if with_xy {
+        h.push("x".into());
+        h.push("y".into());
+    }
+    h
+}
+
+/// Parses a CSV table of numbers with the given header. Blank lines and lines starting
+/// with `#` are skipped; CRLF and spaces around fields are accepted. Returns the rows
+/// (flat, row-major) and the line number of each row.
+fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>, Vec<usize>), FileError> {
+    let width = expected.len();
+    let header_text = expected.join(",");
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut rec = csv::ByteRecord::new();
+    let mut values = Vec::with_capacity(text.len() / 8);
+    let mut lines = Vec::new();
+    let mut have_header = false;
+    let csv_err = |e: csv::Error| {
+        let line = e.position().map_or(0, |p| p.line() as usize);
+        FileError::Csv {
+            path: path.to_path_buf(),
+            line,
+            message: e.to_string(),
+        }
+    };
+    while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        if rec.len() == 1 && rec[0].is_empty() {
+            continue; // a line of blanks
+        }
+        if !have_header {
+            let found: Vec<String> = rec.iter().map(|f| String::from_utf8_lossy(f).to_string()).collect();
+            let ok = found.len() == width && found.iter().zip(expected).all(|(a, b)| a.eq_ignore_ascii_case(b));
+            if !ok {
+                return Err(FileError::BadHeader {
+                    path: path.to_path_buf(),
+                    line,
+                    found: found.join(","),
+                    expected: header_text,
+                });
+            }
+            have_header = true;
+            continue;
+        }
+        if rec.len() != width {
+            return Err(FileError::RowWidth {
+                path: path.to_path_buf(),
+                line,
+                found: rec.len(),
+                expected: width,
+                header: header_text,
+            });
+        }
+        for (c, field) in rec.iter().enumerate() {
+            let bad = |problem: String| FileError::BadField {
+                path: path.to_path_buf(),
+                line,
+                column: c + 1,
+                field: expected[c].clone(),
+                problem,
+            };
+            let s = std::str::from_utf8(field).map_err(|_| bad("not UTF-8 text".into()))?;
+            let v: f64 = s.parse().map_err(|_| bad(format!("`{s}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(bad(format!("`{s}` is not a finite number")));
+            }
+            let is_angle = c < width
+                - if expected.last().is_some_and(|h| h == "y") {
+                    2
+                } else {
+                    0
+                };
+            if is_angle && v.abs() > MAX_ANGLE_DEG {
+                return Err(bad(format!(
+                    "{v}° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"
+                )));
+            }
+            if !is_angle && v.abs() > MAX_COORDINATE {
+                return Err(bad(format!(
+                    "{v} is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"
+                )));
+            }
+            values.push(if is_angle { v.to_radians() } else { v });
+        }
+        lines.push(line);
+    }
+    if !have_header {
+        return Err(FileError::MissingHeader {
+            path: path.to_path_buf(),
+            expected: header_text,
+        });
+    }
+    Ok((values, lines))
+}
+
+fn check_against(path: &Path, plan: &Plan, arm: &Arm, lines: &[usize]) -> Result<(), FileError> {
+    plan.check(arm).map_err(|e| {
+        let line = match &e {
+            DataError::OutsideLimits { pose, .. }
+            | DataError::NotFinite { pose, .. }
+            | DataError::PoseWidth { pose, .. } => lines.get(pose.saturating_sub(1)).copied(),
+            _ => None,
+        };
+        match line {
+            Some(line) => FileError::BadField {
+                path: path.to_path_buf(),
+                line,
+                column: match &e {
+                    DataError::OutsideLimits { joint, .. } => *joint,
+                    _ => 1,
+                },
+                field: match &e {
+                    DataError::OutsideLimits { joint, .. } => format!("q{joint}"),
+                    _ => "q".into(),
+                },
+                problem: e.to_string(),
+            },
+            None => FileError::Data {
+                path: path.to_path_buf(),
+                source: e,
+            },
+        }
+    })
+}
+
+/// Parses a plan CSV (`q1..qn`, degrees) and checks it against the arm's joint limits.
+pub fn parse_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    let (values, lines) = parse_table(text, path, &header(arm.n(), false))?;
+    let plan = Plan::from_flat(arm.n(), values).map_err(|e| FileError::Data {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    check_against(path, &plan, arm, &lines)?;
+    Ok(plan)
+}
+
+/// Reads a plan CSV.
+pub fn read_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    parse_plan(&read_text(path)?, path, arm)
+}
+
+/// Parses a measurement CSV (`q1..qn,x,y`). Joint limits are not enforced here: the
+/// joint values are what the arm reported.
+pub fn parse_measurements(text: &str, path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
+    let n = arm.n();
+    let (values, _lines) = parse_table(text, path, &header(n, true))?;
+    let rows = values.len() / (n + 2);
+    if rows == 0 {
+        return Err(FileError::Data {
+            path: path.to_path_buf(),
+            source: DataError::Empty,
+        });
+    }
+    let mut q = Vec::with_capacity(rows * n);
+    let mut xy = Vec::with_capacity(rows);
+    for r in values.chunks_exact(n + 2) {
+        q.extend_from_slice(&r[..n]);
+        xy.push([r[n], r[n + 1]]);
+    }
+    let plan = Plan::from_flat(n, q).map_err(|e| FileError::Data {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    Measurements::new(plan, xy).map_err(|e| FileError::Data {
+        path: path.to_path_buf(),
+        source: e,
+    })
+}
+
+/// Reads a measurement CSV.
+pub fn read_measurements(path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
+    parse_measurements(&read_text(path)?, path, arm)
+}
+
+fn fmt_num(v: f64) -> String {
+    let s = format!("{v:.12}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// Formats a plan as CSV in degrees.
+pub fn plan_to_csv(plan: &Plan) -> String {
+    let mut s = header(plan.n(), false).join(",");
+    s.push('\n');
+    for q in plan.poses() {
+        let row: Vec<String> = q.iter().map(|a| fmt_num(a.to_degrees())).collect();
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Formats measurements as CSV (angles in degrees; positions with full precision).
+pub fn measurements_to_csv(data: &Measurements) -> String {
+    let mut s = header(data.plan.n(), true).join(",");
+    s.push('\n');
+    for (q, p) in data.plan.poses().zip(&data.xy) {
+        let mut row: Vec<String> = q.iter().map(|a| fmt_num(a.to_degrees())).collect();
+        row.push(format!("{:?}", p[0]));
+        row.push(format!("{:?}", p[1]));
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed to
+/// disk, then renamed over the destination. On error nothing is left behind and an
+/// existing file is untouched.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let io = |source: std::io::Error| FileError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir: PathBuf = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if path.is_dir() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            "is a directory",
+        )));
+    }
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".armcal-")
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(io)?;
+    tmp.write_all(bytes).map_err(io)?;
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
+}

@@ -1,0 +1,142 @@
+//! Least-squares building blocks: a QR factor accumulated block by block, so that a
+//! problem with millions of rows needs O(p²) memory beyond its input.
+//!
+//! For rows (a_i, y_i) the accumulator keeps the triangular factor R and c = Qᴴy of
+//! the rows seen so far: stacking [R; A_block] and [c; y_block] and refactoring gives
+//! the factor of all rows (a TSQR-style update). The residual sum of squares is the
+//! squared norm of the discarded part of Qᴴy. Nothing here forms normal equations.
+
+use nalgebra::{ComplexField, DMatrix, DVector};
+
+/// Rows processed per block: large enough to amortise the refactorisation, small
+/// enough to stay in cache.
+const BLOCK_ROWS: usize = 256;
+
+/// Accumulates the QR factor of a tall least-squares problem row by row.
+#[derive(Debug, Clone)]
+pub(crate) struct LsAccumulator<T: ComplexField<RealField = f64>> {
+    p: usize,
+    stack: DMatrix<T>,
+    rhs: DVector<T>,
+    filled: usize,
+    rss: f64,
+    rows: usize,
+}
+
+/// The triangular factor of a least-squares problem: A = Q·R, c = (Qᴴy)[..p].
+#[derive(Debug, Clone)]
+pub(crate) struct LsFactor<T: ComplexField<RealField = f64>> {
+    /// Upper triangular p×p factor.
+    pub r: DMatrix<T>,
+    /// First p entries of Qᴴy.
+    pub c: DVector<T>,
+    /// Residual sum of squares min ‖A x − y‖².
+    pub rss: f64,
+    /// Number of rows.
+    pub rows: usize,
+}
+
+impl<T: ComplexField<RealField = f64>> LsAccumulator<T> {
+    /// An accumulator for p unknowns.
+    pub fn new(p: usize) -> Self {
+        LsAccumulator {
+            p,
+            stack: DMatrix::zeros(p + BLOCK_ROWS, p),
+            rhs: DVector::zeros(p + BLOCK_ROWS),
+            filled: 0,
+            rss: 0.0,
+            rows: 0,
+        }
+    }
+
+    /// Adds one row a (p entries) with observation y.
+    pub fn push_row(&mut self, a: &[T], y: T) {
+        let i = self.p + self.filled;
+        for (j, v) in a.iter().enumerate() {
+            self.stack[(i, j)] = v.clone();
+        }
+        self.rhs[i] = y;
+        self.filled += 1;
+        self.rows += 1;
+        if self.filled == BLOCK_ROWS {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        if self.filled == 0 {
+            return;
+        }
+        let p = self.p;
+        let k = p + self.filled;
+        let qr = self.stack.rows(0, k).into_owned().qr();
+        let mut b = self.rhs.rows(0, k).into_owned();
+        qr.q_tr_mul(&mut b);
+        let r = qr.r();
+        self.stack.view_mut((0, 0), (p, p)).copy_from(&r.view((0, 0), (p, p)));
+        for i in 0..p {
+            self.rhs[i] = b[i].clone();
+        }
+        self.rss += b
+            .rows(p, self.filled)
+            .iter()
+            .map(|v| v.clone().modulus_squared())
+            .sum::<f64>();
+        self.filled = 0;
+    }
+
+    /// The factor of every row pushed.
+    pub fn finish(mut self) -> LsFactor<T> {
+        self.flush();
+        let p = self.p;
+        LsFactor {
+            r: self.stack.view((0, 0), (p, p)).into_owned(),
+            c: self.rhs.rows(0, p).into_owned(),
+            rss: self.rss,
+            rows: self.rows,
+        }
+    }
+}
+
+impl<T: ComplexField<RealField = f64>> LsFactor<T> {
+    /// Singular values of R (equal to those of A), in descending order.
+    pub fn singular_values(&self) -> Vec<f64> {
+        let mut s: Vec<f64> = self.r.clone().singular_values().iter().copied().collect();
+        s.sort_by(|a, b| b.total_cmp(a));
+        s
+    }
+
+    /// Numerical rank of A: singular values above max(rows, p)·ε·σ_max (the tolerance
+    /// scales with the problem size, as in LAPACK's and faer's rank decisions).
+    pub fn rank(&self) -> usize {
+        rank_of(&self.singular_values(), self.rows.max(self.p()))
+    }
+
+    /// The least-squares solution R⁻¹c, when R is non-singular.
+    pub fn solve(&self) -> Option<DVector<T>> {
+        self.r.solve_upper_triangular(&self.c)
+    }
+
+    /// (AᴴA)⁻¹ = R⁻¹R⁻ᴴ, computed from the triangular factor (no normal equations).
+    pub fn inverse_gram(&self) -> Option<DMatrix<T>> {
+        let p = self.p();
+        let rinv = self.r.solve_upper_triangular(&DMatrix::identity(p, p))?;
+        Some(&rinv * rinv.adjoint())
+    }
+
+    /// Number of unknowns.
+    pub fn p(&self) -> usize {
+        self.r.ncols()
+    }
+}
+
+/// Rank from descending singular values with the size-scaled tolerance
+/// max(rows, p)·ε·σ_max.
+pub(crate) fn rank_of(sv: &[f64], size: usize) -> usize {
+    let smax = sv.first().copied().unwrap_or(0.0);
+    if smax <= 0.0 || !smax.is_finite() {
+        return 0;
+    }
+    let tol = size as f64 * f64::EPSILON * smax;
+    sv.iter().filter(|&&s| s > tol).count()
+}

@@ -1,0 +1,268 @@
+//! Plan design: closed forms with efficiency 1, the exchange, the certificate.
+
+mod common;
+
+use armcal::criteria::{table1_sums, Criterion};
+use armcal::design::{self, certify, design, DesignOptions, PlanMethod};
+use armcal::feasible::Feasible;
+use armcal::information::Information;
+use armcal::{Arm, ArmSpec, Region};
+use proptest::prelude::*;
+
+fn limited_arm(lengths: &[f64], deg: f64) -> Arm {
+    let n = lengths.len();
+    let mut lo = vec![-deg.to_radians(); n];
+    let mut hi = vec![deg.to_radians(); n];
+    lo[0] = -std::f64::consts::PI;
+    hi[0] = std::f64::consts::PI;
+    Arm::new(ArmSpec {
+        lengths: lengths.to_vec(),
+        joint_min: Some(lo),
+        joint_max: Some(hi),
+        ..ArmSpec::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn fourier_plans_have_efficiency_one_for_n_up_to_20_and_m_from_n_to_3n() {
+    for n in 1..=20usize {
+        let lengths: Vec<f64> = (0..n).map(|k| 100.0 + 10.0 * k as f64).collect();
+        for base in [false, true] {
+            let arm = Arm::new(ArmSpec {
+                lengths: lengths.clone(),
+                base_offset: base,
+                ..ArmSpec::default()
+            })
+            .unwrap();
+            let pc = arm.complex_params();
+            for m in pc..=3 * n.max(pc) {
+                let plan = design::fourier(&arm, m, 1).unwrap();
+                let info = Information::new(&arm, &plan);
+                assert!(
+                    info.max_offdiag() <= 1e-12,
+                    "n={n} m={m} base={base}: {}",
+                    info.max_offdiag()
+                );
+                assert!((info.d_efficiency() - 1.0).abs() <= 1e-12);
+            }
+        }
+    }
+}
+
+#[test]
+fn two_level_plans_have_efficiency_one() {
+    for n in 1..=8usize {
+        let lengths: Vec<f64> = (0..n).map(|k| 300.0 - 20.0 * k as f64).collect();
+        let arm = limited_arm(&lengths, 90.0);
+        let (m0, _) = design::two_level_fraction(n).unwrap();
+        for m in [m0, 2 * m0, 1usize << (n - 1)] {
+            if m < n || m % m0 != 0 {
+                continue;
+            }
+            let plan = design::two_level(&arm, m).unwrap();
+            plan.check(&arm).unwrap();
+            let info = Information::new(&arm, &plan);
+            assert!(info.max_offdiag() <= 1e-12, "n={n} m={m}");
+            for q in plan.poses() {
+                for a in &q[1..] {
+                    assert!((a.abs() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+                }
+            }
+        }
+    }
+    // NOTES.md §4: n = 4 has a balanced fraction of 4 poses.
+    assert_eq!(design::two_level_fraction(4).unwrap().0, 4);
+    assert_eq!(design::two_level_fraction(8).unwrap().0, 8);
+    assert_eq!(design::two_level_fraction(2).unwrap().0, 2);
+}
+
+#[test]
+fn table_1_conditions_hold_for_closed_forms() {
+    let arm = common::paper_arm(4);
+    for plan in [
+        design::fourier(&arm, 20, 1).unwrap(),
+        design::two_level(&limited_arm(arm.lengths(), 90.0), 8).unwrap(),
+    ] {
+        let sums = table1_sums(&plan);
+        assert_eq!(sums.len(), 6);
+        for s in sums {
+            assert!(s.cos_sum.abs() < 1e-12 && s.sin_sum.abs() < 1e-12, "{s:?}");
+        }
+    }
+}
+
+#[test]
+fn optimize_reaches_efficiency_one_when_limits_allow() {
+    let arm = limited_arm(&[260.0, 180.0, 120.0, 100.0], 100.0);
+    for seed in [1, 2, 3] {
+        let opts = DesignOptions {
+            method: PlanMethod::Optimize,
+            seed,
+            starts: 4,
+            certify: false,
+            ..Default::default()
+        };
+        let d = design(&arm, 12, &opts).unwrap();
+        assert!(d.d_efficiency >= 0.999, "seed {seed}: {}", d.d_efficiency);
+        d.plan.check(&arm).unwrap();
+    }
+}
+
+#[test]
+fn paper_arm_with_60_degree_limits_is_certified_and_beats_random_plans() {
+    let arm = limited_arm(&[260.0, 180.0, 120.0, 100.0], 60.0);
+    assert_eq!(design::efficiency_limitations(&arm).len(), 3);
+    let opts = DesignOptions {
+        method: PlanMethod::Auto,
+        seed: 7,
+        ..Default::default()
+    };
+    let d = design(&arm, 20, &opts).unwrap();
+    assert_eq!(d.method, PlanMethod::Optimize);
+    d.plan.check(&arm).unwrap();
+    let cert = d.certificate.as_ref().unwrap();
+    assert!(cert.lower_bound >= 0.98, "certified {cert:?}, eff {}", d.d_efficiency);
+    assert!(cert.lower_bound <= 1.0);
+    let mut best_random: f64 = 0.0;
+    for s in 0..1000 {
+        let p = design::random_plan(&arm, 20, s).unwrap();
+        best_random = best_random.max(Information::new(&arm, &p).d_efficiency());
+    }
+    assert!(
+        d.d_efficiency > best_random,
+        "{} vs random {best_random}",
+        d.d_efficiency
+    );
+}
+
+#[test]
+fn certificate_is_one_for_closed_forms_and_below_for_random_plans() {
+    let arm = common::paper_arm(3);
+    let p = design::fourier(&arm, 9, 1).unwrap();
+    assert_eq!(certify(&arm, &p, 1).lower_bound, 1.0);
+    let limited = limited_arm(&[260.0, 180.0, 120.0], 45.0);
+    let r = design::random_plan(&limited, 12, 5).unwrap();
+    let c = certify(&limited, &r, 1);
+    let eff = Information::new(&limited, &r).d_efficiency();
+    assert!(c.lower_bound >= eff - 1e-12 && c.lower_bound < 1.0, "{c:?} eff {eff}");
+}
+
+#[test]
+fn same_seed_same_plan() {
+    let arm = limited_arm(&[260.0, 180.0, 120.0], 70.0);
+    let opts = DesignOptions {
+        method: PlanMethod::Optimize,
+        seed: 42,
+        starts: 3,
+        certify: false,
+        ..Default::default()
+    };
+    let a = design(&arm, 9, &opts).unwrap();
+    let b = design(&arm, 9, &opts).unwrap();
+    assert_eq!(a.plan, b.plan);
+}
+
+#[test]
+fn other_criteria_improve_on_random_starts() {
+    let arm = limited_arm(&[260.0, 180.0, 120.0], 60.0);
+    for crit in [Criterion::A, Criterion::E, Criterion::G] {
+        let opts = DesignOptions {
+            method: PlanMethod::Optimize,
+            criterion: crit,
+            seed: 3,
+            starts: 2,
+            certify: false,
+            ..Default::default()
+        };
+        let d = design(&arm, 9, &opts).unwrap();
+        let r = design::random_plan(&arm, 9, 3).unwrap();
+        let gd = Information::new(&arm, &d.plan);
+        let gr = Information::new(&arm, &r);
+        let (vd, vr) = match crit {
+            Criterion::A => (
+                -armcal::criteria::a_value(gd.complex_matrix()),
+                -armcal::criteria::a_value(gr.complex_matrix()),
+            ),
+            Criterion::E => (
+                armcal::criteria::e_value(gd.complex_matrix()),
+                armcal::criteria::e_value(gr.complex_matrix()),
+            ),
+            _ => (gd.d_efficiency(), gr.d_efficiency()),
+        };
+        assert!(vd > vr, "{crit:?}: {vd} vs {vr}");
+    }
+}
+
+#[test]
+fn target_accuracy_gives_10000_poses_for_the_paper() {
+    let arm = Arm::new(ArmSpec {
+        lengths: vec![260.0, 180.0, 120.0, 100.0],
+        sigma: Some(0.1),
+        ..ArmSpec::default()
+    })
+    .unwrap();
+    let opts = DesignOptions {
+        certify: false,
+        ..Default::default()
+    };
+    let (m, d) = design::poses_for_target(&arm, 0.1, Some(0.001), None, &opts).unwrap();
+    assert_eq!(m, 10_000);
+    assert_eq!(d.plan.m(), 10_000);
+    assert!((d.d_efficiency - 1.0).abs() < 1e-12);
+}
+
+fn region_arm(seed: u64) -> (Arm, u64) {
+    let mut r = common::rng(seed);
+    use rand::Rng;
+    let n = r.random_range(2..=5usize);
+    let lengths: Vec<f64> = (0..n).map(|_| r.random_range(50.0..300.0)).collect();
+    let reach: f64 = lengths.iter().sum();
+    let deg: f64 = r.random_range(60.0..180.0);
+    let mut lo = vec![-deg.to_radians(); n];
+    let mut hi = vec![deg.to_radians(); n];
+    lo[0] = r.random_range(-180.0f64..0.0).to_radians();
+    hi[0] = r.random_range(0.0f64..180.0).to_radians();
+    let x0 = r.random_range(-reach..0.0);
+    let y0 = r.random_range(-reach * 0.5..0.2 * reach);
+    let region = Region {
+        x: [x0, x0 + r.random_range(0.8..2.0) * reach],
+        y: [y0, y0 + r.random_range(0.8..2.0) * reach],
+    };
+    (
+        Arm::new(ArmSpec {
+            lengths,
+            joint_min: Some(lo),
+            joint_max: Some(hi),
+            region: Some(region),
+            ..ArmSpec::default()
+        })
+        .unwrap(),
+        seed,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Every pose of every method honours the joint limits and the region.
+    #[test]
+    fn every_pose_is_feasible(seed in any::<u64>(), m in 5usize..16) {
+        let (arm, seed) = region_arm(seed);
+        let feas = Feasible::new(&arm);
+        for method in [PlanMethod::Auto, PlanMethod::Fourier, PlanMethod::TwoLevel, PlanMethod::Optimize, PlanMethod::Random] {
+            let opts = DesignOptions { method, seed, starts: 2, max_sweeps: 5, certify: false, ..Default::default() };
+            match design(&arm, m.max(arm.n()), &opts) {
+                Ok(d) => {
+                    prop_assert!(d.inside_region);
+                    for q in d.plan.poses() {
+                        prop_assert!(feas.contains(q), "{method:?} pose {q:?}");
+                    }
+                    d.plan.check(&arm).unwrap();
+                }
+                Err(armcal::Error::Infeasible(_)) => {}
+                Err(e) => prop_assert!(false, "{method:?}: {e}"),
+            }
+        }
+    }
+}
