@@ -12,8 +12,11 @@ use clap::{Parser, Subcommand};
 mod cmd_evaluate;
 mod cmd_identify;
 mod cmd_plan;
+mod cmd_reproduce;
+mod cmd_simulate;
 mod cmd_synth;
 mod common;
+mod progress;
 mod table;
 
 /// Design calibration experiments for planar n-link arms, and calibrate them.
@@ -34,6 +37,10 @@ enum Command {
     Synth(cmd_synth::Args),
     /// Calibrate: identify the geometric errors from measurements.
     Identify(cmd_identify::Args),
+    /// Monte Carlo: the spread of identified errors over N noisy repetitions.
+    Simulate(cmd_simulate::Args),
+    /// The paper's study: Tables II and III, Figures 1 and 2, and its errata.
+    Reproduce(cmd_reproduce::Args),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +50,8 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => cmd_evaluate::run(a),
         Command::Synth(a) => cmd_synth::run(a),
         Command::Identify(a) => cmd_identify::run(a),
+        Command::Simulate(a) => cmd_simulate::run(a),
+        Command::Reproduce(a) => cmd_reproduce::run(a),
     };
     match result {
         Ok(code) => code,

@@ -32,7 +32,10 @@ pub mod io;
 pub mod kinematics;
 mod linalg;
 pub mod plan;
+pub mod plot;
+pub mod report;
 pub mod simulation;
+pub mod study;
 
 pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, Region};
 pub use error::{Error, Result};

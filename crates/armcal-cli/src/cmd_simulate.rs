@@ -1,0 +1,142 @@
+//! `armcal simulate`: Monte Carlo spread of identified errors.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::Result;
+use armcal::identification::IterativeOptions;
+use armcal::simulation::{simulate, SimulationOptions, SimulationResult};
+use armcal::Error;
+use serde_json::json;
+
+use crate::cmd_identify::MethodArg;
+use crate::common::{deg, print_json, robot, sigma};
+use crate::table::{sig, Table};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Robot file (TOML).
+    #[arg(long, value_name = "FILE")]
+    robot: PathBuf,
+    /// Plan (CSV with header q1..qn, degrees).
+    #[arg(long, value_name = "FILE")]
+    plan: PathBuf,
+    /// The true geometric errors (TOML errors file).
+    #[arg(long, value_name = "FILE")]
+    errors: PathBuf,
+    /// Noise sigma on x and y; default: the robot file's.
+    #[arg(long, value_name = "S")]
+    sigma: Option<f64>,
+    /// Number of trials.
+    #[arg(long, default_value_t = 10_000)]
+    trials: usize,
+    /// Seed; trial t uses stream t of this seed, whatever the thread count.
+    #[arg(long, default_value_t = 2011)]
+    seed: u64,
+    /// Estimator.
+    #[arg(long, value_enum, default_value_t = MethodArg::Exact)]
+    method: MethodArg,
+    /// Print one JSON document instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let arm = robot(&a.robot)?;
+    let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
+    let truth = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
+    let s = sigma(a.sigma, &arm, false)?;
+    let opts = SimulationOptions {
+        trials: a.trials,
+        seed: a.seed,
+        method: a.method.into(),
+        iterative: IterativeOptions::default(),
+    };
+    let pb = crate::progress::bar(a.trials as u64, "trials");
+    let cancel = AtomicBool::new(false);
+    let r = simulate(&arm, &plan, &truth, s, &opts, &|k| pb.inc(k as u64), &cancel)?;
+    pb.finish_and_clear();
+    if a.json {
+        print_json(&to_json(&r))?;
+    } else {
+        print!("{}", render(&r));
+    }
+    if r.not_converged > 0 {
+        eprintln!(
+            "armcal: warning: the iterative estimator did not converge in {} of {} trials",
+            r.not_converged, a.trials
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn to_json(r: &SimulationResult) -> serde_json::Value {
+    let c = &r.predicted.covariance;
+    json!({
+        "trials": r.options.trials,
+        "seed": r.options.seed,
+        "sigma": r.sigma,
+        "method": r.options.method.name(),
+        "dl_std": r.dl_std,
+        "dtheta_std": deg(&r.dtheta_std),
+        "dq_std": deg(&r.dq_std),
+        "dl_bias": r.dl_bias,
+        "dtheta_bias": deg(&r.dtheta_bias),
+        "dq_bias": deg(&r.dq_bias),
+        "base_std": r.base_std,
+        "not_converged": r.not_converged,
+        "mean_iterations": r.mean_iterations,
+        "predicted": {
+            "dl_std": c.dl_std(),
+            "dtheta_std": deg(&c.dtheta_std()),
+            "dq_std": deg(&c.dq_std()),
+            "base_std": c.base_std(),
+        },
+    })
+}
+
+fn render(r: &SimulationResult) -> String {
+    let mut s = format!(
+        "armcal simulate: {} trials, {} estimator, σ = {}, seed {}\n\n",
+        r.options.trials,
+        r.options.method.name(),
+        sig(r.sigma, 4),
+        r.options.seed
+    );
+    let c = &r.predicted.covariance;
+    let (pl, pt, pq) = (c.dl_std(), c.dtheta_std(), c.dq_std());
+    let mut t = Table::new(&[
+        "link",
+        "σ(Δl) sim",
+        "σ(Δl) pred",
+        "bias Δl",
+        "σ(Δθ)° sim",
+        "σ(Δθ)° pred",
+        "σ(Δq)° sim",
+        "σ(Δq)° pred",
+        "bias Δq°",
+    ]);
+    for k in 0..r.dl_std.len() {
+        t.row(vec![
+            (k + 1).to_string(),
+            sig(r.dl_std[k], 4),
+            sig(pl[k], 4),
+            sig(r.dl_bias[k], 2),
+            sig(r.dtheta_std[k].to_degrees(), 4),
+            sig(pt[k].to_degrees(), 4),
+            sig(r.dq_std[k].to_degrees(), 4),
+            sig(pq[k].to_degrees(), 4),
+            sig(r.dq_bias[k].to_degrees(), 2),
+        ]);
+    }
+    s.push_str(&t.render());
+    s.push_str(&format!(
+        "\nThe relative standard error of a simulated σ is about 1/√(2N) = {:.2}%.\n",
+        100.0 / (2.0 * r.options.trials as f64).sqrt()
+    ));
+    if r.options.method == armcal::Method::Iterative {
+        s.push_str(&format!("Iterations per trial: {:.2} on average.\n", r.mean_iterations));
+    }
+    s
+}
