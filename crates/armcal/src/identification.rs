@@ -180,11 +180,34 @@ fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information> {
     Ok(info)
 }
 
-/// The exact estimator: min ‖u − E z‖ over complex z by a block-accumulated QR (memory
-/// O(p²) beyond the input), then Δl_k = |z_k| − l_k, Δθ_k = arg z_k, (x₀, y₀) = z₀.
-/// It is the global minimiser of (3): no iteration and no initial guess.
-pub fn identify_exact(arm: &Arm, data: &Measurements) -> Result<Identification> {
-    let info = check_inputs(arm, data)?;
+/// The least-squares estimate alone: what the exact estimator computes in one pass over
+/// the data, with memory O(p²) beyond the input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// The identified errors (Δl, Δq, base).
+    pub errors: GeometricErrors,
+    /// Δθ (rad).
+    pub dtheta: Vec<f64>,
+    /// The complex link vectors z_k = (l_k+Δl_k)e^{iΔθ_k} (and z₀ = x₀ + iy₀).
+    pub z: Vec<Complex64>,
+    /// Residual sum of squares, from the QR factor (‖Qᴴu‖² beyond the first p entries).
+    pub rss: f64,
+    /// σ̂ = √(RSS/(2m − p)), `None` when 2m = p.
+    pub sigma_hat: Option<f64>,
+    /// σ̂²(JᵀJ)⁻¹ with J at the estimate.
+    pub covariance: Option<Covariance>,
+    /// The triangular factor R of E (p×p): G = RᴴR.
+    pub r: nalgebra::DMatrix<Complex64>,
+}
+
+/// The exact estimator's core: min ‖u − E z‖ over complex z by a block-accumulated QR
+/// (memory O(p²) beyond the input), then Δl_k = |z_k| − l_k, Δθ_k = arg z_k,
+/// (x₀, y₀) = z₀. It is the global minimiser of (3): no iteration and no initial guess.
+/// Rank deficiency is detected from R (‖R‖_F·‖R⁻¹‖_F against max(m, p)/ε) and confirmed
+/// by the SVD before it is reported with the parameters that cannot be identified.
+pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
+    data.plan.check(arm)?;
+    let m = data.m();
     let p = arm.complex_params();
     let mut acc = LsAccumulator::<Complex64>::new(p);
     let mut row = vec![Complex64::new(0.0, 0.0); p];
@@ -193,28 +216,66 @@ pub fn identify_exact(arm: &Arm, data: &Measurements) -> Result<Identification> 
         acc.push_row(&row, Complex64::new(xy[0], xy[1]));
     }
     let factor = acc.finish();
-    let z = factor
-        .solve()
-        .ok_or_else(|| Error::NotIdentifiable(Box::new(info.identifiability())))?;
+    let not_identifiable = || Error::NotIdentifiable(Box::new(Information::new(arm, &data.plan).identifiability()));
+    let (rinv, kappa) = factor.inverse_r().ok_or_else(not_identifiable)?;
+    if m < p || kappa * (m.max(p) as f64) * f64::EPSILON >= 1.0 {
+        let id = Information::new(arm, &data.plan).identifiability();
+        if !id.identifiable() {
+            return Err(Error::NotIdentifiable(Box::new(id)));
+        }
+    }
+    let z = &rinv * &factor.c;
     let n = arm.n();
     let dl: Vec<f64> = (0..n).map(|k| z[k].norm() - arm.lengths()[k]).collect();
     let dtheta: Vec<f64> = (0..n).map(|k| z[k].arg()).collect();
     let base = arm.base_offset().then(|| [z[n].re, z[n].im]);
     let errors = GeometricErrors::from_dtheta(dl, &dtheta, base);
-    let h = factor.inverse_gram();
-    finish(
+    let dof = 2 * m as i64 - arm.params() as i64;
+    let sigma_hat = (dof > 0).then(|| (factor.rss / dof as f64).sqrt());
+    let covariance = sigma_hat.map(|s| {
+        let h = &rinv * rinv.adjoint();
+        Covariance::from_complex(&h, &z.as_slice()[..n], arm.base_offset(), s * s)
+    });
+    Ok(Estimate {
+        errors,
+        dtheta,
+        z: z.iter().copied().collect(),
+        rss: factor.rss,
+        sigma_hat,
+        covariance,
+        r: factor.r,
+    })
+}
+
+/// The exact estimator with its diagnostics: [`estimate_exact`], then the residual
+/// vectors from model (1) at the estimate and the condition number of G = RᴴR.
+pub fn identify_exact(arm: &Arm, data: &Measurements) -> Result<Identification> {
+    let est = estimate_exact(arm, data)?;
+    let sv = est.r.clone().singular_values();
+    let (smax, smin) = sv
+        .iter()
+        .fold((0.0f64, f64::INFINITY), |(a, b), &s| (a.max(s), b.min(s)));
+    let condition_number = if smin > 0.0 {
+        (smax / smin).powi(2)
+    } else {
+        f64::INFINITY
+    };
+    let cov = est.covariance.clone();
+    let rss_qr = est.sigma_hat;
+    let mut r = finish(
         arm,
         data,
         Method::Exact,
-        errors,
-        dtheta,
+        est.errors,
+        est.dtheta,
         None,
-        info.condition_number(),
-        |s2| {
-            h.as_ref()
-                .map(|h| Covariance::from_complex(h, &z.as_slice()[..n], arm.base_offset(), s2))
-        },
-    )
+        condition_number,
+        |_| cov,
+    )?;
+    // σ̂ from the QR residual and from the recomputed residuals agree to rounding; keep
+    // the QR one, which is the one the covariance used.
+    r.sigma_hat = rss_qr;
+    Ok(r)
 }
 
 /// The paper's iterative identification (Steps 1–5): start from ΔΠ = 0; compute the

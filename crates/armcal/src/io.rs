@@ -235,6 +235,12 @@ fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>
     let mut values = Vec::with_capacity(text.len() / 8);
     let mut lines = Vec::new();
     let mut have_header = false;
+    // Leading columns are joint angles (degrees); a measurement file ends with x, y.
+    let n_angles = if expected.last().is_some_and(|h| h == "y") {
+        width - 2
+    } else {
+        width
+    };
     let csv_err = |e: csv::Error| {
         let line = e.position().map_or(0, |p| p.line() as usize);
         FileError::Csv {
@@ -284,12 +290,7 @@ fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>
             if !v.is_finite() {
                 return Err(bad(format!("`{s}` is not a finite number")));
             }
-            let is_angle = c < width
-                - if expected.last().is_some_and(|h| h == "y") {
-                    2
-                } else {
-                    0
-                };
+            let is_angle = c < n_angles;
             if is_angle && v.abs() > MAX_ANGLE_DEG {
                 return Err(bad(format!(
                     "{v}° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"

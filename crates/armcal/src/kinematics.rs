@@ -20,15 +20,16 @@ pub fn link_angles(q: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Writes the unit phasors e^{iθ_k} of the link orientations of pose `q` into `out`.
-/// One sin/cos per joint; the cumulative angle is summed first so that the phasors
-/// carry no accumulated rounding from complex products.
+/// Writes the unit phasors e^{iθ_k} of the link orientations of pose `q` into `out`:
+/// e^{iθ_k} = e^{iθ_(k−1)}·e^{iq_k}, one sin/cos per joint of the joint angle itself
+/// (small arguments are the fast path of sin/cos); the products add at most n·ε of
+/// rounding to each phasor.
 pub fn link_phasors_into(q: &[f64], out: &mut [Complex64]) {
-    let mut theta = 0.0;
+    let mut acc = Complex64::new(1.0, 0.0);
     for (o, &a) in out.iter_mut().zip(q) {
-        theta += a;
-        let (s, c) = theta.sin_cos();
-        *o = Complex64::new(c, s);
+        let (s, c) = a.sin_cos();
+        acc *= Complex64::new(c, s);
+        *o = acc;
     }
 }
 

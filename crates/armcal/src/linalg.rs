@@ -124,6 +124,15 @@ impl<T: ComplexField<RealField = f64>> LsFactor<T> {
         Some(&rinv * rinv.adjoint())
     }
 
+    /// R⁻¹ when R is non-singular, with the Frobenius condition estimate
+    /// ‖R‖_F·‖R⁻¹‖_F ≥ κ₂(R) (at most √p·κ₂… p·κ₂), cheap for small p.
+    pub fn inverse_r(&self) -> Option<(DMatrix<T>, f64)> {
+        let p = self.p();
+        let rinv = self.r.solve_upper_triangular(&DMatrix::identity(p, p))?;
+        let kappa = self.r.norm() * rinv.norm();
+        kappa.is_finite().then_some((rinv, kappa))
+    }
+
     /// Number of unknowns.
     pub fn p(&self) -> usize {
         self.r.ncols()

@@ -10,8 +10,9 @@
 //!   so the Gauss–Newton step is T⁻¹·(P·residual): the same step as a QR solve of (11)
 //!   with J at the corrected model, at O(m·p) per iteration and n sin/cos.
 //!
-//! Trial t draws its noise from ChaCha8 seeded with the seed, on stream t: results do
-//! not depend on the number of threads or on how trials are scheduled.
+//! Trial t draws its noise from PCG64 (128-bit LCG with XSL-RR output) whose state comes
+//! from the seed and whose stream (increment) is t: each trial has its own sequence,
+//! so results do not depend on the number of threads or on how trials are scheduled.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -20,6 +21,7 @@ use num_complex::Complex64;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rand_pcg::Pcg64;
 use rayon::prelude::*;
 
 use crate::arm::{Arm, GeometricErrors};
@@ -138,63 +140,100 @@ impl PlanSolver {
         }
     }
 
+    /// A scratch workspace for the solvers (one per thread).
+    pub fn workspace(&self) -> Workspace {
+        let c0 = Complex64::new(0.0, 0.0);
+        Workspace {
+            z: vec![c0; self.pc],
+            rot: vec![c0; self.n],
+            r: vec![0.0; self.n],
+            res: vec![c0; self.m],
+            w: vec![c0; self.pc],
+            est: TrialEstimate {
+                dl: vec![0.0; self.n],
+                dtheta: vec![0.0; self.n],
+                base: None,
+                iterations: 0,
+                converged: true,
+            },
+        }
+    }
+
     /// The exact estimator on positions `u` (x + iy per pose).
     pub fn solve_exact(&self, u: &[Complex64]) -> TrialEstimate {
-        let mut z = vec![Complex64::new(0.0, 0.0); self.pc];
-        self.apply_pinv(u, &mut z);
+        let mut ws = self.workspace();
+        self.solve_exact_in(u, &mut ws);
+        ws.est
+    }
+
+    /// The exact estimator into a workspace: z = P·u.
+    pub fn solve_exact_in(&self, u: &[Complex64], ws: &mut Workspace) {
+        self.apply_pinv(u, &mut ws.z);
         let n = self.n;
-        TrialEstimate {
-            dl: (0..n).map(|k| z[k].norm() - self.lengths[k]).collect(),
-            dtheta: (0..n).map(|k| z[k].arg()).collect(),
-            base: self.base.then(|| [z[n].re, z[n].im]),
-            iterations: 0,
-            converged: true,
+        for k in 0..n {
+            ws.est.dl[k] = ws.z[k].norm() - self.lengths[k];
+            ws.est.dtheta[k] = ws.z[k].arg();
         }
+        ws.est.base = self.base.then(|| [ws.z[n].re, ws.z[n].im]);
+        ws.est.iterations = 0;
+        ws.est.converged = true;
     }
 
     /// The paper's Gauss–Newton iteration (Steps 1–5) on positions `u`, from ΔΠ = 0.
     pub fn solve_iterative(&self, u: &[Complex64], opts: &IterativeOptions) -> TrialEstimate {
+        let mut ws = self.workspace();
+        self.solve_iterative_in(u, opts, &mut ws);
+        ws.est
+    }
+
+    /// The Gauss–Newton iteration into a workspace. Each iteration evaluates model (1)
+    /// as u_i = Σ_k E_ik·z_k with the plan's nominal phasors E and the current
+    /// z_k = r_k·e^{iφ_k} (n new sin/cos), forms the residuals, solves the linearised
+    /// problem with the factored operator P, and maps the step through T⁻¹.
+    pub fn solve_iterative_in(&self, u: &[Complex64], opts: &IterativeOptions, ws: &mut Workspace) {
         let n = self.n;
-        let mut r: Vec<f64> = self.lengths.clone();
-        let mut phi = vec![0.0; n];
-        let mut z: Vec<Complex64> = r.iter().map(|&l| Complex64::new(l, 0.0)).collect();
-        let mut rot = vec![Complex64::new(1.0, 0.0); n];
-        if self.base {
-            z.push(Complex64::new(0.0, 0.0));
+        let pc = self.pc;
+        for k in 0..n {
+            ws.r[k] = self.lengths[k];
+            ws.est.dtheta[k] = 0.0;
+            ws.rot[k] = Complex64::new(1.0, 0.0);
+            ws.z[k] = Complex64::new(self.lengths[k], 0.0);
         }
-        let mut res = vec![Complex64::new(0.0, 0.0); self.m];
-        let mut w = vec![Complex64::new(0.0, 0.0); self.pc];
+        if self.base {
+            ws.z[n] = Complex64::new(0.0, 0.0);
+        }
         let tol = opts.step_tolerance * self.reach;
         let mut converged = false;
         let mut it = 0;
         while it < opts.max_iterations {
             it += 1;
             // Step 2: model positions; Step 3: residuals and the linear solve (11).
-            for (i, ri) in res.iter_mut().enumerate() {
-                let row = &self.e[i * self.pc..(i + 1) * self.pc];
+            for (i, ri) in ws.res.iter_mut().enumerate() {
+                let row = &self.e[i * pc..(i + 1) * pc];
                 let mut acc = u[i];
-                for (a, b) in row.iter().zip(&z) {
+                for (a, b) in row.iter().zip(&ws.z) {
                     acc -= a * b;
                 }
                 *ri = acc;
             }
-            self.apply_pinv(&res, &mut w);
+            self.apply_pinv(&ws.res, &mut ws.w);
             // Step 4: correct the model: (δl, δθ) = T⁻¹·w.
             let mut step: f64 = 0.0;
             for k in 0..n {
-                let v = w[k] * rot[k].conj();
+                let v = ws.w[k] * ws.rot[k].conj();
                 let dr = v.re;
-                let dphi = v.im / r[k];
-                step = step.max(dr.abs()).max((dphi * r[k]).abs());
-                r[k] += dr;
-                phi[k] += dphi;
-                let (s, c) = phi[k].sin_cos();
-                rot[k] = Complex64::new(c, s);
-                z[k] = rot[k] * r[k];
+                let dphi = v.im / ws.r[k];
+                step = step.max(dr.abs()).max((dphi * ws.r[k]).abs());
+                ws.r[k] += dr;
+                ws.est.dtheta[k] += dphi;
+                let (s, c) = ws.est.dtheta[k].sin_cos();
+                ws.rot[k] = Complex64::new(c, s);
+                ws.z[k] = ws.rot[k] * ws.r[k];
             }
             if self.base {
-                step = step.max(w[n].norm());
-                z[n] += w[n];
+                step = step.max(ws.w[n].norm());
+                let d = ws.w[n];
+                ws.z[n] += d;
             }
             // Step 5.
             if !step.is_finite() {
@@ -205,14 +244,25 @@ impl PlanSolver {
                 break;
             }
         }
-        TrialEstimate {
-            dl: (0..n).map(|k| r[k] - self.lengths[k]).collect(),
-            dtheta: phi,
-            base: self.base.then(|| [z[n].re, z[n].im]),
-            iterations: it,
-            converged,
+        for k in 0..n {
+            ws.est.dl[k] = ws.r[k] - self.lengths[k];
         }
+        ws.est.base = self.base.then(|| [ws.z[n].re, ws.z[n].im]);
+        ws.est.iterations = it;
+        ws.est.converged = converged;
     }
+}
+
+/// Scratch space of the fixed-plan solvers, reused across trials.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    z: Vec<Complex64>,
+    rot: Vec<Complex64>,
+    r: Vec<f64>,
+    res: Vec<Complex64>,
+    w: Vec<Complex64>,
+    /// The last estimate.
+    pub est: TrialEstimate,
 }
 
 /// Options of a Monte Carlo run.
@@ -316,10 +366,24 @@ impl Sums {
 /// whatever the thread count).
 const CHUNK: usize = 512;
 
+/// SplitMix64, to spread a 64-bit seed over PCG's 128-bit state.
+fn splitmix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = x;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The noise generator of trial `t`: PCG64 with state from `seed` and stream `t`.
+pub fn trial_rng(seed: u64, t: u64) -> Pcg64 {
+    let state = (u128::from(splitmix(seed)) << 64) | u128::from(splitmix(seed ^ 0xA5A5_A5A5_A5A5_A5A5));
+    Pcg64::new(state, u128::from(t))
+}
+
 /// Draws the noisy positions of trial `t` into `u`.
 pub fn trial_positions(truth_u: &[Complex64], sigma: f64, seed: u64, t: u64, u: &mut [Complex64]) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(t);
+    let mut rng = trial_rng(seed, t);
     for (o, c) in u.iter_mut().zip(truth_u) {
         let ex: f64 = rng.sample(StandardNormal);
         let ey: f64 = rng.sample(StandardNormal);
@@ -372,12 +436,14 @@ pub fn simulate(
             let mut sums = Sums::new(k);
             let mut u = vec![Complex64::new(0.0, 0.0); solver.m()];
             let mut d = vec![0.0; k];
+            let mut ws = solver.workspace();
             for t in a..b {
                 trial_positions(&truth_u, sigma, options.seed, t as u64, &mut u);
-                let est = match options.method {
-                    Method::Exact => solver.solve_exact(&u),
-                    Method::Iterative => solver.solve_iterative(&u, &options.iterative),
-                };
+                match options.method {
+                    Method::Exact => solver.solve_exact_in(&u, &mut ws),
+                    Method::Iterative => solver.solve_iterative_in(&u, &options.iterative, &mut ws),
+                }
+                let est = &ws.est;
                 sums.iterations += est.iterations;
                 if !est.converged {
                     sums.not_converged += 1;

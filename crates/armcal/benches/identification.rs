@@ -1,0 +1,52 @@
+//! Exact identification: n = 4, m = 20 (target ≤ 2 µs) and n = 6, m = 1,000,000
+//! (target ≤ 150 ms on one thread).
+use std::hint::black_box;
+
+use armcal::identification::{estimate_exact, identify_exact, identify_iterative, IterativeOptions};
+use armcal::simulation::synthesize;
+use armcal::{Arm, GeometricErrors, Plan};
+use criterion::{criterion_group, criterion_main, Criterion};
+use rand::{Rng, SeedableRng};
+
+fn data(n: usize, m: usize) -> (Arm, armcal::Measurements) {
+    let lengths: Vec<f64> = (0..n).map(|k| 300.0 - 30.0 * k as f64).collect();
+    let arm = Arm::with_lengths(&lengths).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let rows: Vec<Vec<f64>> = (0..m)
+        .map(|_| (0..n).map(|_| rng.random_range(-3.0..3.0)).collect())
+        .collect();
+    let plan = Plan::from_rows(n, &rows).unwrap();
+    let truth = GeometricErrors {
+        dl: vec![0.5; n],
+        dq: vec![0.01; n],
+        base: None,
+    };
+    let meas = synthesize(&arm, &plan, &truth, 0.1, 2).unwrap();
+    (arm, meas)
+}
+
+fn bench(c: &mut Criterion) {
+    let (arm, meas) = data(4, 20);
+    c.bench_function("estimate_exact n=4 m=20", |b| {
+        b.iter(|| estimate_exact(black_box(&arm), black_box(&meas)).unwrap())
+    });
+    c.bench_function("identify_exact n=4 m=20", |b| {
+        b.iter(|| identify_exact(black_box(&arm), black_box(&meas)).unwrap())
+    });
+    c.bench_function("identify_iterative n=4 m=20", |b| {
+        b.iter(|| identify_iterative(black_box(&arm), black_box(&meas), &IterativeOptions::default()).unwrap())
+    });
+    let (arm6, big) = data(6, 1_000_000);
+    let mut g = c.benchmark_group("large");
+    g.sample_size(10);
+    g.bench_function("estimate_exact n=6 m=1e6", |b| {
+        b.iter(|| estimate_exact(black_box(&arm6), black_box(&big)).unwrap())
+    });
+    g.bench_function("identify_exact n=6 m=1e6", |b| {
+        b.iter(|| identify_exact(black_box(&arm6), black_box(&big)).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
