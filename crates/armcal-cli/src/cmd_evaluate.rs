@@ -22,6 +22,12 @@ pub struct Args {
     /// Measurement sigma (length unit); default: the robot file's.
     #[arg(long, value_name = "S")]
     sigma: Option<f64>,
+    /// Draw the plan (postures, annulus, region, end-effector points) as SVG.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
+    /// Draw the predicted end-effector error over the workspace as an SVG heat map.
+    #[arg(long, value_name = "FILE")]
+    map: Option<PathBuf>,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
@@ -34,6 +40,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let info = Information::new(&arm, &plan);
     let id = info.identifiability();
     let acc = Accuracy::predict(&arm, &plan, &info, s).ok();
+    if let Some(p) = &a.svg {
+        let title = format!(
+            "{}: {} poses, D-efficiency {:.4}",
+            arm.name().unwrap_or("robot"),
+            plan.m(),
+            info.d_efficiency()
+        );
+        crate::common::emit(Some(p), &armcal::plot::plan_svg(&arm, &plan, &title)?)?;
+    }
+    if let Some(p) = &a.map {
+        if id.identifiable() {
+            crate::common::emit(Some(p), &armcal::plot::accuracy_map_svg(&arm, &plan, s, 1_500_000, 1)?)?;
+        }
+    }
     if a.json {
         print_json(&to_json(&info, acc.as_ref()))?;
     } else {

@@ -44,6 +44,9 @@ pub struct Args {
     /// Write the identified errors as a TOML errors file (atomically).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Write a self-contained HTML calibration report (atomically).
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
@@ -53,6 +56,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
     let res = identify(&arm, &data, a.method.into(), &IterativeOptions::default())?;
+    let warnings = armcal::report::calibration_warnings(&arm, &res, arm.sigma());
+    if let Some(path) = &a.report {
+        let name = a.data.display().to_string();
+        let rep = armcal::report::CalibrationReport {
+            arm: &arm,
+            data: &data,
+            result: &res,
+            data_name: &name,
+            sigma: arm.sigma(),
+        };
+        emit(Some(path), &armcal::report::calibration_html(&rep)?)?;
+    }
     if let Some(out) = &a.output {
         let comment = format!(
             "identified by armcal {} ({} estimator) from {} poses of {}",
@@ -64,9 +79,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
         emit(Some(out), &armcal::io::errors_to_toml(&res.errors, Some(&comment)))?;
     }
     if a.json {
-        print_json(&to_json(&res))?;
+        let mut v = to_json(&res);
+        v["warnings"] = serde_json::json!(warnings);
+        print_json(&v)?;
     } else {
         print!("{}", render(&arm, &res));
+    }
+    for w in &warnings {
+        eprintln!("armcal: warning: {w}");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -94,6 +94,9 @@ pub struct Args {
     /// Skip the efficiency certificate.
     #[arg(long)]
     no_certificate: bool,
+    /// Draw the plan (postures, annulus, region, end-effector points) as SVG.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
     /// Write the plan CSV here (atomically); `-` writes it to stdout.
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -140,6 +143,16 @@ pub fn run(a: Args) -> Result<ExitCode> {
         (design(&arm, m, &opts)?, None)
     };
     let csv = armcal::io::plan_to_csv(&d.plan);
+    if let Some(p) = &a.svg {
+        let title = format!(
+            "{}: {} poses, {} plan, D-efficiency {:.4}",
+            arm.name().unwrap_or("robot"),
+            d.plan.m(),
+            d.method.name(),
+            d.d_efficiency
+        );
+        emit(Some(p), &armcal::plot::plan_svg(&arm, &d.plan, &title)?)?;
+    }
     let to_stdout = a.output.as_ref().is_some_and(|p| p.as_os_str() == "-");
     if let Some(out) = &a.output {
         if !to_stdout {

@@ -967,18 +967,39 @@ pub fn optimize(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<Plan> {
                 *a = wrap_pi(*a);
             }
         }
-        if !arm.base_offset() {
-            let lim = arm.limits()[0];
+    }
+    if !arm.base_offset() {
+        spread_first_joint(arm, &mut rows)?;
+    }
+    Ok(Plan::from_rows(n, &rows)?)
+}
+
+/// Chooses q_1 for every pose (it does not change G without a base offset): poses that
+/// repeat the same relative configuration get rotations spread over the admissible
+/// range, so that the measuring device sees distinct positions.
+fn spread_first_joint(arm: &Arm, rows: &mut [Vec<f64>]) -> Result<()> {
+    let feas = Feasible::new(arm);
+    let key = |q: &[f64]| -> Vec<i64> { q[1..].iter().map(|a| (a * 1e6).round() as i64).collect() };
+    let mut groups: std::collections::BTreeMap<Vec<i64>, Vec<usize>> = std::collections::BTreeMap::new();
+    for (i, q) in rows.iter().enumerate() {
+        groups.entry(key(q)).or_default().push(i);
+    }
+    let lim = arm.limits()[0];
+    for members in groups.values() {
+        let k = members.len();
+        for (r, &i) in members.iter().enumerate() {
+            let t = (r as f64 + 0.5) / k as f64;
+            let q = &mut rows[i];
             q[0] = match arm.region() {
                 Some(_) => feas
-                    .choose_q1(q, 0.5)
+                    .choose_q1(q, t)
                     .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?,
-                None if lim.is_full() => 0.0,
-                None => lim.middle(),
+                None if lim.is_full() => wrap_pi(2.0 * PI * (t - 0.5) * (1.0 - 1.0 / k as f64)),
+                None => lim.min + t * lim.width(),
             };
         }
     }
-    Ok(Plan::from_rows(n, &rows)?)
+    Ok(())
 }
 
 /// The joints that change d(x, ξ) = e_x H e_xᴴ: 2..n without a base offset (q_1 only

@@ -209,7 +209,7 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
     data.plan.check(arm)?;
     let m = data.m();
     let p = arm.complex_params();
-    let mut acc = LsAccumulator::<Complex64>::new(p);
+    let mut acc = LsAccumulator::<Complex64>::with_rows_hint(p, m);
     let mut row = vec![Complex64::new(0.0, 0.0); p];
     for (q, xy) in data.plan.poses().zip(&data.xy) {
         design_row(arm, q, &mut row);

@@ -23,11 +23,24 @@ pub const MAX_COORDINATE: f64 = 1e15;
 
 /// Reads a file as UTF-8 text, dropping a leading byte-order mark.
 pub fn read_text(path: &Path) -> Result<String, FileError> {
+    if path.is_dir() {
+        let e = std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, not a file");
+        return Err(FileError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        });
+    }
     let bytes = std::fs::read(path).map_err(|source| FileError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
+    decode_text(&bytes, path)
+}
+
+/// Decodes file bytes as UTF-8 text, dropping a leading byte-order mark; an invalid
+/// byte is reported with its line.
+pub fn decode_text(bytes: &[u8], path: &Path) -> Result<String, FileError> {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     match std::str::from_utf8(bytes) {
         Ok(s) => Ok(s.to_owned()),
         Err(e) => {
@@ -454,6 +467,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
         .map_err(io)?;
     tmp.write_all(bytes).map_err(io)?;
     tmp.as_file().sync_all().map_err(io)?;
+    // A temporary file is private (0600); give the result the destination's mode, or
+    // the usual 0644 for a new file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path)
+            .map(|m| m.permissions().mode() & 0o7777)
+            .unwrap_or(0o644);
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(mode)).map_err(io)?;
+    }
     tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
 }

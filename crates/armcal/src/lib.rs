@@ -24,6 +24,7 @@
 pub mod arm;
 pub mod criteria;
 pub mod design;
+pub mod diagnostics;
 pub mod error;
 pub mod feasible;
 pub mod identification;

@@ -16,6 +16,7 @@ const BLOCK_ROWS: usize = 256;
 #[derive(Debug, Clone)]
 pub(crate) struct LsAccumulator<T: ComplexField<RealField = f64>> {
     p: usize,
+    block: usize,
     stack: DMatrix<T>,
     rhs: DVector<T>,
     filled: usize,
@@ -39,10 +40,18 @@ pub(crate) struct LsFactor<T: ComplexField<RealField = f64>> {
 impl<T: ComplexField<RealField = f64>> LsAccumulator<T> {
     /// An accumulator for p unknowns.
     pub fn new(p: usize) -> Self {
+        Self::with_rows_hint(p, BLOCK_ROWS)
+    }
+
+    /// An accumulator for p unknowns and about `rows` rows: small problems get a block
+    /// of their own size, so that they are factored in one QR without padding.
+    pub fn with_rows_hint(p: usize, rows: usize) -> Self {
+        let block = rows.clamp(1, BLOCK_ROWS);
         LsAccumulator {
             p,
-            stack: DMatrix::zeros(p + BLOCK_ROWS, p),
-            rhs: DVector::zeros(p + BLOCK_ROWS),
+            block,
+            stack: DMatrix::zeros(p + block, p),
+            rhs: DVector::zeros(p + block),
             filled: 0,
             rss: 0.0,
             rows: 0,
@@ -58,7 +67,7 @@ impl<T: ComplexField<RealField = f64>> LsAccumulator<T> {
         self.rhs[i] = y;
         self.filled += 1;
         self.rows += 1;
-        if self.filled == BLOCK_ROWS {
+        if self.filled == self.block {
             self.flush();
         }
     }

@@ -321,3 +321,654 @@ fn bounds(v: &[f64]) -> (f64, f64) {
     }
     (lo * 0.8, hi * 1.25)
 }
+
+// ---------------------------------------------------------------------------------
+// Drawings of the arm: plans, accuracy maps, calibration results.
+// ---------------------------------------------------------------------------------
+
+use crate::arm::{Arm, GeometricErrors};
+use crate::kinematics::link_points;
+use crate::plan::Plan;
+
+/// The reachable annulus of the nominal arm: without joint limits
+/// r_max = Σ l_k, r_min = max(0, 2·max l_k − Σ l_k); with limits on joints 2..n, the
+/// extreme radii over 20000 configurations sampled within them (q_1 only rotates).
+pub fn reachable_annulus(arm: &Arm) -> (f64, f64) {
+    use rand::SeedableRng;
+    let sum = arm.reach();
+    let lmax = arm.lengths().iter().copied().fold(0.0, f64::max);
+    if !arm.limits().iter().skip(1).any(|l| !l.is_full()) {
+        return ((2.0 * lmax - sum).max(0.0), sum);
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut q = vec![0.0; arm.n()];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for _ in 0..20_000 {
+        for (a, l) in q.iter_mut().zip(arm.limits()).skip(1) {
+            *a = crate::feasible::sample_range(&mut rng, l);
+        }
+        let p = crate::kinematics::position(arm, &q, None);
+        let r = p[0].hypot(p[1]);
+        lo = lo.min(r);
+        hi = hi.max(r);
+    }
+    (lo, hi)
+}
+
+fn circle_points(r: f64, c: (f64, f64)) -> Vec<(f64, f64)> {
+    (0..=180)
+        .map(|i| {
+            let t = 2.0 * std::f64::consts::PI * i as f64 / 180.0;
+            (c.0 + r * t.cos(), c.1 + r * t.sin())
+        })
+        .collect()
+}
+
+fn workspace_box(arm: &Arm) -> (f64, f64, f64, f64) {
+    let r = arm.reach() * 1.08;
+    let (mut x0, mut x1, mut y0, mut y1) = (-r, r, -r, r);
+    if let Some(reg) = arm.region() {
+        x0 = x0.min(reg.x[0]);
+        x1 = x1.max(reg.x[1]);
+        y0 = y0.min(reg.y[0]);
+        y1 = y1.max(reg.y[1]);
+    }
+    // Square, so that the arm is not distorted.
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let h = 0.5 * (x1 - x0).max(y1 - y0);
+    (cx - h, cx + h, cy - h, cy + h)
+}
+
+/// A drawing of a plan: the arm in every pose, overlaid, each in its own colour and
+/// numbered at its end-effector; the base; the reachable annulus; the `[region]` box;
+/// the end-effector points. Lines thin out and labels shrink as m grows, so that 100
+/// poses stay legible.
+pub fn plan_svg(arm: &Arm, plan: &Plan, title: &str) -> Result<String, PlotError> {
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (900, 960)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr)?;
+        let (x0, x1, y0, y1) = workspace_box(arm);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(16)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (length unit of the robot file)")
+            .y_desc("y (length unit)")
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(perr)?;
+        let (rmin, rmax) = reachable_annulus(arm);
+        let grey = RGBColor(200, 200, 200);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle_points(rmax, (0.0, 0.0)),
+                RGBColor(240, 240, 240).filled(),
+            )))
+            .map_err(perr)?
+            .label(format!(
+                "reachable annulus within the joint limits ({rmin:.0} ≤ r ≤ {rmax:.0})"
+            ))
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], RGBColor(225, 225, 225).filled()));
+        if rmin > 0.0 {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    circle_points(rmin, (0.0, 0.0)),
+                    WHITE.filled(),
+                )))
+                .map_err(perr)?;
+        }
+        chart
+            .draw_series(LineSeries::new(circle_points(rmax, (0.0, 0.0)), grey.stroke_width(1)))
+            .map_err(perr)?;
+        if let Some(reg) = arm.region() {
+            let pts = vec![
+                (reg.x[0], reg.y[0]),
+                (reg.x[1], reg.y[0]),
+                (reg.x[1], reg.y[1]),
+                (reg.x[0], reg.y[1]),
+                (reg.x[0], reg.y[0]),
+            ];
+            chart
+                .draw_series(DashedLineSeries::new(pts, 10, 6, PALETTE[7].stroke_width(2)))
+                .map_err(perr)?
+                .label("measuring device's field of view [region]")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], PALETTE[7].stroke_width(2)));
+        }
+        let m = plan.m();
+        let width = if m <= 12 {
+            3
+        } else if m <= 40 {
+            2
+        } else {
+            1
+        };
+        let alpha = if m <= 12 {
+            0.9
+        } else if m <= 40 {
+            0.7
+        } else {
+            0.45
+        };
+        let font = if m <= 20 {
+            14
+        } else if m <= 60 {
+            11
+        } else {
+            9
+        };
+        let colours = [
+            PALETTE[0],
+            PALETTE[1],
+            PALETTE[2],
+            PALETTE[3],
+            PALETTE[4],
+            PALETTE[5],
+            RGBColor(120, 120, 120),
+        ];
+        for (i, q) in plan.poses().enumerate() {
+            let c = colours[i % colours.len()];
+            let pts: Vec<(f64, f64)> = link_points(arm, q, None).iter().map(|p| (p[0], p[1])).collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), c.mix(alpha).stroke_width(width)))
+                .map_err(perr)?;
+            chart
+                .draw_series(
+                    pts[1..pts.len() - 1]
+                        .iter()
+                        .map(|&p| Circle::new(p, width + 1, c.mix(alpha).filled())),
+                )
+                .map_err(perr)?;
+        }
+        let tips: Vec<(f64, f64)> = plan
+            .poses()
+            .map(|q| {
+                let p = link_points(arm, q, None);
+                let t = p[p.len() - 1];
+                (t[0], t[1])
+            })
+            .collect();
+        chart
+            .draw_series(
+                tips.iter()
+                    .map(|&p| Circle::new(p, if m <= 40 { 4 } else { 3 }, PALETTE[7].filled())),
+            )
+            .map_err(perr)?
+            .label(format!("end-effector at the {m} poses (numbered)"))
+            .legend(|(x, y)| Circle::new((x + 7, y), 4, PALETTE[7].filled()));
+        let span = x1 - x0;
+        for (i, &(x, y)) in tips.iter().enumerate() {
+            let r = (x * x + y * y).sqrt().max(1e-9);
+            let off = 0.018 * span;
+            let pos = (x + off * x / r, y + off * y / r);
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{}", i + 1),
+                    pos,
+                    ("sans-serif", font).into_font(),
+                )))
+                .map_err(perr)?;
+        }
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(-0.008 * span, -0.008 * span), (0.008 * span, 0.008 * span)],
+                PALETTE[7].filled(),
+            )))
+            .map_err(perr)?
+            .label("base (joint 1)")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], PALETTE[7].filled()));
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.92))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(perr)?;
+        root.present().map_err(perr)?;
+    }
+    Ok(buf)
+}
+
+/// A heat map over the reachable workspace of the predicted end-effector position error
+/// after calibrating with `plan`, √(tr(J_x·cov·J_xᵀ)) = σ·√(2·e_x·G⁻¹·e_xᴴ), on a grid of
+/// cells; each cell shows the worst value over the sampled joint configurations whose
+/// end-effector falls in it (the arm is redundant for n ≥ 3). The plan's end-effector
+/// points are marked. `samples` configurations are drawn uniformly within the joint
+/// limits.
+pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed: u64) -> Result<String, PlotError> {
+    use num_complex::Complex64;
+    use rand::SeedableRng;
+
+    use crate::information::{design_row, Information};
+
+    let info = Information::new(arm, plan);
+    let h = info
+        .inverse()
+        .ok_or_else(|| PlotError("the plan is not identifiable: no accuracy to map".into()))?;
+    let (x0, x1, y0, y1) = workspace_box(arm);
+    let cells = 90usize;
+    let mut worst = vec![f64::NAN; cells * cells];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let pc = arm.complex_params();
+    let mut row = vec![Complex64::new(0.0, 0.0); pc];
+    let mut q = vec![0.0; arm.n()];
+    for _ in 0..samples {
+        for (a, l) in q.iter_mut().zip(arm.limits()) {
+            *a = crate::feasible::sample_range(&mut rng, l);
+        }
+        let p = crate::kinematics::position(arm, &q, None);
+        let ix = ((p[0] - x0) / (x1 - x0) * cells as f64).floor();
+        let iy = ((p[1] - y0) / (y1 - y0) * cells as f64).floor();
+        if ix < 0.0 || iy < 0.0 || ix >= cells as f64 || iy >= cells as f64 {
+            continue;
+        }
+        design_row(arm, &q, &mut row);
+        let v = sigma * (2.0 * crate::criteria::quad(&h, &row)).max(0.0).sqrt();
+        let k = iy as usize * cells + ix as usize;
+        if worst[k].is_nan() || v > worst[k] {
+            worst[k] = v;
+        }
+    }
+    let vals: Vec<f64> = worst.iter().copied().filter(|v| v.is_finite()).collect();
+    let vmin = vals.iter().copied().fold(f64::INFINITY, f64::min);
+    let vmax = vals.iter().copied().fold(0.0, f64::max);
+    let (vmin, vmax) = if vmax > vmin {
+        (vmin, vmax)
+    } else {
+        (vmin * 0.9, vmin * 1.1 + 1e-12)
+    };
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (1000, 900)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr)?;
+        let (main, bar) = root.split_horizontally(860);
+        let mut chart = ChartBuilder::on(&main)
+            .caption("Predicted end-effector error after calibration", ("sans-serif", 20))
+            .margin(16)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (length unit)")
+            .y_desc("y (length unit)")
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(perr)?;
+        let (dx, dy) = ((x1 - x0) / cells as f64, (y1 - y0) / cells as f64);
+        chart
+            .draw_series(worst.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(k, &v)| {
+                let (ix, iy) = ((k % cells) as f64, (k / cells) as f64);
+                let c = ViridisRGB::get_color((v - vmin) / (vmax - vmin));
+                Rectangle::new(
+                    [
+                        (x0 + ix * dx, y0 + iy * dy),
+                        (x0 + (ix + 1.0) * dx, y0 + (iy + 1.0) * dy),
+                    ],
+                    c.filled(),
+                )
+            }))
+            .map_err(perr)?;
+        let tips: Vec<(f64, f64)> = plan
+            .poses()
+            .map(|q| {
+                let p = crate::kinematics::position(arm, q, None);
+                (p[0], p[1])
+            })
+            .collect();
+        chart
+            .draw_series(
+                tips.iter()
+                    .map(|&p| Cross::new(p, 6, RGBColor(255, 255, 255).stroke_width(3))),
+            )
+            .map_err(perr)?;
+        chart
+            .draw_series(tips.iter().map(|&p| Cross::new(p, 6, PALETTE[1].stroke_width(2))))
+            .map_err(perr)?
+            .label("the plan's end-effector points")
+            .legend(|(x, y)| Cross::new((x + 7, y), 6, PALETTE[1].stroke_width(2)));
+        if let Some(reg) = arm.region() {
+            let pts = vec![
+                (reg.x[0], reg.y[0]),
+                (reg.x[1], reg.y[0]),
+                (reg.x[1], reg.y[1]),
+                (reg.x[0], reg.y[1]),
+                (reg.x[0], reg.y[0]),
+            ];
+            chart
+                .draw_series(DashedLineSeries::new(pts, 10, 6, PALETTE[7].stroke_width(2)))
+                .map_err(perr)?
+                .label("[region]")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], PALETTE[7].stroke_width(2)));
+        }
+        let note = if arm.n() >= 3 {
+            format!("colour: worst over {samples} sampled joint configurations reaching each cell")
+        } else {
+            format!("colour: worst over both elbow configurations ({samples} samples)")
+        };
+        chart
+            .draw_series(LineSeries::new(Vec::<(f64, f64)>::new(), WHITE))
+            .map_err(perr)?
+            .label(note)
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], ViridisRGB::get_color(0.7).filled()));
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.92))
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(perr)?;
+        // Colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(60)
+            .margin_bottom(60)
+            .margin_right(10)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..1f64, vmin..vmax)
+            .map_err(perr)?;
+        cb.configure_mesh()
+            .disable_x_mesh()
+            .disable_x_axis()
+            .y_desc("√E|δp|² (length unit)")
+            .y_label_formatter(&|v| format!("{v:.4}"))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(perr)?;
+        let steps = 100;
+        cb.draw_series((0..steps).map(|i| {
+            let a = vmin + (vmax - vmin) * i as f64 / steps as f64;
+            let b = vmin + (vmax - vmin) * (i + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                ViridisRGB::get_color(i as f64 / (steps - 1) as f64).filled(),
+            )
+        }))
+        .map_err(perr)?;
+        root.present().map_err(perr)?;
+    }
+    Ok(buf)
+}
+
+/// The residual vectors of a calibration drawn on the workspace: an arrow from each
+/// measured end-effector position, scaled by `scale` (a scale bar gives the true length).
+pub fn residuals_svg(
+    arm: &Arm,
+    plan: &Plan,
+    residuals: &[[f64; 2]],
+    errors: &GeometricErrors,
+) -> Result<String, PlotError> {
+    let mut buf = String::new();
+    let rmax = residuals
+        .iter()
+        .map(|r| r[0].hypot(r[1]))
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    let (x0, x1, y0, y1) = workspace_box(arm);
+    // Arrows: the largest residual drawn as 8% of the view.
+    let scale = 0.08 * (x1 - x0) / rmax;
+    {
+        let root = SVGBackend::with_string(&mut buf, (760, 800)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("Residual vectors after calibration (×{scale:.0})"),
+                ("sans-serif", 18),
+            )
+            .margin(14)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (length unit)")
+            .y_desc("y (length unit)")
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(perr)?;
+        let (_, r) = reachable_annulus(arm);
+        chart
+            .draw_series(LineSeries::new(circle_points(r, (0.0, 0.0)), RGBColor(200, 200, 200)))
+            .map_err(perr)?;
+        for (q, res) in plan.poses().zip(residuals) {
+            let p = crate::kinematics::position(arm, q, Some(errors));
+            let tip = (p[0] + scale * res[0], p[1] + scale * res[1]);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(p[0], p[1]), tip],
+                    PALETTE[0].stroke_width(2),
+                )))
+                .map_err(perr)?;
+            chart
+                .draw_series(std::iter::once(Circle::new(tip, 3, PALETTE[0].filled())))
+                .map_err(perr)?;
+            chart
+                .draw_series(std::iter::once(Circle::new((p[0], p[1]), 2, PALETTE[7].filled())))
+                .map_err(perr)?;
+        }
+        // Scale bar: a round length near the largest residual.
+        let bar = nice(rmax);
+        let (bx, by) = (x0 + 0.06 * (x1 - x0), y0 + 0.06 * (y1 - y0));
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(bx, by), (bx + bar * scale, by)],
+                PALETTE[1].stroke_width(4),
+            )))
+            .map_err(perr)?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                format!("{bar} (length unit) residual"),
+                (bx, by + 0.03 * (y1 - y0)),
+                ("sans-serif", 14).into_font(),
+            )))
+            .map_err(perr)?;
+        root.present().map_err(perr)?;
+    }
+    Ok(buf)
+}
+
+/// A round number (1, 2 or 5 × 10^k) not above `v`.
+fn nice(v: f64) -> f64 {
+    let e = 10f64.powf(v.log10().floor());
+    for f in [5.0, 2.0, 1.0] {
+        if f * e <= v {
+            return f * e;
+        }
+    }
+    e
+}
+
+/// A histogram of residual coordinates against the density of N(0, σ̂²).
+pub fn residual_histogram_svg(residuals: &[[f64; 2]], sigma_hat: f64) -> Result<String, PlotError> {
+    let vals: Vec<f64> = residuals.iter().flat_map(|r| [r[0], r[1]]).collect();
+    let lim = vals.iter().map(|v| v.abs()).fold(4.0 * sigma_hat, f64::max) * 1.05;
+    let bins = 24usize;
+    let w = 2.0 * lim / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for v in &vals {
+        let i = (((v + lim) / w).floor().max(0.0) as usize).min(bins - 1);
+        counts[i] += 1;
+    }
+    let n = vals.len() as f64;
+    let dens: Vec<f64> = counts.iter().map(|&c| c as f64 / (n * w)).collect();
+    let peak = 1.0 / (sigma_hat * (2.0 * std::f64::consts::PI).sqrt());
+    let ymax = dens.iter().copied().fold(peak, f64::max) * 1.15;
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (640, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption("Residual coordinates x and y against N(0, σ̂²)", ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(-lim..lim, 0f64..ymax)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("residual (length unit)")
+            .y_desc("density (1/length unit)")
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(perr)?;
+        chart
+            .draw_series(dens.iter().enumerate().map(|(i, &d)| {
+                Rectangle::new(
+                    [(-lim + i as f64 * w, 0.0), (-lim + (i + 1) as f64 * w, d)],
+                    PALETTE[5].mix(0.8).filled(),
+                )
+            }))
+            .map_err(perr)?
+            .label(format!("{} residual coordinates", vals.len()))
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], PALETTE[5].filled()));
+        let curve: Vec<(f64, f64)> = (0..=200)
+            .map(|i| {
+                let x = -lim + 2.0 * lim * i as f64 / 200.0;
+                (x, peak * (-0.5 * (x / sigma_hat).powi(2)).exp())
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(curve, PALETTE[1].stroke_width(3)))
+            .map_err(perr)?
+            .label(format!("N(0, σ̂²), σ̂ = {sigma_hat:.4}"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], PALETTE[1].stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.9))
+            .draw()
+            .map_err(perr)?;
+        root.present().map_err(perr)?;
+    }
+    Ok(buf)
+}
+
+/// Position errors per pose before (nominal model) and after (calibrated model)
+/// calibration, as paired bars.
+pub fn pose_errors_svg(nominal: &[f64], calibrated: &[f64]) -> Result<String, PlotError> {
+    let m = nominal.len();
+    let ymax = nominal.iter().chain(calibrated).copied().fold(0.0, f64::max).max(1e-12) * 1.15;
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (900, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Position error per pose: nominal model vs calibrated model",
+                ("sans-serif", 17),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.5f64..(m as f64 + 0.5), 0f64..ymax)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .x_desc("pose")
+            .y_desc("|measured − model| (length unit)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(perr)?;
+        chart
+            .draw_series(nominal.iter().enumerate().map(|(i, &v)| {
+                let x = i as f64 + 1.0;
+                Rectangle::new([(x - 0.4, 0.0), (x, v)], PALETTE[1].mix(0.85).filled())
+            }))
+            .map_err(perr)?
+            .label("nominal model")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], PALETTE[1].filled()));
+        chart
+            .draw_series(calibrated.iter().enumerate().map(|(i, &v)| {
+                let x = i as f64 + 1.0;
+                Rectangle::new([(x, 0.0), (x + 0.4, v)], PALETTE[0].mix(0.85).filled())
+            }))
+            .map_err(perr)?
+            .label("calibrated model")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], PALETTE[0].filled()));
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE.mix(0.9))
+            .draw()
+            .map_err(perr)?;
+        root.present().map_err(perr)?;
+    }
+    Ok(buf)
+}
+
+/// A correlation matrix as a heat map on a colour-blind-safe diverging scale
+/// (blue −1, white 0, vermillion +1), with the values printed.
+pub fn correlation_svg(names: &[String], corr: &nalgebra::DMatrix<f64>) -> Result<String, PlotError> {
+    let p = corr.nrows();
+    let cell = (560 / p.max(1)).clamp(18, 70) as u32;
+    let size = cell * p as u32 + 140;
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (size, size + 30)).into_drawing_area();
+        root.fill(&WHITE).map_err(perr)?;
+        let root = root
+            .titled("Correlation of the identified parameters", ("sans-serif", 17))
+            .map_err(perr)?;
+        let mut chart = ChartBuilder::on(&root)
+            .margin(10)
+            .build_cartesian_2d(-1.0f64..p as f64, -0.6f64..p as f64)
+            .map_err(perr)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .disable_axes()
+            .draw()
+            .map_err(perr)?;
+        let fs = if p <= 10 { 13 } else { 10 };
+        for (k, name) in names.iter().enumerate() {
+            // Row labels on the left (top row first), column labels below.
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    name.clone(),
+                    (-0.9, (p - 1 - k) as f64 + 0.6),
+                    ("sans-serif", fs).into_font(),
+                )))
+                .map_err(perr)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    name.clone(),
+                    (k as f64 + 0.2, -0.25),
+                    ("sans-serif", fs).into_font(),
+                )))
+                .map_err(perr)?;
+        }
+        for i in 0..p {
+            for j in 0..p {
+                let v = corr[(i, j)].clamp(-1.0, 1.0);
+                let (a, b) = if v >= 0.0 { (PALETTE[1], v) } else { (PALETTE[0], -v) };
+                let mix = |c: u8| (255.0 + (c as f64 - 255.0) * b).round() as u8;
+                let col = RGBColor(mix(a.0), mix(a.1), mix(a.2));
+                let y = (p - 1 - i) as f64;
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(j as f64, y), (j as f64 + 1.0, y + 1.0)],
+                        col.filled(),
+                    )))
+                    .map_err(perr)?;
+                if p <= 14 {
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            format!("{v:.2}"),
+                            (j as f64 + 0.2, y + 0.6),
+                            ("sans-serif", 11).into_font(),
+                        )))
+                        .map_err(perr)?;
+                }
+            }
+        }
+        root.present().map_err(perr)?;
+    }
+    Ok(buf)
+}

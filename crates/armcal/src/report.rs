@@ -196,3 +196,203 @@ pub fn reproduce_html(study: &Study, fig1_svg: &str, fig2_svg: &str) -> String {
     h.push_str("</table></body></html>\n");
     h
 }
+
+use crate::arm::Arm;
+use crate::diagnostics::{outliers, poorly_identified, sigma_consistency};
+use crate::identification::Identification;
+use crate::information::Information;
+use crate::kinematics::position;
+use crate::plan::Measurements;
+use crate::plot::PlotError;
+
+/// What a calibration report shows.
+#[derive(Debug, Clone, Copy)]
+pub struct CalibrationReport<'a> {
+    /// The arm.
+    pub arm: &'a Arm,
+    /// The measurements.
+    pub data: &'a Measurements,
+    /// The identification.
+    pub result: &'a Identification,
+    /// Name of the measurement file.
+    pub data_name: &'a str,
+    /// The expected measurement sigma (robot file), if known.
+    pub sigma: Option<f64>,
+}
+
+/// The warnings of a calibration: σ̂ against σ (χ², 99%), outlier poses, poorly
+/// identified parameters.
+pub fn calibration_warnings(arm: &Arm, r: &Identification, sigma: Option<f64>) -> Vec<String> {
+    let mut w = Vec::new();
+    let dof = (2 * r.m).saturating_sub(arm.params());
+    if let (Some(sh), Some(s)) = (r.sigma_hat, sigma) {
+        if let Some(x) = sigma_consistency(sh, s, dof) {
+            w.push(x.to_string());
+        }
+    }
+    if let Some(s) = r.sigma_hat.or(sigma) {
+        for (i, d, z) in outliers(r, s) {
+            w.push(format!(
+                "pose {} has a residual of {d:.4} ({z:.1}σ): an outlier (threshold {:.1}σ)",
+                i + 1,
+                crate::diagnostics::outlier_threshold(r.m)
+            ));
+        }
+    }
+    for p in poorly_identified(arm, r, 3.0) {
+        w.push(format!(
+            "{} is poorly identified: its standard error {:.3e} is {:.1}× that of an optimal plan of the same size",
+            p.name, p.std, p.ratio
+        ));
+    }
+    if r.sigma_hat.is_none() {
+        w.push("2m = p: no redundancy, so σ̂ and the standard errors cannot be estimated".into());
+    }
+    w
+}
+
+/// A self-contained HTML calibration report (inline SVG and CSS, no network): the
+/// robot and data, the identified errors with standard errors and 95% intervals, the
+/// correlation matrix, the residuals on the workspace and against N(0, σ̂²), the
+/// position errors per pose before and after calibration, the plan's efficiency and
+/// the warnings.
+pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError> {
+    let (arm, data, r) = (rep.arm, rep.data, rep.result);
+    let info = Information::new(arm, &data.plan);
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/>");
+    h.push_str(&format!(
+        "<title>armcal calibration report: {}</title>",
+        esc(arm.name().unwrap_or("robot"))
+    ));
+    h.push_str(&format!("<style>{CSS}</style></head><body>"));
+    h.push_str(&format!(
+        "<h1>Calibration report — {}</h1>",
+        esc(arm.name().unwrap_or("robot"))
+    ));
+    h.push_str("<h2>Robot and data</h2><table>");
+    let lengths: Vec<String> = arm.lengths().iter().map(|l| format!("{l}")).collect();
+    let rows = [
+        ("links", arm.n().to_string()),
+        ("nominal lengths", lengths.join(", ")),
+        ("base offset identified", arm.base_offset().to_string()),
+        ("measurements", format!("{} poses from {}", r.m, esc(rep.data_name))),
+        (
+            "estimator",
+            format!(
+                "{}{}",
+                r.method.name(),
+                r.report.as_ref().map_or(String::new(), |x| format!(" ({x})"))
+            ),
+        ),
+        (
+            "expected σ (robot file)",
+            rep.sigma.map_or("not given".into(), |s| format!("{s}")),
+        ),
+        ("σ̂", r.sigma_hat.map_or("n/a".into(), |s| format!("{s:.5}"))),
+        (
+            "RMS / max residual",
+            format!("{:.5} / {:.5}", r.rms_residual, r.max_residual),
+        ),
+        ("plan D-efficiency", format!("{:.4}", info.d_efficiency())),
+        ("condition number of G", format!("{:.3}", info.condition_number())),
+    ];
+    for (k, v) in rows {
+        h.push_str(&format!(
+            "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>",
+            esc(k),
+            v
+        ));
+    }
+    h.push_str("</table>");
+    let warnings = calibration_warnings(arm, r, rep.sigma);
+    h.push_str("<h2>Warnings</h2>");
+    if warnings.is_empty() {
+        h.push_str("<p class=\"ok\">None: σ̂ agrees with σ, no outlier poses, every parameter well identified.</p>");
+    } else {
+        h.push_str("<ul>");
+        for w in &warnings {
+            h.push_str(&format!("<li class=\"bad\">{}</li>", esc(w)));
+        }
+        h.push_str("</ul>");
+    }
+    h.push_str("<h2>Identified errors</h2><table><tr><th class=\"l\">parameter</th><th>estimate</th><th>standard error</th><th>95% interval</th></tr>");
+    let cov = r.covariance.as_ref();
+    let mut add = |name: String, v: f64, sd: Option<f64>| {
+        let (se, ci) = sd.map_or(("—".into(), "—".into()), |s| {
+            (
+                format!("{s:.3e}"),
+                format!("[{:.5}, {:.5}]", v - 1.96 * s, v + 1.96 * s),
+            )
+        });
+        h.push_str(&format!(
+            "<tr><td class=\"l\">{}</td><td>{v:.5}</td><td>{se}</td><td>{ci}</td></tr>",
+            esc(&name)
+        ));
+    };
+    let n = arm.n();
+    for k in 0..n {
+        add(
+            format!("Δl{} (length)", k + 1),
+            r.errors.dl[k],
+            cov.map(|c| c.dl_std()[k]),
+        );
+    }
+    for k in 0..n {
+        add(
+            format!("Δθ{} (deg)", k + 1),
+            r.dtheta[k].to_degrees(),
+            cov.map(|c| c.dtheta_std()[k].to_degrees()),
+        );
+    }
+    for k in 0..n {
+        add(
+            format!("Δq{} (deg)", k + 1),
+            r.errors.dq[k].to_degrees(),
+            cov.map(|c| c.dq_std()[k].to_degrees()),
+        );
+    }
+    if let Some(b) = r.errors.base {
+        let bs = cov.and_then(|c| c.base_std());
+        add("x0 (length)".into(), b[0], bs.map(|v| v[0]));
+        add("y0 (length)".into(), b[1], bs.map(|v| v[1]));
+    }
+    h.push_str("</table>");
+    if let Some(c) = cov {
+        h.push_str("<h2>Correlation matrix</h2><figure>");
+        h.push_str(&crate::plot::correlation_svg(&arm.param_names(), &c.correlation())?);
+        h.push_str("<figcaption>Correlations from σ̂²(JᵀJ)⁻¹. Strong correlations mean the poses do not separate those parameters.</figcaption></figure>");
+    }
+    h.push_str("<h2>Residuals</h2><figure>");
+    h.push_str(&crate::plot::residuals_svg(arm, &data.plan, &r.residuals, &r.errors)?);
+    h.push_str("<figcaption>Residual vector (measured − calibrated model) at each pose, drawn from the measured position; the bar gives the scale.</figcaption></figure>");
+    if let Some(sh) = r.sigma_hat {
+        h.push_str("<figure>");
+        h.push_str(&crate::plot::residual_histogram_svg(&r.residuals, sh)?);
+        h.push_str("</figure>");
+    }
+    let nominal: Vec<f64> = data
+        .plan
+        .poses()
+        .zip(&data.xy)
+        .map(|(q, xy)| {
+            let p = position(arm, q, None);
+            (xy[0] - p[0]).hypot(xy[1] - p[1])
+        })
+        .collect();
+    let calibrated: Vec<f64> = r.residuals.iter().map(|v| v[0].hypot(v[1])).collect();
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    h.push_str("<h2>Before and after calibration</h2><figure>");
+    h.push_str(&crate::plot::pose_errors_svg(&nominal, &calibrated)?);
+    h.push_str(&format!(
+        "<figcaption>RMS position error: nominal model {:.4}, calibrated model {:.4} ({:.1}% lower).</figcaption></figure>",
+        rms(&nominal),
+        rms(&calibrated),
+        100.0 * (1.0 - rms(&calibrated) / rms(&nominal).max(1e-300))
+    ));
+    h.push_str(&format!(
+        "<p class=\"note\">Generated by armcal {}.</p></body></html>\n",
+        env!("CARGO_PKG_VERSION")
+    ));
+    Ok(h)
+}

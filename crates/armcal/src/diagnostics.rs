@@ -1,0 +1,123 @@
+//! Diagnostics of an identification: is σ̂ consistent with the measuring device's σ,
+//! which poses are outliers, which parameters are poorly identified.
+//!
+//! Under the model, (2m − p)·σ̂²/σ² ~ χ²(2m − p), and each pose's residual vector has
+//! |r_i|² ≈ σ²·χ²(2) (leverage neglected), so P(|r_i| > c·σ) = e^{−c²/2}.
+
+use crate::arm::Arm;
+use crate::identification::Identification;
+
+/// The standard normal quantile at 0.995 (two-sided 99%).
+const Z_995: f64 = 2.575_829_303_548_901;
+
+/// The χ²(k) quantile at the normal quantile z by the Wilson–Hilferty approximation
+/// k·(1 − 2/(9k) + z·√(2/(9k)))³. At the 0.5% and 99.5% points its relative error is
+/// about 3% for k = 10 and below 1% for k ≥ 40 (tests compare it with tabulated values).
+pub fn chi2_quantile(k: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * k);
+    (k * (1.0 - a + z * a.sqrt()).powi(3)).max(0.0)
+}
+
+/// σ̂ disagrees with the expected σ beyond the 99% χ² interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SigmaWarning {
+    /// The estimate σ̂.
+    pub sigma_hat: f64,
+    /// The expected σ (robot file or command line).
+    pub sigma: f64,
+    /// Degrees of freedom 2m − p.
+    pub dof: usize,
+    /// The 99% interval for σ̂ under the model.
+    pub interval: (f64, f64),
+}
+
+impl std::fmt::Display for SigmaWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let why = if self.sigma_hat > self.interval.1 {
+            "larger: the model misses something (an unmodelled error, outliers) or the device is noisier than its sigma"
+        } else {
+            "smaller: the sigma is pessimistic, or the data were smoothed"
+        };
+        write!(
+            f,
+            "σ̂ = {:.4} is outside the 99% interval [{:.4}, {:.4}] expected for σ = {} with {} degrees of freedom; it is {why}",
+            self.sigma_hat, self.interval.0, self.interval.1, self.sigma, self.dof
+        )
+    }
+}
+
+/// Checks σ̂ against σ by the χ² distribution at 99% (two-sided).
+pub fn sigma_consistency(sigma_hat: f64, sigma: f64, dof: usize) -> Option<SigmaWarning> {
+    if dof == 0 || sigma.is_nan() || sigma <= 0.0 || !sigma_hat.is_finite() {
+        return None;
+    }
+    let k = dof as f64;
+    let lo = sigma * (chi2_quantile(k, -Z_995) / k).sqrt();
+    let hi = sigma * (chi2_quantile(k, Z_995) / k).sqrt();
+    (sigma_hat < lo || sigma_hat > hi).then_some(SigmaWarning {
+        sigma_hat,
+        sigma,
+        dof,
+        interval: (lo, hi),
+    })
+}
+
+/// The outlier threshold c for m poses: a pose is flagged when |r_i| > c·σ, with
+/// c = √(2·ln(100·m)) so that a clean data set flags any pose with probability ≈ 1%.
+pub fn outlier_threshold(m: usize) -> f64 {
+    (2.0 * (100.0 * m.max(1) as f64).ln()).sqrt()
+}
+
+/// Poses whose residual exceeds the outlier threshold: (0-based pose, |r_i|, |r_i|/σ).
+pub fn outliers(res: &Identification, sigma: f64) -> Vec<(usize, f64, f64)> {
+    let c = outlier_threshold(res.m);
+    res.residuals
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i, r[0].hypot(r[1])))
+        .filter(|&(_, d)| d > c * sigma)
+        .map(|(i, d)| (i, d, d / sigma))
+        .collect()
+}
+
+/// A parameter whose standard error is much larger than an optimal plan of the same
+/// size would give (σ/√m for Δl_k, σ/(√m·l_k) for Δθ_k, formula (25)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoorParameter {
+    /// Name, e.g. "Δθ3".
+    pub name: String,
+    /// Standard error.
+    pub std: f64,
+    /// Ratio to the optimal plan's.
+    pub ratio: f64,
+}
+
+/// Parameters with standard errors more than `factor` times the optimal plan's.
+pub fn poorly_identified(arm: &Arm, res: &Identification, factor: f64) -> Vec<PoorParameter> {
+    let (Some(cov), Some(s)) = (&res.covariance, res.sigma_hat) else {
+        return Vec::new();
+    };
+    let base = s / (res.m as f64).sqrt();
+    let mut out = Vec::new();
+    for (k, (&sd, &l)) in cov.dtheta_std().iter().zip(arm.lengths()).enumerate() {
+        let ratio = sd / (base / l);
+        if ratio > factor {
+            out.push(PoorParameter {
+                name: format!("Δθ{}", k + 1),
+                std: sd,
+                ratio,
+            });
+        }
+    }
+    for (k, &sd) in cov.dl_std().iter().enumerate() {
+        let ratio = sd / base;
+        if ratio > factor {
+            out.push(PoorParameter {
+                name: format!("Δl{}", k + 1),
+                std: sd,
+                ratio,
+            });
+        }
+    }
+    out
+}
