@@ -2,7 +2,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result};
 use armcal::study::{self, StudyOptions};
@@ -39,8 +38,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
         ..StudyOptions::default()
     };
     let pb = crate::progress::bar((10 * a.trials) as u64, "Table III");
-    let cancel = AtomicBool::new(false);
-    let s = study::run(&opts, &|k| pb.inc(k as u64), &cancel)?;
+    let cancel = crate::common::cancel_flag();
+    let s = study::run(&opts, &|k| pb.inc(k as u64), cancel)?;
+    if cancel.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(Error::Cancelled.into());
+    }
     pb.finish_and_clear();
     let json = serde_json::to_value(&s)?;
     if let Some(dir) = &a.out {
@@ -61,6 +63,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> Result<()> {
+    // Stop between files on Ctrl-C: every file written is complete (atomic rename).
+    if crate::common::cancel_flag().load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(Error::Cancelled.into());
+    }
     let p = dir.join(name);
     armcal::io::write_atomic(&p, text.as_bytes())
         .map_err(Error::from)

@@ -2,7 +2,6 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
 
 use anyhow::Result;
 use armcal::identification::IterativeOptions;
@@ -54,8 +53,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         iterative: IterativeOptions::default(),
     };
     let pb = crate::progress::bar(a.trials as u64, "trials");
-    let cancel = AtomicBool::new(false);
-    let r = simulate(&arm, &plan, &truth, s, &opts, &|k| pb.inc(k as u64), &cancel)?;
+    let cancel = crate::common::cancel_flag();
+    let r = simulate(&arm, &plan, &truth, s, &opts, &|k| pb.inc(k as u64), cancel)?;
     pb.finish_and_clear();
     if a.json {
         print_json(&to_json(&r))?;

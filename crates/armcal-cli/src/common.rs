@@ -7,9 +7,13 @@ use anyhow::{Context, Result};
 use armcal::error::{DataError, FileError};
 use armcal::{Arm, Error};
 
-/// Exit code of an error: 2 for bad input or usage, 1 for an unusable result.
+/// Exit code of an error: 2 for bad input or usage, 1 for an unusable result, 130 for
+/// an interruption (128 + SIGINT, the shell convention).
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     for cause in e.chain() {
+        if let Some(Error::Cancelled) = cause.downcast_ref::<Error>() {
+            return 130;
+        }
         if let Some(err) = cause.downcast_ref::<Error>() {
             return if err.is_input_error() { 2 } else { 1 };
         }
@@ -18,6 +22,18 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         }
     }
     2
+}
+
+/// The process-wide cancel flag, set by Ctrl-C (SIGINT) once the handler is installed.
+pub fn cancel_flag() -> &'static std::sync::atomic::AtomicBool {
+    static FLAG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    static INSTALL: std::sync::Once = std::sync::Once::new();
+    INSTALL.call_once(|| {
+        // If a handler cannot be installed the default action (terminate) remains, which
+        // is still safe: outputs are only ever written by an atomic rename.
+        let _ = ctrlc::set_handler(|| FLAG.store(true, std::sync::atomic::Ordering::SeqCst));
+    });
+    &FLAG
 }
 
 /// Reads the robot file given by --robot.

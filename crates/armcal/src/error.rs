@@ -37,7 +37,7 @@ pub enum ArmError {
         value: f64,
     },
     /// `joint_min` exceeds `joint_max`.
-    #[error("joint {joint}: joint_min ({min_deg}°) is greater than joint_max ({max_deg}°)")]
+    #[error("joint {joint}: joint_min ({}°) is greater than joint_max ({}°)", tidy(*min_deg), tidy(*max_deg))]
     LimitOrder { joint: usize, min_deg: f64, max_deg: f64 },
     /// The sigma is not a finite positive number.
     #[error("`sigma` = {value} is not a finite positive number")]
@@ -45,6 +45,12 @@ pub enum ArmError {
     /// A region bound is not finite or is empty.
     #[error("region `{axis}` = [{lo}, {hi}] is not a finite interval with lo < hi")]
     BadRegion { axis: &'static str, lo: f64, hi: f64 },
+}
+
+/// Rounds a value converted from degrees to radians and back to 9 decimals, so that
+/// messages print 120°, not 119.99999999999999°.
+fn tidy(v: f64) -> f64 {
+    (v * 1e9).round() / 1e9
 }
 
 /// A problem with a plan, measurements or an errors vector in relation to an arm.
@@ -67,7 +73,7 @@ pub enum DataError {
         found: usize,
     },
     /// A pose violates a joint limit.
-    #[error("pose {pose}: q{joint} = {value_deg}° is outside the joint limits [{min_deg}°, {max_deg}°]")]
+    #[error("pose {pose}: q{joint} = {}° is outside the joint limits [{}°, {}°]", tidy(*value_deg), tidy(*min_deg), tidy(*max_deg))]
     OutsideLimits {
         pose: usize,
         joint: usize,
@@ -189,6 +195,24 @@ pub enum Error {
     /// The iterative estimator stopped without converging.
     #[error("the iterative identification did not converge: {0}")]
     NotConverged(Box<TerminationReport>),
+    /// The plan is so nearly singular that the estimates would be noise: cond(G) above
+    /// [`crate::identification::MAX_CONDITION`].
+    #[error("the poses are nearly degenerate: the condition number of G is {condition:.3e} (above {limit:.0e}), so the estimates would be dominated by noise; the weakest direction is [{weakest}]; choose poses whose link orientations differ (see `armcal plan`)")]
+    IllConditioned {
+        /// cond(G) = λ_max/λ_min.
+        condition: f64,
+        /// The limit.
+        limit: f64,
+        /// The least identified combination of normalised parameters.
+        weakest: crate::information::Combination,
+    },
+    /// The estimate cannot describe this arm (for example |Δl_k| ≥ l_k): the data are not
+    /// measurements of it, or are in another unit or frame.
+    #[error("the identified errors are implausible for this arm: {what}; check that the measurements are of this arm, in the robot file's unit and in its base frame (use base_offset = true for a device in its own frame)")]
+    Implausible {
+        /// What is implausible.
+        what: String,
+    },
     /// No plan of the requested kind satisfies the constraints.
     #[error("{0}")]
     Infeasible(crate::design::Infeasibility),

@@ -177,8 +177,20 @@ fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information> {
     if !id.identifiable() {
         return Err(Error::NotIdentifiable(Box::new(id)));
     }
+    let condition = info.condition_number();
+    if condition > MAX_CONDITION {
+        return Err(Error::IllConditioned {
+            condition,
+            limit: MAX_CONDITION,
+            weakest: info.weakest_direction(),
+        });
+    }
     Ok(info)
 }
+
+/// The largest condition number of G = EᴴE that identification accepts: beyond it the
+/// estimates lose more than 12 of the 16 digits to rounding and are dominated by noise.
+pub const MAX_CONDITION: f64 = 1e12;
 
 /// The least-squares estimate alone: what the exact estimator computes in one pass over
 /// the data, with memory O(p²) beyond the input.
@@ -218,14 +230,25 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
     let factor = acc.finish();
     let not_identifiable = || Error::NotIdentifiable(Box::new(Information::new(arm, &data.plan).identifiability()));
     let (rinv, kappa) = factor.inverse_r().ok_or_else(not_identifiable)?;
-    if m < p || kappa * (m.max(p) as f64) * f64::EPSILON >= 1.0 {
-        let id = Information::new(arm, &data.plan).identifiability();
+    // κ_F ≥ κ₂(R) = √cond(G): only a suspicious factor pays for the SVD.
+    if m < p || kappa * kappa >= MAX_CONDITION || kappa * (m.max(p) as f64) * f64::EPSILON >= 1.0 {
+        let info = Information::new(arm, &data.plan);
+        let id = info.identifiability();
         if !id.identifiable() {
             return Err(Error::NotIdentifiable(Box::new(id)));
+        }
+        let condition = info.condition_number();
+        if condition > MAX_CONDITION {
+            return Err(Error::IllConditioned {
+                condition,
+                limit: MAX_CONDITION,
+                weakest: info.weakest_direction(),
+            });
         }
     }
     let z = &rinv * &factor.c;
     let n = arm.n();
+    check_plausible(arm, (0..n).map(|k| z[k].norm() - arm.lengths()[k]))?;
     let dl: Vec<f64> = (0..n).map(|k| z[k].norm() - arm.lengths()[k]).collect();
     let dtheta: Vec<f64> = (0..n).map(|k| z[k].arg()).collect();
     let base = arm.base_offset().then(|| [z[n].re, z[n].im]);
@@ -332,6 +355,7 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
         return Err(Error::NotConverged(Box::new(report)));
     }
     let errors = GeometricErrors::from_params(n, &params, with_base);
+    check_plausible(arm, errors.dl.iter().copied())?;
     let dtheta = params[..n].to_vec();
     // Covariance with J at the final estimate.
     let at = errors.clone();
@@ -361,6 +385,20 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
         r.rss = result.rss;
     }
     Ok(result)
+}
+
+/// Rejects estimates with |Δl_k| ≥ l_k/2: a link half or one and a half times its
+/// nominal length is not a manufacturing error but a sign that the data belong to
+/// another arm, unit or frame.
+fn check_plausible(arm: &Arm, dl: impl Iterator<Item = f64>) -> Result<()> {
+    for (k, (d, &l)) in dl.zip(arm.lengths()).enumerate() {
+        if !d.is_finite() || d.abs() >= 0.5 * l {
+            return Err(Error::Implausible {
+                what: format!("Δl{} = {d:.6e} for a link of nominal length {l}", k + 1),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Step size in length units: max over k of |δΔl_k|, (l_k+Δl_k)·|δΔθ_k| and |δbase|.

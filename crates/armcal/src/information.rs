@@ -292,6 +292,26 @@ impl Information {
         }
     }
 
+    /// The least identified direction: the eigenvector of the smallest eigenvalue of the
+    /// normalised information matrix D′ (in l_k·Δθ_k, Δl_k, x₀, y₀).
+    pub fn weakest_direction(&self) -> Combination {
+        let eig = SymmetricEigen::new(self.normalized());
+        let i = (0..eig.eigenvalues.len())
+            .min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]))
+            .unwrap_or(0);
+        let v = eig.eigenvectors.column(i);
+        let big = v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let names = param_labels(self.n, self.base);
+        Combination {
+            terms: v
+                .iter()
+                .zip(&names)
+                .filter(|(c, _)| c.abs() > 1e-3 * big)
+                .map(|(&c, name)| (name.clone(), c))
+                .collect(),
+        }
+    }
+
     /// The covariance σ²(ΣJᵀJ)⁻¹ of eq. (16) at the nominal model, or the
     /// identifiability report when the plan is rank deficient.
     pub fn covariance(&self, sigma: f64) -> Result<Covariance, Box<Identifiability>> {

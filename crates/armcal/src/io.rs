@@ -306,12 +306,12 @@ fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>
             let is_angle = c < n_angles;
             if is_angle && v.abs() > MAX_ANGLE_DEG {
                 return Err(bad(format!(
-                    "{v}° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"
+                    "`{s}`° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"
                 )));
             }
             if !is_angle && v.abs() > MAX_COORDINATE {
                 return Err(bad(format!(
-                    "{v} is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"
+                    "`{s}` is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"
                 )));
             }
             values.push(if is_angle { v.to_radians() } else { v });

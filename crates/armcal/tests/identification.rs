@@ -259,3 +259,30 @@ fn one_link_and_links_of_very_different_scales() {
         assert!(recovery_error(&arm, &it.errors, &truth) < 1e-9);
     }
 }
+
+#[test]
+fn degenerate_numerics_get_clear_errors() {
+    // Nearly singular: four poses a hair apart (cond(G) ≈ 1e15).
+    let arm = common::paper_arm(2);
+    let rows: Vec<Vec<f64>> = (0..4).map(|k| vec![0.0, 0.5 + 1e-7 * k as f64]).collect();
+    let plan = Plan::from_rows(2, &rows).unwrap();
+    let data = noise_free(&arm, &plan, &common::paper_errors(2));
+    for r in [
+        identify_exact(&arm, &data),
+        identify_iterative(&arm, &data, &IterativeOptions::default()),
+    ] {
+        match r {
+            Err(Error::IllConditioned { condition, .. }) => assert!(condition > 1e12),
+            other => panic!("expected IllConditioned, got {other:?}"),
+        }
+    }
+    // Measurements near 1e12: not this arm's, in whatever unit.
+    let plan = common::fourier_by_hand(2, 8, false, 0.0);
+    let xy: Vec<[f64; 2]> = (0..8).map(|i| [1e12 + i as f64, 1e12]).collect();
+    let data = Measurements::new(plan, xy).unwrap();
+    assert!(matches!(identify_exact(&arm, &data), Err(Error::Implausible { .. })));
+    assert!(!matches!(
+        identify_iterative(&arm, &data, &IterativeOptions::default()),
+        Ok(_)
+    ));
+}
