@@ -10,7 +10,7 @@ use assert_cmd::Command;
 use predicates::prelude::*;
 
 fn sigint_after(mut cmd: Proc, delay: Duration) -> i32 {
-    let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     std::thread::sleep(delay);
     let st = Proc::new("kill")
         .args(["-INT", &child.id().to_string()])
