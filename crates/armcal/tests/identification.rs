@@ -281,8 +281,5 @@ fn degenerate_numerics_get_clear_errors() {
     let xy: Vec<[f64; 2]> = (0..8).map(|i| [1e12 + i as f64, 1e12]).collect();
     let data = Measurements::new(plan, xy).unwrap();
     assert!(matches!(identify_exact(&arm, &data), Err(Error::Implausible { .. })));
-    assert!(!matches!(
-        identify_iterative(&arm, &data, &IterativeOptions::default()),
-        Ok(_)
-    ));
+    assert!(identify_iterative(&arm, &data, &IterativeOptions::default()).is_err());
 }
