@@ -675,15 +675,20 @@ impl<'a> Exchange<'a> {
             }
         }
         self.g = g;
-        let ridge = 1e-9 * self.e.len() as f64;
-        let mut gg = self.g.clone();
-        for i in 0..pc {
-            gg[(i, i)] += ridge;
-        }
-        self.b = gg
-            .cholesky()
-            .map(|c| c.inverse())
-            .unwrap_or_else(|| DMatrix::identity(pc, pc));
+        self.b = match self.g.clone().cholesky() {
+            Some(c) => c.inverse(),
+            None => {
+                // A singular start: a small ridge keeps the updates defined until the
+                // exchange has made G regular.
+                let mut gg = self.g.clone();
+                for i in 0..pc {
+                    gg[(i, i)] += 1e-9 * self.e.len() as f64;
+                }
+                gg.cholesky()
+                    .map(|c| c.inverse())
+                    .unwrap_or_else(|| DMatrix::identity(pc, pc))
+            }
+        };
     }
 
     /// The criterion value to maximise for an information matrix.
@@ -729,6 +734,26 @@ impl<'a> Exchange<'a> {
         let on = dot(e_old, &bn); // e·B·e′ᴴ = conj(e′·B·eᴴ)
         let oo = dot(e_old, &mul(&self.b, e_old)).re;
         (1.0 + nn) * (1.0 - oo) + on.norm_sqr()
+    }
+
+    /// tr(G'⁻¹) for replacing row e by e', in O(p²) by two Sherman–Morrison steps:
+    /// adding e' gives B₁ = B − (Be′ᴴ)(e′B)/(1 + e′Be′ᴴ) with
+    /// tr B₁ = tr B − ‖Be′ᴴ‖²/(1 + e′Be′ᴴ); removing e then adds
+    /// ‖B₁eᴴ‖²/(1 − eB₁eᴴ), where B₁eᴴ = Beᴴ − Be′ᴴ·(e′Beᴴ)/(1 + e′Be′ᴴ).
+    fn trace_after(&self, e_old: &[Complex64], e_new: &[Complex64]) -> f64 {
+        let bn = mul(&self.b, e_new);
+        let bo = mul(&self.b, e_old);
+        let d_nn = 1.0 + dot(e_new, &bn).re;
+        let tr_b: f64 = (0..self.pc).map(|k| self.b[(k, k)].re).sum();
+        let norm2 = |v: &[Complex64]| v.iter().map(|c| c.norm_sqr()).sum::<f64>();
+        let tr1 = tr_b - norm2(&bn) / d_nn;
+        let c = dot(e_new, &bo); // e′·B·eᴴ
+        let b1o: Vec<Complex64> = bo.iter().zip(&bn).map(|(o, nv)| o - nv * (c / d_nn)).collect();
+        let d_oo = 1.0 - (dot(e_old, &bo).re - c.norm_sqr() / d_nn);
+        if d_oo <= 1e-12 {
+            return f64::INFINITY; // removing the pose would make G singular
+        }
+        tr1 + norm2(&b1o) / d_oo
     }
 
     /// The closed-form best δ for D along joint j of pose i: the ratio is
@@ -819,6 +844,7 @@ impl<'a> Exchange<'a> {
                         f64::NEG_INFINITY
                     }
                 }
+                Criterion::A => -x.trace_after(&x.e[i], &e_new),
                 _ => {
                     let mut g = x.g.clone();
                     let e_old = &x.e[i];
@@ -1446,4 +1472,38 @@ pub fn poses_for_target(
         m = ((m as f64) * ratio * ratio).ceil() as usize + 1;
     }
     Err(Error::Infeasible(Infeasibility::NoFeasiblePose))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The O(p²) rank-2 formulas against recomputation from scratch.
+    #[test]
+    fn rank_two_updates_match_recomputation() {
+        let arm = Arm::with_lengths(&[3.0, 2.0, 1.5, 1.0]).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let q: Vec<Vec<f64>> = (0..9)
+            .map(|_| (0..4).map(|_| rng.random_range(-PI..PI)).collect())
+            .collect();
+        let x = Exchange::new(&arm, Criterion::A, &[], q);
+        for i in 0..9 {
+            for j in 1..4 {
+                let delta = rng.random_range(-2.0..2.0);
+                let e_new = x.moved_row(i, j, delta);
+                let mut g = x.g.clone();
+                for a in 0..4 {
+                    for c in 0..4 {
+                        g[(a, c)] += e_new[a].conj() * e_new[c] - x.e[i][a].conj() * x.e[i][c];
+                    }
+                }
+                let tr = a_value(&g);
+                let fast = x.trace_after(&x.e[i], &e_new);
+                assert!((fast - tr).abs() < 1e-9 * tr, "trace {fast} vs {tr}");
+                let ratio = (log_det(&g) - log_det(&x.g)).exp();
+                let fast = x.det_ratio(&x.e[i], &e_new);
+                assert!((fast - ratio).abs() < 1e-9 * ratio, "det ratio {fast} vs {ratio}");
+            }
+        }
+    }
 }

@@ -266,3 +266,28 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn rank_two_trace_update_matches_recomputation() {
+    // The A-criterion exchange evaluates tr G'⁻¹ by two Sherman–Morrison steps; the
+    // optimised plan's value must equal tr G⁻¹ computed from scratch, and beat random.
+    let arm = limited_arm(&[260.0, 180.0, 120.0], 70.0);
+    let opts = DesignOptions {
+        method: PlanMethod::Optimize,
+        criterion: Criterion::A,
+        seed: 9,
+        starts: 2,
+        certify: false,
+        ..Default::default()
+    };
+    let d = design(&arm, 8, &opts).unwrap();
+    let g = Information::new(&arm, &d.plan);
+    let a = armcal::criteria::a_value(g.complex_matrix());
+    let inv = g.inverse().unwrap();
+    let tr: f64 = (0..3).map(|k| inv[(k, k)].re).sum();
+    assert!((a - tr).abs() < 1e-12 * tr);
+    // Under ±70° no plan reaches tr G⁻¹ = n/m; the optimum is above it.
+    assert!(a > 3.0 / 8.0);
+    let r = design::random_plan(&arm, 8, 9).unwrap();
+    assert!(a < armcal::criteria::a_value(Information::new(&arm, &r).complex_matrix()));
+}
