@@ -30,6 +30,15 @@ impl From<MethodArg> for Method {
     }
 }
 
+/// Robust loss on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum RobustArg {
+    /// Huber weights, k = 1.345.
+    Huber,
+    /// Tukey's biweight, c = 4.685 (started from Huber).
+    Tukey,
+}
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Robot file (TOML).
@@ -44,6 +53,12 @@ pub struct Args {
     /// Write the identified errors as a TOML errors file (atomically).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Robust identification (IRLS with a median-based scale): down-weights outlier poses.
+    #[arg(long, value_enum, value_name = "LOSS", num_args = 0..=1, default_missing_value = "huber")]
+    robust: Option<RobustArg>,
+    /// Held-out measurements (CSV q1..qn,x,y): report nominal against calibrated errors.
+    #[arg(long, value_name = "FILE")]
+    validate: Option<PathBuf>,
     /// Write a self-contained HTML calibration report (atomically).
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
@@ -55,7 +70,27 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
-    let res = identify(&arm, &data, a.method.into(), &IterativeOptions::default())?;
+    let mut robust_info = None;
+    let res = match a.robust {
+        Some(loss) => {
+            let loss = match loss {
+                RobustArg::Huber => armcal::validation::RobustLoss::Huber,
+                RobustArg::Tukey => armcal::validation::RobustLoss::Tukey,
+            };
+            let r = armcal::validation::identify_robust(&arm, &data, loss)?;
+            let res = r.result.clone();
+            robust_info = Some(r);
+            res
+        }
+        None => identify(&arm, &data, a.method.into(), &IterativeOptions::default())?,
+    };
+    let validation = match &a.validate {
+        Some(v) => {
+            let held = armcal::io::read_measurements(v, &arm).map_err(Error::from)?;
+            Some(armcal::validation::validate(&arm, &res.errors, &held)?)
+        }
+        None => None,
+    };
     let warnings = armcal::report::calibration_warnings(&arm, &res, arm.sigma());
     if let Some(path) = &a.report {
         let name = a.data.display().to_string();
@@ -76,14 +111,56 @@ pub fn run(a: Args) -> Result<ExitCode> {
             res.m,
             a.data.display()
         );
-        emit(Some(out), &armcal::io::errors_to_toml(&res.errors, Some(&comment)))?;
+        let toml = armcal::io::errors_to_toml_with_covariance(
+            &res.errors,
+            res.sigma_hat,
+            res.covariance.as_ref(),
+            Some(&comment),
+        );
+        emit(Some(out), &toml)?;
     }
     if a.json {
         let mut v = to_json(&res);
         v["warnings"] = serde_json::json!(warnings);
+        if let Some(r) = &robust_info {
+            v["method"] = json!(format!("{}-robust", res.method.name()));
+            v["robust"] = json!({
+                "scale": r.scale,
+                "iterations": r.iterations,
+                "weights": r.weights,
+                "downweighted": r.downweighted.iter().map(|(i, d, w)| json!({ "pose": i + 1, "residual": d, "weight": w })).collect::<Vec<_>>(),
+            });
+        }
+        if let Some(val) = &validation {
+            let st = |s: &armcal::validation::ErrorStats| json!({ "rms": s.rms, "max": s.max, "p95": s.p95 });
+            v["validation"] = json!({ "m": val.m, "nominal": st(&val.nominal), "calibrated": st(&val.calibrated), "improvement_percent": val.improvement_percent });
+        }
         print_json(&v)?;
     } else {
         print!("{}", render(&arm, &res));
+        if let Some(r) = &robust_info {
+            println!(
+                "\nRobust IRLS: scale {} after {} iterations; {} poses down-weighted:",
+                sig(r.scale, 4),
+                r.iterations,
+                r.downweighted.len()
+            );
+            for (i, d, w) in &r.downweighted {
+                println!("  pose {:>4}: residual {}  weight {:.3}", i + 1, sig(*d, 4), w);
+            }
+        }
+        if let Some(val) = &validation {
+            println!(
+                "\nValidation on {} held-out poses (position error, length unit):",
+                val.m
+            );
+            let mut t = Table::new(&["model", "RMS", "max", "95th percentile"]);
+            for (name, s) in [("nominal", &val.nominal), ("calibrated", &val.calibrated)] {
+                t.row(vec![name.into(), sig(s.rms, 4), sig(s.max, 4), sig(s.p95, 4)]);
+            }
+            print!("{}", t.render());
+            println!("improvement: {:.1}% lower RMS error", val.improvement_percent);
+        }
     }
     for w in &warnings {
         eprintln!("armcal: warning: {w}");

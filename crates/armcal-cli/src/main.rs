@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod cmd_compensate;
 mod cmd_evaluate;
 mod cmd_identify;
 mod cmd_plan;
@@ -41,6 +42,8 @@ enum Command {
     Simulate(cmd_simulate::Args),
     /// The paper's study: Tables II and III, Figures 1 and 2, and its errata.
     Reproduce(cmd_reproduce::Args),
+    /// Joint commands that put the real (identified) arm on target positions.
+    Compensate(cmd_compensate::Args),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +55,7 @@ fn main() -> ExitCode {
         Command::Identify(a) => cmd_identify::run(a),
         Command::Simulate(a) => cmd_simulate::run(a),
         Command::Reproduce(a) => cmd_reproduce::run(a),
+        Command::Compensate(a) => cmd_compensate::run(a),
     };
     match result {
         Ok(code) => code,

@@ -153,6 +153,10 @@ struct ErrorsToml {
     dl: Spanned<Vec<f64>>,
     dq: Spanned<Vec<f64>>,
     base: Option<Spanned<[f64; 2]>>,
+    /// Optional: σ̂ of the identification that produced the errors.
+    sigma_hat: Option<f64>,
+    /// Optional: the covariance of (Δθ [deg], Δl, x₀, y₀), p×p.
+    covariance: Option<Spanned<Vec<Vec<f64>>>>,
 }
 
 /// Parses a geometric errors file (SPEC.md): `dl` in the length unit, `dq` in degrees,
@@ -204,6 +208,106 @@ pub fn read_errors(path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError>
     parse_errors(&read_text(path)?, path, arm)
 }
 
+/// Reads an errors file with its optional covariance (written by `identify --output`):
+/// the matrix is p×p in the order (Δθ_1..Δθ_n [deg], Δl_1..Δl_n, x₀, y₀).
+pub fn read_errors_with_covariance(
+    path: &Path,
+    arm: &Arm,
+) -> Result<(GeometricErrors, Option<crate::information::Covariance>), FileError> {
+    let text = read_text(path)?;
+    let errors = parse_errors(&text, path, arm)?;
+    let raw: ErrorsToml = toml::from_str(&text).map_err(|e| toml_error(path, &text, e))?;
+    let Some(c) = raw.covariance else {
+        return Ok((errors, None));
+    };
+    let p = arm.params();
+    let m = c.get_ref();
+    if m.len() != p || m.iter().any(|r| r.len() != p) || m.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(at(
+            path,
+            &text,
+            c.span(),
+            format!("`covariance` must be a {p}×{p} matrix of finite numbers"),
+        ));
+    }
+    let n = arm.n();
+    let scale = |i: usize| if i < n { 1f64.to_radians() } else { 1.0 };
+    let mat = nalgebra::DMatrix::from_fn(p, p, |i, j| m[i][j] * scale(i) * scale(j));
+    Ok((
+        errors,
+        Some(crate::information::Covariance::from_real(n, arm.base_offset(), mat)),
+    ))
+}
+
+/// Formats errors as TOML with the identification's σ̂ and covariance (degrees for the
+/// Δθ rows and columns).
+pub fn errors_to_toml_with_covariance(
+    errors: &GeometricErrors,
+    sigma_hat: Option<f64>,
+    cov: Option<&crate::information::Covariance>,
+    comment: Option<&str>,
+) -> String {
+    let mut s = errors_to_toml(errors, comment);
+    if let Some(sh) = sigma_hat {
+        s.push_str(&format!("sigma_hat = {sh:?}\n"));
+    }
+    if let Some(c) = cov {
+        let n = errors.n();
+        let p = c.matrix.nrows();
+        let scale = |i: usize| if i < n { 1f64.to_degrees() } else { 1.0 };
+        s.push_str("# covariance of (Δθ_1..Δθ_n [deg], Δl_1..Δl_n, x0, y0)\ncovariance = [\n");
+        for i in 0..p {
+            let row: Vec<String> = (0..p)
+                .map(|j| format!("{:e}", c.matrix[(i, j)] * scale(i) * scale(j)))
+                .collect();
+            s.push_str(&format!("  [{}],\n", row.join(", ")));
+        }
+        s.push_str("]\n");
+    }
+    s
+}
+
+/// Targets (x, y) and, optionally, one seed posture (rad) per target.
+pub type Targets = (Vec<[f64; 2]>, Option<Vec<Vec<f64>>>);
+
+/// Parses a targets CSV: header `x,y`, or `x,y,q1..qn` with seed postures in degrees.
+pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, FileError> {
+    let n = arm.n();
+    let first = text
+        .lines()
+        .map(|l| l.trim_start_matches('\u{feff}').trim())
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .unwrap_or("");
+    let with_seeds = first.split(',').count() > 2;
+    let mut hdr = vec!["x".to_string(), "y".to_string()];
+    if with_seeds {
+        hdr.extend(header(n, false));
+    }
+    // parse_table reads angle columns first; read the coordinates as plain numbers and
+    // convert the seed columns here.
+    let (values, _) = parse_table_plain(text, path, &hdr)?;
+    let w = hdr.len();
+    let targets: Vec<[f64; 2]> = values.chunks_exact(w).map(|r| [r[0], r[1]]).collect();
+    if targets.is_empty() {
+        return Err(FileError::Data {
+            path: path.to_path_buf(),
+            source: DataError::Empty,
+        });
+    }
+    let seeds = with_seeds.then(|| {
+        values
+            .chunks_exact(w)
+            .map(|r| r[2..].iter().map(|d| d.to_radians()).collect())
+            .collect()
+    });
+    Ok((targets, seeds))
+}
+
+/// Reads a targets CSV.
+pub fn read_targets(path: &Path, arm: &Arm) -> Result<Targets, FileError> {
+    parse_targets(&read_text(path)?, path, arm)
+}
+
 /// Formats errors as the TOML of SPEC.md (degrees for `dq`).
 pub fn errors_to_toml(errors: &GeometricErrors, comment: Option<&str>) -> String {
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
@@ -236,6 +340,25 @@ pub fn header(n: usize, with_xy: bool) -> Vec<String> {
 /// with `#` are skipped; CRLF and spaces around fields are accepted. Returns the rows
 /// (flat, row-major) and the line number of each row.
 fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>, Vec<usize>), FileError> {
+    let n_angles = if expected.last().is_some_and(|h| h == "y") {
+        expected.len() - 2
+    } else {
+        expected.len()
+    };
+    parse_table_with(text, path, expected, n_angles)
+}
+
+/// A table of plain numbers (no angle columns).
+fn parse_table_plain(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>, Vec<usize>), FileError> {
+    parse_table_with(text, path, expected, 0)
+}
+
+fn parse_table_with(
+    text: &str,
+    path: &Path,
+    expected: &[String],
+    n_angles: usize,
+) -> Result<(Vec<f64>, Vec<usize>), FileError> {
     let width = expected.len();
     let header_text = expected.join(",");
     let mut rdr = csv::ReaderBuilder::new()
@@ -248,12 +371,7 @@ fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>
     let mut values = Vec::with_capacity(text.len() / 8);
     let mut lines = Vec::new();
     let mut have_header = false;
-    // Leading columns are joint angles (degrees); a measurement file ends with x, y.
-    let n_angles = if expected.last().is_some_and(|h| h == "y") {
-        width - 2
-    } else {
-        width
-    };
+    // The first `n_angles` columns are joint angles in degrees.
     let csv_err = |e: csv::Error| {
         let line = e.position().map_or(0, |p| p.line() as usize);
         FileError::Csv {

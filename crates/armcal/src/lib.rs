@@ -22,6 +22,7 @@
 //! The math modules do no I/O; only [`io`] touches files.
 
 pub mod arm;
+pub mod compensation;
 pub mod criteria;
 pub mod design;
 pub mod diagnostics;
@@ -37,6 +38,7 @@ pub mod plot;
 pub mod report;
 pub mod simulation;
 pub mod study;
+pub mod validation;
 
 pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, Region};
 pub use error::{Error, Result};

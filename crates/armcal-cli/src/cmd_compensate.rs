@@ -1,0 +1,120 @@
+//! `armcal compensate`: joint commands that put the real arm on target positions.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use armcal::compensation::{compensate, CompensationOptions};
+use armcal::{Error, Plan};
+use serde_json::json;
+
+use crate::common::{deg, emit, num, print_json, robot};
+use crate::table::{sig, Table};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Robot file (TOML).
+    #[arg(long, value_name = "FILE")]
+    robot: PathBuf,
+    /// The identified errors (TOML, as written by `identify --output`).
+    #[arg(long, value_name = "FILE")]
+    errors: PathBuf,
+    /// Targets (CSV with header x,y, or x,y,q1..qn with seed postures in degrees).
+    #[arg(long, value_name = "FILE")]
+    targets: PathBuf,
+    /// Write the joint commands (CSV q1..qn, degrees) here, atomically; only when every
+    /// target is reachable.
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Print one JSON document instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> Result<ExitCode> {
+    let arm = robot(&a.robot)?;
+    let (errors, cov) = armcal::io::read_errors_with_covariance(&a.errors, &arm).map_err(Error::from)?;
+    let (targets, seeds) = armcal::io::read_targets(&a.targets, &arm).map_err(Error::from)?;
+    let cmds = compensate(
+        &arm,
+        &errors,
+        &targets,
+        seeds.as_deref(),
+        cov.as_ref(),
+        &CompensationOptions::default(),
+    );
+    let unreachable = cmds.iter().filter(|c| c.q.is_none()).count();
+    if unreachable == 0 {
+        if let Some(out) = &a.output {
+            let rows: Vec<Vec<f64>> = cmds.iter().filter_map(|c| c.q.clone()).collect();
+            let plan = Plan::from_rows(arm.n(), &rows).map_err(Error::from)?;
+            emit(Some(out), &armcal::io::plan_to_csv(&plan))?;
+        }
+    }
+    if a.json {
+        let rows: Vec<_> = cmds
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                json!({
+                    "row": i + 1,
+                    "target": c.target,
+                    "q": c.q.as_ref().map(|q| deg(q)),
+                    "residual": num(c.residual),
+                    "predicted_std": c.predicted_std,
+                    "unreachable": c.unreachable,
+                })
+            })
+            .collect();
+        print_json(&json!({ "n": arm.n(), "targets": cmds.len(), "unreachable": unreachable, "commands": rows }))?;
+    } else {
+        let mut h: Vec<String> = vec!["row".into(), "x".into(), "y".into()];
+        h.extend(
+            armcal::io::header(arm.n(), false)
+                .into_iter()
+                .map(|s| format!("{s} (deg)")),
+        );
+        h.push("residual".into());
+        h.push("predicted σ".into());
+        let mut t = Table::new(&h);
+        for (i, c) in cmds.iter().enumerate() {
+            let mut r = vec![(i + 1).to_string(), sig(c.target[0], 6), sig(c.target[1], 6)];
+            match &c.q {
+                Some(q) => r.extend(q.iter().map(|v| format!("{:.5}", v.to_degrees()))),
+                None => r.extend((0..arm.n()).map(|_| "—".to_string())),
+            }
+            r.push(if c.q.is_some() {
+                sig(c.residual, 2)
+            } else {
+                "—".into()
+            });
+            r.push(c.predicted_std.map_or("n/a".into(), |v| sig(v, 3)));
+            t.row(r);
+        }
+        print!("{}", t.render());
+        if cov.is_none() {
+            println!("(no covariance in the errors file: predicted accuracy not available; write it with `identify --output`)");
+        }
+    }
+    for (i, c) in cmds.iter().enumerate() {
+        if let Some(why) = &c.unreachable {
+            eprintln!(
+                "armcal: {}: row {}: target ({}, {}) is unreachable: {why}",
+                a.targets.display(),
+                i + 1,
+                c.target[0],
+                c.target[1]
+            );
+        }
+    }
+    if unreachable > 0 {
+        if a.output.is_some() {
+            eprintln!(
+                "armcal: {unreachable} of {} targets unreachable: no commands file written",
+                cmds.len()
+            );
+        }
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
