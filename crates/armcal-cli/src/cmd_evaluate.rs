@@ -28,6 +28,9 @@ pub struct Args {
     /// Draw the predicted end-effector error over the workspace as an SVG heat map.
     #[arg(long, value_name = "FILE")]
     map: Option<PathBuf>,
+    /// Test poses (CSV q1..qn, degrees): report ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) at each.
+    #[arg(long, value_name = "FILE")]
+    test_poses: Option<PathBuf>,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
@@ -54,10 +57,30 @@ pub fn run(a: Args) -> Result<ExitCode> {
             crate::common::emit(Some(p), &armcal::plot::accuracy_map_svg(&arm, &plan, s, 1_500_000, 1)?)?;
         }
     }
+    let rho = match &a.test_poses {
+        Some(tp) => {
+            let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
+            armcal::criteria::test_pose_accuracy(&arm, &info, s, &test)
+        }
+        None => None,
+    };
     if a.json {
-        print_json(&to_json(&info, acc.as_ref()))?;
+        let mut v = to_json(&info, acc.as_ref());
+        if let Some(r) = &rho {
+            v["test_poses"] = json!({ "rho": r, "max": r.iter().copied().fold(0.0, f64::max) });
+        }
+        print_json(&v)?;
     } else {
         print!("{}", render(&arm, &plan, &info, acc.as_ref()));
+        if let Some(r) = &rho {
+            println!("\nTest-pose accuracy ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) (length unit):");
+            let mut t = Table::new(&["test pose", "ρ₀"]);
+            for (i, v) in r.iter().enumerate() {
+                t.row(vec![(i + 1).to_string(), sig(*v, 4)]);
+            }
+            print!("{}", t.render());
+            println!("max ρ₀ = {}", sig(r.iter().copied().fold(0.0, f64::max), 4));
+        }
     }
     if !id.identifiable() {
         eprintln!("armcal: the plan is not identifiable: {id}");

@@ -49,6 +49,8 @@ pub enum CriterionArg {
     E,
     /// G-optimal: minimise the worst predicted end-effector variance.
     G,
+    /// Test-pose criterion: minimise the worst predicted error at --test-poses.
+    Test,
 }
 
 impl From<CriterionArg> for Criterion {
@@ -58,6 +60,7 @@ impl From<CriterionArg> for Criterion {
             CriterionArg::A => Criterion::A,
             CriterionArg::E => Criterion::E,
             CriterionArg::G => Criterion::G,
+            CriterionArg::Test => Criterion::Test,
         }
     }
 }
@@ -91,6 +94,9 @@ pub struct Args {
     /// Measurement sigma for the predicted accuracy; default: the robot file's.
     #[arg(long, value_name = "S")]
     sigma: Option<f64>,
+    /// Test poses (CSV q1..qn, degrees) for --criterion test.
+    #[arg(long, value_name = "FILE")]
+    test_poses: Option<PathBuf>,
     /// Skip the efficiency certificate.
     #[arg(long)]
     no_certificate: bool,
@@ -140,7 +146,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 "give --points M, or a target with --target-dl-std / --target-dtheta-std"
             )));
         };
-        (design(&arm, m, &opts)?, None)
+        if opts.criterion == Criterion::Test {
+            let Some(tp) = &a.test_poses else {
+                bail!(Error::Options(armcal::error::OptionsError::Conflict(
+                    "--criterion test needs --test-poses FILE"
+                )));
+            };
+            let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
+            (armcal::design::design_for_test_poses(&arm, m, &opts, &test)?, None)
+        } else {
+            (design(&arm, m, &opts)?, None)
+        }
     };
     let csv = armcal::io::plan_to_csv(&d.plan);
     if let Some(p) = &a.svg {

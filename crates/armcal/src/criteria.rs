@@ -29,6 +29,9 @@ pub enum Criterion {
     E,
     /// G-optimality: minimise the largest predicted end-effector variance.
     G,
+    /// The test-pose criterion (NOTES.md §5): minimise the largest
+    /// ρ₀² = σ²·tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ) over the user's test poses, keeping G of full rank.
+    Test,
 }
 
 impl Criterion {
@@ -39,6 +42,7 @@ impl Criterion {
             Criterion::A => "a",
             Criterion::E => "e",
             Criterion::G => "g",
+            Criterion::Test => "test",
         }
     }
 }
@@ -94,6 +98,21 @@ pub fn quad(h: &DMatrix<Complex64>, e: &[Complex64]) -> f64 {
         s += (e[j] * acc).re;
     }
     s
+}
+
+/// The test-pose accuracy ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) = σ·√(2·e₀·G⁻¹·e₀ᴴ) at each test
+/// pose (NOTES.md §5): the predicted end-effector error there after calibration.
+pub fn test_pose_accuracy(arm: &crate::arm::Arm, info: &Information, sigma: f64, test: &Plan) -> Option<Vec<f64>> {
+    let h = info.inverse()?;
+    let mut row = vec![Complex64::new(0.0, 0.0); arm.complex_params()];
+    Some(
+        test.poses()
+            .map(|q| {
+                crate::information::design_row(arm, q, &mut row);
+                sigma * (2.0 * quad(&h, &row)).max(0.0).sqrt()
+            })
+            .collect(),
+    )
 }
 
 /// The paper's D* criterion (20): (|det C′|, |det S′|); the optimum is (1, 0).

@@ -314,6 +314,29 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
     })
 }
 
+/// Designs a plan of m poses for the test-pose criterion (NOTES.md §5) with
+/// [`optimize_for_test_poses`], scored like [`design`].
+pub fn design_for_test_poses(arm: &Arm, m: usize, opts: &DesignOptions, test: &Plan) -> Result<DesignedPlan> {
+    let pc = arm.complex_params();
+    if m < pc {
+        return Err(Error::Infeasible(Infeasibility::TooFewPoses { m, min: pc }));
+    }
+    let plan = optimize_for_test_poses(arm, m, opts, test)?;
+    let info = Information::new(arm, &plan);
+    let feas = Feasible::new(arm);
+    let inside_region = plan.poses().all(|q| feas.contains(q));
+    Ok(DesignedPlan {
+        inside_region,
+        d_efficiency: info.d_efficiency(),
+        plan,
+        method: PlanMethod::Optimize,
+        criterion: Criterion::Test,
+        certificate: None,
+        limitations: efficiency_limitations(arm),
+        fallbacks: Vec::new(),
+    })
+}
+
 /// Places `values` (given as fractions j/s of a turn) in a joint range: for a full
 /// joint wrapped into (−π, π], otherwise shifted so that the set is centred in the range
 /// (offset `t` ∈ [0, 1] moves it within its slack).
@@ -697,7 +720,7 @@ impl<'a> Exchange<'a> {
             Criterion::D => log_det(g),
             Criterion::A => -a_value(g),
             Criterion::E => e_value(g),
-            Criterion::G => -g_value(g, self.candidates),
+            Criterion::G | Criterion::Test => -g_value(g, self.candidates),
         }
     }
 
@@ -944,14 +967,45 @@ fn candidates_for_g(arm: &Arm, seed: u64) -> Vec<Vec<Complex64>> {
 /// Numerical exact design by coordinate exchange from `opts.starts` random feasible
 /// starts (each on its own random stream, so the result does not depend on threads).
 pub fn optimize(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<Plan> {
-    opts.validate()?;
-    let n = arm.n();
-    let feas = Feasible::new(arm);
+    if opts.criterion == Criterion::Test {
+        return Err(
+            OptionsError::Conflict("the test-pose criterion needs test poses: use optimize_for_test_poses").into(),
+        );
+    }
     let candidates = if opts.criterion == Criterion::G {
         candidates_for_g(arm, opts.seed)
     } else {
         Vec::new()
     };
+    optimize_with(arm, m, opts, candidates)
+}
+
+/// Numerical exact design for the test-pose criterion (NOTES.md §5): minimises the
+/// largest predicted end-effector variance over the test poses `test`, under the
+/// full-rank constraint (a singular G scores −∞, so every accepted plan identifies
+/// all parameters).
+pub fn optimize_for_test_poses(arm: &Arm, m: usize, opts: &DesignOptions, test: &Plan) -> Result<Plan> {
+    test.check(arm)?;
+    let pc = arm.complex_params();
+    let rows = test
+        .poses()
+        .map(|q| {
+            let mut r = vec![Complex64::new(0.0, 0.0); pc];
+            design_row(arm, q, &mut r);
+            r
+        })
+        .collect();
+    let o = DesignOptions {
+        criterion: Criterion::Test,
+        ..*opts
+    };
+    optimize_with(arm, m, &o, rows)
+}
+
+fn optimize_with(arm: &Arm, m: usize, opts: &DesignOptions, candidates: Vec<Vec<Complex64>>) -> Result<Plan> {
+    opts.validate()?;
+    let n = arm.n();
+    let feas = Feasible::new(arm);
     let first = usize::from(!arm.base_offset());
     let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..opts.starts)
         .into_par_iter()

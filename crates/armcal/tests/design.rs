@@ -291,3 +291,44 @@ fn rank_two_trace_update_matches_recomputation() {
     let r = design::random_plan(&arm, 8, 9).unwrap();
     assert!(a < armcal::criteria::a_value(Information::new(&arm, &r).complex_matrix()));
 }
+
+#[test]
+fn test_pose_criterion_beats_d_optimal_plans_at_the_test_poses() {
+    // Test poses crowded in one corner of the workspace; the test-pose plan improves the
+    // worst ρ₀ there over the D-optimal plan, while keeping G of full rank.
+    let arm = limited_arm(&[260.0, 180.0, 120.0], 60.0);
+    let rows: Vec<Vec<f64>> = (0..5)
+        .map(|k| vec![0.0, 0.2 + 0.05 * k as f64, -0.3, 0.4])
+        .map(|mut v| {
+            v.truncate(3);
+            v
+        })
+        .collect();
+    let test = armcal::Plan::from_rows(3, &rows).unwrap();
+    let opts = DesignOptions {
+        method: PlanMethod::Optimize,
+        seed: 2,
+        starts: 4,
+        certify: false,
+        ..Default::default()
+    };
+    let d = design(&arm, 9, &opts).unwrap();
+    let t = design::design_for_test_poses(&arm, 9, &opts, &test).unwrap();
+    let worst = |p: &armcal::Plan| {
+        let info = Information::new(&arm, p);
+        armcal::criteria::test_pose_accuracy(&arm, &info, 0.1, &test)
+            .unwrap()
+            .into_iter()
+            .fold(0.0, f64::max)
+    };
+    let (wd, wt) = (worst(&d.plan), worst(&t.plan));
+    assert!(wt < wd, "test-pose plan {wt} vs D-optimal {wd}");
+    assert!(Information::new(&arm, &t.plan).identifiability().identifiable());
+    // NOTES.md §5 under an optimal plan: ρ₀² = 2nσ²/m at every pose.
+    let arm4 = common::paper_arm(4);
+    let p = design::fourier(&arm4, 20, 1).unwrap();
+    let r = armcal::criteria::test_pose_accuracy(&arm4, &Information::new(&arm4, &p), 0.1, &p).unwrap();
+    for v in r {
+        assert!((v - (8.0 * 0.01 / 20.0f64).sqrt()).abs() < 1e-12);
+    }
+}
