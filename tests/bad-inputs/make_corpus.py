@@ -41,6 +41,10 @@ case("robot/huge_n.toml", "robot", 2, "100000 links; armcal supports at most 100
 case("robot/latin1.toml", "robot", 2, "not valid UTF-8", b'name = "bras \xe9l\xe9gant"\n' + R4.encode())
 case("robot/bom.toml", "robot", 0, "", b"\xef\xbb\xbf" + R4.encode() + b"sigma = 0.1\n")
 case("robot/directory", "robot", 2, "is a directory", None)
+case("robot/noise_not_pd.toml", "robot", 2, "[noise]: `covariance` must be a symmetric positive definite 2×2 matrix",
+     R4 + "[noise]\ncovariance = [[0.01, 0.02], [0.02, 0.01]]\n")
+case("robot/noise_unknown_key.toml", "robot", 2, "unknown field `sigmas`", R4 + "sigma = 0.1\n[noise]\nsigmas = [1]\n")
+case("robot/noise_joint_count.toml", "robot", 2, "`joint_sigma` has 2 entries but the arm has 4", R4 + "sigma = 0.1\n[noise]\njoint_sigma = [0.1, 0.1]\n")
 # Plan files, for the 4-link robot.
 case("plan/empty.csv", "plan", 2, "the file is empty; expected a header row `q1,q2,q3,q4`", "")
 case("plan/header_only.csv", "plan", 2, "the plan has no poses", "q1,q2,q3,q4\n")

@@ -34,8 +34,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
     let errors = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
-    let s = sigma(a.sigma, &arm, true)?;
-    let data = armcal::simulation::synthesize(&arm, &plan, &errors, s, a.seed)?;
+    let data = match (arm.noise(), a.sigma) {
+        // The robot file's [noise] model (anisotropic device, encoder noise on the readings).
+        (Some(nm), None) => armcal::gls::synthesize_noise(&arm, &plan, &errors, nm, a.seed)?,
+        _ => {
+            let s = sigma(a.sigma, &arm, true)?;
+            armcal::simulation::synthesize(&arm, &plan, &errors, s, a.seed)?
+        }
+    };
     emit(a.output.as_ref(), &armcal::io::measurements_to_csv(&data))?;
     Ok(ExitCode::SUCCESS)
 }

@@ -44,7 +44,11 @@ pub fn robot(path: &Path) -> Result<Arm> {
 /// The measurement sigma: --sigma if given, else the robot's. `allow_zero` admits 0
 /// (noise-free synthesis).
 pub fn sigma(arg: Option<f64>, arm: &Arm, allow_zero: bool) -> Result<f64> {
-    let s = arg.or(arm.sigma()).ok_or(Error::Data(DataError::NoSigma))?;
+    let from_noise = arm.noise().map(|nm| nm.covariance[0][0].sqrt());
+    let s = arg
+        .or(arm.sigma())
+        .or(from_noise)
+        .ok_or(Error::Data(DataError::NoSigma))?;
     let ok = s.is_finite() && (s > 0.0 || (allow_zero && s == 0.0));
     if !ok {
         return Err(Error::Data(DataError::BadSigma { value: s }).into());

@@ -87,6 +87,63 @@ impl Region {
     }
 }
 
+/// The measurement noise model of the robot file's `[noise]` table: a 2×2 covariance of
+/// the measured (x, y) and encoder noise σ_q per joint. The position noise of pose p is
+/// Σ_p = Σ_meas + J_q·diag(σ_q²)·J_qᵀ, with J_q the joint Jacobian at p.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseModel {
+    /// Covariance of the measured (x, y), length² (symmetric positive definite).
+    pub covariance: [[f64; 2]; 2],
+    /// Encoder noise per joint (rad); zeros for perfect encoders.
+    pub joint_sigma: Vec<f64>,
+}
+
+impl NoiseModel {
+    /// Isotropic iid noise σ on x and y and perfect encoders (the paper's model).
+    pub fn isotropic(sigma: f64, n: usize) -> NoiseModel {
+        NoiseModel {
+            covariance: [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
+            joint_sigma: vec![0.0; n],
+        }
+    }
+
+    /// True for σ²·I and perfect encoders, where the complex estimator is the GLS one.
+    pub fn is_isotropic(&self) -> bool {
+        let c = self.covariance;
+        c[0][1] == 0.0 && c[1][0] == 0.0 && c[0][0] == c[1][1] && self.joint_sigma.iter().all(|&s| s == 0.0)
+    }
+
+    /// True when some encoder has noise.
+    pub fn has_joint_noise(&self) -> bool {
+        self.joint_sigma.iter().any(|&s| s > 0.0)
+    }
+
+    /// The position covariance Σ_p = Σ_meas + J_q·diag(σ_q²)·J_qᵀ at pose `q`.
+    pub fn position_covariance(&self, arm: &Arm, q: &[f64], errors: Option<&GeometricErrors>) -> [[f64; 2]; 2] {
+        let mut s = self.covariance;
+        if self.has_joint_noise() {
+            let j = crate::kinematics::joint_jacobian(arm, q, errors);
+            for (k, &sq) in self.joint_sigma.iter().enumerate() {
+                let v = sq * sq;
+                s[0][0] += v * j[(0, k)] * j[(0, k)];
+                s[0][1] += v * j[(0, k)] * j[(1, k)];
+                s[1][1] += v * j[(1, k)] * j[(1, k)];
+            }
+            s[1][0] = s[0][1];
+        }
+        s
+    }
+
+    /// The whitening matrix W = L⁻¹ for Σ = L·Lᵀ (lower triangular), so that W·r has
+    /// identity covariance.
+    pub fn whitener(s: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+        let l00 = s[0][0].sqrt();
+        let l10 = s[1][0] / l00;
+        let l11 = (s[1][1] - l10 * l10).max(0.0).sqrt();
+        [[1.0 / l00, 0.0], [-l10 / (l00 * l11), 1.0 / l11]]
+    }
+}
+
 /// The fields of an arm description before validation, in library units (radians).
 /// Named fields, all public: build it with struct syntax and `..Default::default()`.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -105,6 +162,8 @@ pub struct ArmSpec {
     pub sigma: Option<f64>,
     /// Where the measuring device sees the end-effector.
     pub region: Option<Region>,
+    /// The noise model (`[noise]`); `None`: iid σ on x and y, perfect encoders.
+    pub noise: Option<NoiseModel>,
 }
 
 /// A validated planar n-link arm: the nominal geometry and the experiment's constraints.
@@ -117,6 +176,7 @@ pub struct Arm {
     base_offset: bool,
     sigma: Option<f64>,
     region: Option<Region>,
+    noise: Option<NoiseModel>,
 }
 
 impl Arm {
@@ -193,7 +253,33 @@ impl Arm {
                 }
             }
         }
+        if let Some(nm) = &spec.noise {
+            let c = nm.covariance;
+            let ok = c.iter().flatten().all(|v| v.is_finite())
+                && c[0][0] > 0.0
+                && c[1][1] > 0.0
+                && (c[0][1] - c[1][0]).abs() <= 1e-12 * (c[0][0] + c[1][1])
+                && c[0][0] * c[1][1] - c[0][1] * c[1][0] > 0.0;
+            if !ok {
+                return Err(ArmError::BadNoise {
+                    what: "`covariance` must be a symmetric positive definite 2×2 matrix",
+                });
+            }
+            if nm.joint_sigma.len() != n {
+                return Err(ArmError::LimitCount {
+                    field: "joint_sigma",
+                    expected: n,
+                    found: nm.joint_sigma.len(),
+                });
+            }
+            if nm.joint_sigma.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
+                return Err(ArmError::BadNoise {
+                    what: "`joint_sigma` entries must be finite and ≥ 0",
+                });
+            }
+        }
         Ok(Arm {
+            noise: spec.noise,
             name: spec.name,
             lengths: spec.lengths,
             limits,
@@ -222,6 +308,7 @@ impl Arm {
             base_offset: self.base_offset,
             sigma: self.sigma,
             region: self.region,
+            noise: self.noise.clone(),
         }
     }
 
@@ -256,6 +343,19 @@ impl Arm {
     /// The measuring device's field of view.
     pub fn region(&self) -> Option<&Region> {
         self.region.as_ref()
+    }
+    /// The noise model of the robot file, if any.
+    pub fn noise(&self) -> Option<&NoiseModel> {
+        self.noise.as_ref()
+    }
+    /// The noise model in force: the robot file's, or iid σ (the given one, else the
+    /// robot's sigma) with perfect encoders. `None` without any sigma.
+    pub fn noise_model(&self, sigma: Option<f64>) -> Option<NoiseModel> {
+        match (&self.noise, sigma.or(self.sigma)) {
+            (Some(nm), _) => Some(nm.clone()),
+            (None, Some(s)) => Some(NoiseModel::isotropic(s, self.n())),
+            (None, None) => None,
+        }
     }
     /// Reach Σ l_k, the outer radius of the workspace annulus.
     pub fn reach(&self) -> f64 {

@@ -88,6 +88,8 @@ pub enum Infeasibility {
     Region { method: &'static str },
     /// No feasible pose was found at all.
     NoFeasiblePose,
+    /// The robot's noise model is not iid isotropic, so closed forms are not optimal.
+    NoiseModel,
 }
 
 impl fmt::Display for Infeasibility {
@@ -117,6 +119,10 @@ impl fmt::Display for Infeasibility {
             Infeasibility::Region { method } => {
                 write!(f, "the {method} plan cannot keep every pose inside the region")
             }
+            Infeasibility::NoiseModel => write!(
+                f,
+                "the robot's [noise] model is not iid isotropic: the plan D-optimises the weighted information Σ AᵀΣ⁻¹A (no certificate)"
+            ),
             Infeasibility::NoFeasiblePose => {
                 write!(f, "no pose within the joint limits puts the end-effector inside the region")
             }
@@ -271,6 +277,26 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
         return Err(Error::Infeasible(Infeasibility::TooFewPoses { m, min: pc }));
     }
     let mut fallbacks = Vec::new();
+    // Under a noise model that is not iid isotropic (anisotropic device, encoder noise)
+    // the closed forms are no longer optimal: D-optimise the weighted information.
+    if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
+        if matches!(opts.method, PlanMethod::Auto | PlanMethod::Optimize) && opts.criterion == Criterion::D {
+            let plan = crate::gls::optimize_weighted(arm, m, noise, opts.starts, opts.max_sweeps.min(60), opts.seed)?;
+            let info = Information::new(arm, &plan);
+            let feas = Feasible::new(arm);
+            let inside_region = plan.poses().all(|q| feas.contains(q));
+            return Ok(DesignedPlan {
+                d_efficiency: info.d_efficiency(),
+                plan,
+                method: PlanMethod::Optimize,
+                criterion: Criterion::D,
+                certificate: None,
+                limitations: efficiency_limitations(arm),
+                fallbacks: vec![Infeasibility::NoiseModel],
+                inside_region,
+            });
+        }
+    }
     let (plan, method) = match opts.method {
         PlanMethod::Fourier => (
             fourier(arm, m, opts.seed).map_err(Error::Infeasible)?,

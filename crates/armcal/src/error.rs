@@ -42,6 +42,9 @@ pub enum ArmError {
     /// The sigma is not a finite positive number.
     #[error("`sigma` = {value} is not a finite positive number")]
     BadSigma { value: f64 },
+    /// The `[noise]` table is not a valid noise model.
+    #[error("[noise]: {what}")]
+    BadNoise { what: &'static str },
     /// A region bound is not finite or is empty.
     #[error("region `{axis}` = [{lo}, {hi}] is not a finite interval with lo < hi")]
     BadRegion { axis: &'static str, lo: f64, hi: f64 },

@@ -273,6 +273,23 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
 /// The exact estimator with its diagnostics: [`estimate_exact`], then the residual
 /// vectors from model (1) at the estimate and the condition number of G = RᴴR.
 pub fn identify_exact(arm: &Arm, data: &Measurements) -> Result<Identification> {
+    if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
+        // Generalised least squares under the robot file's noise model.
+        let info = check_inputs(arm, data)?;
+        let (errors, _z, cov) = crate::gls::estimate_gls(arm, data, noise)?;
+        check_plausible(arm, errors.dl.iter().copied())?;
+        let dtheta = errors.dtheta();
+        return finish(
+            arm,
+            data,
+            Method::Exact,
+            errors,
+            dtheta,
+            None,
+            info.condition_number(),
+            |_| cov,
+        );
+    }
     let est = estimate_exact(arm, data)?;
     let sv = est.r.clone().singular_values();
     let (smax, smin) = sv
@@ -325,10 +342,9 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
         for (q, xy) in data.plan.poses().zip(&data.xy) {
             let f = position(arm, q, Some(&current));
             let j = identification_jacobian(arm, q, &current);
-            let r0: Vec<f64> = j.row(0).iter().copied().collect();
-            let r1: Vec<f64> = j.row(1).iter().copied().collect();
-            acc.push_row(&r0, xy[0] - f[0]);
-            acc.push_row(&r1, xy[1] - f[1]);
+            let (r0, r1, d0, d1) = weighted_rows(arm, q, &current, &j, [xy[0] - f[0], xy[1] - f[1]]);
+            acc.push_row(&r0, d0);
+            acc.push_row(&r1, d1);
         }
         let factor = acc.finish();
         report.iterations = it;
@@ -363,14 +379,18 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
         let mut acc = LsAccumulator::<f64>::new(p);
         for q in data.plan.poses() {
             let j = identification_jacobian(arm, q, &at);
-            for r in 0..2 {
-                let row: Vec<f64> = j.row(r).iter().copied().collect();
-                acc.push_row(&row, 0.0);
-            }
+            let (r0, r1, _, _) = weighted_rows(arm, q, &at, &j, [0.0, 0.0]);
+            acc.push_row(&r0, 0.0);
+            acc.push_row(&r1, 0.0);
         }
         acc.finish()
     };
     let inv = cov_factor.inverse_gram();
+    // Under a noise model the scale is that of the whitened residuals (≈ 1 when the
+    // model is right): s² = RSS_w/(2m − p), RSS_w from the last linear solve.
+    let weighted = arm.noise().is_some_and(|nm| !nm.is_isotropic());
+    let dof = (2 * data.m()).saturating_sub(p).max(1) as f64;
+    let s_w2 = report.rss / dof;
     let mut result = finish(
         arm,
         data,
@@ -379,7 +399,10 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
         dtheta,
         Some(report),
         info.condition_number(),
-        |s2| inv.as_ref().map(|m| Covariance::from_real(n, with_base, m * s2)),
+        |s2| {
+            inv.as_ref()
+                .map(|m| Covariance::from_real(n, with_base, m * if weighted { s_w2 } else { s2 }))
+        },
     )?;
     if let Some(r) = result.report.as_mut() {
         r.rss = result.rss;
@@ -399,6 +422,29 @@ fn check_plausible(arm: &Arm, dl: impl Iterator<Item = f64>) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The two Gauss–Newton rows of a pose and its residual, whitened by W = L⁻¹ of the
+/// position covariance Σ_p at the current estimate when the robot has a non-isotropic
+/// noise model (generalised least squares); unchanged otherwise.
+fn weighted_rows(
+    arm: &Arm,
+    q: &[f64],
+    at: &GeometricErrors,
+    j: &nalgebra::DMatrix<f64>,
+    r: [f64; 2],
+) -> (Vec<f64>, Vec<f64>, f64, f64) {
+    let r0: Vec<f64> = j.row(0).iter().copied().collect();
+    let r1: Vec<f64> = j.row(1).iter().copied().collect();
+    match arm.noise().filter(|nm| !nm.is_isotropic()) {
+        None => (r0, r1, r[0], r[1]),
+        Some(nm) => {
+            let w = crate::arm::NoiseModel::whitener(nm.position_covariance(arm, q, Some(at)));
+            let a: Vec<f64> = r0.iter().map(|v| w[0][0] * v).collect();
+            let b: Vec<f64> = r0.iter().zip(&r1).map(|(x, y)| w[1][0] * x + w[1][1] * y).collect();
+            (a, b, w[0][0] * r[0], w[1][0] * r[0] + w[1][1] * r[1])
+        }
+    }
 }
 
 /// Step size in length units: max over k of |δΔl_k|, (l_k+Δl_k)·|δΔθ_k| and |δbase|.

@@ -561,9 +561,16 @@ pub struct Accuracy {
 }
 
 impl Accuracy {
-    /// Predicted accuracy of a plan at measurement sigma `sigma`.
+    /// Predicted accuracy of a plan at measurement sigma `sigma` (or under the robot
+    /// file's noise model, when it has one that is not isotropic).
     pub fn predict(arm: &Arm, plan: &Plan, info: &Information, sigma: f64) -> Result<Accuracy, Box<Identifiability>> {
-        let covariance = info.covariance(sigma)?;
+        let covariance = match arm.noise().filter(|nm| !nm.is_isotropic()) {
+            // Under the robot file's noise model: (Σ_p A_pᵀ Σ_p⁻¹ A_p)⁻¹ (crate::gls).
+            Some(nm) => {
+                crate::gls::predicted_covariance(arm, plan, nm).ok_or_else(|| Box::new(info.identifiability()))?
+            }
+            None => info.covariance(sigma)?,
+        };
         let zero = crate::arm::GeometricErrors::zero(arm.n());
         let mean_sq = plan
             .poses()

@@ -92,6 +92,16 @@ struct RobotToml {
     base_offset: bool,
     sigma: Option<Spanned<f64>>,
     region: Option<Spanned<RegionToml>>,
+    noise: Option<Spanned<NoiseToml>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NoiseToml {
+    /// 2×2 covariance of (x, y), length²; default σ²·I from `sigma`.
+    covariance: Option<[[f64; 2]; 2]>,
+    /// Encoder noise per joint, degrees; default 0.
+    joint_sigma: Option<Vec<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -116,7 +126,32 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
             x: r.get_ref().x,
             y: r.get_ref().y,
         }),
+        noise: None,
     };
+    let mut spec = spec;
+    if let Some(nt) = &raw.noise {
+        let t = nt.get_ref();
+        let n = spec.lengths.len();
+        let cov = match (t.covariance, spec.sigma) {
+            (Some(c), _) => c,
+            (None, Some(s)) => [[s * s, 0.0], [0.0, s * s]],
+            (None, None) => {
+                return Err(at(
+                    path,
+                    text,
+                    nt.span(),
+                    "[noise]: give `covariance`, or `sigma` at the top level".into(),
+                ));
+            }
+        };
+        spec.noise = Some(crate::arm::NoiseModel {
+            covariance: cov,
+            joint_sigma: t
+                .joint_sigma
+                .as_ref()
+                .map_or(vec![0.0; n], |v| v.iter().map(|d| d.to_radians()).collect()),
+        });
+    }
     Arm::new(spec).map_err(|e| {
         let span = match &e {
             ArmError::NoLinks | ArmError::TooManyLinks { .. } | ArmError::BadLength { .. } => Some(raw.lengths.span()),
@@ -131,6 +166,7 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
             ArmError::LimitOrder { .. } => raw.joint_min.as_ref().map(|s| s.span()),
             ArmError::BadSigma { .. } => raw.sigma.as_ref().map(|s| s.span()),
             ArmError::BadRegion { .. } => raw.region.as_ref().map(|s| s.span()),
+            ArmError::BadNoise { .. } => raw.noise.as_ref().map(|s| s.span()),
         };
         match span {
             Some(span) => at(path, text, span, e.to_string()),

@@ -28,6 +28,7 @@ pub mod design;
 pub mod diagnostics;
 pub mod error;
 pub mod feasible;
+pub mod gls;
 pub mod identification;
 pub mod information;
 pub mod io;
@@ -40,7 +41,7 @@ pub mod simulation;
 pub mod study;
 pub mod validation;
 
-pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, Region};
+pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};
 pub use error::{Error, Result};
 pub use identification::{identify, Identification, IterativeOptions, Method};
 pub use information::{Accuracy, Covariance, Identifiability, Information};

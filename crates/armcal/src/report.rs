@@ -225,7 +225,8 @@ pub struct CalibrationReport<'a> {
 pub fn calibration_warnings(arm: &Arm, r: &Identification, sigma: Option<f64>) -> Vec<String> {
     let mut w = Vec::new();
     let dof = (2 * r.m).saturating_sub(arm.params());
-    if let (Some(sh), Some(s)) = (r.sigma_hat, sigma) {
+    let gls = arm.noise().is_some_and(|nm| !nm.is_isotropic());
+    if let (Some(sh), Some(s), false) = (r.sigma_hat, sigma, gls) {
         if let Some(x) = sigma_consistency(sh, s, dof) {
             w.push(x.to_string());
         }

@@ -409,9 +409,12 @@ pub fn simulate(
     if !(sigma.is_finite() && sigma > 0.0) {
         return Err(DataError::BadSigma { value: sigma }.into());
     }
-    let solver = PlanSolver::new(arm, plan)?;
     let info = Information::new(arm, plan);
     let predicted = Accuracy::predict(arm, plan, &info, sigma).map_err(Error::NotIdentifiable)?;
+    if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
+        return simulate_noise_model(arm, plan, truth, noise, options, predicted, progress, cancel);
+    }
+    let solver = PlanSolver::new(arm, plan)?;
     let n = arm.n();
     let truth_u: Vec<Complex64> = plan
         .poses()
@@ -485,6 +488,94 @@ pub fn simulate(
     Ok(SimulationResult {
         options: *options,
         sigma,
+        dl_std: std[..n].to_vec(),
+        dtheta_std: std[n..2 * n].to_vec(),
+        dq_std: std[2 * n..3 * n].to_vec(),
+        dl_bias: mean[..n].to_vec(),
+        dtheta_bias: mean[n..2 * n].to_vec(),
+        dq_bias: mean[2 * n..3 * n].to_vec(),
+        base_std: arm.base_offset().then(|| [std[3 * n], std[3 * n + 1]]),
+        not_converged: total.not_converged,
+        mean_iterations: total.iterations as f64 / nt,
+        predicted,
+    })
+}
+
+/// Monte Carlo under a noise model (anisotropic measurement noise, encoder noise): each
+/// trial synthesises the data with [`crate::gls::synth_rng`] on its own stream and runs
+/// the generalised least-squares estimator in full.
+#[allow(clippy::too_many_arguments)]
+fn simulate_noise_model(
+    arm: &Arm,
+    plan: &Plan,
+    truth: &GeometricErrors,
+    noise: &crate::arm::NoiseModel,
+    options: &SimulationOptions,
+    predicted: Accuracy,
+    progress: &(dyn Fn(usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<SimulationResult> {
+    let n = arm.n();
+    let dtheta_true = truth.dtheta();
+    let k = 3 * n + 2;
+    let chunks: Vec<(usize, usize)> = (0..options.trials)
+        .step_by(CHUNK)
+        .map(|s| (s, (s + CHUNK).min(options.trials)))
+        .collect();
+    let partial: Vec<Option<Sums>> = chunks
+        .par_iter()
+        .map(|&(a, b)| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let mut sums = Sums::new(k);
+            for t in a..b {
+                let mut rng = trial_rng(options.seed, t as u64);
+                let data = crate::gls::synth_rng(arm, plan, truth, noise, &mut rng);
+                let est = match options.method {
+                    Method::Exact => crate::identification::identify_exact(arm, &data),
+                    Method::Iterative => crate::identification::identify_iterative(arm, &data, &options.iterative),
+                };
+                let Ok(est) = est else {
+                    sums.not_converged += 1;
+                    continue;
+                };
+                sums.iterations += est.iterations();
+                let th = &est.dtheta;
+                let mut d = vec![0.0; k];
+                for j in 0..n {
+                    d[j] = est.errors.dl[j] - truth.dl[j];
+                    d[n + j] = wrap(th[j] - dtheta_true[j]);
+                    d[2 * n + j] = wrap(est.errors.dq[j] - truth.dq[j]);
+                }
+                let bb = est.errors.base.unwrap_or([0.0, 0.0]);
+                let bt = truth.base.unwrap_or([0.0, 0.0]);
+                d[3 * n] = bb[0] - bt[0];
+                d[3 * n + 1] = bb[1] - bt[1];
+                for j in 0..k {
+                    sums.s1[j] += d[j];
+                    sums.s2[j] += d[j] * d[j];
+                }
+            }
+            progress(b - a);
+            Some(sums)
+        })
+        .collect();
+    let mut total = Sums::new(k);
+    for p in &partial {
+        match p {
+            Some(s) => total = total.merge(s),
+            None => return Err(Error::Cancelled),
+        }
+    }
+    let nt = (options.trials - total.not_converged).max(2) as f64;
+    let mean: Vec<f64> = total.s1.iter().map(|s| s / nt).collect();
+    let std: Vec<f64> = (0..k)
+        .map(|j| ((total.s2[j] - nt * mean[j] * mean[j]) / (nt - 1.0)).max(0.0).sqrt())
+        .collect();
+    Ok(SimulationResult {
+        options: *options,
+        sigma: noise.covariance[0][0].sqrt(),
         dl_std: std[..n].to_vec(),
         dtheta_std: std[n..2 * n].to_vec(),
         dq_std: std[2 * n..3 * n].to_vec(),

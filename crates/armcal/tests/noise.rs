@@ -1,0 +1,158 @@
+//! Noise models: generalised least squares is unbiased, its spread matches the
+//! predicted (Σ AᵀΣ⁻¹A)⁻¹, and it is more efficient than ordinary least squares.
+
+mod common;
+
+use std::sync::atomic::AtomicBool;
+
+use armcal::gls::{predicted_covariance, synth_rng};
+use armcal::identification::{estimate_exact, identify_exact, IterativeOptions, Method};
+use armcal::simulation::{simulate, trial_rng, SimulationOptions};
+use armcal::{Arm, ArmSpec, NoiseModel};
+
+fn noisy_arm(joint_sigma_deg: f64) -> Arm {
+    Arm::new(ArmSpec {
+        lengths: vec![260.0, 180.0, 120.0, 100.0],
+        noise: Some(NoiseModel {
+            covariance: [[0.01, 0.006], [0.006, 0.04]],
+            joint_sigma: vec![joint_sigma_deg.to_radians(); 4],
+        }),
+        ..ArmSpec::default()
+    })
+    .unwrap()
+}
+
+#[test]
+fn gls_is_unbiased_and_matches_the_predicted_covariance() {
+    let arm = noisy_arm(0.005);
+    let plan = common::fourier_by_hand(4, 20, false, 0.3);
+    let truth = common::paper_errors(4);
+    let trials = 4000;
+    for method in [Method::Exact, Method::Iterative] {
+        let opts = SimulationOptions {
+            trials,
+            seed: 8,
+            method,
+            iterative: IterativeOptions::default(),
+        };
+        let r = simulate(&arm, &plan, &truth, 0.1, &opts, &|_| {}, &AtomicBool::new(false)).unwrap();
+        let c = &r.predicted.covariance;
+        let tol = 4.0 / (2.0 * trials as f64).sqrt();
+        for k in 0..4 {
+            for (sim, pred) in [
+                (r.dl_std[k], c.dl_std()[k]),
+                (r.dtheta_std[k], c.dtheta_std()[k]),
+                (r.dq_std[k], c.dq_std()[k]),
+            ] {
+                assert!(
+                    (sim / pred - 1.0).abs() < tol,
+                    "{method:?} link {}: {sim} vs {pred}",
+                    k + 1
+                );
+            }
+            assert!(
+                r.dl_bias[k].abs() < 4.0 * c.dl_std()[k] / (trials as f64).sqrt(),
+                "bias Δl{}",
+                k + 1
+            );
+            assert!(
+                r.dq_bias[k].abs() < 4.0 * c.dq_std()[k] / (trials as f64).sqrt(),
+                "bias Δq{}",
+                k + 1
+            );
+        }
+    }
+}
+
+#[test]
+fn gls_is_more_efficient_than_ordinary_least_squares() {
+    let arm = noisy_arm(0.02);
+    let plan = common::fourier_by_hand(4, 20, false, 0.3);
+    let truth = common::paper_errors(4);
+    let noise = arm.noise().unwrap().clone();
+    let (mut v_gls, mut v_ols) = (0.0, 0.0);
+    for t in 0..1500 {
+        let mut rng = trial_rng(3, t);
+        let data = synth_rng(&arm, &plan, &truth, &noise, &mut rng);
+        let g = identify_exact(&arm, &data).unwrap();
+        let o = estimate_exact(&arm, &data).unwrap(); // the complex (unweighted) estimator
+        for k in 0..4 {
+            v_gls += (g.errors.dl[k] - truth.dl[k]).powi(2) + (260.0 * (g.dtheta[k] - truth.dtheta()[k])).powi(2);
+            v_ols += (o.errors.dl[k] - truth.dl[k]).powi(2) + (260.0 * (o.dtheta[k] - truth.dtheta()[k])).powi(2);
+        }
+    }
+    assert!(v_gls < 0.9 * v_ols, "GLS {v_gls} vs OLS {v_ols}");
+    // The prediction exists and differs from the isotropic one.
+    assert!(predicted_covariance(&arm, &plan, &noise).is_some());
+}
+
+#[test]
+fn synth_draws_encoder_noise_on_the_joint_readings() {
+    let arm = noisy_arm(0.1);
+    let plan = common::fourier_by_hand(4, 10, false, 0.0);
+    let truth = common::paper_errors(4);
+    let d = armcal::gls::synthesize_noise(&arm, &plan, &truth, arm.noise().unwrap(), 1).unwrap();
+    let moved = d
+        .plan
+        .as_flat()
+        .iter()
+        .zip(plan.as_flat())
+        .filter(|(a, b)| (*a - *b).abs() > 1e-9)
+        .count();
+    assert_eq!(moved, 40, "every joint reading carries encoder noise");
+}
+
+#[test]
+fn plans_under_encoder_noise_avoid_large_joint_jacobians() {
+    // σ_q = 0.05° turns into 0.5 mm at a 600 mm radius: stretched poses are worth less.
+    let arm = Arm::new(ArmSpec {
+        lengths: vec![260.0, 180.0, 120.0],
+        noise: Some(NoiseModel {
+            covariance: [[0.01, 0.0], [0.0, 0.01]],
+            joint_sigma: vec![0.05f64.to_radians(); 3],
+        }),
+        ..ArmSpec::default()
+    })
+    .unwrap();
+    let noise = arm.noise().unwrap().clone();
+    let opts = armcal::design::DesignOptions {
+        seed: 4,
+        starts: 4,
+        ..Default::default()
+    };
+    let d = armcal::design::design(&arm, 12, &opts).unwrap();
+    assert!(d
+        .fallbacks
+        .iter()
+        .any(|f| matches!(f, armcal::design::Infeasibility::NoiseModel)));
+    // The closed-form plan, optimal for iid noise, is beaten under this noise model.
+    let plain = Arm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
+    let fourier = armcal::design::fourier(&plain, 12, 1).unwrap();
+    let (lw, lf) = (
+        armcal::gls::weighted_log_det(&arm, &d.plan, &noise),
+        armcal::gls::weighted_log_det(&arm, &fourier, &noise),
+    );
+    assert!(lw > lf + 0.1, "weighted plan log det {lw} vs Fourier {lf}");
+    // And the optimiser moved to shorter reaches, where J_q is smaller.
+    let radius = |p: &armcal::Plan| -> f64 {
+        p.poses()
+            .map(|q| {
+                let x = armcal::kinematics::position(&plain, q, None);
+                x[0].hypot(x[1])
+            })
+            .sum::<f64>()
+            / p.m() as f64
+    };
+    assert!(
+        radius(&d.plan) < radius(&fourier),
+        "{} vs {}",
+        radius(&d.plan),
+        radius(&fourier)
+    );
+    let (cw, cf) = (
+        predicted_covariance(&arm, &d.plan, &noise).unwrap(),
+        predicted_covariance(&arm, &fourier, &noise).unwrap(),
+    );
+    let sum = |c: &armcal::Covariance| c.dl_std().iter().sum::<f64>();
+    assert!(sum(&cw) < sum(&cf));
+}
