@@ -91,7 +91,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         None => None,
     };
-    let warnings = armcal::report::calibration_warnings(&arm, &res, arm.sigma());
+    let warnings = armcal::report::calibration_warnings(&arm, Some(&data), &res, arm.sigma());
     if let Some(path) = &a.report {
         let name = a.data.display().to_string();
         let rep = armcal::report::CalibrationReport {

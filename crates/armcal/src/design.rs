@@ -278,10 +278,24 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
     }
     let mut fallbacks = Vec::new();
     // Under a noise model that is not iid isotropic (anisotropic device, encoder noise)
-    // the closed forms are no longer optimal: D-optimise the weighted information.
+    // the closed forms are no longer optimal: optimise the weighted information.
     if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
-        if matches!(opts.method, PlanMethod::Auto | PlanMethod::Optimize) && opts.criterion == Criterion::D {
-            let plan = crate::gls::optimize_weighted(arm, m, noise, opts.starts, opts.max_sweeps.min(60), opts.seed)?;
+        if matches!(opts.criterion, Criterion::G | Criterion::Test) {
+            return Err(OptionsError::Conflict(
+                "under a [noise] model plan supports the criteria d, a and e (on the weighted information)",
+            )
+            .into());
+        }
+        if matches!(opts.method, PlanMethod::Auto | PlanMethod::Optimize) {
+            let plan = crate::gls::optimize_weighted(
+                arm,
+                m,
+                noise,
+                opts.criterion,
+                opts.starts,
+                opts.max_sweeps.min(60),
+                opts.seed,
+            )?;
             let info = Information::new(arm, &plan);
             let feas = Feasible::new(arm);
             let inside_region = plan.poses().all(|q| feas.contains(q));
@@ -289,7 +303,7 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
                 d_efficiency: info.d_efficiency(),
                 plan,
                 method: PlanMethod::Optimize,
-                criterion: Criterion::D,
+                criterion: opts.criterion,
                 certificate: None,
                 limitations: efficiency_limitations(arm),
                 fallbacks: vec![Infeasibility::NoiseModel],

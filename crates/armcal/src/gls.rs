@@ -216,7 +216,50 @@ fn log_det_real(m: &DMatrix<f64>) -> f64 {
     }
 }
 
-/// D-optimal exact design under a noise model: coordinate exchange on log det M with
+/// The value to maximise for a criterion on the weighted information M: log det M (D),
+/// −tr M⁻¹ (A: Σ_k E|δz_k|², unit-consistent in the (a, b) coordinates), λ_min(M) (E).
+pub fn weighted_value(m: &DMatrix<f64>, criterion: crate::criteria::Criterion) -> f64 {
+    use crate::criteria::Criterion;
+    match criterion {
+        Criterion::A => match m.clone().cholesky() {
+            Some(c) => -c.inverse().trace(),
+            None => f64::NEG_INFINITY,
+        },
+        Criterion::E => nalgebra::SymmetricEigen::new(m.clone())
+            .eigenvalues
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min),
+        _ => log_det_real(m),
+    }
+}
+
+/// The whitened residual scale s_w = √(Σ_p r_pᵀΣ_p⁻¹r_p / (2m − p)) of an identification
+/// under a noise model: 1 in expectation when the model is right.
+pub fn whitened_scale(
+    arm: &Arm,
+    data: &Measurements,
+    errors: &GeometricErrors,
+    residuals: &[[f64; 2]],
+    noise: &NoiseModel,
+) -> Option<f64> {
+    let dof = (2 * data.m()).checked_sub(arm.params()).filter(|&d| d > 0)?;
+    let rss: f64 = data
+        .plan
+        .poses()
+        .zip(residuals)
+        .map(|(q, r)| {
+            let w = NoiseModel::whitener(noise.position_covariance(arm, q, Some(errors)));
+            let a = w[0][0] * r[0];
+            let b = w[1][0] * r[0] + w[1][1] * r[1];
+            a * a + b * b
+        })
+        .sum();
+    Some((rss / dof as f64).sqrt())
+}
+
+/// Exact design under a noise model for the D, A or E criterion on the weighted
+/// information (log det M, −tr M⁻¹, λ_min M): coordinate exchange with
 /// M = Σ_p A_pᵀΣ_p⁻¹A_p, from `starts` random feasible plans (each on its own stream).
 /// Encoder noise makes poses with a large joint Jacobian less informative, and the
 /// exchange moves away from them.
@@ -224,6 +267,7 @@ pub fn optimize_weighted(
     arm: &Arm,
     m: usize,
     noise: &NoiseModel,
+    criterion: crate::criteria::Criterion,
     starts: usize,
     sweeps: usize,
     seed: u64,
@@ -243,7 +287,7 @@ pub fn optimize_weighted(
             let mut total = parts
                 .iter()
                 .fold(DMatrix::zeros(parts[0].nrows(), parts[0].ncols()), |a, b| a + b);
-            let mut val = log_det_real(&total);
+            let mut val = weighted_value(&total, criterion);
             for _ in 0..sweeps {
                 let before = val;
                 for i in 0..m {
@@ -281,7 +325,7 @@ pub fn optimize_weighted(
                             }
                             let part = pose_information(arm, &qq, noise);
                             let cand = &total - &parts[i] + &part;
-                            let lv = log_det_real(&cand);
+                            let lv = weighted_value(&cand, criterion);
                             if lv > best.0 + 1e-13 * best.0.abs().max(1.0) {
                                 best = (lv, v, Some((part, cand)));
                             }

@@ -222,11 +222,27 @@ pub struct CalibrationReport<'a> {
 
 /// The warnings of a calibration: σ̂ against σ (χ², 99%), outlier poses, poorly
 /// identified parameters.
-pub fn calibration_warnings(arm: &Arm, r: &Identification, sigma: Option<f64>) -> Vec<String> {
+pub fn calibration_warnings(
+    arm: &Arm,
+    data: Option<&Measurements>,
+    r: &Identification,
+    sigma: Option<f64>,
+) -> Vec<String> {
     let mut w = Vec::new();
     let dof = (2 * r.m).saturating_sub(arm.params());
-    let gls = arm.noise().is_some_and(|nm| !nm.is_isotropic());
-    if let (Some(sh), Some(s), false) = (r.sigma_hat, sigma, gls) {
+    let gls = arm.noise().filter(|nm| !nm.is_isotropic());
+    if let (Some(nm), Some(data)) = (gls, data) {
+        // Under GLS the whitened residuals have unit variance if the model is right.
+        if let Some(sw) = crate::gls::whitened_scale(arm, data, &r.errors, &r.residuals, nm) {
+            if let Some(x) = sigma_consistency(sw, 1.0, dof) {
+                w.push(format!(
+                    "under the [noise] model the whitened residual scale {sw:.3} is outside the 99% interval [{:.3}, {:.3}] around 1: the noise model does not describe these data",
+                    x.interval.0, x.interval.1
+                ));
+            }
+        }
+    }
+    if let (Some(sh), Some(s), true) = (r.sigma_hat, sigma, gls.is_none()) {
         if let Some(x) = sigma_consistency(sh, s, dof) {
             w.push(x.to_string());
         }
@@ -306,7 +322,7 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
         ));
     }
     h.push_str("</table>");
-    let warnings = calibration_warnings(arm, r, rep.sigma);
+    let warnings = calibration_warnings(arm, Some(data), r, rep.sigma);
     h.push_str("<h2>Warnings</h2>");
     if warnings.is_empty() {
         h.push_str("<p class=\"ok\">None: σ̂ agrees with σ, no outlier poses, every parameter well identified.</p>");

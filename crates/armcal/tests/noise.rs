@@ -156,3 +156,61 @@ fn plans_under_encoder_noise_avoid_large_joint_jacobians() {
     let sum = |c: &armcal::Covariance| c.dl_std().iter().sum::<f64>();
     assert!(sum(&cw) < sum(&cf));
 }
+
+#[test]
+fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
+    let arm = Arm::new(ArmSpec {
+        lengths: vec![260.0, 180.0, 120.0],
+        noise: Some(NoiseModel {
+            covariance: [[0.01, 0.0], [0.0, 0.01]],
+            joint_sigma: vec![0.05f64.to_radians(); 3],
+        }),
+        ..ArmSpec::default()
+    })
+    .unwrap();
+    let noise = arm.noise().unwrap().clone();
+    let plain = Arm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
+    let fourier = armcal::design::fourier(&plain, 12, 1).unwrap();
+    let info = |p: &armcal::Plan| {
+        p.poses()
+            .map(|q| armcal::gls::pose_information(&arm, q, &noise))
+            .fold(nalgebra::DMatrix::zeros(6, 6), |a, b| a + b)
+    };
+    for crit in [armcal::criteria::Criterion::A, armcal::criteria::Criterion::E] {
+        let opts = armcal::design::DesignOptions {
+            criterion: crit,
+            seed: 5,
+            starts: 3,
+            ..Default::default()
+        };
+        let d = armcal::design::design(&arm, 12, &opts).unwrap();
+        let (vd, vf) = (
+            armcal::gls::weighted_value(&info(&d.plan), crit),
+            armcal::gls::weighted_value(&info(&fourier), crit),
+        );
+        assert!(vd > vf, "{crit:?}: {vd} vs Fourier {vf}");
+    }
+    let g = armcal::design::DesignOptions {
+        criterion: armcal::criteria::Criterion::G,
+        ..Default::default()
+    };
+    assert!(
+        armcal::design::design(&arm, 12, &g).is_err(),
+        "G under a noise model is refused, not silently unweighted"
+    );
+    // Data three times noisier than the model: the whitened scale warns.
+    let plan = armcal::design::fourier(&plain, 20, 1).unwrap();
+    let noisier = NoiseModel {
+        covariance: [[0.09, 0.0], [0.0, 0.09]],
+        joint_sigma: noise.joint_sigma.clone(),
+    };
+    let data = armcal::gls::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noisier, 2).unwrap();
+    let r = identify_exact(&arm, &data).unwrap();
+    let w = armcal::report::calibration_warnings(&arm, Some(&data), &r, None);
+    assert!(w.iter().any(|s| s.contains("whitened residual scale")), "{w:?}");
+    let clean = armcal::gls::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noise, 2).unwrap();
+    let r = identify_exact(&arm, &clean).unwrap();
+    assert!(!armcal::report::calibration_warnings(&arm, Some(&clean), &r, None)
+        .iter()
+        .any(|s| s.contains("whitened")));
+}
