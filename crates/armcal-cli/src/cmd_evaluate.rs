@@ -160,17 +160,7 @@ fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>) ->
                 "\nPredicted accuracy after calibration at σ = {} (σ²(ΣJᵀJ)⁻¹):\n",
                 sig(a.sigma, 4)
             ));
-            let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
-            let (dl, dt, dq) = (a.covariance.dl_std(), a.covariance.dtheta_std(), a.covariance.dq_std());
-            for k in 0..info.n() {
-                t.row(vec![
-                    (k + 1).to_string(),
-                    sig(dl[k], 4),
-                    sig(dt[k].to_degrees(), 4),
-                    sig(dq[k].to_degrees(), 4),
-                ]);
-            }
-            s.push_str(&t.render());
+            s.push_str(&crate::table::accuracy_table(&a.covariance));
             if let Some(b) = a.covariance.base_std() {
                 s.push_str(&format!("σ(x0) = {}, σ(y0) = {}\n", sig(b[0], 4), sig(b[1], 4)));
             }

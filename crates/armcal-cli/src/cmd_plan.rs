@@ -272,17 +272,7 @@ fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usiz
     };
     if let Ok(c) = info.covariance(sg) {
         s.push_str(&format!("\nPredicted accuracy at {label}:\n"));
-        let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
-        let (dl, dt, dq) = (c.dl_std(), c.dtheta_std(), c.dq_std());
-        for k in 0..arm.n() {
-            t.row(vec![
-                (k + 1).to_string(),
-                sig(dl[k], 4),
-                sig(dt[k].to_degrees(), 4),
-                sig(dq[k].to_degrees(), 4),
-            ]);
-        }
-        s.push_str(&t.render());
+        s.push_str(&crate::table::accuracy_table(&c));
     }
     if d.plan.m() <= 40 {
         s.push_str("\nPoses (deg):\n");

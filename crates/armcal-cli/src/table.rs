@@ -84,3 +84,18 @@ pub fn sig(v: f64, sig: usize) -> String {
         format!("{v:.prec$e}", prec = sig.saturating_sub(1))
     }
 }
+
+/// The predicted standard deviations of Δl, Δθ and Δq per link, as a table.
+pub fn accuracy_table(c: &armcal::Covariance) -> String {
+    let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
+    let (dl, dt, dq) = (c.dl_std(), c.dtheta_std(), c.dq_std());
+    for k in 0..dl.len() {
+        t.row(vec![
+            (k + 1).to_string(),
+            sig(dl[k], 4),
+            sig(dt[k].to_degrees(), 4),
+            sig(dq[k].to_degrees(), 4),
+        ]);
+    }
+    t.render()
+}

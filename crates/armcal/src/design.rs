@@ -1072,14 +1072,7 @@ fn optimize_with(arm: &Arm, m: usize, opts: &DesignOptions, candidates: Vec<Vec<
             Some((prev, x.q))
         })
         .collect();
-    let best = results
-        .into_iter()
-        .flatten()
-        .fold(None::<(f64, Vec<Vec<f64>>)>, |acc, r| match acc {
-            Some(a) if a.0 >= r.0 => Some(a),
-            _ => Some(r),
-        })
-        .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
+    let best = best_start(results).ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
     let mut rows = best.1;
     for q in rows.iter_mut() {
         for (j, a) in q.iter_mut().enumerate() {
@@ -1120,6 +1113,18 @@ fn spread_first_joint(arm: &Arm, rows: &mut [Vec<f64>]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The best of several starts: the highest value, the earliest start on ties (so the
+/// result does not depend on how the starts were scheduled).
+pub(crate) fn best_start<T>(results: Vec<Option<(f64, T)>>) -> Option<(f64, T)> {
+    results
+        .into_iter()
+        .flatten()
+        .fold(None, |acc: Option<(f64, T)>, r| match acc {
+            Some(a) if a.0 >= r.0 => Some(a),
+            _ => Some(r),
+        })
 }
 
 /// The joints that change d(x, ξ) = e_x H e_xᴴ: 2..n without a base offset (q_1 only

@@ -33,28 +33,10 @@ fn whitened_rows(e: &[Complex64], w: [[f64; 2]; 2], xy: [f64; 2], rx: &mut [f64]
     (w[0][0] * xy[0], w[1][0] * xy[0] + w[1][1] * xy[1])
 }
 
-/// The covariance of the parameters from that of (a_0, b_0, a_1, b_1, …) at z.
+/// The covariance of the parameters from that of (a_0, b_0, a_1, b_1, …) at z
+/// ([`Covariance::from_ab`] with the first n entries of z).
 pub fn covariance_from_ab(cov_ab: &DMatrix<f64>, z: &[Complex64], n: usize, base: bool) -> Covariance {
-    let pc = n + usize::from(base);
-    let p = 2 * pc;
-    let mut rows: Vec<(usize, f64, f64)> = vec![(0, 0.0, 0.0); p];
-    for k in 0..n {
-        let r = z[k].norm();
-        let (s, c) = (z[k].im / r, z[k].re / r);
-        rows[k] = (k, -s / r, c / r);
-        rows[n + k] = (k, c, s);
-    }
-    if base {
-        rows[2 * n] = (n, 1.0, 0.0);
-        rows[2 * n + 1] = (n, 0.0, 1.0);
-    }
-    let m = DMatrix::from_fn(p, p, |i, j| {
-        let (u, ai, bi) = rows[i];
-        let (v, aj, bj) = rows[j];
-        ai * (cov_ab[(2 * u, 2 * v)] * aj + cov_ab[(2 * u, 2 * v + 1)] * bj)
-            + bi * (cov_ab[(2 * u + 1, 2 * v)] * aj + cov_ab[(2 * u + 1, 2 * v + 1)] * bj)
-    });
-    Covariance::from_real(n, base, m)
+    Covariance::from_ab(cov_ab, &z[..n], base)
 }
 
 /// The GLS estimate under `noise`: the errors, z, the residual sum of squares of the
@@ -345,13 +327,7 @@ pub fn optimize_weighted(
             Some((val, q))
         })
         .collect();
-    let best = results
-        .into_iter()
-        .flatten()
-        .fold(None::<(f64, Vec<Vec<f64>>)>, |acc, r| match acc {
-            Some(a) if a.0 >= r.0 => Some(a),
-            _ => Some(r),
-        })
-        .ok_or(Error::Infeasible(crate::design::Infeasibility::NoFeasiblePose))?;
+    let best =
+        crate::design::best_start(results).ok_or(Error::Infeasible(crate::design::Infeasibility::NoFeasiblePose))?;
     Ok(Plan::from_rows(n, &best.1)?)
 }

@@ -454,9 +454,27 @@ impl Covariance {
     /// z: with z = a + ib, cov(a, b) = σ²·[[Re H, −Im H], [Im H, Re H]], and
     /// Δl_k = |z_k| − l_k, Δθ_k = arg z_k map it by their Jacobian.
     pub fn from_complex(h: &DMatrix<Complex64>, z: &[Complex64], base: bool, sigma2: f64) -> Covariance {
+        let pc = h.nrows();
+        // cov(a, b) interleaved per unknown: σ²·[[Re H, −Im H], [Im H, Re H]].
+        let cov_ab = DMatrix::from_fn(2 * pc, 2 * pc, |i, j| {
+            let hh = h[(i / 2, j / 2)];
+            sigma2
+                * match (i % 2, j % 2) {
+                    (0, 0) | (1, 1) => hh.re,
+                    (0, 1) => -hh.im,
+                    _ => hh.im,
+                }
+        });
+        Covariance::from_ab(&cov_ab, z, base)
+    }
+
+    /// The covariance of (Δθ, Δl, x₀, y₀) from that of the real unknowns
+    /// (a_0, b_0, a_1, b_1, …), z_u = a_u + i·b_u, evaluated at the link vectors z
+    /// (n entries): the delta method through Δθ_k = arg z_k, Δl_k = |z_k| − l_k,
+    /// (x₀, y₀) = (a_n, b_n), whose Jacobian rows are (−sin φ/r, cos φ/r), (cos φ, sin φ).
+    pub fn from_ab(cov_ab: &DMatrix<f64>, z: &[Complex64], base: bool) -> Covariance {
         let n = z.len();
-        let pc = n + usize::from(base);
-        let p = 2 * pc;
+        let p = 2 * (n + usize::from(base));
         // For every real parameter: its complex unknown and its coefficients on (a, b).
         let mut rows: Vec<(usize, f64, f64)> = vec![(0, 0.0, 0.0); p];
         for k in 0..n {
@@ -469,18 +487,13 @@ impl Covariance {
             rows[2 * n] = (n, 1.0, 0.0);
             rows[2 * n + 1] = (n, 0.0, 1.0);
         }
-        let mut m = DMatrix::zeros(p, p);
-        for i in 0..p {
+        let matrix = DMatrix::from_fn(p, p, |i, j| {
             let (u, ai, bi) = rows[i];
-            for j in 0..p {
-                let (v, aj, bj) = rows[j];
-                let hh = h[(u, v)];
-                // [ai bi]·[[Re, −Im],[Im, Re]]·[aj bj]ᵀ
-                let val = ai * (hh.re * aj - hh.im * bj) + bi * (hh.im * aj + hh.re * bj);
-                m[(i, j)] = sigma2 * val;
-            }
-        }
-        Covariance { n, base, matrix: m }
+            let (v, aj, bj) = rows[j];
+            ai * (cov_ab[(2 * u, 2 * v)] * aj + cov_ab[(2 * u, 2 * v + 1)] * bj)
+                + bi * (cov_ab[(2 * u + 1, 2 * v)] * aj + cov_ab[(2 * u + 1, 2 * v + 1)] * bj)
+        });
+        Covariance { n, base, matrix }
     }
 
     /// Wraps a real covariance matrix given in the library's parameter order.

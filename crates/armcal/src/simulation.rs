@@ -351,6 +351,63 @@ impl Sums {
             iterations: 0,
         }
     }
+    /// Adds one trial's deviations from the truth: Δl, Δθ, Δq (from Δθ) and the base.
+    fn add(
+        &mut self,
+        truth: &GeometricErrors,
+        dtheta_true: &[f64],
+        dl: &[f64],
+        dtheta: &[f64],
+        base: Option<[f64; 2]>,
+    ) {
+        let n = dl.len();
+        let bt = truth.base.unwrap_or([0.0, 0.0]);
+        let b = base.unwrap_or([0.0, 0.0]);
+        let mut add = |j: usize, d: f64| {
+            self.s1[j] += d;
+            self.s2[j] += d * d;
+        };
+        for j in 0..n {
+            add(j, dl[j] - truth.dl[j]);
+            add(n + j, wrap(dtheta[j] - dtheta_true[j]));
+            let dq = if j == 0 { dtheta[0] } else { dtheta[j] - dtheta[j - 1] };
+            add(2 * n + j, wrap(dq - truth.dq[j]));
+        }
+        add(3 * n, b[0] - bt[0]);
+        add(3 * n + 1, b[1] - bt[1]);
+    }
+
+    /// Means and standard deviations over `nt` trials.
+    fn into_result(
+        self,
+        nt: f64,
+        options: &SimulationOptions,
+        sigma: f64,
+        base: bool,
+        predicted: Accuracy,
+    ) -> SimulationResult {
+        let k = self.s1.len();
+        let n = (k - 2) / 3;
+        let mean: Vec<f64> = self.s1.iter().map(|s| s / nt).collect();
+        let std: Vec<f64> = (0..k)
+            .map(|j| ((self.s2[j] - nt * mean[j] * mean[j]) / (nt - 1.0)).max(0.0).sqrt())
+            .collect();
+        SimulationResult {
+            options: *options,
+            sigma,
+            dl_std: std[..n].to_vec(),
+            dtheta_std: std[n..2 * n].to_vec(),
+            dq_std: std[2 * n..3 * n].to_vec(),
+            dl_bias: mean[..n].to_vec(),
+            dtheta_bias: mean[n..2 * n].to_vec(),
+            dq_bias: mean[2 * n..3 * n].to_vec(),
+            base_std: base.then(|| [std[3 * n], std[3 * n + 1]]),
+            not_converged: self.not_converged,
+            mean_iterations: self.iterations as f64 / nt,
+            predicted,
+        }
+    }
+
     fn merge(mut self, o: &Sums) -> Sums {
         for i in 0..self.s1.len() {
             self.s1[i] += o.s1[i];
@@ -424,7 +481,6 @@ pub fn simulate(
         })
         .collect();
     let dtheta_true = truth.dtheta();
-    let base_true = truth.base.unwrap_or([0.0, 0.0]);
     let k = 3 * n + 2;
     let chunks: Vec<(usize, usize)> = (0..options.trials)
         .step_by(CHUNK)
@@ -438,7 +494,6 @@ pub fn simulate(
             }
             let mut sums = Sums::new(k);
             let mut u = vec![Complex64::new(0.0, 0.0); solver.m()];
-            let mut d = vec![0.0; k];
             let mut ws = solver.workspace();
             for t in a..b {
                 trial_positions(&truth_u, sigma, options.seed, t as u64, &mut u);
@@ -451,23 +506,7 @@ pub fn simulate(
                 if !est.converged {
                     sums.not_converged += 1;
                 }
-                for j in 0..n {
-                    d[j] = est.dl[j] - truth.dl[j];
-                    d[n + j] = wrap(est.dtheta[j] - dtheta_true[j]);
-                    let dq_est = if j == 0 {
-                        est.dtheta[0]
-                    } else {
-                        est.dtheta[j] - est.dtheta[j - 1]
-                    };
-                    d[2 * n + j] = wrap(dq_est - truth.dq[j]);
-                }
-                let b = est.base.unwrap_or([0.0, 0.0]);
-                d[3 * n] = b[0] - base_true[0];
-                d[3 * n + 1] = b[1] - base_true[1];
-                for j in 0..k {
-                    sums.s1[j] += d[j];
-                    sums.s2[j] += d[j] * d[j];
-                }
+                sums.add(truth, &dtheta_true, &est.dl, &est.dtheta, est.base);
             }
             progress(b - a);
             Some(sums)
@@ -480,25 +519,7 @@ pub fn simulate(
             None => return Err(Error::Cancelled),
         }
     }
-    let nt = options.trials as f64;
-    let mean: Vec<f64> = total.s1.iter().map(|s| s / nt).collect();
-    let std: Vec<f64> = (0..k)
-        .map(|j| ((total.s2[j] - nt * mean[j] * mean[j]) / (nt - 1.0)).max(0.0).sqrt())
-        .collect();
-    Ok(SimulationResult {
-        options: *options,
-        sigma,
-        dl_std: std[..n].to_vec(),
-        dtheta_std: std[n..2 * n].to_vec(),
-        dq_std: std[2 * n..3 * n].to_vec(),
-        dl_bias: mean[..n].to_vec(),
-        dtheta_bias: mean[n..2 * n].to_vec(),
-        dq_bias: mean[2 * n..3 * n].to_vec(),
-        base_std: arm.base_offset().then(|| [std[3 * n], std[3 * n + 1]]),
-        not_converged: total.not_converged,
-        mean_iterations: total.iterations as f64 / nt,
-        predicted,
-    })
+    Ok(total.into_result(options.trials as f64, options, sigma, arm.base_offset(), predicted))
 }
 
 /// Monte Carlo under a noise model (anisotropic measurement noise, encoder noise): each
@@ -541,21 +562,7 @@ fn simulate_noise_model(
                     continue;
                 };
                 sums.iterations += est.iterations();
-                let th = &est.dtheta;
-                let mut d = vec![0.0; k];
-                for j in 0..n {
-                    d[j] = est.errors.dl[j] - truth.dl[j];
-                    d[n + j] = wrap(th[j] - dtheta_true[j]);
-                    d[2 * n + j] = wrap(est.errors.dq[j] - truth.dq[j]);
-                }
-                let bb = est.errors.base.unwrap_or([0.0, 0.0]);
-                let bt = truth.base.unwrap_or([0.0, 0.0]);
-                d[3 * n] = bb[0] - bt[0];
-                d[3 * n + 1] = bb[1] - bt[1];
-                for j in 0..k {
-                    sums.s1[j] += d[j];
-                    sums.s2[j] += d[j] * d[j];
-                }
+                sums.add(truth, &dtheta_true, &est.errors.dl, &est.dtheta, est.errors.base);
             }
             progress(b - a);
             Some(sums)
@@ -568,25 +575,8 @@ fn simulate_noise_model(
             None => return Err(Error::Cancelled),
         }
     }
-    let nt = (options.trials - total.not_converged).max(2) as f64;
-    let mean: Vec<f64> = total.s1.iter().map(|s| s / nt).collect();
-    let std: Vec<f64> = (0..k)
-        .map(|j| ((total.s2[j] - nt * mean[j] * mean[j]) / (nt - 1.0)).max(0.0).sqrt())
-        .collect();
-    Ok(SimulationResult {
-        options: *options,
-        sigma: noise.covariance[0][0].sqrt(),
-        dl_std: std[..n].to_vec(),
-        dtheta_std: std[n..2 * n].to_vec(),
-        dq_std: std[2 * n..3 * n].to_vec(),
-        dl_bias: mean[..n].to_vec(),
-        dtheta_bias: mean[n..2 * n].to_vec(),
-        dq_bias: mean[2 * n..3 * n].to_vec(),
-        base_std: arm.base_offset().then(|| [std[3 * n], std[3 * n + 1]]),
-        not_converged: total.not_converged,
-        mean_iterations: total.iterations as f64 / nt,
-        predicted,
-    })
+    let ok = (options.trials - total.not_converged).max(2) as f64;
+    Ok(total.into_result(ok, options, noise.covariance[0][0].sqrt(), arm.base_offset(), predicted))
 }
 
 /// Wraps an angle difference into (−π, π].
