@@ -10,6 +10,8 @@ targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(robot_toml errors_toml plan_csv measurements_csv identify_pipeline)
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 export RUSTC_BOOTSTRAP=1
+# A harness that does not build is a failure, not a skipped run.
+cargo fuzz build
 for t in "${targets[@]}"; do
   echo "== fuzz $t for ${secs}s"
   cargo fuzz run "$t" "corpus/$t" -- -max_total_time="$secs" -rss_limit_mb=2048 -max_len=4096 2>&1 | grep -E "^#[0-9]+.*DONE|Done [0-9]+ runs|ERROR|panicked|SUMMARY" || true

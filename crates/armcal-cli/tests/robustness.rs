@@ -29,7 +29,7 @@ fn interrupted_reproduce_leaves_no_partial_output() {
     let out = d.path().join("rep");
     let mut cmd = Proc::new(cargo_bin("armcal"));
     cmd.args(["reproduce", "--trials", "3000000", "--out"]).arg(&out);
-    let code = sigint_after(cmd, Duration::from_millis(400));
+    let code = sigint_after(cmd, Duration::from_millis(1000));
     assert_eq!(code, 130, "interrupted runs exit with 128 + SIGINT");
     let files: Vec<_> = fs::read_dir(&out)
         .map(|r| r.filter_map(|e| e.ok()).collect())
@@ -70,7 +70,7 @@ fn interrupted_simulate_exits_130() {
         "--method",
         "iterative",
     ]);
-    assert_eq!(sigint_after(cmd, Duration::from_millis(300)), 130);
+    assert_eq!(sigint_after(cmd, Duration::from_millis(1000)), 130);
 }
 
 #[test]
