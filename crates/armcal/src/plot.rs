@@ -140,22 +140,7 @@ pub fn fig2_svg(f: &Fig2) -> Result<String, PlotError> {
             .filter(|v| v.is_finite() && *v > 0.0)
             .collect();
         let (ylo, yhi) = bounds(&ys);
-        let mut chart = ChartBuilder::on(&left)
-            .caption("link lengths: σ(Δl₁)", ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(m0..m1, (ylo..yhi).log_scale())
-            .map_err(perr)?;
-        chart
-            .configure_mesh()
-            .x_desc("number of poses m")
-            .y_desc("σ(Δl₁) (mm)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.3}"))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(perr)?;
+        let mut chart = log_panel(&left, "link lengths: σ(Δl₁)", "σ(Δl₁) (mm)", (m0, m1), (ylo, yhi))?;
         let a: Vec<(f64, f64)> = f
             .points
             .iter()
@@ -183,22 +168,13 @@ pub fn fig2_svg(f: &Fig2) -> Result<String, PlotError> {
             .filter(|v| v.is_finite() && *v > 0.0)
             .collect();
         let (ylo, yhi) = bounds(&ys);
-        let mut chart = ChartBuilder::on(&right)
-            .caption("link orientations: σ(Δθ_k), k = 1…4", ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(m0..m1, (ylo..yhi).log_scale())
-            .map_err(perr)?;
-        chart
-            .configure_mesh()
-            .x_desc("number of poses m")
-            .y_desc("σ(Δθ_k) (degrees)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.3}"))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(perr)?;
+        let mut chart = log_panel(
+            &right,
+            "link orientations: σ(Δθ_k), k = 1…4",
+            "σ(Δθ_k) (degrees)",
+            (m0, m1),
+            (ylo, yhi),
+        )?;
         let nlinks = f.points.first().map_or(0, |p| p.optimal_analytic.dtheta_std.len());
         for k in 0..nlinks {
             let col = PALETTE[[0, 2, 3, 4][k % 4]];
@@ -257,6 +233,33 @@ pub fn fig2_svg(f: &Fig2) -> Result<String, PlotError> {
         root.present().map_err(perr)?;
     }
     Ok(buf)
+}
+
+/// One panel of Figure 2: m on a linear axis, a standard deviation on a log axis.
+fn log_panel<'a, 'b: 'a>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    y_desc: &str,
+    (m0, m1): (f64, f64),
+    (ylo, yhi): (f64, f64),
+) -> Result<LogChart<'a, 'b>, PlotError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(m0..m1, (ylo..yhi).log_scale())
+        .map_err(perr)?;
+    chart
+        .configure_mesh()
+        .x_desc("number of poses m")
+        .y_desc(y_desc)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.3}"))
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(perr)?;
+    Ok(chart)
 }
 
 type LogChart<'a, 'b> = ChartContext<
@@ -329,6 +332,17 @@ fn bounds(v: &[f64]) -> (f64, f64) {
 use crate::arm::{Arm, GeometricErrors};
 use crate::kinematics::link_points;
 use crate::plan::Plan;
+
+/// The closed outline of a `[region]` box.
+fn region_outline(reg: &crate::arm::Region) -> Vec<(f64, f64)> {
+    vec![
+        (reg.x[0], reg.y[0]),
+        (reg.x[1], reg.y[0]),
+        (reg.x[1], reg.y[1]),
+        (reg.x[0], reg.y[1]),
+        (reg.x[0], reg.y[0]),
+    ]
+}
 
 /// The reachable annulus of the nominal arm: without joint limits
 /// r_max = Σ l_k, r_min = max(0, 2·max l_k − Σ l_k); with limits on joints 2..n, the
@@ -427,13 +441,7 @@ pub fn plan_svg(arm: &Arm, plan: &Plan, title: &str) -> Result<String, PlotError
             .draw_series(LineSeries::new(circle_points(rmax, (0.0, 0.0)), grey.stroke_width(1)))
             .map_err(perr)?;
         if let Some(reg) = arm.region() {
-            let pts = vec![
-                (reg.x[0], reg.y[0]),
-                (reg.x[1], reg.y[0]),
-                (reg.x[1], reg.y[1]),
-                (reg.x[0], reg.y[1]),
-                (reg.x[0], reg.y[0]),
-            ];
+            let pts = region_outline(reg);
             chart
                 .draw_series(DashedLineSeries::new(pts, 10, 6, PALETTE[7].stroke_width(2)))
                 .map_err(perr)?
@@ -634,13 +642,7 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
             .label("the plan's end-effector points")
             .legend(|(x, y)| Cross::new((x + 7, y), 6, PALETTE[1].stroke_width(2)));
         if let Some(reg) = arm.region() {
-            let pts = vec![
-                (reg.x[0], reg.y[0]),
-                (reg.x[1], reg.y[0]),
-                (reg.x[1], reg.y[1]),
-                (reg.x[0], reg.y[1]),
-                (reg.x[0], reg.y[0]),
-            ];
+            let pts = region_outline(reg);
             chart
                 .draw_series(DashedLineSeries::new(pts, 10, 6, PALETTE[7].stroke_width(2)))
                 .map_err(perr)?
