@@ -172,7 +172,13 @@ pub fn identify(arm: &Arm, data: &Measurements, method: Method, options: &Iterat
 
 fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information> {
     data.plan.check(arm)?;
-    let info = Information::new(arm, &data.plan);
+    check_identifiable(arm, &data.plan)
+}
+
+/// The plan's information, or why it cannot be used: not identifiable (with the
+/// combinations it cannot see) or nearly singular (cond(G) above [`MAX_CONDITION`]).
+fn check_identifiable(arm: &Arm, plan: &crate::plan::Plan) -> Result<Information> {
+    let info = Information::new(arm, plan);
     let id = info.identifiability();
     if !id.identifiable() {
         return Err(Error::NotIdentifiable(Box::new(id)));
@@ -232,19 +238,7 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
     let (rinv, kappa) = factor.inverse_r().ok_or_else(not_identifiable)?;
     // κ_F ≥ κ₂(R) = √cond(G): only a suspicious factor pays for the SVD.
     if m < p || kappa * kappa >= MAX_CONDITION || kappa * (m.max(p) as f64) * f64::EPSILON >= 1.0 {
-        let info = Information::new(arm, &data.plan);
-        let id = info.identifiability();
-        if !id.identifiable() {
-            return Err(Error::NotIdentifiable(Box::new(id)));
-        }
-        let condition = info.condition_number();
-        if condition > MAX_CONDITION {
-            return Err(Error::IllConditioned {
-                condition,
-                limit: MAX_CONDITION,
-                weakest: info.weakest_direction(),
-            });
-        }
+        check_identifiable(arm, &data.plan)?;
     }
     let z = &rinv * &factor.c;
     let n = arm.n();
