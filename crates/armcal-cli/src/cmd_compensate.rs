@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::compensation::{compensate, CompensationOptions};
+use armcal::compensation::{compensate, Command, CompensationOptions};
 use armcal::{Error, Plan};
 use serde_json::json;
 
@@ -26,6 +26,10 @@ pub struct Args {
     /// target is reachable.
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Accept a command when the identified arm lands within this distance of the
+    /// target (length unit); default 1e-9 × (Σ|z_k| + |base|), the calibrated reach.
+    #[arg(long, value_name = "DIST", allow_negative_numbers = true)]
+    tolerance: Option<f64>,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
@@ -35,18 +39,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let (errors, cov) = armcal::io::read_errors_with_covariance(&a.errors, &arm).map_err(Error::from)?;
     let (targets, seeds) = armcal::io::read_targets(&a.targets, &arm).map_err(Error::from)?;
-    let cmds = compensate(
-        &arm,
-        &errors,
-        &targets,
-        seeds.as_deref(),
-        cov.as_ref(),
-        &CompensationOptions::default(),
-    );
-    let unreachable = cmds.iter().filter(|c| c.q.is_none()).count();
+    let opts = CompensationOptions {
+        tolerance: a.tolerance,
+        ..CompensationOptions::default()
+    };
+    let cmds = compensate(&arm, &errors, &targets, seeds.as_deref(), cov.as_ref(), &opts)?;
+    let unreachable = cmds.iter().filter(|c| c.q().is_none()).count();
     if unreachable == 0 {
         if let Some(out) = &a.output {
-            let rows: Vec<Vec<f64>> = cmds.iter().filter_map(|c| c.q.clone()).collect();
+            let rows: Vec<Vec<f64>> = cmds.iter().filter_map(|c| c.q().map(<[f64]>::to_vec)).collect();
             let plan = Plan::from_rows(arm.n(), &rows).map_err(Error::from)?;
             emit(Some(out), &armcal::io::plan_to_csv(&plan))?;
         }
@@ -55,15 +56,28 @@ pub fn run(a: Args) -> Result<ExitCode> {
         let rows: Vec<_> = cmds
             .iter()
             .enumerate()
-            .map(|(i, c)| {
-                json!({
+            .map(|(i, c)| match c {
+                Command::Reached {
+                    target,
+                    q,
+                    residual,
+                    predicted_std,
+                } => json!({
                     "row": i + 1,
-                    "target": c.target,
-                    "q": c.q.as_ref().map(|q| deg(q)),
-                    "residual": num(c.residual),
-                    "predicted_std": c.predicted_std,
-                    "unreachable": c.unreachable,
-                })
+                    "target": target,
+                    "q": deg(q),
+                    "residual": num(*residual),
+                    "predicted_std": predicted_std,
+                    "unreachable": null,
+                }),
+                Command::Unreachable { target, reason } => json!({
+                    "row": i + 1,
+                    "target": target,
+                    "q": null,
+                    "residual": null,
+                    "predicted_std": null,
+                    "unreachable": reason.to_string(),
+                }),
             })
             .collect();
         print_json(&json!({ "n": arm.n(), "targets": cmds.len(), "unreachable": unreachable, "commands": rows }))?;
@@ -78,17 +92,23 @@ pub fn run(a: Args) -> Result<ExitCode> {
         h.push("predicted σ".into());
         let mut t = Table::new(&h);
         for (i, c) in cmds.iter().enumerate() {
-            let mut r = vec![(i + 1).to_string(), sig(c.target[0], 6), sig(c.target[1], 6)];
-            match &c.q {
-                Some(q) => r.extend(q.iter().map(|v| format!("{:.5}", v.to_degrees()))),
-                None => r.extend((0..arm.n()).map(|_| "—".to_string())),
+            let target = c.target();
+            let mut r = vec![(i + 1).to_string(), sig(target[0], 6), sig(target[1], 6)];
+            match c {
+                Command::Reached {
+                    q,
+                    residual,
+                    predicted_std,
+                    ..
+                } => {
+                    r.extend(q.iter().map(|v| format!("{:.5}", v.to_degrees())));
+                    r.push(sig(*residual, 2));
+                    r.push(predicted_std.map_or("n/a".into(), |v| sig(v, 3)));
+                }
+                Command::Unreachable { .. } => {
+                    r.extend((0..arm.n() + 2).map(|_| "—".to_string()));
+                }
             }
-            r.push(if c.q.is_some() {
-                sig(c.residual, 2)
-            } else {
-                "—".into()
-            });
-            r.push(c.predicted_std.map_or("n/a".into(), |v| sig(v, 3)));
             t.row(r);
         }
         print!("{}", t.render());
@@ -97,13 +117,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
     }
     for (i, c) in cmds.iter().enumerate() {
-        if let Some(why) = &c.unreachable {
+        if let Command::Unreachable { target, reason } = c {
             eprintln!(
-                "armcal: {}: row {}: target ({}, {}) is unreachable: {why}",
+                "armcal: {}: row {}: target ({}, {}) is unreachable: {reason}",
                 a.targets.display(),
                 i + 1,
-                c.target[0],
-                c.target[1]
+                target[0],
+                target[1]
             );
         }
     }

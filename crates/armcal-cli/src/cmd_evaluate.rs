@@ -8,7 +8,7 @@ use armcal::information::{Accuracy, Information};
 use armcal::{Arm, Error, Plan};
 use serde_json::json;
 
-use crate::common::{deg, num, print_json, robot, sigma};
+use crate::common::{deg, noise_label, num, positive, print_json, resolve_sigma, robot, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -19,8 +19,9 @@ pub struct Args {
     /// Plan (CSV with header q1..qn, degrees).
     #[arg(long, value_name = "FILE")]
     plan: PathBuf,
-    /// Measurement sigma (length unit); default: the robot file's.
-    #[arg(long, value_name = "S")]
+    /// Measurement sigma (length unit; under [noise]: the device's per-coordinate RMS σ,
+    /// scaling its covariance); default: the robot file's.
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Draw the plan (postures, annulus, region, end-effector points) as SVG.
     #[arg(long, value_name = "FILE")]
@@ -38,40 +39,49 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
-    let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
-    let s = sigma(a.sigma, &arm, false)?;
-    let info = Information::new(&arm, &plan);
-    let id = info.identifiability();
-    let acc = Accuracy::predict(&arm, &plan, &info, s).ok();
-    if let Some(p) = &a.svg {
-        let title = format!(
-            "{}: {} poses, D-efficiency {:.4}",
-            arm.name().unwrap_or("robot"),
-            plan.m(),
-            info.d_efficiency()
-        );
-        crate::common::emit(Some(p), &armcal::plot::plan_svg(&arm, &plan, &title)?)?;
-    }
-    if let Some(p) = &a.map {
-        if id.identifiable() {
-            crate::common::emit(Some(p), &armcal::plot::accuracy_map_svg(&arm, &plan, s, 1_500_000, 1)?)?;
+    let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;
+    // The criteria are scale-free; the prediction (and the map and test poses) need σ.
+    let (arm, s) = match a.sigma.or(arm.effective_sigma()) {
+        Some(_) => {
+            let (arm, s) = resolve_sigma(a.sigma, &arm, false)?;
+            (arm, Some(s))
         }
-    }
-    let rho = match &a.test_poses {
-        Some(tp) => {
-            let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
-            armcal::criteria::test_pose_accuracy(&arm, &info, s, &test)
-        }
-        None => None,
+        None => (arm, None),
     };
+    let needs_sigma = a.map.is_some() || a.test_poses.is_some();
+    let s_req = || s.ok_or(Error::Data(armcal::error::DataError::NoSigma));
+    if needs_sigma {
+        s_req()?;
+    }
+    let info = Information::new(&arm, &plan);
+    // One verdict with identify: identifiable and not nearly singular.
+    let verdict = armcal::identification::check_identifiable(&arm, &plan).err();
+    let acc = match (&verdict, s) {
+        (None, Some(s)) => Accuracy::predict(&arm, &plan, &info, s).ok(),
+        _ => None,
+    };
+    let rho = match (&a.test_poses, &verdict) {
+        (Some(tp), None) => {
+            let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
+            armcal::criteria::test_pose_accuracy(&arm, &info, s_req()?, &test)
+        }
+        _ => None,
+    };
+    let reason = verdict.as_ref().map(|e| e.to_string());
     if a.json {
-        let mut v = to_json(&info, acc.as_ref());
+        let mut v = to_json(&info, acc.as_ref(), reason.as_deref());
         if let Some(r) = &rho {
             v["test_poses"] = json!({ "rho": r, "max": r.iter().copied().fold(0.0, f64::max) });
         }
+        if let (Some(p), Some(s)) = (v.get_mut("predicted").filter(|p| !p.is_null()), s) {
+            p["noise"] = crate::common::noise_json(&arm, s);
+        }
         print_json(&v)?;
     } else {
-        print!("{}", render(&arm, &plan, &info, acc.as_ref()));
+        print!("{}", render(&arm, &plan, &info, acc.as_ref(), reason.as_deref()));
+        if s.is_none() && verdict.is_none() {
+            println!("\nNo predicted accuracy: give `sigma` in the robot file or --sigma S.");
+        }
         if let Some(r) = &rho {
             println!("\nTest-pose accuracy ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) (length unit):");
             let mut t = Table::new(&["test pose", "ρ₀"]);
@@ -82,22 +92,36 @@ pub fn run(a: Args) -> Result<ExitCode> {
             println!("max ρ₀ = {}", sig(r.iter().copied().fold(0.0, f64::max), 4));
         }
     }
-    if !id.identifiable() {
-        eprintln!("armcal: the plan is not identifiable: {id}");
+    if let Some(e) = &verdict {
+        // An unusable plan: the verdict, and no file of any kind.
+        eprintln!("armcal: {e}");
         return Ok(ExitCode::from(1));
     }
+    let mut outputs = Outputs::default();
+    if let Some(p) = &a.svg {
+        let title = format!(
+            "{}: {} poses, D-efficiency {:.4}",
+            arm.name().unwrap_or("robot"),
+            plan.m(),
+            info.d_efficiency()
+        );
+        outputs.add(p, armcal::plot::plan_svg(&arm, &plan, &title)?);
+    }
+    if let Some(p) = &a.map {
+        outputs.add(p, armcal::plot::accuracy_map_svg(&arm, &plan, s_req()?, 1_500_000, 1)?);
+    }
+    outputs.commit()?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// The JSON document of SPEC.md `evaluate --json`.
-pub fn to_json(info: &Information, acc: Option<&Accuracy>) -> serde_json::Value {
-    let id = info.identifiability();
+/// The JSON document of docs/formats.md `evaluate --json`.
+pub fn to_json(info: &Information, acc: Option<&Accuracy>, reason: Option<&str>) -> serde_json::Value {
     json!({
         "n": info.n(),
         "m": info.m(),
-        "identifiable": id.identifiable(),
+        "identifiable": reason.is_none(),
         "rank": info.rank(),
-        "reason": (!id.identifiable()).then(|| id.to_string()),
+        "reason": reason,
         "det_c": num(info.det_c_prime()),
         "det_s": num(info.det_s_prime()),
         "det_d": num(info.det_d_prime()),
@@ -115,8 +139,7 @@ pub fn to_json(info: &Information, acc: Option<&Accuracy>) -> serde_json::Value 
     })
 }
 
-fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>) -> String {
-    let id = info.identifiability();
+fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>, reason: Option<&str>) -> String {
     let mut s = format!(
         "armcal evaluate: {}, {} links, {} poses\n\n",
         arm.name().unwrap_or("robot"),
@@ -124,11 +147,7 @@ fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>) ->
         info.m()
     );
     let mut t = Table::new(&["quantity", "value", "optimum"]);
-    t.row(vec![
-        "identifiable".into(),
-        id.identifiable().to_string(),
-        "true".into(),
-    ]);
+    t.row(vec!["identifiable".into(), reason.is_none().to_string(), "true".into()]);
     t.row(vec![
         "rank of ΣJᵀJ".into(),
         info.rank().to_string(),
@@ -154,11 +173,14 @@ fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>) ->
         String::new(),
     ]);
     s.push_str(&t.render());
-    match acc {
-        Some(a) => {
+    if info.rank() < info.params() {
+        s.push_str("(D-efficiency and det D′ are 0: the plan does not identify every parameter)\n");
+    }
+    match (acc, reason) {
+        (Some(a), _) => {
             s.push_str(&format!(
-                "\nPredicted accuracy after calibration at σ = {} (σ²(ΣJᵀJ)⁻¹):\n",
-                sig(a.sigma, 4)
+                "\nPredicted accuracy after calibration {}:\n",
+                noise_label(arm, a.sigma)
             ));
             s.push_str(&crate::table::accuracy_table(&a.covariance));
             if let Some(b) = a.covariance.base_std() {
@@ -169,7 +191,8 @@ fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>) ->
                 sig(a.endeffector_rms, 4)
             ));
         }
-        None => s.push_str(&format!("\nNot identifiable: {id}\n")),
+        (None, Some(r)) => s.push_str(&format!("\nNot usable: {r}\n")),
+        (None, None) => {}
     }
     s
 }

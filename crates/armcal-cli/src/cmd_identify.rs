@@ -8,13 +8,13 @@ use armcal::identification::{identify, IterativeOptions, Method};
 use armcal::{Error, Identification};
 use serde_json::json;
 
-use crate::common::{deg, emit, num, print_json, robot};
+use crate::common::{deg, num, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 /// Estimator choice on the command line.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
 pub enum MethodArg {
-    /// Complex linear least squares: exact, no iteration (NOTES.md §2).
+    /// Complex linear least squares: exact, no iteration (docs/theory.md §2).
     #[default]
     Exact,
     /// The paper's Gauss–Newton iteration (Steps 1–5).
@@ -92,6 +92,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         None => None,
     };
     let warnings = armcal::report::calibration_warnings(&arm, Some(&data), &res, arm.sigma());
+    // Every file is written last, together, once the whole result is known.
+    let mut outputs = Outputs::default();
     if let Some(path) = &a.report {
         let name = a.data.display().to_string();
         let rep = armcal::report::CalibrationReport {
@@ -101,7 +103,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             data_name: &name,
             sigma: arm.sigma(),
         };
-        emit(Some(path), &armcal::report::calibration_html(&rep)?)?;
+        outputs.add(path, armcal::report::calibration_html(&rep)?);
     }
     if let Some(out) = &a.output {
         let comment = format!(
@@ -117,8 +119,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             res.covariance.as_ref(),
             Some(&comment),
         );
-        emit(Some(out), &toml)?;
+        outputs.add(out, toml);
     }
+    outputs.commit()?;
     if a.json {
         let mut v = to_json(&res);
         v["warnings"] = serde_json::json!(warnings);
@@ -168,7 +171,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The JSON document of SPEC.md `identify --json`.
+/// The JSON document of docs/formats.md `identify --json`.
 pub fn to_json(r: &Identification) -> serde_json::Value {
     let cov = r.covariance.as_ref();
     json!({
@@ -204,22 +207,25 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
     ));
     let cov = r.covariance.as_ref();
     let mut t = Table::new(&["parameter", "estimate", "std error", "95% interval"]);
-    let mut add = |name: String, v: f64, sd: Option<f64>, digits: usize| {
+    let mut add = |name: String, v: f64, sd: Option<f64>| {
         let (se, ci) = match sd {
             Some(sd) => (
                 sig(sd, 3),
-                format!("[{}, {}]", fixed(v - 1.96 * sd, digits), fixed(v + 1.96 * sd, digits)),
+                format!(
+                    "[{}, {}]",
+                    to_precision(v - 1.96 * sd, sd),
+                    to_precision(v + 1.96 * sd, sd)
+                ),
             ),
             None => ("n/a".into(), "n/a".into()),
         };
-        t.row(vec![name, fixed(v, digits), se, ci]);
+        t.row(vec![name, sd.map_or(sig(v, 6), |sd| to_precision(v, sd)), se, ci]);
     };
     for k in 0..r.n {
         add(
             format!("Δl{} (length)", k + 1),
             r.errors.dl[k],
             cov.map(|c| c.dl_std()[k]),
-            4,
         );
     }
     for k in 0..r.n {
@@ -227,7 +233,6 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
             format!("Δθ{} (deg)", k + 1),
             r.dtheta[k].to_degrees(),
             cov.map(|c| c.dtheta_std()[k].to_degrees()),
-            5,
         );
     }
     for k in 0..r.n {
@@ -235,13 +240,12 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
             format!("Δq{} (deg)", k + 1),
             r.errors.dq[k].to_degrees(),
             cov.map(|c| c.dq_std()[k].to_degrees()),
-            5,
         );
     }
     if let Some(b) = r.errors.base {
         let bs = cov.and_then(|c| c.base_std());
-        add("x0 (length)".into(), b[0], bs.map(|v| v[0]), 4);
-        add("y0 (length)".into(), b[1], bs.map(|v| v[1]), 4);
+        add("x0 (length)".into(), b[0], bs.map(|v| v[0]));
+        add("y0 (length)".into(), b[1], bs.map(|v| v[1]));
     }
     s.push_str(&t.render());
     s.push('\n');
@@ -256,6 +260,4 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
     s
 }
 
-fn fixed(v: f64, d: usize) -> String {
-    format!("{v:.d$}")
-}
+use armcal::diagnostics::to_precision;

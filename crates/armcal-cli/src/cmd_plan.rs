@@ -5,12 +5,12 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 use armcal::criteria::Criterion;
-use armcal::design::{design, poses_for_target, DesignOptions, DesignedPlan, PlanMethod};
+use armcal::design::{design_with, poses_for_target, DesignHooks, DesignOptions, DesignedPlan, PlanMethod};
 use armcal::information::Information;
 use armcal::{Arm, Error};
 use serde_json::json;
 
-use crate::common::{deg, emit, num, print_json, robot};
+use crate::common::{count, deg, emit, noise_label, num, positive, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -71,7 +71,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     robot: PathBuf,
     /// Number of poses M (or give --target-dl-std / --target-dtheta-std).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = count, allow_negative_numbers = true,
+          conflicts_with_all = ["target_dl_std", "target_dtheta_std"])]
     points: Option<usize>,
     /// Design method.
     #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
@@ -83,16 +84,17 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Random starts of the exchange algorithm.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = count, allow_negative_numbers = true)]
     starts: usize,
     /// Choose the smallest M whose optimal plan gives σ(Δl_k) ≤ X (length unit).
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", value_parser = positive, allow_negative_numbers = true)]
     target_dl_std: Option<f64>,
     /// Choose the smallest M whose optimal plan gives σ(Δθ_k) ≤ Y (degrees).
-    #[arg(long, value_name = "Y")]
+    #[arg(long, value_name = "Y", value_parser = positive, allow_negative_numbers = true)]
     target_dtheta_std: Option<f64>,
-    /// Measurement sigma for the predicted accuracy; default: the robot file's.
-    #[arg(long, value_name = "S")]
+    /// Measurement sigma for the predicted accuracy (under [noise]: the device's
+    /// per-coordinate RMS σ, scaling its covariance); default: the robot file's.
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Test poses (CSV q1..qn, degrees) for --criterion test.
     #[arg(long, value_name = "FILE")]
@@ -113,6 +115,12 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
+    let to_stdout = a.output.as_ref().is_some_and(|p| p.as_os_str() == "-");
+    if to_stdout && a.json {
+        bail!(Error::Options(armcal::error::OptionsError::Conflict(
+            "--output - writes the plan CSV to stdout, where --json writes its document: give --output FILE with --json"
+        )));
+    }
     let opts = DesignOptions {
         method: a.method.into(),
         criterion: a.criterion.into(),
@@ -122,10 +130,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
         ..DesignOptions::default()
     };
     opts.validate().map_err(Error::from)?;
-    let sigma = match a.sigma.or(arm.sigma()) {
-        Some(s) if s.is_finite() && s > 0.0 => Some(s),
-        Some(s) => return Err(Error::Data(armcal::error::DataError::BadSigma { value: s }).into()),
-        None => None,
+    // The prediction needs a sigma; the design does not (every criterion is scale-free).
+    let (arm, sigma) = match a.sigma.or(arm.effective_sigma()) {
+        Some(_) => {
+            let (arm, s) = crate::common::resolve_sigma(a.sigma, &arm, false)?;
+            (arm, Some(s))
+        }
+        None => (arm, None),
+    };
+    let cancel = crate::common::cancel_flag();
+    let pb = crate::progress::bar(1000, "certificate");
+    let progress = |f: f64| pb.set_position((f * 1000.0) as u64);
+    let hooks = DesignHooks {
+        cancel: Some(cancel),
+        progress: Some(&progress),
     };
     let targeted = a.target_dl_std.is_some() || a.target_dtheta_std.is_some();
     let (d, chosen_m) = if targeted {
@@ -155,10 +173,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
             let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
             (armcal::design::design_for_test_poses(&arm, m, &opts, &test)?, None)
         } else {
-            (design(&arm, m, &opts)?, None)
+            (design_with(&arm, m, &opts, &hooks)?, None)
         }
     };
+    pb.finish_and_clear();
+    let info = Information::new(&arm, &d.plan);
+    let id = info.identifiability();
+    if !id.identifiable() {
+        // An unusable plan: the verdict, and no file of any kind.
+        eprintln!("armcal: the plan is not identifiable: {id}");
+        return Ok(ExitCode::from(1));
+    }
     let csv = armcal::io::plan_to_csv(&d.plan);
+    let mut outputs = Outputs::default();
     if let Some(p) = &a.svg {
         let title = format!(
             "{}: {} poses, {} plan, D-efficiency {:.4}",
@@ -167,14 +194,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
             d.method.name(),
             d.d_efficiency
         );
-        emit(Some(p), &armcal::plot::plan_svg(&arm, &d.plan, &title)?)?;
+        outputs.add(p, armcal::plot::plan_svg(&arm, &d.plan, &title)?);
     }
-    let to_stdout = a.output.as_ref().is_some_and(|p| p.as_os_str() == "-");
-    if let Some(out) = &a.output {
-        if !to_stdout {
-            emit(Some(out), &csv)?;
-        }
+    if let Some(out) = a.output.as_ref().filter(|_| !to_stdout) {
+        outputs.add(out, csv.clone());
     }
+    outputs.commit()?;
     if to_stdout {
         emit(None, &csv)?;
     } else if a.json {
@@ -182,17 +207,16 @@ pub fn run(a: Args) -> Result<ExitCode> {
     } else {
         print!("{}", render(&arm, &d, sigma, chosen_m));
     }
-    let info = Information::new(&arm, &d.plan);
-    if !info.identifiability().identifiable() {
-        eprintln!("armcal: the plan is not identifiable: {}", info.identifiability());
-        return Ok(ExitCode::from(1));
-    }
     Ok(ExitCode::SUCCESS)
 }
 
 fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value {
     let info = Information::new(arm, &d.plan);
-    let cov = sigma.and_then(|s| info.covariance(s).ok());
+    let cov = sigma.and_then(|s| {
+        armcal::Accuracy::predict(arm, &d.plan, &info, s)
+            .ok()
+            .map(|a| a.covariance)
+    });
     let cert = d.certificate.as_ref();
     json!({
         "n": arm.n(),
@@ -213,6 +237,7 @@ fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value
             "approximate_efficiency": num(c.approximate_efficiency),
             "support": c.support,
             "cells": c.cells,
+            "complete": c.complete,
         })),
         "predicted": cov.map(|c| json!({
             "sigma": sigma,
@@ -220,6 +245,7 @@ fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value
             "dtheta_std": deg(&c.dtheta_std()),
             "dq_std": deg(&c.dq_std()),
             "base_std": c.base_std(),
+            "noise": sigma.map(|s| crate::common::noise_json(arm, s)),
         })),
     })
 }
@@ -262,17 +288,21 @@ fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usiz
         },
     ]);
     s.push_str(&t.render());
+    if d.certificate.as_ref().is_some_and(|c| !c.complete) {
+        s.push_str("note: the certificate stopped at its work budget (20× the design's work): the bound is proven but may be loose\n");
+    }
     for l in &d.limitations {
         s.push_str(&format!("note: {l}\n"));
     }
     let info = Information::new(arm, &d.plan);
-    let (sg, label) = match sigma {
-        Some(v) => (v, format!("σ = {}", sig(v, 4))),
-        None => (1.0, "σ = 1 (no sigma given: values are per unit sigma)".into()),
-    };
-    if let Ok(c) = info.covariance(sg) {
-        s.push_str(&format!("\nPredicted accuracy at {label}:\n"));
-        s.push_str(&crate::table::accuracy_table(&c));
+    match sigma {
+        Some(sg) => {
+            if let Ok(acc) = armcal::Accuracy::predict(arm, &d.plan, &info, sg) {
+                s.push_str(&format!("\nPredicted accuracy {}:\n", noise_label(arm, sg)));
+                s.push_str(&crate::table::accuracy_table(&acc.covariance));
+            }
+        }
+        None => s.push_str("\nNo predicted accuracy: give `sigma` in the robot file or --sigma S.\n"),
     }
     if d.plan.m() <= 40 {
         s.push_str("\nPoses (deg):\n");

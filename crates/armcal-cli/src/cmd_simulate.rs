@@ -10,7 +10,7 @@ use armcal::Error;
 use serde_json::json;
 
 use crate::cmd_identify::MethodArg;
-use crate::common::{deg, print_json, robot, sigma};
+use crate::common::{count, deg, noise_json, noise_label, positive, print_json, resolve_sigma, robot};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -24,11 +24,12 @@ pub struct Args {
     /// The true geometric errors (TOML errors file).
     #[arg(long, value_name = "FILE")]
     errors: PathBuf,
-    /// Noise sigma on x and y; default: the robot file's.
-    #[arg(long, value_name = "S")]
+    /// Noise sigma on x and y (under [noise]: the device's per-coordinate RMS σ,
+    /// scaling its covariance); default: the robot file's.
+    #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Number of trials.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 10_000, value_parser = count, allow_negative_numbers = true)]
     trials: usize,
     /// Seed; trial t uses stream t of this seed, whatever the thread count.
     #[arg(long, default_value_t = 2011)]
@@ -45,7 +46,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
     let truth = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
-    let s = sigma(a.sigma, &arm, false)?;
+    let (arm, s) = resolve_sigma(a.sigma, &arm, false)?;
     let opts = SimulationOptions {
         trials: a.trials,
         seed: a.seed,
@@ -57,9 +58,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let r = simulate(&arm, &plan, &truth, s, &opts, &|k| pb.inc(k as u64), cancel)?;
     pb.finish_and_clear();
     if a.json {
-        print_json(&to_json(&r))?;
+        let mut v = to_json(&r);
+        v["noise"] = noise_json(&arm, s);
+        print_json(&v)?;
     } else {
-        print!("{}", render(&r));
+        print!("{}", render(&r, &noise_label(&arm, s)));
     }
     if r.not_converged > 0 {
         eprintln!(
@@ -95,9 +98,9 @@ fn to_json(r: &SimulationResult) -> serde_json::Value {
     })
 }
 
-fn render(r: &SimulationResult) -> String {
+fn render(r: &SimulationResult, noise: &str) -> String {
     let mut s = format!(
-        "armcal simulate: {} trials, {} estimator, σ = {}, seed {}\n\n",
+        "armcal simulate: {} trials, {} estimator, σ = {}, seed {}\nprediction {noise}\n\n",
         r.options.trials,
         r.options.method.name(),
         sig(r.sigma, 4),

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use armcal::Error;
 
-use crate::common::{emit, robot, sigma};
+use crate::common::{deg, emit, non_negative, print_json, resolve_sigma, robot, Outputs};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -19,8 +19,9 @@ pub struct Args {
     /// The true geometric errors (TOML errors file).
     #[arg(long, value_name = "FILE")]
     errors: PathBuf,
-    /// Noise sigma on x and y (length unit; 0 for noise-free); default: the robot file's.
-    #[arg(long, value_name = "S")]
+    /// Noise sigma on x and y (length unit; 0 for noise-free; under [noise]: the
+    /// device's per-coordinate RMS σ, scaling its covariance); default: the robot file's.
+    #[arg(long, value_name = "S", value_parser = non_negative, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Seed of the noise.
     #[arg(long, default_value_t = 1)]
@@ -28,20 +29,51 @@ pub struct Args {
     /// Write the measurements CSV here (atomically) instead of stdout.
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
+    /// Print one JSON document (the measurements, the sigma and the noise model)
+    /// instead of the CSV.
+    #[arg(long)]
+    json: bool,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
-    let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
+    let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;
     let errors = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
-    let data = match (arm.noise(), a.sigma) {
-        // The robot file's [noise] model (anisotropic device, encoder noise on the readings).
-        (Some(nm), None) => armcal::gls::synthesize_noise(&arm, &plan, &errors, nm, a.seed)?,
-        _ => {
-            let s = sigma(a.sigma, &arm, true)?;
-            armcal::simulation::synthesize(&arm, &plan, &errors, s, a.seed)?
-        }
+    let (arm, s) = resolve_sigma(a.sigma, &arm, true)?;
+    let data = match arm.weighted_noise() {
+        // The [noise] model (anisotropic device, encoder noise on the readings), scaled
+        // by --sigma when given; --sigma 0 is noise-free.
+        Some(nm) if s > 0.0 => armcal::gls::synthesize_noise(&arm, &plan, &errors, nm, a.seed)?,
+        _ => armcal::simulation::synthesize(&arm, &plan, &errors, s, a.seed)?,
     };
-    emit(a.output.as_ref(), &armcal::io::measurements_to_csv(&data))?;
+    let csv = armcal::io::measurements_to_csv(&data);
+    if let Some(out) = &a.output {
+        let mut outputs = Outputs::default();
+        outputs.add(out, csv.clone());
+        outputs.commit()?;
+    }
+    if a.json {
+        let rows: Vec<Vec<f64>> = data
+            .plan
+            .poses()
+            .zip(&data.xy)
+            .map(|(q, p)| {
+                let mut r = deg(q);
+                r.extend_from_slice(p);
+                r
+            })
+            .collect();
+        print_json(&serde_json::json!({
+            "n": arm.n(),
+            "m": data.plan.m(),
+            "sigma": s,
+            "seed": a.seed,
+            "noise": crate::common::noise_json(&arm, s),
+            "header": armcal::io::header(arm.n(), true),
+            "measurements": rows,
+        }))?;
+    } else if a.output.is_none() {
+        emit(None, &csv)?;
+    }
     Ok(ExitCode::SUCCESS)
 }

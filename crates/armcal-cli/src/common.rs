@@ -7,6 +7,8 @@ use anyhow::{Context, Result};
 use armcal::error::{DataError, FileError};
 use armcal::{Arm, Error};
 
+use crate::table::sig;
+
 /// Exit code of an error: 2 for bad input or usage, 1 for an unusable result, 130 for
 /// an interruption (128 + SIGINT, the shell convention).
 pub fn exit_code(e: &anyhow::Error) -> u8 {
@@ -41,19 +43,120 @@ pub fn robot(path: &Path) -> Result<Arm> {
     Ok(armcal::io::read_robot(path).map_err(Error::from)?)
 }
 
-/// The measurement sigma: --sigma if given, else the robot's. `allow_zero` admits 0
-/// (noise-free synthesis).
-pub fn sigma(arg: Option<f64>, arm: &Arm, allow_zero: bool) -> Result<f64> {
-    let from_noise = arm.noise().map(|nm| nm.covariance[0][0].sqrt());
-    let s = arg
-        .or(arm.sigma())
-        .or(from_noise)
-        .ok_or(Error::Data(DataError::NoSigma))?;
+/// The arm and measurement sigma in force: `--sigma` if given (under a `[noise]` table
+/// it scales the device covariance to that per-coordinate RMS σ), else the robot's
+/// ([`Arm::effective_sigma`]). `allow_zero` admits 0 (noise-free synthesis), which
+/// leaves the arm as it is.
+pub fn resolve_sigma(arg: Option<f64>, arm: &Arm, allow_zero: bool) -> Result<(Arm, f64)> {
+    let s = arg.or(arm.effective_sigma()).ok_or(Error::Data(DataError::NoSigma))?;
     let ok = s.is_finite() && (s > 0.0 || (allow_zero && s == 0.0));
     if !ok {
         return Err(Error::Data(DataError::BadSigma { value: s }).into());
     }
-    Ok(s)
+    let arm = match arg {
+        Some(v) if v > 0.0 => arm.with_sigma(v).map_err(Error::from)?,
+        _ => arm.clone(),
+    };
+    Ok((arm, s))
+}
+
+/// The noise model behind a prediction, for labels and JSON: iid σ, or the `[noise]`
+/// table with its covariance and encoder noise.
+pub fn noise_label(arm: &Arm, sigma: f64) -> String {
+    match arm.weighted_noise() {
+        Some(nm) => format!(
+            "under the [noise] model (device covariance [[{}, {}], [{}, {}]], device σ = {}, encoder σ_q = [{}]°): (Σ AᵀΣ_p⁻¹A)⁻¹",
+            sig(nm.covariance[0][0], 4),
+            sig(nm.covariance[0][1], 4),
+            sig(nm.covariance[1][0], 4),
+            sig(nm.covariance[1][1], 4),
+            sig(sigma, 4),
+            nm.joint_sigma.iter().map(|v| sig(v.to_degrees(), 3)).collect::<Vec<_>>().join(", ")
+        ),
+        None => format!("at σ = {} on x and y (σ²(ΣJᵀJ)⁻¹)", sig(sigma, 4)),
+    }
+}
+
+/// The noise model as JSON: `{ "kind": "iid" | "noise-table", "covariance",
+/// "joint_sigma" (degrees) }`.
+pub fn noise_json(arm: &Arm, sigma: f64) -> serde_json::Value {
+    match arm.weighted_noise() {
+        Some(nm) => serde_json::json!({
+            "kind": "noise-table",
+            "covariance": nm.covariance,
+            "joint_sigma": deg(&nm.joint_sigma),
+        }),
+        None => serde_json::json!({
+            "kind": "iid",
+            "covariance": [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
+            "joint_sigma": vec![0.0; arm.n()],
+        }),
+    }
+}
+
+/// Value parser of a count that must be at least 1 (`--points`, `--trials`, …): a
+/// negative or zero value gets a range message, not clap's "unexpected argument".
+pub fn count(s: &str) -> std::result::Result<usize, String> {
+    match s.trim().parse::<i128>() {
+        Ok(v) if v >= 1 && v <= usize::MAX as i128 => Ok(v as usize),
+        Ok(v) => Err(format!("{v} is out of range: give a whole number ≥ 1")),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
+}
+
+/// Value parser of a finite positive number (`--sigma`, targets).
+pub fn positive(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is out of range: give a finite number > 0")),
+        Err(_) => Err(format!("`{s}` is not a number")),
+    }
+}
+
+/// Value parser of a finite number ≥ 0 (`synth --sigma`, where 0 is noise-free).
+pub fn non_negative(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is out of range: give a finite number ≥ 0")),
+        Err(_) => Err(format!("`{s}` is not a number")),
+    }
+}
+
+/// The files a command writes, committed together only once the whole result is known
+/// to be usable: a failed command leaves no file of any kind.
+#[derive(Default)]
+pub struct Outputs {
+    files: Vec<(PathBuf, Vec<u8>)>,
+}
+
+impl Outputs {
+    /// Queues `bytes` for `path`.
+    pub fn add(&mut self, path: &Path, bytes: impl Into<Vec<u8>>) {
+        self.files.push((path.to_path_buf(), bytes.into()));
+    }
+    /// Writes every queued file atomically ([`armcal::io::write_all_atomic`]).
+    pub fn commit(self) -> Result<()> {
+        let files: Vec<(&Path, &[u8])> = self.files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
+        armcal::io::write_all_atomic(&files).map_err(Error::from)?;
+        Ok(())
+    }
+}
+
+/// The message of an error chain, each cause once: a cause whose text the message
+/// already holds (a source that thiserror also prints) is not repeated.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if msg.contains(&text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&text);
+    }
+    msg
 }
 
 /// Writes a command's file result atomically, or to stdout when no path is given.

@@ -60,7 +60,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("armcal: error: {e:#}");
+            eprintln!("armcal: error: {}", common::message(&e));
             ExitCode::from(common::exit_code(&e))
         }
     }

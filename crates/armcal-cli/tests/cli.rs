@@ -1,4 +1,4 @@
-//! Command-line tests: the commands of SPEC.md as a user runs them, and every bad-input
+//! Command-line tests: the commands of docs/formats.md as a user runs them, and every bad-input
 //! path of the foundation (missing file, bad TOML, unknown key, wrong column count,
 //! non-numeric field, NaN, m < n).
 

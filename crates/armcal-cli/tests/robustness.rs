@@ -150,3 +150,30 @@ fn nearly_singular_plans_exit_1_with_an_explanation() {
         .code(1)
         .stderr(predicate::str::contains("nearly degenerate").and(predicate::str::contains("condition number")));
 }
+
+#[test]
+fn interrupted_certificate_exits_130_with_no_output() {
+    // A 12-link arm at ±60°: the certificate runs for seconds; Ctrl-C ends it.
+    let d = tempfile::tempdir().unwrap();
+    fs::write(
+        d.path().join("r.toml"),
+        "lengths = [100,90,80,70,60,50,40,30,20,10,8,6]\njoint_min = [-180,-60,-60,-60,-60,-60,-60,-60,-60,-60,-60,-60]\njoint_max = [180,60,60,60,60,60,60,60,60,60,60,60]\nsigma = 0.1\n",
+    )
+    .unwrap();
+    let mut cmd = Proc::new(cargo_bin("armcal"));
+    cmd.current_dir(d.path()).args([
+        "plan", "--robot", "r.toml", "--points", "12", "--output", "p.csv", "--svg", "p.svg",
+    ]);
+    let code = sigint_after(cmd, Duration::from_millis(1500));
+    assert_eq!(code, 130);
+    let files: Vec<_> = fs::read_dir(d.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(
+        files,
+        vec![std::ffi::OsString::from("r.toml")],
+        "no output, no temporary file"
+    );
+}

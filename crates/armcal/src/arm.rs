@@ -9,9 +9,9 @@
 //! ```
 //!
 //! plus, when the arm's base is not at the measuring device's origin, a base offset
-//! (x₀, y₀) (NOTES.md §2). The 2n geometric errors are Δl_k and the joint zero offsets
+//! (x₀, y₀) (docs/theory.md §2). The 2n geometric errors are Δl_k and the joint zero offsets
 //! Δq_k; the identifiable absolute link orientation offsets are Δθ_k = Σ_{j≤k} Δq_j
-//! (NOTES.md §1). Angles are radians everywhere in the library.
+//! (docs/theory.md §1). Angles are radians everywhere in the library.
 
 use std::f64::consts::PI;
 
@@ -111,6 +111,22 @@ impl NoiseModel {
     pub fn is_isotropic(&self) -> bool {
         let c = self.covariance;
         c[0][1] == 0.0 && c[1][0] == 0.0 && c[0][0] == c[1][1] && self.joint_sigma.iter().all(|&s| s == 0.0)
+    }
+
+    /// The device's per-coordinate RMS σ = √(tr(Σ_meas)/2): what `--sigma` sets under a
+    /// noise model, and what outputs report as `sigma` (`docs/formats.md`).
+    pub fn device_sigma(&self) -> f64 {
+        (0.5 * (self.covariance[0][0] + self.covariance[1][1])).sqrt()
+    }
+
+    /// The same model with the device covariance scaled so that
+    /// [`NoiseModel::device_sigma`] is `sigma` (its shape and the encoder noise kept).
+    pub fn with_device_sigma(&self, sigma: f64) -> NoiseModel {
+        let f = (sigma / self.device_sigma()).powi(2);
+        NoiseModel {
+            covariance: self.covariance.map(|r| r.map(|v| v * f)),
+            joint_sigma: self.joint_sigma.clone(),
+        }
     }
 
     /// True when some encoder has noise.
@@ -357,11 +373,33 @@ impl Arm {
             (None, None) => None,
         }
     }
+    /// The arm with measurement sigma `sigma` (finite, > 0): the default σ, and under a
+    /// `[noise]` table the device covariance scaled to that per-coordinate RMS σ
+    /// ([`NoiseModel::with_device_sigma`]), the encoder noise unchanged.
+    pub fn with_sigma(&self, sigma: f64) -> Result<Arm, ArmError> {
+        let mut spec = self.spec();
+        spec.sigma = Some(sigma);
+        spec.noise = self.noise.as_ref().map(|nm| nm.with_device_sigma(sigma));
+        Arm::new(spec)
+    }
+
+    /// The measurement sigma in force: the device σ of the `[noise]` table
+    /// ([`NoiseModel::device_sigma`]) when there is one, else the robot's `sigma`.
+    pub fn effective_sigma(&self) -> Option<f64> {
+        self.noise.as_ref().map(NoiseModel::device_sigma).or(self.sigma)
+    }
+
+    /// True when a `[noise]` table makes the noise other than iid σ on x and y with
+    /// perfect encoders: the estimators weight, and predictions use (Σ AᵀΣ_p⁻¹A)⁻¹.
+    pub fn weighted_noise(&self) -> Option<&NoiseModel> {
+        self.noise.as_ref().filter(|nm| !nm.is_isotropic())
+    }
+
     /// Reach Σ l_k, the outer radius of the workspace annulus.
     pub fn reach(&self) -> f64 {
         self.lengths.iter().sum()
     }
-    /// Number of complex unknowns of the linear model (NOTES.md §2): n, or n+1 with a
+    /// Number of complex unknowns of the linear model (docs/theory.md §2): n, or n+1 with a
     /// base offset.
     pub fn complex_params(&self) -> usize {
         self.n() + usize::from(self.base_offset)
@@ -435,7 +473,7 @@ impl GeometricErrors {
     }
 
     /// Builds the errors from link orientation offsets: Δq_1 = Δθ_1 and
-    /// Δq_k = Δθ_k − Δθ_(k−1) (NOTES.md §1).
+    /// Δq_k = Δθ_k − Δθ_(k−1) (docs/theory.md §1).
     pub fn from_dtheta(dl: Vec<f64>, dtheta: &[f64], base: Option<[f64; 2]>) -> GeometricErrors {
         let dq = dtheta
             .iter()
@@ -450,7 +488,7 @@ impl GeometricErrors {
         self.dl.len()
     }
 
-    /// Absolute link orientation offsets Δθ_k = Σ_{j≤k} Δq_j (NOTES.md §1).
+    /// Absolute link orientation offsets Δθ_k = Σ_{j≤k} Δq_j (docs/theory.md §1).
     pub fn dtheta(&self) -> Vec<f64> {
         self.dq
             .iter()

@@ -1,5 +1,5 @@
 //! Optimality criteria of calibration plans, all functions of the complex information
-//! matrix G = EᴴE (NOTES.md §2–§3), and the paper's D* criterion (20)–(21) with the
+//! matrix G = EᴴE (docs/theory.md §2–§3), and the paper's D* criterion (20)–(21) with the
 //! Table I conditions.
 //!
 //! - D: det G (equivalently det ΣJᵀJ = Π l_k²·det(G)²); maximise.
@@ -29,7 +29,7 @@ pub enum Criterion {
     E,
     /// G-optimality: minimise the largest predicted end-effector variance.
     G,
-    /// The test-pose criterion (NOTES.md §5): minimise the largest
+    /// The test-pose criterion (docs/theory.md §5): minimise the largest
     /// ρ₀² = σ²·tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ) over the user's test poses, keeping G of full rank.
     Test,
 }
@@ -101,7 +101,7 @@ pub fn quad(h: &DMatrix<Complex64>, e: &[Complex64]) -> f64 {
 }
 
 /// The test-pose accuracy ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) = σ·√(2·e₀·G⁻¹·e₀ᴴ) at each test
-/// pose (NOTES.md §5): the predicted end-effector error there after calibration.
+/// pose (docs/theory.md §5): the predicted end-effector error there after calibration.
 pub fn test_pose_accuracy(arm: &crate::arm::Arm, info: &Information, sigma: f64, test: &Plan) -> Option<Vec<f64>> {
     let h = info.inverse()?;
     let mut row = vec![Complex64::new(0.0, 0.0); arm.complex_params()];

@@ -1,4 +1,4 @@
-//! Optimal calibration plans (NOTES.md §4): closed forms with efficiency 1, a numerical
+//! Optimal calibration plans (docs/theory.md §4): closed forms with efficiency 1, a numerical
 //! exact design by coordinate exchange, random plans, and a certificate of efficiency
 //! from the equivalence theorem.
 //!
@@ -22,10 +22,9 @@
 //!   best exact m-point plan has G ≤ m·G(ξ*) in determinant, the plan's efficiency
 //!   against it is at least (det G/m^p)^{1/p} / (det G(ξ_a)^{1/p}·max d/p).
 
-use std::cmp::Ordering as CmpOrdering;
-use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 use std::fmt;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -39,6 +38,7 @@ use crate::error::{Error, OptionsError, Result};
 use crate::feasible::{wrap_pi, Feasible};
 use crate::information::{design_row, Information};
 use crate::plan::Plan;
+use crate::trig_bound::{self, Budget, TrigForm};
 
 /// How to design the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -130,7 +130,7 @@ impl fmt::Display for Infeasibility {
     }
 }
 
-/// A reason why no plan can reach D-efficiency 1 (NOTES.md §4).
+/// A reason why no plan can reach D-efficiency 1 (docs/theory.md §4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Limitation {
     /// The joint (1-based).
@@ -243,6 +243,9 @@ pub struct Certificate {
     pub cells: usize,
     /// True when the bound used the Hadamard inequality alone (efficiency 1).
     pub hadamard: bool,
+    /// True when the branch and bound reached its tolerance; false when the work budget
+    /// ran out first (the bound is still proven, only looser).
+    pub complete: bool,
 }
 
 /// A designed plan with its scores.
@@ -266,9 +269,31 @@ pub struct DesignedPlan {
     pub inside_region: bool,
 }
 
+/// Interruption and progress of a long design (the certificate dominates).
+#[derive(Clone, Copy, Default)]
+pub struct DesignHooks<'a> {
+    /// Polled by the certificate; when set, the design returns [`Error::Cancelled`].
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called with the fraction of the certificate's budget used (0..=1).
+    pub progress: Option<&'a (dyn Fn(f64) + Sync)>,
+}
+
 /// Designs a plan of m poses for the arm.
 pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan> {
+    design_with(arm, m, opts, &DesignHooks::default())
+}
+
+/// Work units of one line search of the exchange (about 30 candidate evaluations of
+/// O(p_c²) each), to scale the certificate's budget to the design's own work.
+fn line_search_work(pc: usize) -> f64 {
+    30.0 * (pc * pc) as f64
+}
+
+/// [`design`] with a cancel flag and a progress callback for the certificate, whose
+/// budget is max([`CERTIFICATE_FLOOR_WORK`], 20 × the exchange's work).
+pub fn design_with(arm: &Arm, m: usize, opts: &DesignOptions, hooks: &DesignHooks) -> Result<DesignedPlan> {
     opts.validate()?;
+    let work = std::sync::atomic::AtomicUsize::new(0);
     let pc = arm.complex_params();
     if m < pc && opts.method != PlanMethod::Random {
         return Err(Error::Infeasible(Infeasibility::TooFewPoses { m, min: pc }));
@@ -279,7 +304,7 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
     let mut fallbacks = Vec::new();
     // Under a noise model that is not iid isotropic (anisotropic device, encoder noise)
     // the closed forms are no longer optimal: optimise the weighted information.
-    if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
+    if let Some(noise) = arm.weighted_noise() {
         if matches!(opts.criterion, Criterion::G | Criterion::Test) {
             return Err(OptionsError::Conflict(
                 "under a [noise] model plan supports the criteria d, a and e (on the weighted information)",
@@ -317,7 +342,7 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
             PlanMethod::Fourier,
         ),
         PlanMethod::TwoLevel => (two_level(arm, m).map_err(Error::Infeasible)?, PlanMethod::TwoLevel),
-        PlanMethod::Optimize => (optimize(arm, m, opts)?, PlanMethod::Optimize),
+        PlanMethod::Optimize => (optimize_inner(arm, m, opts, &work)?, PlanMethod::Optimize),
         PlanMethod::Random => (
             random_plan(arm, m, opts.seed).map_err(Error::Infeasible)?,
             PlanMethod::Random,
@@ -330,7 +355,7 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
                     Ok(p) => (p, PlanMethod::Fourier),
                     Err(e2) => {
                         fallbacks.push(e2);
-                        (optimize(arm, m, opts)?, PlanMethod::Optimize)
+                        (optimize_inner(arm, m, opts, &work)?, PlanMethod::Optimize)
                     }
                 }
             }
@@ -338,8 +363,18 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
     };
     let info = Information::new(arm, &plan);
     let d_efficiency = info.d_efficiency();
-    let certificate =
-        (opts.certify && opts.criterion == Criterion::D && m >= pc).then(|| certify(arm, &plan, opts.seed));
+    let certificate = if opts.certify && opts.criterion == Criterion::D && m >= pc {
+        let design_work = work.load(AtomicOrdering::Relaxed) as f64 * line_search_work(pc);
+        let copts = CertifyOptions {
+            seed: opts.seed,
+            work: CERTIFICATE_FLOOR_WORK.max(20.0 * design_work),
+            cancel: hooks.cancel,
+            progress: hooks.progress,
+        };
+        Some(certify_with(arm, &plan, &copts)?)
+    } else {
+        None
+    };
     let feas = Feasible::new(arm);
     let inside_region = plan.poses().all(|q| feas.contains(q));
     Ok(DesignedPlan {
@@ -354,7 +389,7 @@ pub fn design(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<DesignedPlan>
     })
 }
 
-/// Designs a plan of m poses for the test-pose criterion (NOTES.md §5) with
+/// Designs a plan of m poses for the test-pose criterion (docs/theory.md §5) with
 /// [`optimize_for_test_poses`], scored like [`design`].
 pub fn design_for_test_poses(arm: &Arm, m: usize, opts: &DesignOptions, test: &Plan) -> Result<DesignedPlan> {
     let pc = arm.complex_params();
@@ -399,7 +434,7 @@ fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
-/// A Fourier plan of m poses (NOTES.md §4): efficiency 1 whenever the joint ranges
+/// A Fourier plan of m poses (docs/theory.md §4): efficiency 1 whenever the joint ranges
 /// admit distinct frequencies. q_1 is chosen per pose to keep the end-effector in the
 /// region (without a base offset it does not change G).
 pub fn fourier(arm: &Arm, m: usize, seed: u64) -> Result<Plan, Infeasibility> {
@@ -594,7 +629,7 @@ fn search_fraction(
     false
 }
 
-/// A two-level plan (NOTES.md §4): q_j ∈ {α_j, α_j + π} for j ≥ 2 (and j = 1 with a
+/// A two-level plan (docs/theory.md §4): q_j ∈ {α_j, α_j + π} for j ≥ 2 (and j = 1 with a
 /// base offset), α_j centring the pair in the joint's range (±90° for a symmetric or
 /// unrestricted joint). For m = 2^(c−1) it is the full factorial; otherwise the smallest
 /// balanced fraction found by search, repeated m/m₀ times with q_1 spread over the
@@ -1007,6 +1042,10 @@ fn candidates_for_g(arm: &Arm, seed: u64) -> Vec<Vec<Complex64>> {
 /// Numerical exact design by coordinate exchange from `opts.starts` random feasible
 /// starts (each on its own random stream, so the result does not depend on threads).
 pub fn optimize(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<Plan> {
+    optimize_inner(arm, m, opts, &std::sync::atomic::AtomicUsize::new(0))
+}
+
+fn optimize_inner(arm: &Arm, m: usize, opts: &DesignOptions, work: &std::sync::atomic::AtomicUsize) -> Result<Plan> {
     if opts.criterion == Criterion::Test {
         return Err(
             OptionsError::Conflict("the test-pose criterion needs test poses: use optimize_for_test_poses").into(),
@@ -1017,10 +1056,10 @@ pub fn optimize(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<Plan> {
     } else {
         Vec::new()
     };
-    optimize_with(arm, m, opts, candidates)
+    optimize_counted(arm, m, opts, candidates, work)
 }
 
-/// Numerical exact design for the test-pose criterion (NOTES.md §5): minimises the
+/// Numerical exact design for the test-pose criterion (docs/theory.md §5): minimises the
 /// largest predicted end-effector variance over the test poses `test`, under the
 /// full-rank constraint (a singular G scores −∞, so every accepted plan identifies
 /// all parameters).
@@ -1043,6 +1082,18 @@ pub fn optimize_for_test_poses(arm: &Arm, m: usize, opts: &DesignOptions, test: 
 }
 
 fn optimize_with(arm: &Arm, m: usize, opts: &DesignOptions, candidates: Vec<Vec<Complex64>>) -> Result<Plan> {
+    optimize_counted(arm, m, opts, candidates, &std::sync::atomic::AtomicUsize::new(0))
+}
+
+/// [`optimize_with`], adding the number of line searches done to `work` (a sum over the
+/// starts, so the same whatever the thread count).
+fn optimize_counted(
+    arm: &Arm,
+    m: usize,
+    opts: &DesignOptions,
+    candidates: Vec<Vec<Complex64>>,
+    work: &std::sync::atomic::AtomicUsize,
+) -> Result<Plan> {
     opts.validate()?;
     let n = arm.n();
     let feas = Feasible::new(arm);
@@ -1062,6 +1113,7 @@ fn optimize_with(arm: &Arm, m: usize, opts: &DesignOptions, candidates: Vec<Vec<
                     }
                 }
                 x.refresh();
+                work.fetch_add(m * (n - first), AtomicOrdering::Relaxed);
                 let v = x.value();
                 if (v - prev).abs() <= opts.tolerance * prev.abs().max(1.0) {
                     prev = v;
@@ -1134,217 +1186,90 @@ fn relevant_joints(arm: &Arm) -> Vec<usize> {
     (first..arm.n()).collect()
 }
 
-/// d(x) = e_x H e_xᴴ, its gradient with respect to the relevant joints, for angles `x`
-/// of those joints (the others at 0).
-struct Variance<'a> {
-    h: &'a DMatrix<Complex64>,
-    n: usize,
-    base: bool,
-    dims: Vec<usize>,
-    /// chi[a][c] = 1 when joint dims[a] turns column c.
-    chi: Vec<Vec<f64>>,
-    /// Bounds on |∂²d/∂x_a∂x_b|.
-    hess: Vec<Vec<f64>>,
+/// The work a certificate may do, in units of p_c² complex multiply-adds (one row of
+/// the multiplicative algorithm, or one branch-and-bound cell per variable joint).
+///
+/// The default floor certifies a 4-link arm completely (about 0.2 s on a 2-core
+/// machine); for larger arms the budget is 20 times the design's own work, so that the
+/// certificate costs at most about 20× the design and reports the bound reached.
+pub const CERTIFICATE_FLOOR_WORK: f64 = 2.0e9;
+
+/// How a certificate is computed: its seed, its work budget, and its interruption.
+#[derive(Clone, Copy)]
+pub struct CertifyOptions<'a> {
+    /// Seed of the random candidate poses.
+    pub seed: u64,
+    /// Work budget, in the units of [`CERTIFICATE_FLOOR_WORK`].
+    pub work: f64,
+    /// Polled during the computation; when set, [`certify_with`] returns
+    /// [`Error::Cancelled`].
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called with the fraction of the budget used so far (0..=1).
+    pub progress: Option<&'a (dyn Fn(f64) + Sync)>,
 }
 
-impl<'a> Variance<'a> {
-    fn new(arm: &Arm, h: &'a DMatrix<Complex64>) -> Self {
-        let dims = relevant_joints(arm);
-        let n = arm.n();
-        let pc = arm.complex_params();
-        let chi: Vec<Vec<f64>> = dims
-            .iter()
-            .map(|&j| (0..pc).map(|c| if c < n && j <= c { 1.0 } else { 0.0 }).collect())
-            .collect();
-        let d = dims.len();
-        let mut hess = vec![vec![0.0; d]; d];
-        for a in 0..d {
-            for b in 0..d {
-                let mut s = 0.0;
-                for c in 0..pc {
-                    for c2 in 0..pc {
-                        let fa = chi[a][c2] - chi[a][c];
-                        let fb = chi[b][c2] - chi[b][c];
-                        s += h[(c, c2)].norm() * (fa * fb).abs();
-                    }
-                }
-                hess[a][b] = s;
-            }
-        }
-        Variance {
-            h,
-            n,
-            base: arm.base_offset(),
-            dims,
-            chi,
-            hess,
+impl CertifyOptions<'_> {
+    /// The default budget for `seed`, not interruptible.
+    pub fn new(seed: u64) -> CertifyOptions<'static> {
+        CertifyOptions {
+            seed,
+            work: CERTIFICATE_FLOOR_WORK,
+            cancel: None,
+            progress: None,
         }
     }
 
-    fn row(&self, x: &[f64]) -> Vec<Complex64> {
-        let mut q = vec![0.0; self.n];
-        for (a, &j) in self.dims.iter().enumerate() {
-            q[j] = x[a];
-        }
-        let mut r = Vec::with_capacity(self.n + 1);
-        let mut th = 0.0;
-        for &qq in &q {
-            th += qq;
-            r.push(Complex64::from_polar(1.0, th));
-        }
-        if self.base {
-            r.push(Complex64::new(1.0, 0.0));
-        }
-        r
-    }
-
-    fn value_grad(&self, x: &[f64]) -> (f64, Vec<f64>) {
-        let e = self.row(x);
-        let pc = e.len();
-        let mut v = 0.0;
-        let mut g = vec![0.0; self.dims.len()];
-        for c in 0..pc {
-            for c2 in 0..pc {
-                // Row form e·H·eᴴ: the term e_c·H_cc2·conj(e_c2) ∝ e^{i(θ_c − θ_c2)}.
-                let t = e[c] * self.h[(c, c2)] * e[c2].conj();
-                v += t.re;
-                for (a, ga) in g.iter_mut().enumerate() {
-                    let f = self.chi[a][c] - self.chi[a][c2];
-                    if f != 0.0 {
-                        // ∂/∂x_a Re(t) = Re(i·f·t) = −f·Im t.
-                        *ga += -(t.im) * f;
-                    }
-                }
-            }
-        }
-        (v, g)
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(AtomicOrdering::Relaxed))
     }
 }
 
-#[derive(PartialEq)]
-struct Cell {
-    ub: f64,
-    center: Vec<f64>,
-    half: Vec<f64>,
-}
-impl Eq for Cell {}
-impl PartialOrd for Cell {
-    fn partial_cmp(&self, o: &Self) -> Option<CmpOrdering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Cell {
-    fn cmp(&self, o: &Self) -> CmpOrdering {
-        self.ub.total_cmp(&o.ub)
-    }
+/// Tracks the work a certificate has done against its budget.
+struct Meter<'a> {
+    opts: &'a CertifyOptions<'a>,
+    used: f64,
+    /// True once the budget cut a phase short.
+    truncated: bool,
 }
 
-/// Rigorous upper bound on max over the joint box of d(x) = e_x H e_xᴴ, by branch and
-/// bound: on a cell with centre c and half-widths h,
-/// d ≤ d(c) + Σ_a |∂_a d(c)|·h_a + ½ Σ_ab M_ab h_a h_b, with M_ab ≥ |∂²d/∂x_a∂x_b|.
-/// Returns (upper bound, best value found, cells evaluated).
-pub fn max_variance_bound(arm: &Arm, h: &DMatrix<Complex64>, tol: f64, max_cells: usize) -> (f64, f64, usize) {
-    let var = Variance::new(arm, h);
-    let d = var.dims.len();
-    if d == 0 {
-        let v = var.value_grad(&[]).0;
-        return (v, v, 1);
+impl Meter<'_> {
+    fn add(&mut self, units: f64) -> Result<()> {
+        self.used += units;
+        if let Some(p) = self.opts.progress {
+            p((self.used / self.opts.work).min(1.0));
+        }
+        if self.opts.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        Ok(())
     }
-    let ranges: Vec<(f64, f64)> = var
-        .dims
-        .iter()
-        .map(|&j| {
-            let l = arm.limits()[j];
-            if l.is_full() {
-                (-PI, PI)
-            } else {
-                (l.min, l.max)
-            }
-        })
-        .collect();
-    let bound = |c: &[f64], hh: &[f64]| -> (f64, f64) {
-        let (v, g) = var.value_grad(c);
-        let mut ub = v;
-        for a in 0..d {
-            ub += g[a].abs() * hh[a];
-            for b in 0..d {
-                ub += 0.5 * var.hess[a][b] * hh[a] * hh[b];
-            }
-        }
-        (v, ub)
-    };
-    let mut heap = BinaryHeap::new();
-    let mut best = f64::NEG_INFINITY;
-    let mut cells = 0usize;
-    // Initial grid: k cells per dimension.
-    let k: usize = match d {
-        1 => 64,
-        2 => 16,
-        3 => 8,
-        4 => 5,
-        _ => 3,
-    };
-    let total = k.pow(d as u32);
-    for idx in 0..total {
-        let mut rem = idx;
-        let mut c = vec![0.0; d];
-        let mut hh = vec![0.0; d];
-        for a in 0..d {
-            let i = rem % k;
-            rem /= k;
-            let w = (ranges[a].1 - ranges[a].0) / k as f64;
-            hh[a] = 0.5 * w;
-            c[a] = ranges[a].0 + (i as f64 + 0.5) * w;
-        }
-        let (v, ub) = bound(&c, &hh);
-        cells += 1;
-        best = best.max(v);
-        heap.push(Cell {
-            ub,
-            center: c,
-            half: hh,
-        });
+    fn left(&self) -> f64 {
+        (self.opts.work - self.used).max(0.0)
     }
-    while let Some(top) = heap.pop() {
-        if top.ub - best <= tol || cells >= max_cells {
-            return (top.ub.max(best), best, cells);
-        }
-        // Split along the dimension with the largest second-order contribution.
-        let a = (0..d)
-            .max_by(|&x, &y| {
-                let sx: f64 = top.half[x] * (var.hess[x][x] * top.half[x] + 1e-12);
-                let sy: f64 = top.half[y] * (var.hess[y][y] * top.half[y] + 1e-12);
-                sx.total_cmp(&sy)
-            })
-            .unwrap_or(0);
-        for s in [-1.0, 1.0] {
-            let mut c = top.center.clone();
-            let mut hh = top.half.clone();
-            hh[a] *= 0.5;
-            c[a] += s * hh[a];
-            let (v, ub) = bound(&c, &hh);
-            cells += 1;
-            best = best.max(v);
-            heap.push(Cell {
-                ub,
-                center: c,
-                half: hh,
-            });
-        }
-    }
-    (best, best, cells)
 }
 
 /// The approximate D-optimal design on a candidate set by the multiplicative algorithm
-/// w_i ← w_i·d_i/p; returns the weights and G(ξ) = Σ w_i e_iᴴe_i.
-fn multiplicative(rows: &[Vec<Complex64>], iters: usize) -> (Vec<f64>, DMatrix<Complex64>) {
+/// w_i ← w_i·d_i/p, for at most `iters` iterations or `work` units; returns the
+/// weights and G(ξ) = Σ w_i e_iᴴe_i. Any weights give a valid certificate; more
+/// iterations give a tighter one.
+fn multiplicative(
+    rows: &[Vec<Complex64>],
+    iters: usize,
+    work: f64,
+    meter: &mut Meter,
+) -> Result<(Vec<f64>, DMatrix<Complex64>)> {
     let pc = rows[0].len();
     let nrows = rows.len();
+    let per_iter = 2.0 * (nrows * pc * pc) as f64;
+    let affordable = (work / per_iter).floor().max(1.0) as usize;
+    if affordable < iters {
+        meter.truncated = true;
+    }
+    let iters = iters.min(affordable);
     let mut w = vec![1.0 / nrows as f64; nrows];
-    let mut g = DMatrix::<Complex64>::zeros(pc, pc);
-    for _ in 0..iters {
-        g.fill(Complex64::new(0.0, 0.0));
-        for (r, &wi) in rows.iter().zip(&w) {
+    let accumulate = |w: &[f64]| {
+        let mut g = DMatrix::<Complex64>::zeros(pc, pc);
+        for (r, &wi) in rows.iter().zip(w) {
             if wi < 1e-14 {
                 continue;
             }
@@ -1354,7 +1279,11 @@ fn multiplicative(rows: &[Vec<Complex64>], iters: usize) -> (Vec<f64>, DMatrix<C
                 }
             }
         }
-        let Some(ch) = g.clone().cholesky() else { break };
+        g
+    };
+    for it in 0..iters {
+        let g = accumulate(&w);
+        let Some(ch) = g.cholesky() else { break };
         let h = ch.inverse();
         let mut maxd: f64 = 0.0;
         for (r, wi) in rows.iter().zip(w.iter_mut()) {
@@ -1366,41 +1295,20 @@ fn multiplicative(rows: &[Vec<Complex64>], iters: usize) -> (Vec<f64>, DMatrix<C
         for wi in w.iter_mut() {
             *wi /= s;
         }
+        if it % 16 == 15 || it + 1 == iters {
+            meter.add((it % 16 + 1) as f64 * per_iter)?;
+        }
         if maxd <= pc as f64 * (1.0 + 1e-7) {
             break;
         }
     }
-    g.fill(Complex64::new(0.0, 0.0));
-    for (r, &wi) in rows.iter().zip(&w) {
-        for j in 0..pc {
-            for k in 0..pc {
-                g[(j, k)] += r[j].conj() * r[k] * wi;
-            }
-        }
-    }
-    (w, g)
+    let g = accumulate(&w);
+    Ok((w, g))
 }
 
-/// Certifies a plan's D-efficiency against the best plan of the same size under the
-/// arm's joint limits (module documentation). The region is not used in the bound on
-/// max d, which makes the bound valid (the joint box contains the feasible set) but
-/// conservative when the region cuts off the optimum.
-pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
-    let info = Information::new(arm, plan);
-    let pc = arm.complex_params();
-    let m = plan.m() as f64;
-    let eff = info.d_efficiency();
-    if eff >= 1.0 - 1e-12 {
-        return Certificate {
-            lower_bound: 1.0,
-            max_variance_bound: pc as f64,
-            approximate_efficiency: 1.0,
-            support: plan.m(),
-            cells: 0,
-            hadamard: true,
-        };
-    }
-    // Candidate set: the plan's poses, a grid over the relevant joints, random poses.
+/// The candidate poses of the approximate design: the plan's poses, a grid over the
+/// relevant joints (at most about 2000 points), and random feasible poses.
+fn certificate_candidates(arm: &Arm, plan: &Plan, seed: u64) -> Vec<Vec<f64>> {
     let feas = Feasible::new(arm);
     let dims = relevant_joints(arm);
     let mut poses: Vec<Vec<f64>> = plan.poses().map(|q| q.to_vec()).collect();
@@ -1410,28 +1318,33 @@ pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
         2 => 15,
         3 => 7,
         4 => 5,
-        _ => 3,
+        5..=6 => 3,
+        // 3^d grows past the candidates the multiplicative algorithm can weigh:
+        // random poses cover higher dimensions better than a grid of corners.
+        _ => 0,
     };
-    let total = levels.pow(dims.len() as u32);
-    for idx in 0..total {
-        let mut q = vec![0.0; arm.n()];
-        let mut rem = idx;
-        for &j in &dims {
-            let l = arm.limits()[j];
-            let i = rem % levels;
-            rem /= levels;
-            let (lo, hi) = if l.is_full() {
-                (-PI, PI * (1.0 - 2.0 / levels as f64))
-            } else {
-                (l.min, l.max)
-            };
-            q[j] = if levels == 1 {
-                0.0
-            } else {
-                lo + (hi - lo) * i as f64 / (levels - 1) as f64
-            };
+    if levels > 0 {
+        let total = levels.pow(dims.len() as u32);
+        for idx in 0..total {
+            let mut q = vec![0.0; arm.n()];
+            let mut rem = idx;
+            for &j in &dims {
+                let l = arm.limits()[j];
+                let i = rem % levels;
+                rem /= levels;
+                let (lo, hi) = if l.is_full() {
+                    (-PI, PI * (1.0 - 2.0 / levels as f64))
+                } else {
+                    (l.min, l.max)
+                };
+                q[j] = if levels == 1 {
+                    0.0
+                } else {
+                    lo + (hi - lo) * i as f64 / (levels - 1) as f64
+                };
+            }
+            poses.push(q);
         }
-        poses.push(q);
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xce27);
     for _ in 0..1500 {
@@ -1439,25 +1352,71 @@ pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
             poses.push(q);
         }
     }
+    poses
+}
+
+/// Certifies a plan's D-efficiency against the best plan of the same size under the
+/// arm's joint limits, with the default budget ([`certify_with`]).
+pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
+    match certify_with(arm, plan, &CertifyOptions::new(seed)) {
+        Ok(c) => c,
+        // Not interruptible: the only error is cancellation.
+        Err(_) => unreachable!("a certificate without a cancel flag cannot be cancelled"),
+    }
+}
+
+/// Certifies a plan's D-efficiency against the best plan of the same size under the
+/// arm's joint limits (module documentation), within the work budget of `opts`. The
+/// region is not used in the bound on max d, which makes the bound valid (the joint
+/// box contains the feasible set) but conservative when the region cuts off the
+/// optimum. When the budget runs out the bound reached so far is reported (it is
+/// valid, only looser) and [`Certificate::complete`] is false.
+pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Certificate> {
+    let info = Information::new(arm, plan);
+    let pc = arm.complex_params();
+    let m = plan.m() as f64;
+    let eff = info.d_efficiency();
+    if eff >= 1.0 - 1e-12 {
+        return Ok(Certificate {
+            lower_bound: 1.0,
+            max_variance_bound: pc as f64,
+            approximate_efficiency: 1.0,
+            support: plan.m(),
+            cells: 0,
+            hadamard: true,
+            complete: true,
+        });
+    }
+    let mut meter = Meter {
+        opts,
+        used: 0.0,
+        truncated: false,
+    };
+    let dims = relevant_joints(arm);
+    let d = dims.len().max(1) as f64;
+    let mut poses = certificate_candidates(arm, plan, opts.seed);
     let to_row = |q: &[f64]| {
         let mut r = vec![Complex64::new(0.0, 0.0); pc];
         design_row(arm, q, &mut r);
         r
     };
     let mut rows: Vec<Vec<Complex64>> = poses.iter().map(|q| to_row(q)).collect();
-    let (mut w, mut g) = multiplicative(&rows, 3000);
+    // 60% of the budget for the approximate design (four rounds), the rest for the bound.
+    let round_work = 0.15 * opts.work;
+    let (mut w, mut g) = multiplicative(&rows, 3000, round_work, &mut meter)?;
     // Refine: move the heaviest support points by local ascent of d(x, ξ) and re-weight.
     for _round in 0..3 {
         let Some(h) = g.clone().cholesky().map(|c| c.inverse()) else {
             break;
         };
-        let var = Variance::new(arm, &h);
+        let var = TrigForm::new(&h, arm.n(), arm.base_offset(), dims.clone());
         let mut order: Vec<usize> = (0..rows.len()).collect();
         order.sort_by(|&a, &b| w[b].total_cmp(&w[a]));
         let mut extra = Vec::new();
         for &i in order.iter().take(24) {
             let mut x: Vec<f64> = dims.iter().map(|&j| poses[i][j]).collect();
             let mut step = 0.05;
+            let mut evals = 0usize;
             for _ in 0..200 {
                 let (v, gr) = var.value_grad(&x);
                 let mut y = x.clone();
@@ -1468,6 +1427,7 @@ pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
                         y[a] = y[a].clamp(l.min, l.max);
                     }
                 }
+                evals += 2;
                 if var.value_grad(&y).0 > v {
                     x = y;
                 } else {
@@ -1477,6 +1437,7 @@ pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
                     }
                 }
             }
+            meter.add(evals as f64 * (pc * pc) as f64 * d)?;
             let mut q = poses[i].clone();
             for (a, &j) in dims.iter().enumerate() {
                 q[j] = x[a];
@@ -1487,33 +1448,59 @@ pub fn certify(arm: &Arm, plan: &Plan, seed: u64) -> Certificate {
             rows.push(to_row(&q));
             poses.push(q);
         }
-        let r = multiplicative(&rows, 3000);
+        let budget = round_work.min(meter.left() - 0.4 * opts.work).max(0.0);
+        if budget <= 0.0 {
+            meter.truncated = true;
+            break;
+        }
+        let r = multiplicative(&rows, 3000, budget, &mut meter)?;
         w = r.0;
         g = r.1;
     }
     let Some(h) = g.clone().cholesky().map(|c| c.inverse()) else {
-        return Certificate {
+        return Ok(Certificate {
             lower_bound: eff,
             max_variance_bound: f64::INFINITY,
             approximate_efficiency: 0.0,
             support: 0,
             cells: 0,
             hadamard: true,
-        };
+            complete: false,
+        });
     };
-    let (vbar, _best, cells) = max_variance_bound(arm, &h, 1e-5 * pc as f64, 400_000);
+    let form = TrigForm::new(&h, arm.n(), arm.base_offset(), dims.clone());
+    let box_ranges = trig_bound::ranges(arm.limits(), &dims);
+    let per_cell = (pc * pc) as f64 * d;
+    let max_cells = ((meter.left() / per_cell) as usize).clamp(1000, 4_000_000);
+    let used_before = meter.used;
+    let progress = |cells: usize| {
+        if let Some(p) = opts.progress {
+            p(((used_before + cells as f64 * per_cell) / opts.work).min(1.0));
+        }
+    };
+    let budget = Budget {
+        max_cells,
+        cancel: opts.cancel,
+        progress: Some(&progress),
+    };
+    let bound = trig_bound::max_bound(&form, &box_ranges, 1e-5 * pc as f64, &budget);
+    if bound.cancelled {
+        return Err(Error::Cancelled);
+    }
+    let vbar = bound.upper;
     let log_det_a = log_det(&g);
     let pcf = pc as f64;
     let log_bound = (info.log_det_g() - pcf * m.ln()) / pcf - log_det_a / pcf - (vbar / pcf).ln();
     let lb = log_bound.exp().min(1.0);
-    Certificate {
+    Ok(Certificate {
         lower_bound: lb.max(eff),
         max_variance_bound: vbar,
         approximate_efficiency: (pcf / vbar).min(1.0),
         support: w.iter().filter(|&&x| x > 1e-3).count(),
-        cells,
+        cells: bound.cells,
         hadamard: lb <= eff,
-    }
+        complete: bound.converged && !meter.truncated,
+    })
 }
 
 /// The smallest m whose optimal plan reaches the target standard deviations at

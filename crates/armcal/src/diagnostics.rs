@@ -18,6 +18,41 @@ pub fn chi2_quantile(k: f64, z: f64) -> f64 {
     (k * (1.0 - a + z * a.sqrt()).powi(3)).max(0.0)
 }
 
+/// `v` with `digits` significant digits, plain for 1e-4 ≤ |v| < 1e6 and scientific
+/// otherwise, so that messages keep their digits in any length unit.
+pub fn significant(v: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-4..6).contains(&e) {
+        let decimals = (digits as i32 - 1 - e).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.prec$e}", prec = digits.saturating_sub(1))
+    }
+}
+
+/// `v` to the decimal place of the third significant digit of its standard error
+/// `sd`, so that small units keep their digits (−0.0005736 m, not −0.0006); six
+/// significant digits without a standard error.
+pub fn to_precision(v: f64, sd: f64) -> String {
+    if !(sd.is_finite() && sd > 0.0) {
+        return significant(v, 6);
+    }
+    let decimals = (2 - sd.log10().floor() as i32).clamp(0, 15) as usize;
+    let s = format!("{v:.decimals$}");
+    // −0.000 prints as 0.000.
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
+}
+
 /// σ̂ disagrees with the expected σ beyond the 99% χ² interval.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SigmaWarning {
@@ -40,8 +75,12 @@ impl std::fmt::Display for SigmaWarning {
         };
         write!(
             f,
-            "σ̂ = {:.4} is outside the 99% interval [{:.4}, {:.4}] expected for σ = {} with {} degrees of freedom; it is {why}",
-            self.sigma_hat, self.interval.0, self.interval.1, self.sigma, self.dof
+            "σ̂ = {} is outside the 99% interval [{}, {}] expected for σ = {} with {} degrees of freedom; it is {why}",
+            significant(self.sigma_hat, 4),
+            significant(self.interval.0, 4),
+            significant(self.interval.1, 4),
+            significant(self.sigma, 4),
+            self.dof
         )
     }
 }
@@ -86,8 +125,10 @@ pub fn outliers(res: &Identification, sigma: f64) -> Vec<(usize, f64, f64)> {
 pub struct PoorParameter {
     /// Name, e.g. "Δθ3".
     pub name: String,
-    /// Standard error.
+    /// Standard error, in the output unit: degrees for Δθ, the length unit for Δl.
     pub std: f64,
+    /// The unit of `std`: "°" or "" (the length unit).
+    pub unit: &'static str,
     /// Ratio to the optimal plan's.
     pub ratio: f64,
 }
@@ -104,7 +145,8 @@ pub fn poorly_identified(arm: &Arm, res: &Identification, factor: f64) -> Vec<Po
         if ratio > factor {
             out.push(PoorParameter {
                 name: format!("Δθ{}", k + 1),
-                std: sd,
+                std: sd.to_degrees(),
+                unit: "°",
                 ratio,
             });
         }
@@ -115,6 +157,7 @@ pub fn poorly_identified(arm: &Arm, res: &Identification, factor: f64) -> Vec<Po
             out.push(PoorParameter {
                 name: format!("Δl{}", k + 1),
                 std: sd,
+                unit: "",
                 ratio,
             });
         }

@@ -84,6 +84,20 @@ pub enum DataError {
         min_deg: f64,
         max_deg: f64,
     },
+    /// A pose puts the end-effector outside the region the measuring device sees.
+    #[error("pose {pose}: the end-effector ({}, {}) is outside the [region] x ∈ [{}, {}], y ∈ [{}, {}] that the measuring device sees", tidy(point[0]), tidy(point[1]), region.x[0], region.x[1], region.y[0], region.y[1])]
+    OutsideRegion {
+        pose: usize,
+        point: [f64; 2],
+        region: crate::arm::Region,
+    },
+    /// An errors value is physically impossible for the arm.
+    #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
+    ImplausibleErrors {
+        field: String,
+        value: f64,
+        requirement: String,
+    },
     /// A sigma given on the command line or in code is not a finite positive number.
     #[error("sigma = {value} is not a finite positive number")]
     BadSigma { value: f64 },
@@ -215,6 +229,13 @@ pub enum Error {
     Implausible {
         /// What is implausible.
         what: String,
+    },
+    /// The iterative estimator failed where the exact estimator succeeds on the same
+    /// data (large errors put Gauss–Newton's nominal starting point too far away).
+    #[error("the iterative estimator failed ({cause}), but the exact estimator succeeds on the same data: use it (`--method exact`); it needs no starting point and gives the global least-squares optimum")]
+    IterativeFailed {
+        /// What the iterative estimator reported.
+        cause: Box<Error>,
     },
     /// No plan of the requested kind satisfies the constraints.
     #[error("{0}")]

@@ -1,6 +1,6 @@
 //! The feasible set of poses: the joint box ∩ the measuring device's field of view.
 //!
-//! Without a base offset the first joint rotates the whole arm (NOTES.md §4): it does
+//! Without a base offset the first joint rotates the whole arm (docs/theory.md §4): it does
 //! not change the information matrix, only where the end-effector is. With
 //! w = Σ_k l_k e^{i(θ_k − q_1)} the nominal end-effector is e^{iq_1}·w, so for fixed
 //! q_2..q_n the admissible q_1 form a union of intervals, computed here exactly from

@@ -1,5 +1,5 @@
 //! Identification of the geometric errors from measurements: the exact complex linear
-//! least-squares solution (NOTES.md §2) and the paper's iterative algorithm (§III,
+//! least-squares solution (docs/theory.md §2) and the paper's iterative algorithm (§III,
 //! Steps 1–5, eqs. (6)–(11)).
 //!
 //! Both minimise F = Σ_i ‖P_i − f(Q_i, ΔΠ)‖² of eq. (3). Written with complex link
@@ -21,7 +21,7 @@ use crate::plan::Measurements;
 /// Which estimator to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Method {
-    /// The non-iterative complex linear least-squares solution (NOTES.md §2).
+    /// The non-iterative complex linear least-squares solution (docs/theory.md §2).
     #[default]
     Exact,
     /// The paper's Gauss–Newton iteration, Steps 1–5.
@@ -166,7 +166,15 @@ impl Identification {
 pub fn identify(arm: &Arm, data: &Measurements, method: Method, options: &IterativeOptions) -> Result<Identification> {
     match method {
         Method::Exact => identify_exact(arm, data),
-        Method::Iterative => identify_iterative(arm, data, options),
+        // Gauss–Newton from the nominal arm can fail on large errors where the exact
+        // estimator, which needs no starting point, does not: say so rather than blame
+        // the data.
+        Method::Iterative => match identify_iterative(arm, data, options) {
+            Err(e @ (Error::NotConverged(_) | Error::Implausible { .. })) if identify_exact(arm, data).is_ok() => {
+                Err(Error::IterativeFailed { cause: Box::new(e) })
+            }
+            r => r,
+        },
     }
 }
 
@@ -177,7 +185,8 @@ fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information> {
 
 /// The plan's information, or why it cannot be used: not identifiable (with the
 /// combinations it cannot see) or nearly singular (cond(G) above [`MAX_CONDITION`]).
-fn check_identifiable(arm: &Arm, plan: &crate::plan::Plan) -> Result<Information> {
+/// The one verdict of `identify`, `evaluate` and `plan`.
+pub fn check_identifiable(arm: &Arm, plan: &crate::plan::Plan) -> Result<Information> {
     let info = Information::new(arm, plan);
     let id = info.identifiability();
     if !id.identifiable() {
@@ -267,7 +276,7 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
 /// The exact estimator with its diagnostics: [`estimate_exact`], then the residual
 /// vectors from model (1) at the estimate and the condition number of G = RᴴR.
 pub fn identify_exact(arm: &Arm, data: &Measurements) -> Result<Identification> {
-    if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
+    if let Some(noise) = arm.weighted_noise() {
         // Generalised least squares under the robot file's noise model.
         let info = check_inputs(arm, data)?;
         let (errors, _z, cov) = crate::gls::estimate_gls(arm, data, noise)?;
@@ -382,7 +391,7 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
     let inv = cov_factor.inverse_gram();
     // Under a noise model the scale is that of the whitened residuals (≈ 1 when the
     // model is right): s² = RSS_w/(2m − p), RSS_w from the last linear solve.
-    let weighted = arm.noise().is_some_and(|nm| !nm.is_isotropic());
+    let weighted = arm.weighted_noise().is_some();
     let dof = (2 * data.m()).saturating_sub(p).max(1) as f64;
     let s_w2 = report.rss / dof;
     let mut result = finish(
@@ -430,7 +439,7 @@ fn weighted_rows(
 ) -> (Vec<f64>, Vec<f64>, f64, f64) {
     let r0: Vec<f64> = j.row(0).iter().copied().collect();
     let r1: Vec<f64> = j.row(1).iter().copied().collect();
-    match arm.noise().filter(|nm| !nm.is_isotropic()) {
+    match arm.weighted_noise() {
         None => (r0, r1, r[0], r[1]),
         Some(nm) => {
             let w = crate::arm::NoiseModel::whitener(nm.position_covariance(arm, q, Some(at)));

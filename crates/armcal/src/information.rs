@@ -1,5 +1,5 @@
 //! The information matrix (17)–(19), identifiability, and the accuracy of calibration
-//! (covariance (16), formulas (24)–(25), NOTES.md §1, §3 and §5).
+//! (covariance (16), formulas (24)–(25), docs/theory.md §1, §3 and §5).
 //!
 //! With E_pk = e^{iθ⁰_k(p)} (plus a column of ones for a base offset) the complex
 //! information matrix is G = EᴴE. The paper's real information matrix is
@@ -23,7 +23,7 @@ use crate::linalg::{LsAccumulator, LsFactor};
 use crate::plan::Plan;
 
 /// Fills `row` with the complex design row of pose `q`: e^{iθ_1}..e^{iθ_n}, then 1 for
-/// the base offset when enabled (NOTES.md §2).
+/// the base offset when enabled (docs/theory.md §2).
 pub fn design_row(arm: &Arm, q: &[f64], row: &mut [Complex64]) {
     link_phasors_into(q, &mut row[..arm.n()]);
     if arm.base_offset() {
@@ -101,7 +101,7 @@ impl Information {
         self.n + usize::from(self.base)
     }
 
-    /// The complex information matrix G = EᴴE (NOTES.md §2).
+    /// The complex information matrix G = EᴴE (docs/theory.md §2).
     pub fn complex_matrix(&self) -> &DMatrix<Complex64> {
         &self.g
     }
@@ -172,9 +172,9 @@ impl Information {
         d
     }
 
-    /// det(C′) with C′ = C/m (NOTES.md §3: the paper's "/n" is a misprint).
+    /// det(C′) with C′ = C/m (docs/theory.md §3: the paper's "/n" is a misprint).
     pub fn det_c_prime(&self) -> f64 {
-        (self.c() / self.m as f64).determinant()
+        clean_determinant(&(self.c() / self.m as f64))
     }
 
     /// det(S′) with S′ = S/m. Zero for every plan when n is odd (S is skew-symmetric).
@@ -182,12 +182,16 @@ impl Information {
         if self.n % 2 == 1 {
             return 0.0;
         }
-        (self.s() / self.m as f64).determinant()
+        clean_determinant(&(self.s() / self.m as f64))
     }
 
-    /// det(D′) = (det G / m^p)² (NOTES.md §3).
+    /// det(D′) = (det G / m^p)² (docs/theory.md §3): exactly 0 when the plan does not
+    /// identify every parameter.
     pub fn det_d_prime(&self) -> f64 {
-        self.normalized().determinant()
+        if self.rank() < self.params() {
+            return 0.0;
+        }
+        clean_determinant(&self.normalized())
     }
 
     /// log det G, from the QR factor of E: Σ 2·log|R_kk|. −∞ when singular.
@@ -198,8 +202,11 @@ impl Information {
     }
 
     /// The D-efficiency (det ΣJᵀJ / (m^{2n}·Π l_k²))^{1/(2n)} = (det G / m^p)^{1/p},
-    /// against the Hadamard bound; 1 is a proven optimum (NOTES.md §3).
+    /// against the Hadamard bound; 1 is a proven optimum (docs/theory.md §3).
     pub fn d_efficiency(&self) -> f64 {
+        if self.rank() < self.params() {
+            return 0.0;
+        }
         let p = self.complex_params() as f64;
         let v = ((self.log_det_g() - p * (self.m as f64).ln()) / p).exp();
         if v.is_finite() {
@@ -247,7 +254,7 @@ impl Information {
         2 * self.complex_params()
     }
 
-    /// Which parameters the plan identifies (NOTES.md §6: n orthogonal columns need
+    /// Which parameters the plan identifies (docs/theory.md §6: n orthogonal columns need
     /// m ≥ n).
     pub fn identifiability(&self) -> Identifiability {
         let rank = self.rank();
@@ -512,7 +519,7 @@ impl Covariance {
             .collect()
     }
     /// Covariance of the joint offsets Δq = A·Δθ with Δq_1 = Δθ_1,
-    /// Δq_k = Δθ_k − Δθ_(k−1) (NOTES.md §1): cov(Δq) = A·cov(Δθ)·Aᵀ.
+    /// Δq_k = Δθ_k − Δθ_(k−1) (docs/theory.md §1): cov(Δq) = A·cov(Δθ)·Aᵀ.
     pub fn dq_covariance(&self) -> DMatrix<f64> {
         let n = self.n;
         let ct = self.matrix.view((0, 0), (n, n));
@@ -561,6 +568,20 @@ impl Covariance {
     }
 }
 
+/// det A, or exactly 0 when |det A| is within rounding of zero: below
+/// 16·k·ε·Π_j ‖a_j‖ (Hadamard's bound on |det A| scaled by the rounding of a k×k
+/// elimination). A singular matrix so prints 0, not −3.6e-189 or −0.0.
+fn clean_determinant(a: &DMatrix<f64>) -> f64 {
+    let k = a.nrows();
+    let hadamard: f64 = a.column_iter().map(|c| c.norm()).product();
+    let d = a.clone().determinant();
+    if d.abs() <= 16.0 * k as f64 * f64::EPSILON * hadamard {
+        0.0
+    } else {
+        d
+    }
+}
+
 /// The predicted accuracy of calibrating with a plan: σ²(ΣJᵀJ)⁻¹ in the general form
 /// (formula (25) is its value under an optimal plan) and the end-effector error.
 #[derive(Debug, Clone, PartialEq)]
@@ -569,7 +590,7 @@ pub struct Accuracy {
     pub sigma: f64,
     /// The covariance of the parameters.
     pub covariance: Covariance,
-    /// RMS over the plan's poses of √(tr(J₀·cov·J₀ᵀ)) (NOTES.md §5).
+    /// RMS over the plan's poses of √(tr(J₀·cov·J₀ᵀ)) (docs/theory.md §5).
     pub endeffector_rms: f64,
 }
 
@@ -577,7 +598,7 @@ impl Accuracy {
     /// Predicted accuracy of a plan at measurement sigma `sigma` (or under the robot
     /// file's noise model, when it has one that is not isotropic).
     pub fn predict(arm: &Arm, plan: &Plan, info: &Information, sigma: f64) -> Result<Accuracy, Box<Identifiability>> {
-        let covariance = match arm.noise().filter(|nm| !nm.is_isotropic()) {
+        let covariance = match arm.weighted_noise() {
             // Under the robot file's noise model: (Σ_p A_pᵀ Σ_p⁻¹ A_p)⁻¹ (crate::gls).
             Some(nm) => {
                 crate::gls::predicted_covariance(arm, plan, nm).ok_or_else(|| Box::new(info.identifiability()))?

@@ -1,6 +1,6 @@
 //! Files: the robot and errors TOML, plan and measurement CSV, and atomic writes.
 //!
-//! Units in files follow SPEC.md: angles in degrees, lengths in the robot's unit. Every
+//! Units in files follow docs/formats.md: angles in degrees, lengths in the robot's unit. Every
 //! parse error names the file, the line and the field. Outputs are written to a
 //! temporary file in the destination folder and renamed, so a reader never sees a
 //! half-written file and a failed command leaves none behind.
@@ -61,14 +61,43 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-fn toml_error(path: &Path, text: &str, e: toml::de::Error) -> FileError {
-    let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+fn toml_error(path: &Path, text: &str, e: toml::de::Error, field: Option<String>) -> FileError {
+    let span = e.span();
+    let (line, column) = span.clone().map_or((1, 1), |s| line_col(text, s.start));
+    let mut message = e.message().trim().to_string();
+    if message == "duplicate key" {
+        // Name the key: the error's span covers it.
+        if let Some(key) = span.and_then(|s| text.get(s)).map(|k| k.trim().trim_matches('"')) {
+            message = format!("duplicate key `{key}`");
+        }
+    }
+    if let Some(field) = field.filter(|f| !f.is_empty() && f != ".") {
+        message = format!("`{field}`: {message}");
+    }
     FileError::Toml {
         path: path.to_path_buf(),
         line,
         column,
-        message: e.message().trim().to_string(),
+        message,
     }
+}
+
+/// Deserializes TOML text; a type error names the key (`lengths`, `noise.covariance`)
+/// besides the line and column.
+fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, FileError> {
+    let de = toml::Deserializer::parse(text).map_err(|e| toml_error(path, text, e, None))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        // toml's Spanned wrapper adds a private segment to the path: drop it.
+        let field: Vec<String> = e
+            .path()
+            .to_string()
+            .split('.')
+            .filter(|p| !p.starts_with("$__"))
+            .map(str::to_string)
+            .collect();
+        let field = field.join(".");
+        toml_error(path, text, e.into_inner(), Some(field))
+    })
 }
 
 fn at(path: &Path, text: &str, span: Range<usize>, message: String) -> FileError {
@@ -98,8 +127,9 @@ struct RobotToml {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct NoiseToml {
-    /// 2×2 covariance of (x, y), length²; default σ²·I from `sigma`.
-    covariance: Option<[[f64; 2]; 2]>,
+    /// 2×2 covariance of (x, y), length²; default σ²·I from `sigma`. Read as rows of
+    /// any length so that a wrong shape is an error, not a truncation.
+    covariance: Option<Spanned<Vec<Vec<f64>>>>,
     /// Encoder noise per joint, degrees; default 0.
     joint_sigma: Option<Vec<f64>>,
 }
@@ -111,9 +141,9 @@ struct RegionToml {
     y: [f64; 2],
 }
 
-/// Parses a robot file (SPEC.md "Robot file") from its text. `path` names it in errors.
+/// Parses a robot file (docs/formats.md "Robot file") from its text. `path` names it in errors.
 pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
-    let raw: RobotToml = toml::from_str(text).map_err(|e| toml_error(path, text, e))?;
+    let raw: RobotToml = from_toml(text, path)?;
     let deg = |v: &Option<Spanned<Vec<f64>>>| v.as_ref().map(|s| s.get_ref().iter().map(|d| d.to_radians()).collect());
     let spec = ArmSpec {
         name: raw.name.clone(),
@@ -132,8 +162,24 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
     if let Some(nt) = &raw.noise {
         let t = nt.get_ref();
         let n = spec.lengths.len();
-        let cov = match (t.covariance, spec.sigma) {
-            (Some(c), _) => c,
+        let cov = match (&t.covariance, spec.sigma) {
+            (Some(c), _) => {
+                let rows = c.get_ref();
+                if rows.len() != 2 || rows.iter().any(|r| r.len() != 2) {
+                    let shape: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
+                    return Err(at(
+                        path,
+                        text,
+                        c.span(),
+                        format!(
+                            "[noise] `covariance` must be a 2×2 matrix [[sxx, sxy], [sxy, syy]]; it has {} rows of lengths [{}]",
+                            rows.len(),
+                            shape.join(", ")
+                        ),
+                    ));
+                }
+                [[rows[0][0], rows[0][1]], [rows[1][0], rows[1][1]]]
+            }
             (None, Some(s)) => [[s * s, 0.0], [0.0, s * s]],
             (None, None) => {
                 return Err(at(
@@ -195,10 +241,10 @@ struct ErrorsToml {
     covariance: Option<Spanned<Vec<Vec<f64>>>>,
 }
 
-/// Parses a geometric errors file (SPEC.md): `dl` in the length unit, `dq` in degrees,
+/// Parses a geometric errors file (docs/formats.md): `dl` in the length unit, `dq` in degrees,
 /// optional `base`. The counts must match the arm's n.
 pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError> {
-    let raw: ErrorsToml = toml::from_str(text).map_err(|e| toml_error(path, text, e))?;
+    let raw: ErrorsToml = from_toml(text, path)?;
     for (field, v) in [("dl", &raw.dl), ("dq", &raw.dq)] {
         if v.get_ref().len() != arm.n() {
             return Err(at(
@@ -219,6 +265,39 @@ pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricError
                 text,
                 v.span(),
                 format!("`{field}` holds a value that is not finite ({x})"),
+            ));
+        }
+    }
+    // Geometric errors are small deviations: a length error of half the link or more,
+    // or a joint offset beyond a half turn, is a typing or unit mistake (the same rule
+    // as identification's plausibility check).
+    for (k, (&d, &l)) in raw.dl.get_ref().iter().zip(arm.lengths()).enumerate() {
+        if d.abs() >= 0.5 * l {
+            return Err(at(
+                path,
+                text,
+                raw.dl.span(),
+                DataError::ImplausibleErrors {
+                    field: format!("dl[{}]", k + 1),
+                    value: d,
+                    requirement: format!("|Δl{}| must be below half the nominal length {l}", k + 1),
+                }
+                .to_string(),
+            ));
+        }
+    }
+    for (k, &d) in raw.dq.get_ref().iter().enumerate() {
+        if d.abs() > 180.0 {
+            return Err(at(
+                path,
+                text,
+                raw.dq.span(),
+                DataError::ImplausibleErrors {
+                    field: format!("dq[{}]", k + 1),
+                    value: d,
+                    requirement: format!("|Δq{}| must be at most 180°", k + 1),
+                }
+                .to_string(),
             ));
         }
     }
@@ -252,7 +331,7 @@ pub fn read_errors_with_covariance(
 ) -> Result<(GeometricErrors, Option<crate::information::Covariance>), FileError> {
     let text = read_text(path)?;
     let errors = parse_errors(&text, path, arm)?;
-    let raw: ErrorsToml = toml::from_str(&text).map_err(|e| toml_error(path, &text, e))?;
+    let raw: ErrorsToml = from_toml(&text, path)?;
     let Some(c) = raw.covariance else {
         return Ok((errors, None));
     };
@@ -265,6 +344,37 @@ pub fn read_errors_with_covariance(
             c.span(),
             format!("`covariance` must be a {p}×{p} matrix of finite numbers"),
         ));
+    }
+    // A covariance is symmetric positive semi-definite: check it (tolerances relative
+    // to its largest entry, as a printed matrix is rounded).
+    let big = m
+        .iter()
+        .flatten()
+        .fold(0.0f64, |a, v| a.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    let bad = |why: String| Err(at(path, &text, c.span(), format!("`covariance` {why}")));
+    if let Some(i) = (0..p).find(|&i| m[i][i] < 0.0) {
+        return bad(format!(
+            "has a negative variance on its diagonal (row {}: {})",
+            i + 1,
+            m[i][i]
+        ));
+    }
+    for i in 0..p {
+        for j in 0..i {
+            if (m[i][j] - m[j][i]).abs() > 1e-6 * big {
+                return bad(format!("is not symmetric (rows {} and {})", j + 1, i + 1));
+            }
+        }
+    }
+    let sym = nalgebra::DMatrix::from_fn(p, p, |i, j| 0.5 * (m[i][j] + m[j][i]));
+    let min_eig = sym
+        .symmetric_eigenvalues()
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    if min_eig < -1e-9 * big * p as f64 {
+        return bad(format!("is not positive semi-definite (an eigenvalue is {min_eig:e})"));
     }
     let n = arm.n();
     let scale = |i: usize| if i < n { 1f64.to_radians() } else { 1.0 };
@@ -344,7 +454,7 @@ pub fn read_targets(path: &Path, arm: &Arm) -> Result<Targets, FileError> {
     parse_targets(&read_text(path)?, path, arm)
 }
 
-/// Formats errors as the TOML of SPEC.md (degrees for `dq`).
+/// Formats errors as the TOML of docs/formats.md (degrees for `dq`).
 pub fn errors_to_toml(errors: &GeometricErrors, comment: Option<&str>) -> String {
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut s = String::new();
@@ -527,6 +637,38 @@ pub fn read_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
     parse_plan(&read_text(path)?, path, arm)
 }
 
+/// Parses a plan CSV that is to be measured: [`parse_plan`], and every pose's nominal
+/// end-effector inside the robot's `[region]`, when it has one (an error names the line).
+pub fn parse_measurable_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    let plan = parse_plan(text, path, arm)?;
+    if let Some(region) = arm.region() {
+        let (_, lines) = parse_table(text, path, &header(arm.n(), false))?;
+        for (i, q) in plan.poses().enumerate() {
+            let point = crate::kinematics::position(arm, q, None);
+            if !region.contains(point) {
+                return Err(FileError::BadField {
+                    path: path.to_path_buf(),
+                    line: lines.get(i).copied().unwrap_or(0),
+                    column: 1,
+                    field: "q".into(),
+                    problem: DataError::OutsideRegion {
+                        pose: i + 1,
+                        point,
+                        region: *region,
+                    }
+                    .to_string(),
+                });
+            }
+        }
+    }
+    Ok(plan)
+}
+
+/// Reads a plan CSV that is to be measured ([`parse_measurable_plan`]).
+pub fn read_measurable_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    parse_measurable_plan(&read_text(path)?, path, arm)
+}
+
 /// Parses a measurement CSV (`q1..qn,x,y`). Joint limits are not enforced here: the
 /// joint values are what the arm reported.
 pub fn parse_measurements(text: &str, path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
@@ -600,27 +742,51 @@ pub fn measurements_to_csv(data: &Measurements) -> String {
 /// disk, then renamed over the destination. On error nothing is left behind and an
 /// existing file is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let io = |source: std::io::Error| FileError::Io {
+    write_all_atomic(&[(path, bytes)])
+}
+
+/// Writes several files together: every temporary file is written and flushed first
+/// (any failure removes them all and leaves every destination untouched), then each is
+/// renamed over its destination. A path given twice is refused.
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<(), FileError> {
+    let io = |path: &Path, source: std::io::Error| FileError::Io {
         path: path.to_path_buf(),
         source,
     };
+    for (i, (p, _)) in files.iter().enumerate() {
+        if files[..i].iter().any(|(q, _)| q == p) {
+            return Err(io(
+                p,
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "named for two outputs of one command"),
+            ));
+        }
+    }
+    let mut staged = Vec::with_capacity(files.len());
+    for &(path, bytes) in files {
+        staged.push(stage(path, bytes).map_err(|e| io(path, e))?);
+    }
+    for ((path, _), tmp) in files.iter().zip(staged) {
+        tmp.persist(path).map_err(|e| io(path, e.error))?;
+    }
+    Ok(())
+}
+
+/// A flushed temporary file beside `path` holding `bytes`, with the destination's mode
+/// (or 0644 for a new file); removed when dropped unpersisted.
+fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<tempfile::NamedTempFile> {
     let dir: PathBuf = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
     if path.is_dir() {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::IsADirectory,
-            "is a directory",
-        )));
+        return Err(std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory"));
     }
     let mut tmp = tempfile::Builder::new()
         .prefix(".armcal-")
         .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(io)?;
-    tmp.write_all(bytes).map_err(io)?;
-    tmp.as_file().sync_all().map_err(io)?;
+        .tempfile_in(&dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
     // A temporary file is private (0600); give the result the destination's mode, or
     // the usual 0644 for a new file.
     #[cfg(unix)]
@@ -629,8 +795,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
         let mode = std::fs::metadata(path)
             .map(|m| m.permissions().mode() & 0o7777)
             .unwrap_or(0o644);
-        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(mode)).map_err(io)?;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(mode))?;
     }
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    Ok(tmp)
 }

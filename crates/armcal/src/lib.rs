@@ -3,7 +3,7 @@
 //! Design of experiments for the calibration of planar n-link manipulators, and their
 //! calibration, after Klimchik, Wu, Caro and Pashkevich, "Design of Experiments for
 //! Calibration of Planar Anthropomorphic Manipulators" (AIM 2011), with the corrections
-//! of `paper/NOTES.md`.
+//! of `docs/theory.md`.
 //!
 //! | concept | module |
 //! |---|---|
@@ -36,9 +36,11 @@ pub mod kinematics;
 mod linalg;
 pub mod plan;
 pub mod plot;
+pub mod reach;
 pub mod report;
 pub mod simulation;
 pub mod study;
+mod trig_bound;
 pub mod validation;
 
 pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};

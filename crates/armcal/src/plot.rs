@@ -348,25 +348,22 @@ fn region_outline(reg: &crate::arm::Region) -> Vec<(f64, f64)> {
 /// r_max = Σ l_k, r_min = max(0, 2·max l_k − Σ l_k); with limits on joints 2..n, the
 /// extreme radii over 20000 configurations sampled within them (q_1 only rotates).
 pub fn reachable_annulus(arm: &Arm) -> (f64, f64) {
-    use rand::SeedableRng;
-    let sum = arm.reach();
-    let lmax = arm.lengths().iter().copied().fold(0.0, f64::max);
-    if !arm.limits().iter().skip(1).any(|l| !l.is_full()) {
-        return ((2.0 * lmax - sum).max(0.0), sum);
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let mut q = vec![0.0; arm.n()];
-    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-    for _ in 0..20_000 {
-        for (a, l) in q.iter_mut().zip(arm.limits()).skip(1) {
-            *a = crate::feasible::sample_range(&mut rng, l);
-        }
-        let p = crate::kinematics::position(arm, &q, None);
-        let r = p[0].hypot(p[1]);
-        lo = lo.min(r);
-        hi = hi.max(r);
-    }
-    (lo, hi)
+    let r = crate::reach::radii(arm, None);
+    (r.inner, r.outer)
+}
+
+/// At most this many postures are drawn in a plan picture; larger plans are decimated
+/// (every k-th pose) and the picture says so.
+pub const MAX_DRAWN_POSTURES: usize = 200;
+/// At most this many end-effector points are drawn (decimated likewise).
+pub const MAX_DRAWN_POINTS: usize = 4000;
+/// Poses are numbered in a plan picture up to this many.
+pub const MAX_NUMBERED: usize = 200;
+
+/// The indices 0..m thinned to at most `max`, evenly (every ⌈m/max⌉-th).
+fn decimate(m: usize, max: usize) -> Vec<usize> {
+    let step = m.div_ceil(max.max(1)).max(1);
+    (0..m).step_by(step).collect()
 }
 
 fn circle_points(r: f64, c: (f64, f64)) -> Vec<(f64, f64)> {
@@ -479,7 +476,10 @@ pub fn plan_svg(arm: &Arm, plan: &Plan, title: &str) -> Result<String, PlotError
             PALETTE[5],
             RGBColor(120, 120, 120),
         ];
-        for (i, q) in plan.poses().enumerate() {
+        let drawn = decimate(m, MAX_DRAWN_POSTURES);
+        let poses: Vec<&[f64]> = plan.poses().collect();
+        for &i in &drawn {
+            let q = poses[i];
             let c = colours[i % colours.len()];
             let pts: Vec<(f64, f64)> = link_points(arm, q, None).iter().map(|p| (p[0], p[1])).collect();
             chart
@@ -501,26 +501,58 @@ pub fn plan_svg(arm: &Arm, plan: &Plan, title: &str) -> Result<String, PlotError
                 (t[0], t[1])
             })
             .collect();
+        let shown = decimate(m, MAX_DRAWN_POINTS);
+        let what = if m > MAX_DRAWN_POSTURES {
+            format!(
+                "end-effector at {} of the {m} poses; postures drawn for {} (every {}th)",
+                shown.len(),
+                drawn.len(),
+                m.div_ceil(MAX_DRAWN_POSTURES)
+            )
+        } else if m <= MAX_NUMBERED {
+            format!("end-effector at the {m} poses (numbered)")
+        } else {
+            format!("end-effector at the {m} poses")
+        };
         chart
             .draw_series(
-                tips.iter()
-                    .map(|&p| Circle::new(p, if m <= 40 { 4 } else { 3 }, PALETTE[7].filled())),
+                shown
+                    .iter()
+                    .map(|&i| Circle::new(tips[i], if m <= 40 { 4 } else { 3 }, PALETTE[7].filled())),
             )
             .map_err(perr)?
-            .label(format!("end-effector at the {m} poses (numbered)"))
+            .label(what)
             .legend(|(x, y)| Circle::new((x + 7, y), 4, PALETTE[7].filled()));
         let span = x1 - x0;
-        for (i, &(x, y)) in tips.iter().enumerate() {
-            let r = (x * x + y * y).sqrt().max(1e-9);
-            let off = 0.018 * span;
-            let pos = (x + off * x / r, y + off * y / r);
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{}", i + 1),
-                    pos,
-                    ("sans-serif", font).into_font(),
-                )))
-                .map_err(perr)?;
+        if m <= MAX_NUMBERED {
+            // Poses that share an end point share one label ("2, 6"), so that numbers
+            // do not overprint each other.
+            let key = |p: (f64, f64)| {
+                (
+                    (p.0 / (1e-6 * span)).round() as i64,
+                    (p.1 / (1e-6 * span)).round() as i64,
+                )
+            };
+            let mut groups: std::collections::BTreeMap<(i64, i64), Vec<usize>> = std::collections::BTreeMap::new();
+            for (i, &t) in tips.iter().enumerate() {
+                groups.entry(key(t)).or_default().push(i);
+            }
+            let mut labelled: Vec<(Vec<usize>, (f64, f64))> =
+                groups.into_values().map(|v| (v.clone(), tips[v[0]])).collect();
+            labelled.sort_by_key(|(v, _)| v[0]);
+            for (group, (x, y)) in labelled {
+                let r = (x * x + y * y).sqrt().max(1e-9);
+                let off = 0.018 * span;
+                let pos = (x + off * x / r, y + off * y / r);
+                let text: Vec<String> = group.iter().map(|i| (i + 1).to_string()).collect();
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        text.join(", "),
+                        pos,
+                        ("sans-serif", font).into_font(),
+                    )))
+                    .map_err(perr)?;
+            }
         }
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -623,10 +655,12 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
                 )
             }))
             .map_err(perr)?;
-        let tips: Vec<(f64, f64)> = plan
-            .poses()
-            .map(|q| {
-                let p = crate::kinematics::position(arm, q, None);
+        let poses: Vec<&[f64]> = plan.poses().collect();
+        let shown = decimate(plan.m(), MAX_DRAWN_POINTS);
+        let tips: Vec<(f64, f64)> = shown
+            .iter()
+            .map(|&i| {
+                let p = crate::kinematics::position(arm, poses[i], None);
                 (p[0], p[1])
             })
             .collect();
@@ -636,10 +670,20 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
                     .map(|&p| Cross::new(p, 6, RGBColor(255, 255, 255).stroke_width(3))),
             )
             .map_err(perr)?;
+        let what = if shown.len() < plan.m() {
+            format!(
+                "{} of the plan's {} end-effector points (every {}th)",
+                shown.len(),
+                plan.m(),
+                plan.m().div_ceil(MAX_DRAWN_POINTS)
+            )
+        } else {
+            "the plan's end-effector points".to_string()
+        };
         chart
             .draw_series(tips.iter().map(|&p| Cross::new(p, 6, PALETTE[1].stroke_width(2))))
             .map_err(perr)?
-            .label("the plan's end-effector points")
+            .label(what)
             .legend(|(x, y)| Cross::new((x + 7, y), 6, PALETTE[1].stroke_width(2)));
         if let Some(reg) = arm.region() {
             let pts = region_outline(reg);
@@ -671,14 +715,16 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
             .margin_top(60)
             .margin_bottom(60)
             .margin_right(10)
-            .y_label_area_size(70)
+            .y_label_area_size(86)
             .build_cartesian_2d(0f64..1f64, vmin..vmax)
             .map_err(perr)?;
         cb.configure_mesh()
             .disable_x_mesh()
             .disable_x_axis()
             .y_desc("√E|δp|² (length unit)")
-            .y_label_formatter(&|v| format!("{v:.4}"))
+            .axis_desc_style(("sans-serif", 16))
+            .y_label_style(("sans-serif", 15))
+            .y_label_formatter(&|v| crate::diagnostics::significant(*v, 3))
             .light_line_style(WHITE)
             .draw()
             .map_err(perr)?;
@@ -738,7 +784,27 @@ pub fn residuals_svg(
         chart
             .draw_series(LineSeries::new(circle_points(r, (0.0, 0.0)), RGBColor(200, 200, 200)))
             .map_err(perr)?;
-        for (q, res) in plan.poses().zip(residuals) {
+        let poses: Vec<&[f64]> = plan.poses().collect();
+        let shown = decimate(plan.m(), MAX_DRAWN_POINTS);
+        if shown.len() < plan.m() {
+            chart
+                .draw_series(LineSeries::new(Vec::<(f64, f64)>::new(), WHITE))
+                .map_err(perr)?
+                .label(format!(
+                    "{} of the {} residuals drawn (every {}th)",
+                    shown.len(),
+                    plan.m(),
+                    plan.m().div_ceil(MAX_DRAWN_POINTS)
+                ));
+            chart
+                .configure_series_labels()
+                .border_style(BLACK)
+                .background_style(WHITE.mix(0.92))
+                .draw()
+                .map_err(perr)?;
+        }
+        for &i in &shown {
+            let (q, res) = (poses[i], &residuals[i]);
             let p = crate::kinematics::position(arm, q, Some(errors));
             let tip = (p[0] + scale * res[0], p[1] + scale * res[1]);
             chart
@@ -854,8 +920,19 @@ pub fn residual_histogram_svg(residuals: &[[f64; 2]], sigma_hat: f64) -> Result<
 /// Position errors per pose before (nominal model) and after (calibrated model)
 /// calibration, as paired bars.
 pub fn pose_errors_svg(nominal: &[f64], calibrated: &[f64]) -> Result<String, PlotError> {
+    // Beyond MAX_BARS poses, each bar is the largest error of a group of k poses.
+    const MAX_BARS: usize = 400;
+    let k = nominal.len().div_ceil(MAX_BARS).max(1);
+    let group = |v: &[f64]| -> Vec<f64> { v.chunks(k).map(|c| c.iter().copied().fold(0.0, f64::max)).collect() };
+    let (nominal, calibrated) = (group(nominal), group(calibrated));
     let m = nominal.len();
-    let ymax = nominal.iter().chain(calibrated).copied().fold(0.0, f64::max).max(1e-12) * 1.15;
+    let ymax = nominal
+        .iter()
+        .chain(&calibrated)
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-12)
+        * 1.15;
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, (900, 420)).into_drawing_area();
@@ -870,9 +947,14 @@ pub fn pose_errors_svg(nominal: &[f64], calibrated: &[f64]) -> Result<String, Pl
             .y_label_area_size(60)
             .build_cartesian_2d(0.5f64..(m as f64 + 0.5), 0f64..ymax)
             .map_err(perr)?;
+        let xdesc = if k > 1 {
+            format!("pose group ({k} poses each; each bar is the group's largest error)")
+        } else {
+            "pose".to_string()
+        };
         chart
             .configure_mesh()
-            .x_desc("pose")
+            .x_desc(xdesc)
             .y_desc("|measured − model| (length unit)")
             .x_label_formatter(&|v| format!("{v:.0}"))
             .light_line_style(WHITE)

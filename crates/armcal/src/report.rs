@@ -89,7 +89,7 @@ pub fn reproduce_html(study: &Study, fig1_svg: &str, fig2_svg: &str) -> String {
     // Table III.
     h.push_str("<h2>Table III — identification accuracy: simulated, predicted and printed</h2>");
     h.push_str("<p class=\"note\">Standard deviations over the Monte Carlo trials of the exact estimator and of the paper's \
-                iterative one, the prediction σ²(ΣJᵀJ)⁻¹, and the paper's values (its \"Δq\" column holds Δθ figures, NOTES.md §1). \
+                iterative one, the prediction σ²(ΣJᵀJ)⁻¹, and the paper's values (its \"Δq\" column holds Δθ figures, docs/theory.md §1). \
                 Orange: the paper's value differs from the computation by more than one unit in its last digit.</p>");
     for e in &study.table3 {
         h.push_str(&format!("<h3>{}-link arm, {} points</h3>", e.n, e.m));
@@ -230,7 +230,7 @@ pub fn calibration_warnings(
 ) -> Vec<String> {
     let mut w = Vec::new();
     let dof = (2 * r.m).saturating_sub(arm.params());
-    let gls = arm.noise().filter(|nm| !nm.is_isotropic());
+    let gls = arm.weighted_noise();
     if let (Some(nm), Some(data)) = (gls, data) {
         // Under GLS the whitened residuals have unit variance if the model is right.
         if let Some(sw) = crate::gls::whitened_scale(arm, data, &r.errors, &r.residuals, nm) {
@@ -250,16 +250,20 @@ pub fn calibration_warnings(
     if let Some(s) = r.sigma_hat.or(sigma) {
         for (i, d, z) in outliers(r, s) {
             w.push(format!(
-                "pose {} has a residual of {d:.4} ({z:.1}σ): an outlier (threshold {:.1}σ)",
+                "pose {} has a residual of {} ({z:.1}σ): an outlier (threshold {:.1}σ)",
                 i + 1,
+                crate::diagnostics::significant(d, 4),
                 crate::diagnostics::outlier_threshold(r.m)
             ));
         }
     }
     for p in poorly_identified(arm, r, 3.0) {
         w.push(format!(
-            "{} is poorly identified: its standard error {:.3e} is {:.1}× that of an optimal plan of the same size",
-            p.name, p.std, p.ratio
+            "{} is poorly identified: its standard error {}{} is {:.1}× that of an optimal plan of the same size",
+            p.name,
+            crate::diagnostics::significant(p.std, 3),
+            p.unit,
+            p.ratio
         ));
     }
     if r.sigma_hat.is_none() {
@@ -336,14 +340,16 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
     h.push_str("<h2>Identified errors</h2><table><tr><th class=\"l\">parameter</th><th>estimate</th><th>standard error</th><th>95% interval</th></tr>");
     let cov = r.covariance.as_ref();
     let mut add = |name: String, v: f64, sd: Option<f64>| {
+        use crate::diagnostics::{significant, to_precision};
         let (se, ci) = sd.map_or(("—".into(), "—".into()), |s| {
             (
-                format!("{s:.3e}"),
-                format!("[{:.5}, {:.5}]", v - 1.96 * s, v + 1.96 * s),
+                significant(s, 3),
+                format!("[{}, {}]", to_precision(v - 1.96 * s, s), to_precision(v + 1.96 * s, s)),
             )
         });
+        let est = sd.map_or(significant(v, 6), |s| to_precision(v, s));
         h.push_str(&format!(
-            "<tr><td class=\"l\">{}</td><td>{v:.5}</td><td>{se}</td><td>{ci}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td>{est}</td><td>{se}</td><td>{ci}</td></tr>",
             esc(&name)
         ));
     };

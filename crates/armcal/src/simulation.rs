@@ -3,7 +3,7 @@
 //!
 //! Every trial draws iid N(0, σ²) noise on x and y of the true arm's positions and runs
 //! the chosen estimator in full. For a fixed plan both estimators share one factored
-//! solution operator P = R⁻¹Qᴴ of the complex design E = QR (NOTES.md §2):
+//! solution operator P = R⁻¹Qᴴ of the complex design E = QR (docs/theory.md §2):
 //! - exact: z = P·u;
 //! - iterative (Steps 1–5): the Jacobian of (8) at the current estimate is J_ab·T, with
 //!   J_ab the constant real form of E and T the 2×2 block map (δl, δθ) ↦ δz per link,
@@ -468,7 +468,7 @@ pub fn simulate(
     }
     let info = Information::new(arm, plan);
     let predicted = Accuracy::predict(arm, plan, &info, sigma).map_err(Error::NotIdentifiable)?;
-    if let Some(noise) = arm.noise().filter(|nm| !nm.is_isotropic()) {
+    if let Some(noise) = arm.weighted_noise() {
         return simulate_noise_model(arm, plan, truth, noise, options, predicted, progress, cancel);
     }
     let solver = PlanSolver::new(arm, plan)?;

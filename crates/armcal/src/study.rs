@@ -37,7 +37,7 @@ struct PrintedRow {
 }
 
 /// Table III of the paper, "Estimation of identification accuracy of geometrical
-/// parameters", transcribed as printed (the Δq column holds Δθ figures, NOTES.md §1).
+/// parameters", transcribed as printed (the Δq column holds Δθ figures, docs/theory.md §1).
 const TABLE3_PRINTED: [PrintedRow; 6] = [
     // Table III, row "2-links manipulator", column "3 experimental points".
     PrintedRow {
@@ -367,7 +367,7 @@ fn formula_25(arm: &Arm, m: usize, sigma: f64) -> Stds {
     Stds {
         dl_std: vec![s; arm.n()],
         dtheta_std: l.iter().map(|l| (s / l).to_degrees()).collect(),
-        // NOTES.md §1: σ(Δq_k) = (σ/√m)·√(1/l_k² + 1/l_(k−1)²).
+        // docs/theory.md §1: σ(Δq_k) = (σ/√m)·√(1/l_k² + 1/l_(k−1)²).
         dq_std: (0..arm.n())
             .map(|k| {
                 let v = if k == 0 {
@@ -696,7 +696,7 @@ fn fmt_list(v: &[f64], unit: &str) -> String {
 }
 
 /// The errata: every printed figure that the computation contradicts, each with the
-/// computed value (NOTES.md §6 and what the computation finds besides).
+/// computed value (docs/theory.md §6 and what the computation finds besides).
 pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Erratum> {
     let mut out = Vec::new();
     // Table III, checked entry by entry against the prediction (one unit in the last
@@ -713,7 +713,7 @@ pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Errat
                 ),
                 computed: "not identifiable".into(),
                 explanation: e.reason.clone().unwrap_or_default()
-                    + ": 2n unknowns need n orthogonal columns of E, so m ≥ n (NOTES.md §6)",
+                    + ": 2n unknowns need n orthogonal columns of E, so m ≥ n (docs/theory.md §6)",
             }),
             Some(p) => {
                 let bad_l: Vec<usize> = (0..e.n)
@@ -756,7 +756,7 @@ pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Errat
                     fmt_list(&p.dq_std, "deg")
                 ),
                 explanation: "formula (25) gives the accuracy of the link orientation offsets Δθ_k; the joint offsets \
-                              Δq_k = Δθ_k − Δθ_(k−1) have σ(Δq_k) = (σ/√m)·√(1/l_k² + 1/l_(k−1)²) (NOTES.md §1)"
+                              Δq_k = Δθ_k − Δθ_(k−1) have σ(Δq_k) = (σ/√m)·√(1/l_k² + 1/l_(k−1)²) (docs/theory.md §1)"
                     .into(),
             });
         }
@@ -799,9 +799,13 @@ pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Errat
     out.push(Erratum {
         location: "§V, eq. (20): C′ = [c_jk/n], S′ = [s_jk/n]".into(),
         paper: "normalisation by n".into(),
-        computed: format!("optimal plan, n = 4, m = 20: det(C/n) = {det_c_over_n:.1}, det(C/m) = {:.6}", info.det_c_prime()),
-        explanation: "the diagonal of C is m, so the normalisation that makes the optimum det C′ = 1 is C/m (NOTES.md §3)"
-            .into(),
+        computed: format!(
+            "optimal plan, n = 4, m = 20: det(C/n) = {det_c_over_n:.1}, det(C/m) = {:.6}",
+            info.det_c_prime()
+        ),
+        explanation:
+            "the diagonal of C is m, so the normalisation that makes the optimum det C′ = 1 is C/m (docs/theory.md §3)"
+                .into(),
     });
     // det S' vanishes for odd n.
     let arm3 = paper_arm(3);
@@ -816,7 +820,7 @@ pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Errat
         paper: "a criterion for every n".into(),
         computed: format!("3 links, 200 random plans: max |det S′| = {max_det_s3:.1e}"),
         explanation:
-            "S is skew-symmetric, so det S′ = 0 for every plan when n is odd: the criterion says nothing (NOTES.md §3)"
+            "S is skew-symmetric, so det S′ = 0 for every plan when n is odd: the criterion says nothing (docs/theory.md §3)"
                 .into(),
     });
     // The D criterion does apply.
@@ -829,7 +833,7 @@ pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Errat
         ),
         explanation:
             "with G = EᴴE, Hadamard's inequality bounds det G by m^n with equality iff (21): the plain D criterion \
-                      applies and agrees with D* (NOTES.md §3)"
+                      applies and agrees with D* (docs/theory.md §3)"
                 .into(),
     });
     // Base frame.
@@ -850,7 +854,7 @@ pub fn errata(table3: &[Table3Entry], minimum: &MinimumExperiments) -> Vec<Errat
         ),
         explanation:
             "a laser tracker measures in its own frame; the base position must be identified too, and a plan \
-                      with constant q₁ cannot separate it from link 1 (NOTES.md §2; armcal's Fourier plans use f_k = k)"
+                      with constant q₁ cannot separate it from link 1 (docs/theory.md §2; armcal's Fourier plans use f_k = k)"
                 .into(),
     });
     out.push(Erratum {

@@ -71,7 +71,7 @@ fn two_level_plans_have_efficiency_one() {
             }
         }
     }
-    // NOTES.md §4: n = 4 has a balanced fraction of 4 poses.
+    // docs/theory.md §4: n = 4 has a balanced fraction of 4 poses.
     assert_eq!(design::two_level_fraction(4).unwrap().0, 4);
     assert_eq!(design::two_level_fraction(8).unwrap().0, 8);
     assert_eq!(design::two_level_fraction(2).unwrap().0, 2);
@@ -324,11 +324,54 @@ fn test_pose_criterion_beats_d_optimal_plans_at_the_test_poses() {
     let (wd, wt) = (worst(&d.plan), worst(&t.plan));
     assert!(wt < wd, "test-pose plan {wt} vs D-optimal {wd}");
     assert!(Information::new(&arm, &t.plan).identifiability().identifiable());
-    // NOTES.md §5 under an optimal plan: ρ₀² = 2nσ²/m at every pose.
+    // docs/theory.md §5 under an optimal plan: ρ₀² = 2nσ²/m at every pose.
     let arm4 = common::paper_arm(4);
     let p = design::fourier(&arm4, 20, 1).unwrap();
     let r = armcal::criteria::test_pose_accuracy(&arm4, &Information::new(&arm4, &p), 0.1, &p).unwrap();
     for v in r {
         assert!((v - (8.0 * 0.01 / 20.0f64).sqrt()).abs() < 1e-12);
     }
+}
+
+#[test]
+fn a_smaller_certificate_budget_gives_a_looser_but_sound_bound() {
+    // The budget decides only how tight the certificate is: a tiny one stops early
+    // (complete = false) with a bound no higher than the full one's, and never below
+    // the plan's Hadamard-relative efficiency.
+    let arm = limited_arm(&[260.0, 180.0, 120.0, 100.0], 60.0);
+    let plan = design(
+        &arm,
+        20,
+        &DesignOptions {
+            certify: false,
+            ..DesignOptions::default()
+        },
+    )
+    .unwrap()
+    .plan;
+    let full = certify(&arm, &plan, 1);
+    let tiny = design::certify_with(
+        &arm,
+        &plan,
+        &design::CertifyOptions {
+            work: 1e6,
+            ..design::CertifyOptions::new(1)
+        },
+    )
+    .unwrap();
+    let eff = Information::new(&arm, &plan).d_efficiency();
+    assert!(full.complete && !tiny.complete, "{full:?} {tiny:?}");
+    assert!(tiny.lower_bound <= full.lower_bound + 1e-12 && tiny.lower_bound >= eff - 1e-12);
+    assert!(full.lower_bound >= 0.997, "the README's promise: {full:?}");
+    // A set cancel flag ends the certificate with Cancelled.
+    let flag = std::sync::atomic::AtomicBool::new(true);
+    let r = design::certify_with(
+        &arm,
+        &plan,
+        &design::CertifyOptions {
+            cancel: Some(&flag),
+            ..design::CertifyOptions::new(1)
+        },
+    );
+    assert!(matches!(r, Err(armcal::Error::Cancelled)));
 }

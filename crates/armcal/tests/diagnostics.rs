@@ -5,6 +5,7 @@ mod common;
 use armcal::diagnostics::{chi2_quantile, outlier_threshold, outliers, sigma_consistency};
 use armcal::identification::identify_exact;
 use armcal::simulation::synthesize;
+use armcal::{Arm, GeometricErrors};
 
 #[test]
 fn wilson_hilferty_matches_chi2_tables() {
@@ -52,4 +53,29 @@ fn a_gross_error_is_an_outlier() {
     let o = outliers(&r, 0.1);
     assert!(o.iter().any(|(i, _, _)| *i == 7), "{o:?}");
     assert!(outlier_threshold(30) > 3.0);
+}
+
+#[test]
+fn poorly_identified_parameters_are_reported_in_degrees() {
+    // Poses with nearly aligned links identify Δθ poorly; the warning's standard error
+    // is the covariance's, in degrees (the unit of every output).
+    let arm = Arm::with_lengths(&[260.0, 180.0, 120.0, 100.0]).unwrap();
+    let rows: Vec<Vec<f64>> = (0..12)
+        .map(|p| {
+            let t = p as f64;
+            vec![0.3 * t, 0.3 * t.sin(), 0.3 * t.cos(), 0.3 * (2.0 * t).sin()]
+        })
+        .collect();
+    let plan = armcal::Plan::from_rows(4, &rows).unwrap();
+    let truth = GeometricErrors::zero(4);
+    let data = synthesize(&arm, &plan, &truth, 0.01, 3).unwrap();
+    let id = identify_exact(&arm, &data).unwrap();
+    let poor = armcal::diagnostics::poorly_identified(&arm, &id, 3.0);
+    let cov = id.covariance.as_ref().unwrap();
+    let theta: Vec<_> = poor.iter().filter(|p| p.name.starts_with("Δθ")).collect();
+    assert!(!theta.is_empty(), "{poor:?}");
+    for p in theta {
+        let k: usize = p.name["Δθ".len()..].parse().unwrap();
+        assert!((p.std - cov.dtheta_std()[k - 1].to_degrees()).abs() < 1e-12 * p.std && p.unit == "°");
+    }
 }

@@ -56,7 +56,7 @@ fn table_2_information_matrices_are_diagonal() {
     }
 }
 
-/// Formula (25) for Δθ and Δl, and NOTES.md §1 for Δq.
+/// Formula (25) for Δθ and Δl, and docs/theory.md §1 for Δq.
 #[test]
 fn formula_25_and_dq_accuracy_under_an_optimal_plan() {
     let sigma = 0.1;
@@ -79,7 +79,7 @@ fn formula_25_and_dq_accuracy_under_an_optimal_plan() {
                 };
                 assert!((c.dq_std()[k] - dq).abs() < 1e-12 * dq);
             }
-            // NOTES.md §5: E|δp|² = 2nσ²/m at every pose.
+            // docs/theory.md §5: E|δp|² = 2nσ²/m at every pose.
             let expected = (2.0 * n as f64 * sigma * sigma / m as f64).sqrt();
             assert!((acc.endeffector_rms - expected).abs() < 1e-12 * expected);
         }
@@ -130,7 +130,7 @@ proptest! {
 
 #[test]
 fn a_optimality_on_the_raw_matrix_cannot_rank_plans() {
-    // NOTES.md §3: the trace of ΣJᵀJ is m·(Σl² + n) for every plan.
+    // docs/theory.md §3: the trace of ΣJᵀJ is m·(Σl² + n) for every plan.
     let arm = common::paper_arm(4);
     let mut r = common::rng(3);
     let traces: Vec<f64> = (0..10)
@@ -160,10 +160,10 @@ fn det_s_is_zero_for_odd_n() {
 
 #[test]
 fn random_plan_efficiency_medians_match_notes() {
-    // NOTES.md §4: n = 4 random plans have median D-efficiency ≈ 0.51 (m=4), 0.81 (m=8),
+    // docs/theory.md §4: n = 4 random plans have median D-efficiency ≈ 0.51 (m=4), 0.81 (m=8),
     // 0.92 (m=20), 0.97 (m=50). An independent numpy run (20000 plans each) gives
-    // 0.491, 0.798, 0.926, 0.971: NOTES' "about" is good to ±0.02. With 8001 plans the
-    // median's standard error is below 0.005, so ±0.025 around NOTES' figures holds.
+    // 0.491, 0.798, 0.926, 0.971: the figures of docs/theory.md §4 (first stated as "about 0.51, 0.81, 0.92, 0.97") hold to ±0.02. With 8001 plans the
+    // median's standard error is below 0.005, so ±0.025 around those figures holds.
     let arm = common::paper_arm(4);
     let mut r = common::rng(11);
     for (m, want) in [(4usize, 0.51), (8, 0.81), (20, 0.92), (50, 0.97)] {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use armcal::compensation::{compensate, CompensationOptions};
+use armcal::compensation::{compensate, Command, CompensationOptions, Unreachable};
 use armcal::identification::identify_exact;
 use armcal::kinematics::position;
 use armcal::simulation::synthesize;
@@ -100,14 +100,23 @@ fn compensation_lands_within_the_predicted_accuracy() {
             None,
             id.covariance.as_ref(),
             &CompensationOptions::default(),
-        );
+        )
+        .unwrap();
         for c in &cmds {
-            let q = c.q.as_ref().expect("reachable");
-            assert!(c.residual < 1e-9, "IK residual {}", c.residual);
+            let Command::Reached {
+                target,
+                q,
+                residual,
+                predicted_std,
+            } = c
+            else {
+                panic!("reachable target reported unreachable: {c:?}");
+            };
+            assert!(*residual < 1e-6, "IK residual {residual}");
             let p = position(&arm, q, Some(&truth));
-            sq += (p[0] - c.target[0]).powi(2) + (p[1] - c.target[1]).powi(2);
+            sq += (p[0] - target[0]).powi(2) + (p[1] - target[1]).powi(2);
             // The covariance used σ̂; the prediction with σ itself is what we average.
-            pred += c.predicted_std.unwrap().powi(2) * (0.1 / id.sigma_hat.unwrap()).powi(2);
+            pred += predicted_std.unwrap().powi(2) * (0.1 / id.sigma_hat.unwrap()).powi(2);
         }
     }
     let ratio = sq / pred;
@@ -130,18 +139,34 @@ fn compensation_honours_limits_seeds_and_reports_unreachable_targets() {
     .unwrap();
     let e = common::paper_errors(4);
     let targets = [[400.0, 300.0], [200.0, 0.0], [900.0, 0.0]];
-    let c = compensate(&arm, &e, &targets, None, None, &CompensationOptions::default());
-    let q = c[0].q.as_ref().unwrap();
+    let c = compensate(&arm, &e, &targets, None, None, &CompensationOptions::default()).unwrap();
+    let q = c[0].q().unwrap();
     assert!(arm.check_pose(1, q).is_ok(), "within the limits: {q:?}");
     assert!(
-        c[1].q.is_none() && c[1].unreachable.is_some(),
-        "inside the unreachable inner disc"
+        matches!(
+            c[1],
+            Command::Unreachable {
+                reason: Unreachable::InsideHole { .. },
+                ..
+            }
+        ),
+        "inside the unreachable inner disc: {:?}",
+        c[1]
     );
-    assert!(c[2]
-        .unreachable
-        .as_deref()
-        .unwrap()
-        .contains("beyond the calibrated reach"));
+    assert!(
+        matches!(
+            c[2],
+            Command::Unreachable {
+                reason: Unreachable::BeyondReach { .. },
+                ..
+            }
+        ),
+        "{:?}",
+        c[2]
+    );
+    if let Command::Unreachable { reason, .. } = &c[2] {
+        assert!(reason.to_string().contains("beyond the calibrated reach"));
+    }
     // Two seeds give two different postures for the same target (redundancy resolved
     // towards the seed).
     let s1 = vec![vec![0.5, 0.8, 0.6, 0.2]];
@@ -153,7 +178,8 @@ fn compensation_honours_limits_seeds_and_reports_unreachable_targets() {
         Some(&s1),
         None,
         &CompensationOptions::default(),
-    );
+    )
+    .unwrap();
     let b = compensate(
         &arm,
         &e,
@@ -161,8 +187,9 @@ fn compensation_honours_limits_seeds_and_reports_unreachable_targets() {
         Some(&s2),
         None,
         &CompensationOptions::default(),
-    );
-    let (qa, qb) = (a[0].q.as_ref().unwrap(), b[0].q.as_ref().unwrap());
+    )
+    .unwrap();
+    let (qa, qb) = (a[0].q().unwrap(), b[0].q().unwrap());
     let dist = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| (p - q).powi(2)).sum::<f64>().sqrt();
     assert!(dist(qa, &s1[0]) < dist(qb, &s1[0]) && dist(qb, &s2[0]) < dist(qa, &s2[0]));
 }

@@ -21,7 +21,7 @@ pub fn paper_errors(n: usize) -> GeometricErrors {
     }
 }
 
-/// A Fourier plan built by hand from NOTES.md §4: θ_k(p) = φ_p + 2π·f_k·p/m with
+/// A Fourier plan built by hand from docs/theory.md §4: θ_k(p) = φ_p + 2π·f_k·p/m with
 /// f_k = k − 1 (or k with a base offset).
 pub fn fourier_by_hand(n: usize, m: usize, base: bool, phase: f64) -> Plan {
     let rows: Vec<Vec<f64>> = (0..m)
