@@ -73,16 +73,7 @@ pub fn sig(v: f64, sig: usize) -> String {
             "-inf".into()
         };
     }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let e = v.abs().log10().floor() as i32;
-    if (-4..6).contains(&e) {
-        let decimals = (sig as i32 - 1 - e).max(0) as usize;
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.prec$e}", prec = sig.saturating_sub(1))
-    }
+    armcal::diagnostics::significant(v, sig)
 }
 
 /// The predicted standard deviations of Δl, Δθ and Δq per link, as a table.
