@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 use armcal::criteria::Criterion;
-use armcal::design::{design_with, poses_for_target, DesignHooks, DesignOptions, DesignedPlan, PlanMethod};
+use armcal::design::{design_with, poses_for_target_with, DesignHooks, DesignOptions, DesignedPlan, PlanMethod};
 use armcal::information::Information;
 use armcal::{Arm, Error};
 use serde_json::json;
@@ -150,12 +150,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
         let Some(s) = sigma else {
             return Err(Error::Data(armcal::error::DataError::NoSigma).into());
         };
-        let (m, d) = poses_for_target(
+        let (m, d) = poses_for_target_with(
             &arm,
             s,
             a.target_dl_std,
             a.target_dtheta_std.map(f64::to_radians),
             &opts,
+            &hooks,
         )?;
         (d, Some(m))
     } else {

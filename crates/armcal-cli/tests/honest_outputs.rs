@@ -41,6 +41,10 @@ fn listing(dir: &Path) -> Vec<String> {
 }
 
 const ROBOT4: &str = "lengths = [260.0, 180.0, 120.0, 100.0]\nsigma = 0.1\n";
+/// The paper's errors.
+const ERRORS4: &str = "dl = [1.5, -0.6, -0.4, 0.7]\ndq = [0.5, -0.5, 0.7, -0.3]\n";
+/// The two-level plan of 8 poses (efficiency 1 for 4 links).
+const PLAN8: &str = "q1,q2,q3,q4\n0,-90,-90,-90\n0,90,90,-90\n0,-90,90,90\n0,90,-90,90\n0,-90,-90,90\n0,90,90,90\n0,-90,90,-90\n0,90,-90,-90\n";
 
 #[test]
 fn compensate_solves_the_reachable_targets_of_the_issue() {
@@ -129,12 +133,8 @@ fn failed_commands_leave_no_file_of_any_kind() {
     assert_eq!(code, 1);
     assert!(!t.path().join("e.svg").exists());
     // identify: the report is not left behind when the errors file cannot be written.
-    let plan = write(t.path(), "plan.csv", "q1,q2,q3,q4\n0,-90,-90,-90\n0,90,90,-90\n0,-90,90,90\n0,90,-90,90\n0,-90,-90,90\n0,90,90,90\n0,-90,90,-90\n0,90,-90,-90\n");
-    let errs = write(
-        t.path(),
-        "errs.toml",
-        "dl = [1.5, -0.6, -0.4, 0.7]\ndq = [0.5, -0.5, 0.7, -0.3]\n",
-    );
+    let plan = write(t.path(), "plan.csv", PLAN8);
+    let errs = write(t.path(), "errs.toml", ERRORS4);
     let meas = t.path().join("meas.csv");
     let (code, _, e) = run(&[
         "synth",
@@ -334,11 +334,7 @@ fn synth_takes_json() {
     let t = tempfile::tempdir().unwrap();
     let robot = write(t.path(), "r.toml", ROBOT4);
     let plan = write(t.path(), "p.csv", "q1,q2,q3,q4\n0,90,90,90\n0,-90,90,-90\n");
-    let errs = write(
-        t.path(),
-        "e.toml",
-        "dl = [1.5, -0.6, -0.4, 0.7]\ndq = [0.5, -0.5, 0.7, -0.3]\n",
-    );
+    let errs = write(t.path(), "e.toml", ERRORS4);
     let (code, out, e) = run(&[
         "synth",
         "--robot",
@@ -364,7 +360,7 @@ fn small_units_keep_their_digits() {
         "m.toml",
         "lengths = [0.26, 0.18, 0.12, 0.10]\nsigma = 0.0001\n",
     );
-    let plan = write(t.path(), "p.csv", "q1,q2,q3,q4\n0,-90,-90,-90\n0,90,90,-90\n0,-90,90,90\n0,90,-90,90\n0,-90,-90,90\n0,90,90,90\n0,-90,90,-90\n0,90,-90,-90\n");
+    let plan = write(t.path(), "p.csv", PLAN8);
     let errs = write(
         t.path(),
         "e.toml",
@@ -418,9 +414,22 @@ fn the_annulus_is_exact_and_large_plans_are_decimated() {
     ]);
     assert_eq!(code, 0, "{e}");
     let text = fs::read_to_string(&svg).unwrap();
-    // The inner radius: all three relative joints at ±60° alternately folded; the
-    // exact minimum of |u| over the box, 321.9.
-    assert!(text.contains("322 ≤ r ≤ 660"), "annulus label not exact");
+    // The radii from a 2° grid over q2..q4 (corners included), computed here
+    // independently: sampling could only approach them from inside.
+    let l = [260.0f64, 180.0, 120.0, 100.0];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for a in (-60..=60).step_by(2) {
+        for b in (-60..=60).step_by(2) {
+            for c in (-60..=60).step_by(2) {
+                let th = [0.0, a as f64, (a + b) as f64, (a + b + c) as f64].map(f64::to_radians);
+                let (x, y) = (0..4).fold((0.0, 0.0), |(x, y), k| (x + l[k] * th[k].cos(), y + l[k] * th[k].sin()));
+                lo = lo.min(x.hypot(y));
+                hi = hi.max(x.hypot(y));
+            }
+        }
+    }
+    let label = format!("{lo:.0} ≤ r ≤ {hi:.0}");
+    assert!(text.contains(&label), "annulus label not exact");
     // 100 000 poses: the picture is decimated and says so.
     let mut csv = String::from("q1,q2,q3,q4\n");
     for p in 0..100_000 {

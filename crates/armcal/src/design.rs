@@ -1515,6 +1515,19 @@ pub fn poses_for_target(
     dtheta_std: Option<f64>,
     opts: &DesignOptions,
 ) -> Result<(usize, DesignedPlan)> {
+    poses_for_target_with(arm, sigma, dl_std, dtheta_std, opts, &DesignHooks::default())
+}
+
+/// [`poses_for_target`] with the cancel flag and progress of [`design_with`] for each
+/// design it tries.
+pub fn poses_for_target_with(
+    arm: &Arm,
+    sigma: f64,
+    dl_std: Option<f64>,
+    dtheta_std: Option<f64>,
+    opts: &DesignOptions,
+    hooks: &DesignHooks,
+) -> Result<(usize, DesignedPlan)> {
     let lmin = arm.lengths().iter().copied().fold(f64::INFINITY, f64::min);
     let need = |ratio: f64| -> usize {
         let x = ratio * ratio;
@@ -1540,7 +1553,7 @@ pub fn poses_for_target(
         m = m.max(need(sigma / (y * lmin)));
     }
     for _ in 0..20 {
-        let d = design(arm, m, opts)?;
+        let d = design_with(arm, m, opts, hooks)?;
         let info = Information::new(arm, &d.plan);
         let cov = info.covariance(sigma).map_err(Error::NotIdentifiable)?;
         let worst_l = cov.dl_std().iter().copied().fold(0.0, f64::max);

@@ -271,34 +271,29 @@ pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricError
     // Geometric errors are small deviations: a length error of half the link or more,
     // or a joint offset beyond a half turn, is a typing or unit mistake (the same rule
     // as identification's plausibility check).
+    let implausible = |span: Range<usize>, field: String, value: f64, requirement: String| {
+        at(
+            path,
+            text,
+            span,
+            DataError::ImplausibleErrors {
+                field,
+                value,
+                requirement,
+            }
+            .to_string(),
+        )
+    };
     for (k, (&d, &l)) in raw.dl.get_ref().iter().zip(arm.lengths()).enumerate() {
         if d.abs() >= 0.5 * l {
-            return Err(at(
-                path,
-                text,
-                raw.dl.span(),
-                DataError::ImplausibleErrors {
-                    field: format!("dl[{}]", k + 1),
-                    value: d,
-                    requirement: format!("|Δl{}| must be below half the nominal length {l}", k + 1),
-                }
-                .to_string(),
-            ));
+            let why = format!("|Δl{}| must be below half the nominal length {l}", k + 1);
+            return Err(implausible(raw.dl.span(), format!("dl[{}]", k + 1), d, why));
         }
     }
     for (k, &d) in raw.dq.get_ref().iter().enumerate() {
         if d.abs() > 180.0 {
-            return Err(at(
-                path,
-                text,
-                raw.dq.span(),
-                DataError::ImplausibleErrors {
-                    field: format!("dq[{}]", k + 1),
-                    value: d,
-                    requirement: format!("|Δq{}| must be at most 180°", k + 1),
-                }
-                .to_string(),
-            ));
+            let why = format!("|Δq{}| must be at most 180°", k + 1);
+            return Err(implausible(raw.dq.span(), format!("dq[{}]", k + 1), d, why));
         }
     }
     if let Some(b) = &raw.base {

@@ -132,7 +132,7 @@ pub fn radii_within(arm: &Arm, errors: Option<&GeometricErrors>, max_cells: usiz
     let norms: Vec<f64> = lv.z.iter().map(|z| z.norm()).collect();
     let sum: f64 = norms.iter().sum();
     let n = arm.n();
-    if arm.limits()[1.min(n - 1)..].iter().all(JointRange::is_full) || n == 1 {
+    if n == 1 || arm.limits()[1..].iter().all(JointRange::is_full) {
         let longest = norms.iter().copied().fold(0.0, f64::max);
         return Radii {
             inner: (2.0 * longest - sum).max(0.0),

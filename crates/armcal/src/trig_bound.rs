@@ -228,6 +228,13 @@ pub(crate) fn max_bound_capped(form: &TrigForm, ranges: &[(f64, f64)], tol: f64,
         }
         (v, ub.min(cap))
     };
+    // Evaluates a cell: its bound goes on the heap, its centre's value into `best`.
+    let visit = |center: Vec<f64>, half: Vec<f64>, heap: &mut BinaryHeap<Cell>, best: &mut f64, cells: &mut usize| {
+        let (v, ub) = bound(&center, &half);
+        *cells += 1;
+        *best = best.max(v);
+        heap.push(Cell { ub, center, half });
+    };
     let mut heap = BinaryHeap::new();
     let mut best = f64::NEG_INFINITY;
     let mut cells = 0usize;
@@ -259,37 +266,25 @@ pub(crate) fn max_bound_capped(form: &TrigForm, ranges: &[(f64, f64)], tol: f64,
             hh[a] = 0.5 * w;
             c[a] = ranges[a].0 + (i as f64 + 0.5) * w;
         }
-        let (v, ub) = bound(&c, &hh);
-        cells += 1;
-        best = best.max(v);
-        heap.push(Cell {
-            ub,
-            center: c,
-            half: hh,
-        });
+        visit(c, hh, &mut heap, &mut best, &mut cells);
     }
+    let stop = |top: &Cell, best: f64, cells: usize, converged: bool, cancelled: bool| Bound {
+        upper: top.ub.max(best),
+        best,
+        cells,
+        converged,
+        cancelled,
+    };
     while let Some(top) = heap.pop() {
         let converged = top.ub - best <= tol;
         if converged || cells >= budget.max_cells {
             report(cells, &mut reported);
-            return Bound {
-                upper: top.ub.max(best),
-                best,
-                cells,
-                converged,
-                cancelled: false,
-            };
+            return stop(&top, best, cells, converged, false);
         }
         if cells - reported >= 4096 {
             report(cells, &mut reported);
             if budget.cancelled() {
-                return Bound {
-                    upper: top.ub.max(best),
-                    best,
-                    cells,
-                    converged: false,
-                    cancelled: true,
-                };
+                return stop(&top, best, cells, false, true);
             }
         }
         // Split along the dimension with the largest second-order contribution.
@@ -305,14 +300,7 @@ pub(crate) fn max_bound_capped(form: &TrigForm, ranges: &[(f64, f64)], tol: f64,
             let mut hh = top.half.clone();
             hh[a] *= 0.5;
             c[a] += s * hh[a];
-            let (v, ub) = bound(&c, &hh);
-            cells += 1;
-            best = best.max(v);
-            heap.push(Cell {
-                ub,
-                center: c,
-                half: hh,
-            });
+            visit(c, hh, &mut heap, &mut best, &mut cells);
         }
     }
     report(cells, &mut reported);

@@ -56,13 +56,12 @@ fn every_target_from_a_posture_within_the_limits_is_solved() {
                     match c {
                         Command::Reached { q, residual, .. } => {
                             solved += 1;
-                            assert!(
-                                arm.check_pose(1, q).is_ok() || !arm.has_limits(),
-                                "{q:?} outside the limits"
-                            );
+                            assert!(arm.check_pose(1, q).is_ok(), "{q:?} outside the limits");
                             let p = position(&arm, q, Some(&errors));
                             let miss = (p[0] - t[0]).hypot(p[1] - t[1]);
-                            assert!(miss <= 1e-9 * scale * 1.01 + 1e-12 && (miss - residual).abs() < 1e-9 * scale);
+                            // Within the default tolerance 1e-9·scale, and the reported residual is
+                            // the true miss (to rounding).
+                            assert!(miss <= 1e-9 * scale * 1.01 && (miss - residual).abs() < 1e-11 * scale);
                         }
                         Command::Unreachable { reason, .. } => {
                             panic!("n = {n}, limits {limited}, base {base}: target {t:?} unreachable: {reason}")
@@ -94,18 +93,36 @@ fn the_issue_example_is_solved() {
     }
 }
 
+/// The commands for `targets` with the default options.
+fn solve(arm: &Arm, errors: &GeometricErrors, targets: &[[f64; 2]]) -> Vec<Command> {
+    compensate(arm, errors, targets, None, None, &CompensationOptions::default()).unwrap()
+}
+
+/// The reason a command is unreachable, if it is.
+fn reason(c: &Command) -> Option<Unreachable> {
+    match c {
+        Command::Unreachable { reason, .. } => Some(*reason),
+        Command::Reached { .. } => None,
+    }
+}
+
+/// An arm with the given lengths and joint ranges (degrees).
+fn limited(lengths: &[f64], min_deg: &[f64], max_deg: &[f64]) -> Arm {
+    let rad = |v: &[f64]| Some(v.iter().map(|d| d.to_radians()).collect());
+    Arm::new(ArmSpec {
+        lengths: lengths.to_vec(),
+        joint_min: rad(min_deg),
+        joint_max: rad(max_deg),
+        ..ArmSpec::default()
+    })
+    .unwrap()
+}
+
 #[test]
 fn unreachable_targets_are_proven_with_the_true_reason() {
     // Two links at |q2| ≤ 60°: the inner radius is |l1 + l2·e^{i60°}| exactly.
     let d = 60f64.to_radians();
-    let arm = Arm::new(ArmSpec {
-        lengths: vec![200.0, 100.0],
-        joint_min: Some(vec![-PI, -d]),
-        joint_max: Some(vec![PI, d]),
-        ..ArmSpec::default()
-    })
-    .unwrap();
-    let e = GeometricErrors::zero(2);
+    let arm = limited(&[200.0, 100.0], &[-180.0, -60.0], &[180.0, 60.0]);
     let inner = (200.0f64 + 100.0 * d.cos()).hypot(100.0 * d.sin());
     let targets = [
         [inner - 1e-3, 0.0],
@@ -113,76 +130,33 @@ fn unreachable_targets_are_proven_with_the_true_reason() {
         [300.0 + 1e-3, 0.0],
         [0.0, 300.0 - 1e-3],
     ];
-    let c = compensate(&arm, &e, &targets, None, None, &CompensationOptions::default()).unwrap();
+    let c = solve(&arm, &GeometricErrors::zero(2), &targets);
     assert!(
-        matches!(
-            c[0],
-            Command::Unreachable {
-                reason: Unreachable::InsideHole { .. },
-                ..
-            }
-        ),
+        matches!(reason(&c[0]), Some(Unreachable::InsideHole { .. })),
         "{:?}",
         c[0]
     );
     assert!(c[1].q().is_some() && c[3].q().is_some(), "{:?} {:?}", c[1], c[3]);
-    assert!(matches!(
-        c[2],
-        Command::Unreachable {
-            reason: Unreachable::BeyondReach { .. },
-            ..
-        }
-    ));
+    assert!(
+        matches!(reason(&c[2]), Some(Unreachable::BeyondReach { .. })),
+        "{:?}",
+        c[2]
+    );
     // q1 limited to [0°, 90°]: a target at −45° in the annulus is outside every posture
     // the limits allow, and the search proves it.
-    let arm = Arm::new(ArmSpec {
-        lengths: vec![200.0, 100.0, 50.0],
-        joint_min: Some(vec![0.0, -d, -d]),
-        joint_max: Some(vec![PI / 2.0, d, d]),
-        ..ArmSpec::default()
-    })
-    .unwrap();
+    let arm = limited(&[200.0, 100.0, 50.0], &[0.0, -60.0, -60.0], &[90.0, 60.0, 60.0]);
     let a = -PI / 4.0;
-    let t = [[320.0 * a.cos(), 320.0 * a.sin()]];
-    let c = compensate(
-        &arm,
-        &GeometricErrors::zero(3),
-        &t,
-        None,
-        None,
-        &CompensationOptions::default(),
-    )
-    .unwrap();
+    let c = solve(&arm, &GeometricErrors::zero(3), &[[320.0 * a.cos(), 320.0 * a.sin()]]);
     assert!(
-        matches!(
-            c[0],
-            Command::Unreachable {
-                reason: Unreachable::OutsideLimits { .. },
-                ..
-            }
-        ),
+        matches!(reason(&c[0]), Some(Unreachable::OutsideLimits { .. })),
         "{:?}",
         c[0]
     );
     // A 1-link arm reaches only its circle: off it, the reason is the radius.
     let one = Arm::with_lengths(&[100.0]).unwrap();
-    let c = compensate(
-        &one,
-        &GeometricErrors::zero(1),
-        &[[50.0, 0.0], [0.0, 100.0]],
-        None,
-        None,
-        &CompensationOptions::default(),
-    )
-    .unwrap();
+    let c = solve(&one, &GeometricErrors::zero(1), &[[50.0, 0.0], [0.0, 100.0]]);
     assert!(
-        matches!(
-            c[0],
-            Command::Unreachable {
-                reason: Unreachable::InsideHole { .. },
-                ..
-            }
-        ),
+        matches!(reason(&c[0]), Some(Unreachable::InsideHole { .. })),
         "{:?}",
         c[0]
     );
