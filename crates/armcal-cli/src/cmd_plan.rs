@@ -211,6 +211,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Why efficiency 1 is out of reach: narrow joint ranges, and what the certificate
+/// proves the limits and the region cost against the Hadamard bound.
+fn limitations(d: &DesignedPlan) -> Vec<String> {
+    let mut v: Vec<String> = d.limitations.iter().map(|l| l.to_string()).collect();
+    if let Some(c) = d.certificate.as_ref().filter(|c| c.best_possible < 1.0 - 1e-9) {
+        v.push(format!(
+            "under the joint limits and the region no plan can exceed D-efficiency {} against the Hadamard bound (proven by the certificate)",
+            sig(c.best_possible, 4)
+        ));
+    }
+    v
+}
+
 fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value {
     let info = Information::new(arm, &d.plan);
     let cov = sigma.and_then(|s| {
@@ -229,8 +242,8 @@ fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value
         "poses": d.plan.poses().map(deg).collect::<Vec<_>>(),
         "max_abs_q_deg": d.plan.max_relative_angle().to_degrees(),
         "inside_region": d.inside_region,
-        "efficiency_one_possible": d.limitations.is_empty(),
-        "limitations": d.limitations.iter().map(|l| l.to_string()).collect::<Vec<_>>(),
+        "efficiency_one_possible": d.limitations.is_empty() && cert.is_none_or(|c| c.best_possible >= 1.0 - 1e-9),
+        "limitations": limitations(d),
         "fallbacks": d.fallbacks.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
         "certificate": cert.map(|c| json!({
             "lower_bound": num(c.lower_bound),
@@ -239,6 +252,7 @@ fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value
             "support": c.support,
             "cells": c.cells,
             "complete": c.complete,
+            "best_possible": num(c.best_possible),
         })),
         "predicted": cov.map(|c| json!({
             "sigma": sigma,
@@ -272,9 +286,15 @@ fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usiz
     t.row(vec!["D-efficiency (vs Hadamard bound)".into(), sig(d.d_efficiency, 6)]);
     if let Some(c) = &d.certificate {
         t.row(vec![
-            "certified lower bound (vs best plan under limits)".into(),
+            "certified lower bound (vs best plan under limits and region)".into(),
             sig(c.lower_bound, 6),
         ]);
+        if c.best_possible < 1.0 - 1e-9 {
+            t.row(vec![
+                "best D-efficiency any plan can reach here (proven bound)".into(),
+                sig(c.best_possible, 6),
+            ]);
+        }
     }
     t.row(vec![
         "largest |q_j|, j ≥ 2 (deg)".into(),
@@ -292,7 +312,7 @@ fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usiz
     if d.certificate.as_ref().is_some_and(|c| !c.complete) {
         s.push_str("note: the certificate stopped at its work budget (20× the design's work): the bound is proven but may be loose\n");
     }
-    for l in &d.limitations {
+    for l in limitations(d) {
         s.push_str(&format!("note: {l}\n"));
     }
     let info = Information::new(arm, &d.plan);

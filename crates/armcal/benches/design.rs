@@ -1,9 +1,11 @@
 //! Plan design: a closed form, n = 50, m = 1000 (target ≤ 5 ms); `optimize`, n = 4,
-//! m = 20, ±60°, 10 starts, one thread (≤ 1 s); the certificate, n = 4 (≤ 1 s).
+//! m = 20, ±60°, 10 starts, one thread (≤ 1 s); the certificate, n = 4 (≤ 1 s); the
+//! whole default `plan` under a field of view, certificate included (≤ 1 s): n = 4,
+//! m = 12, ±120°, a 200 × 200 box, and n = 2 with a base offset, m = 20.
 use std::hint::black_box;
 
-use armcal::design::{certify, fourier, optimize, two_level, DesignOptions, PlanMethod};
-use armcal::{Arm, ArmSpec};
+use armcal::design::{certify, design, fourier, optimize, two_level, DesignOptions, PlanMethod};
+use armcal::{Arm, ArmSpec, Region};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn limited() -> Arm {
@@ -44,6 +46,34 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("certificate n=4 m=20 ±60°", |b| {
         b.iter(|| certify(black_box(&arm), &plan, 1))
+    });
+    let r = 120f64.to_radians();
+    let boxed = Arm::new(ArmSpec {
+        lengths: vec![260.0, 180.0, 120.0, 100.0],
+        joint_min: Some(vec![-r; 4]),
+        joint_max: Some(vec![r; 4]),
+        region: Some(Region {
+            x: [400.0, 600.0],
+            y: [-100.0, 100.0],
+        }),
+        ..ArmSpec::default()
+    })
+    .unwrap();
+    g.bench_function("plan n=4 m=12 ±120° small box, defaults with certificate", |b| {
+        b.iter(|| design(black_box(&boxed), 12, &DesignOptions::default()).unwrap())
+    });
+    let based = Arm::new(ArmSpec {
+        lengths: vec![300.0, 200.0],
+        base_offset: true,
+        region: Some(Region {
+            x: [100.0, 500.0],
+            y: [100.0, 500.0],
+        }),
+        ..ArmSpec::default()
+    })
+    .unwrap();
+    g.bench_function("plan n=2 m=20 base offset, box, defaults with certificate", |b| {
+        b.iter(|| design(black_box(&based), 20, &DesignOptions::default()).unwrap())
     });
     g.finish();
 }

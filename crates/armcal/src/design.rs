@@ -183,6 +183,9 @@ pub struct DesignOptions {
     pub tolerance: f64,
     /// Compute the certificate (criterion D).
     pub certify: bool,
+    /// Refine the exchange's plan continuously (criteria D and A): all poses at once,
+    /// with the exact gradient, the limits and the region kept exactly.
+    pub refine: bool,
 }
 
 impl Default for DesignOptions {
@@ -195,6 +198,7 @@ impl Default for DesignOptions {
             max_sweeps: 200,
             tolerance: f64::EPSILON.sqrt(),
             certify: true,
+            refine: true,
         }
     }
 }
@@ -243,6 +247,10 @@ pub struct Certificate {
     pub cells: usize,
     /// True when the bound used the Hadamard inequality alone (efficiency 1).
     pub hadamard: bool,
+    /// A proven upper bound on the D-efficiency (against the Hadamard bound) of any plan
+    /// of any size under the limits and the region: det G(ξ_a)^{1/p}·max d/p. Below 1
+    /// when the constraints exclude efficiency 1; it says what they cost.
+    pub best_possible: f64,
     /// True when the branch and bound reached its tolerance; false when the work budget
     /// ran out first (the bound is still proven, only looser).
     pub complete: bool,
@@ -1121,22 +1129,30 @@ fn optimize_counted(
                 }
                 prev = v;
             }
-            Some((prev, x.q))
+            let mut rows = x.q;
+            for q in rows.iter_mut() {
+                for (j, a) in q.iter_mut().enumerate() {
+                    if arm.limits()[j].is_full() {
+                        *a = wrap_pi(*a);
+                    }
+                }
+            }
+            if !arm.base_offset() {
+                spread_first_joint(arm, &mut rows).ok()?;
+            }
+            // All poses at once, the limits and the region kept exactly; the better
+            // of the exchange's plan and the refined one is kept.
+            if opts.refine {
+                if let Some(r) = crate::refine::refine(arm, &rows, opts.criterion) {
+                    prev = Exchange::new(arm, opts.criterion, &candidates, r.clone()).value();
+                    rows = r;
+                }
+            }
+            Some((prev, rows))
         })
         .collect();
     let best = best_start(results).ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
-    let mut rows = best.1;
-    for q in rows.iter_mut() {
-        for (j, a) in q.iter_mut().enumerate() {
-            if arm.limits()[j].is_full() {
-                *a = wrap_pi(*a);
-            }
-        }
-    }
-    if !arm.base_offset() {
-        spread_first_joint(arm, &mut rows)?;
-    }
-    Ok(Plan::from_rows(n, &rows)?)
+    Ok(Plan::from_rows(n, &best.1)?)
 }
 
 /// Chooses q_1 for every pose (it does not change G without a base offset): poses that
@@ -1177,6 +1193,16 @@ pub(crate) fn best_start<T>(results: Vec<Option<(f64, T)>>) -> Option<(f64, T)> 
             Some(a) if a.0 >= r.0 => Some(a),
             _ => Some(r),
         })
+}
+
+/// True when the pose is feasible for the certificate: within the limits and the
+/// region, q_1 free to turn into the region when there is no base offset.
+fn pose_feasible(arm: &Arm, feas: &Feasible, q: &[f64]) -> bool {
+    if arm.base_offset() {
+        feas.contains(q)
+    } else {
+        feas.relative_feasible(q)
+    }
 }
 
 /// The joints that change d(x, ξ) = e_x H e_xᴴ: 2..n without a base offset (q_1 only
@@ -1249,13 +1275,15 @@ impl Meter<'_> {
 }
 
 /// The approximate D-optimal design on a candidate set by the multiplicative algorithm
-/// w_i ← w_i·d_i/p, for at most `iters` iterations or `work` units; returns the
+/// w_i ← w_i·d_i/p, for at most `iters` iterations or `work` units, or until
+/// max_i d_i ≤ p·(1 + `stop`) (the equivalence theorem's optimality); returns the
 /// weights and G(ξ) = Σ w_i e_iᴴe_i. Any weights give a valid certificate; more
 /// iterations give a tighter one.
 fn multiplicative(
     rows: &[Vec<Complex64>],
     iters: usize,
     work: f64,
+    stop: f64,
     meter: &mut Meter,
 ) -> Result<(Vec<f64>, DMatrix<Complex64>)> {
     let pc = rows[0].len();
@@ -1298,7 +1326,7 @@ fn multiplicative(
         if it % 16 == 15 || it + 1 == iters {
             meter.add((it % 16 + 1) as f64 * per_iter)?;
         }
-        if maxd <= pc as f64 * (1.0 + 1e-7) {
+        if maxd <= pc as f64 * (1.0 + stop) {
             break;
         }
     }
@@ -1343,7 +1371,11 @@ fn certificate_candidates(arm: &Arm, plan: &Plan, seed: u64) -> Vec<Vec<f64>> {
                     lo + (hi - lo) * i as f64 / (levels - 1) as f64
                 };
             }
-            poses.push(q);
+            // Under a region only feasible grid points are candidates: the approximate
+            // design must be one the measuring device can see.
+            if arm.region().is_none() || pose_feasible(arm, &feas, &q) {
+                poses.push(q);
+            }
         }
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xce27);
@@ -1384,9 +1416,11 @@ pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Cer
             support: plan.m(),
             cells: 0,
             hadamard: true,
+            best_possible: 1.0,
             complete: true,
         });
     }
+    let feas = Feasible::new(arm);
     let mut meter = Meter {
         opts,
         used: 0.0,
@@ -1403,7 +1437,11 @@ pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Cer
     let mut rows: Vec<Vec<Complex64>> = poses.iter().map(|q| to_row(q)).collect();
     // 60% of the budget for the approximate design (four rounds), the rest for the bound.
     let round_work = 0.15 * opts.work;
-    let (mut w, mut g) = multiplicative(&rows, 3000, round_work, &mut meter)?;
+    // The weights need converge only about as far as the bound on max d is resolved:
+    // 1e-7 without a region; 3e-4 under one, where the bound is resolved to 1e-2·p
+    // (the box bound, at 1e-5·p, then still certifies a 4-link arm at ±60° to 0.997).
+    let stop = if arm.region().is_some() { 3e-4 } else { 1e-7 };
+    let (mut w, mut g) = multiplicative(&rows, 3000, round_work, stop, &mut meter)?;
     // Refine: move the heaviest support points by local ascent of d(x, ξ) and re-weight.
     for _round in 0..3 {
         let Some(h) = g.clone().cholesky().map(|c| c.inverse()) else {
@@ -1428,7 +1466,11 @@ pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Cer
                     }
                 }
                 evals += 2;
-                if var.value_grad(&y).0 > v {
+                let mut qy = poses[i].clone();
+                for (a, &j) in dims.iter().enumerate() {
+                    qy[j] = y[a];
+                }
+                if var.value_grad(&y).0 > v && (arm.region().is_none() || pose_feasible(arm, &feas, &qy)) {
                     x = y;
                 } else {
                     step *= 0.5;
@@ -1453,7 +1495,7 @@ pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Cer
             meter.truncated = true;
             break;
         }
-        let r = multiplicative(&rows, 3000, budget, &mut meter)?;
+        let r = multiplicative(&rows, 3000, budget, stop, &mut meter)?;
         w = r.0;
         g = r.1;
     }
@@ -1465,9 +1507,20 @@ pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Cer
             support: 0,
             cells: 0,
             hadamard: true,
+            best_possible: 1.0,
             complete: false,
         });
     };
+    // Under a region the branch and bound also splits joint 1 (which does not change
+    // d without a base offset, but moves the end-effector), so that feasibility is
+    // tested on the actual tip.
+    let box_dims = dims.clone();
+    let dims: Vec<usize> = if arm.region().is_some() {
+        (0..arm.n()).collect()
+    } else {
+        dims
+    };
+    let d = dims.len().max(1) as f64;
     let form = TrigForm::new(&h, arm.n(), arm.base_offset(), dims.clone());
     let box_ranges = trig_bound::ranges(arm.limits(), &dims);
     let per_cell = (pc * pc) as f64 * d;
@@ -1483,23 +1536,93 @@ pub fn certify_with(arm: &Arm, plan: &Plan, opts: &CertifyOptions) -> Result<Cer
         cancel: opts.cancel,
         progress: Some(&progress),
     };
-    let bound = trig_bound::max_bound(&form, &box_ranges, 1e-5 * pc as f64, &budget);
+    // Under a region the bound is over the feasible set: cells whose end-effector
+    // enclosure misses the region are dropped (reach::cell_meets_region).
+    let nominal = crate::reach::LinkVectors::new(arm, None);
+    let full_pose = |x: &[f64]| {
+        let mut q = vec![0.0; arm.n()];
+        for (a, &j) in dims.iter().enumerate() {
+            q[j] = x[a];
+        }
+        q
+    };
+    let may_contain = |c: &[f64], h: &[f64]| {
+        arm.region()
+            .is_none_or(|r| crate::reach::cell_meets_region(&nominal, r, Some(arm.limits()[0]), &dims, c, h))
+    };
+    let contains = |x: &[f64]| feas.contains(&full_pose(x));
+    let eval = |x: &[f64]| {
+        arm.region()
+            .map_or_else(Vec::new, |r| crate::reach::region_constraints(&nominal, r, &dims, x))
+    };
+    let filter = trig_bound::CellFilter {
+        may_contain: &may_contain,
+        contains: &contains,
+        constraints: Some(trig_bound::Constraints {
+            eval: &eval,
+            hess: crate::reach::region_constraint_hessian(&nominal, &dims),
+        }),
+    };
+    let filter = arm.region().is_some().then_some(&filter);
+    // Under a region d(x, ξ_a) stays within a fraction of a percent of p over much of
+    // the feasible set, which cells must then cover: a tolerance of 1e-2·p (at most 1%
+    // of the bound) keeps the certificate well under a second.
+    let tol = if filter.is_some() { 1e-2 } else { 1e-5 } * pc as f64;
+    // The candidates are feasible poses: d at them is attained, which starts the
+    // search's best value where a small feasible set has few feasible cell centres.
+    let attained = rows.iter().map(|r| quad(&h, r)).fold(f64::NEG_INFINITY, f64::max);
+    // Under a region, the bound over the whole joint box is valid too (it contains the
+    // feasible set) and, resolved to 1e-5·p, is sometimes the tighter of the two: the
+    // smaller is kept.
+    let over_box = match filter {
+        Some(_) => {
+            let box_form = TrigForm::new(&h, arm.n(), arm.base_offset(), box_dims.clone());
+            let box_budget = Budget {
+                max_cells: max_cells.min(400_000),
+                ..budget
+            };
+            let r = trig_bound::ranges(arm.limits(), &box_dims);
+            let b = trig_bound::max_bound_capped(
+                &box_form,
+                &r,
+                1e-5 * pc as f64,
+                f64::INFINITY,
+                &box_budget,
+                None,
+                attained,
+            );
+            if b.cancelled {
+                return Err(Error::Cancelled);
+            }
+            Some(b)
+        }
+        None => None,
+    };
+    let bound = trig_bound::max_bound_capped(&form, &box_ranges, tol, f64::INFINITY, &budget, filter, attained);
     if bound.cancelled {
         return Err(Error::Cancelled);
     }
-    let vbar = bound.upper;
+    let (vbar, cells, converged) = match over_box {
+        Some(b) => (
+            b.upper.min(bound.upper),
+            b.cells + bound.cells,
+            (b.converged && b.upper <= bound.upper) || bound.converged,
+        ),
+        None => (bound.upper, bound.cells, bound.converged),
+    };
     let log_det_a = log_det(&g);
     let pcf = pc as f64;
     let log_bound = (info.log_det_g() - pcf * m.ln()) / pcf - log_det_a / pcf - (vbar / pcf).ln();
     let lb = log_bound.exp().min(1.0);
     Ok(Certificate {
+        best_possible: ((log_det_a / pcf).exp() * vbar / pcf).min(1.0),
         lower_bound: lb.max(eff),
         max_variance_bound: vbar,
         approximate_efficiency: (pcf / vbar).min(1.0),
         support: w.iter().filter(|&&x| x > 1e-3).count(),
-        cells: bound.cells,
+        cells,
         hadamard: lb <= eff,
-        complete: bound.converged && !meter.truncated,
+        complete: converged && !meter.truncated,
     })
 }
 

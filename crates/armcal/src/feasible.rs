@@ -143,11 +143,39 @@ impl<'a> Feasible<'a> {
         lim_ok && !self.q1_intervals(q).is_empty()
     }
 
-    /// A pose drawn uniformly from the feasible set (rejection from the joint box);
-    /// `None` when `tries` draws all fail.
+    /// A pose drawn from the feasible set; `None` when `tries` draws all fail. Without
+    /// a region, or with a base offset, it is uniform (rejection from the joint box).
+    /// Under a region without a base offset q_2..q_n are drawn from their box and q_1
+    /// uniformly from the rotations that put the end-effector in the region
+    /// ([`Feasible::q1_intervals`]), so that a small field of view is covered without
+    /// thousands of rejections.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R, tries: usize) -> Option<Vec<f64>> {
         let n = self.arm.n();
         let mut q = vec![0.0; n];
+        if self.arm.region().is_some() && !self.arm.base_offset() {
+            for _ in 0..tries {
+                for (a, l) in q.iter_mut().zip(self.arm.limits()).skip(1) {
+                    *a = sample_range(rng, l);
+                }
+                let iv = self.q1_intervals(&q);
+                let total: f64 = iv.iter().map(|(a, b)| b - a).sum();
+                if total <= 0.0 {
+                    continue;
+                }
+                let mut t = rng.random_range(0.0..total);
+                for &(a, b) in &iv {
+                    if t <= b - a {
+                        q[0] = a + t;
+                        break;
+                    }
+                    t -= b - a;
+                }
+                if self.contains(&q) {
+                    return Some(q);
+                }
+            }
+            return None;
+        }
         for _ in 0..tries {
             for (a, l) in q.iter_mut().zip(self.arm.limits()) {
                 *a = sample_range(rng, l);

@@ -37,6 +37,7 @@ mod linalg;
 pub mod plan;
 pub mod plot;
 pub mod reach;
+mod refine;
 pub mod report;
 pub mod simulation;
 pub mod study;

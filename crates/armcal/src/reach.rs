@@ -105,6 +105,123 @@ impl LinkVectors {
     }
 }
 
+/// False only when no posture of the cell (`center` ± `half` for the joints `dims`,
+/// the other joints at 0) puts the nominal end-effector in `region`: with the
+/// enclosure radius R the tip lies in the disk around u(centre); when joint 1 is not
+/// among `dims` it turns that disk about the base, sweeping an annulus, and a box
+/// meets the annulus iff their distance ranges from the base overlap (the box is
+/// connected); with joint 1 limited to `q1_range`, the directions must overlap too. A
+/// conservative test: it may keep a cell that misses the region, never drop one that
+/// meets it.
+pub(crate) fn cell_meets_region(
+    lv: &LinkVectors,
+    region: &crate::arm::Region,
+    q1_range: Option<JointRange>,
+    dims: &[usize],
+    center: &[f64],
+    half: &[f64],
+) -> bool {
+    let n = lv.n();
+    let mut q = vec![0.0; n];
+    let mut h = vec![0.0; n];
+    for (a, &j) in dims.iter().enumerate() {
+        q[j] = center[a];
+        h[j] = half[a];
+    }
+    let u = lv.position(&q) - lv.base;
+    let r = lv.enclosure_radius(&h);
+    // Distance from a point to the box, and the box's distance range from the base.
+    let clamp = |v: f64, lo: f64, hi: f64| v.max(lo).min(hi);
+    if dims.first() == Some(&0) {
+        let dx = u.re - clamp(u.re, region.x[0], region.x[1]);
+        let dy = u.im - clamp(u.im, region.y[0], region.y[1]);
+        return dx.hypot(dy) <= r * (1.0 + 1e-12) + 1e-12;
+    }
+    let near = clamp(0.0, region.x[0], region.x[1]).hypot(clamp(0.0, region.y[0], region.y[1]));
+    let far = region.x[0]
+        .abs()
+        .max(region.x[1].abs())
+        .hypot(region.y[0].abs().max(region.y[1].abs()));
+    let (lo, hi) = (u.norm() - r, u.norm() + r);
+    if !(hi >= near * (1.0 - 1e-12) && lo <= far * (1.0 + 1e-12)) {
+        return false;
+    }
+    // Directions: a limited joint 1 turns the disk only through its range, so the tip's
+    // direction lies in arg u ± asin(R/|u|) + [q1_min, q1_max]; the box, which does
+    // not hold the base, is seen from it within the interval spanned by its corners.
+    let Some(q1) = q1_range.filter(|l| !l.is_full()) else {
+        return true;
+    };
+    let contains_base = region.x[0] <= 0.0 && region.x[1] >= 0.0 && region.y[0] <= 0.0 && region.y[1] >= 0.0;
+    if contains_base || r >= u.norm() {
+        return true;
+    }
+    let spread = (r / u.norm()).asin();
+    let (a0, a1) = (u.arg() - spread + q1.min, u.arg() + spread + q1.max);
+    if a1 - a0 >= 2.0 * PI {
+        return true;
+    }
+    let centre = (0.5 * (region.y[0] + region.y[1])).atan2(0.5 * (region.x[0] + region.x[1]));
+    let corners = [
+        (region.x[0], region.y[0]),
+        (region.x[0], region.y[1]),
+        (region.x[1], region.y[0]),
+        (region.x[1], region.y[1]),
+    ];
+    let rel = |x: f64, y: f64| crate::feasible::wrap_pi(y.atan2(x) - centre);
+    let b0 = corners.iter().map(|&(x, y)| rel(x, y)).fold(f64::INFINITY, f64::min) + centre;
+    let b1 = corners
+        .iter()
+        .map(|&(x, y)| rel(x, y))
+        .fold(f64::NEG_INFINITY, f64::max)
+        + centre;
+    // Do [a0, a1] and [b0, b1] overlap modulo 2π?
+    let eps = 1e-12;
+    (-2..=2).any(|k| {
+        let s = 2.0 * PI * k as f64;
+        a0 + s <= b1 + eps && b0 <= a1 + s + eps
+    })
+}
+
+/// The four constraints g ≤ 0 of the region on the nominal end-effector, for the
+/// joints `dims` at `x` (the others at 0): x_min − x, x − x_max, y_min − y, y − y_max,
+/// each with its gradient (∂x/∂q_j = −Σ_{k≥j} |z_k| sin θ_k, ∂y/∂q_j = Σ_{k≥j} |z_k| cos θ_k
+/// for the nominal z_k = l_k).
+pub(crate) fn region_constraints(
+    lv: &LinkVectors,
+    region: &crate::arm::Region,
+    dims: &[usize],
+    x: &[f64],
+) -> Vec<(f64, Vec<f64>)> {
+    let n = lv.n();
+    let mut q = vec![0.0; n];
+    for (a, &j) in dims.iter().enumerate() {
+        q[j] = x[a];
+    }
+    let mut jac = vec![Complex64::new(0.0, 0.0); n];
+    let u = lv.position_jacobian(&q, &mut jac) - lv.base;
+    let dx: Vec<f64> = dims.iter().map(|&j| jac[j].re).collect();
+    let dy: Vec<f64> = dims.iter().map(|&j| jac[j].im).collect();
+    let neg = |v: &[f64]| v.iter().map(|a| -a).collect::<Vec<f64>>();
+    vec![
+        (region.x[0] - u.re, neg(&dx)),
+        (u.re - region.x[1], dx.clone()),
+        (region.y[0] - u.im, neg(&dy)),
+        (u.im - region.y[1], dy.clone()),
+    ]
+}
+
+/// M_ab ≥ |∂²g/∂q_a∂q_b| for the region constraints: Σ_{k ≥ max(j_a, j_b)} |z_k|.
+pub(crate) fn region_constraint_hessian(lv: &LinkVectors, dims: &[usize]) -> Vec<Vec<f64>> {
+    dims.iter()
+        .map(|&ja| {
+            dims.iter()
+                .map(|&jb| lv.z[ja.max(jb)..].iter().map(|z| z.norm()).sum())
+                .collect()
+        })
+        .collect()
+}
+
 /// The radii of the annulus that contains every reachable end-effector position, as
 /// distances from the base.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,7 +267,15 @@ pub fn radii_within(arm: &Arm, errors: Option<&GeometricErrors>, max_cells: usiz
     let budget = Budget::cells(max_cells);
     let far = trig_bound::max_bound(&TrigForm::new(&h, n, false, dims.clone()), &box_ranges, tol, &budget);
     let neg = -h;
-    let near = trig_bound::max_bound_capped(&TrigForm::new(&neg, n, false, dims), &box_ranges, tol, 0.0, &budget);
+    let near = trig_bound::max_bound_capped(
+        &TrigForm::new(&neg, n, false, dims),
+        &box_ranges,
+        tol,
+        0.0,
+        &budget,
+        None,
+        f64::NEG_INFINITY,
+    );
     let outer = far.upper.max(0.0).sqrt().min(sum);
     let inner = (-near.upper).max(0.0).sqrt();
     let attained_outer = far.best.max(0.0).sqrt();
@@ -249,6 +374,75 @@ mod tests {
             qm[j] -= 1e-6;
             let fd = (lv.position(&qp) - lv.position(&qm)) / 2e-6;
             assert!((fd - jac[j]).norm() < 1e-7, "joint {j}");
+        }
+    }
+
+    /// The region test never drops a cell that holds a feasible posture: over random
+    /// arms, boxes and cells, any sampled posture of a dropped cell misses the region.
+    #[test]
+    fn region_cells_are_dropped_only_when_they_miss_the_region() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
+        for trial in 0..200 {
+            let n = 2 + trial % 3;
+            let lengths: Vec<f64> = (0..n).map(|_| rng.random_range(50.0..200.0)).collect();
+            let lv = LinkVectors::new(&Arm::with_lengths(&lengths).unwrap(), None);
+            let (cx, cy) = (rng.random_range(-300.0..300.0), rng.random_range(-300.0..300.0));
+            let h = rng.random_range(10.0..100.0);
+            let region = crate::arm::Region {
+                x: [cx - h, cx + h],
+                y: [cy - h, cy + h],
+            };
+            // Joint 1 among the variables (a base offset), or turning freely within a
+            // limited range.
+            let with_q1 = trial % 2 == 0;
+            let dims: Vec<usize> = if with_q1 { (0..n).collect() } else { (1..n).collect() };
+            let q1 = JointRange { min: -1.0, max: 1.5 };
+            let center: Vec<f64> = dims.iter().map(|_| rng.random_range(-PI..PI)).collect();
+            let half: Vec<f64> = dims.iter().map(|_| rng.random_range(0.0..0.6)).collect();
+            if cell_meets_region(&lv, &region, Some(q1), &dims, &center, &half) {
+                continue;
+            }
+            for _ in 0..2000 {
+                let mut q = vec![0.0; n];
+                for (a, &j) in dims.iter().enumerate() {
+                    q[j] = center[a] + rng.random_range(-half[a]..=half[a]);
+                }
+                if !with_q1 {
+                    q[0] = rng.random_range(q1.min..=q1.max);
+                }
+                let u = lv.position(&q);
+                assert!(
+                    !region.contains([u.re, u.im]),
+                    "trial {trial}: a dropped cell reaches the region at {q:?}"
+                );
+            }
+        }
+    }
+
+    /// The region constraints' gradients against central finite differences.
+    #[test]
+    fn region_constraint_gradients_match_finite_differences() {
+        let lv = LinkVectors::new(&Arm::with_lengths(&[3.0, 2.0, 1.0]).unwrap(), None);
+        let region = crate::arm::Region {
+            x: [0.5, 2.0],
+            y: [-1.0, 1.0],
+        };
+        let dims = [0usize, 1, 2];
+        let x = [0.3, -0.7, 1.1];
+        let c = region_constraints(&lv, &region, &dims, &x);
+        for a in 0..3 {
+            let mut xp = x;
+            xp[a] += 1e-6;
+            let mut xm = x;
+            xm[a] -= 1e-6;
+            let (cp, cm) = (
+                region_constraints(&lv, &region, &dims, &xp),
+                region_constraints(&lv, &region, &dims, &xm),
+            );
+            for i in 0..4 {
+                let fd = (cp[i].0 - cm[i].0) / 2e-6;
+                assert!((fd - c[i].1[a]).abs() < 1e-6, "constraint {i}, joint {a}");
+            }
         }
     }
 }
