@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::compensation::{compensate, Command, CompensationOptions};
-use armcal::{Error, Plan};
-use serde_json::json;
+use armcal::commands::CompensateRequest;
+use armcal::compensation::{Command, CompensationOptions};
+use armcal::Error;
 
-use crate::common::{deg, emit, num, print_json, robot};
+use crate::common::{emit, print_json, robot};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -39,48 +39,23 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let (errors, cov) = armcal::io::read_errors_with_covariance(&a.errors, &arm).map_err(Error::from)?;
     let (targets, seeds) = armcal::io::read_targets(&a.targets, &arm).map_err(Error::from)?;
-    let opts = CompensationOptions {
-        tolerance: a.tolerance,
-        ..CompensationOptions::default()
+    let request = CompensateRequest {
+        targets,
+        seeds,
+        covariance: cov,
+        options: CompensationOptions {
+            tolerance: a.tolerance,
+            ..CompensationOptions::default()
+        },
     };
-    let cmds = compensate(&arm, &errors, &targets, seeds.as_deref(), cov.as_ref(), &opts)?;
-    let unreachable = cmds.iter().filter(|c| c.q().is_none()).count();
-    if unreachable == 0 {
-        if let Some(out) = &a.output {
-            let rows: Vec<Vec<f64>> = cmds.iter().filter_map(|c| c.q().map(<[f64]>::to_vec)).collect();
-            let plan = Plan::from_rows(arm.n(), &rows).map_err(Error::from)?;
-            emit(Some(out), &armcal::io::plan_to_csv(&plan))?;
-        }
+    let o = armcal::commands::compensate(&arm, &errors, &request)?;
+    let cmds = &o.commands;
+    let unreachable = o.unreachable();
+    if let (Some(out), Some(plan)) = (&a.output, o.plan()) {
+        emit(Some(out), &armcal::io::plan_to_csv(&plan))?;
     }
     if a.json {
-        let rows: Vec<_> = cmds
-            .iter()
-            .enumerate()
-            .map(|(i, c)| match c {
-                Command::Reached {
-                    target,
-                    q,
-                    residual,
-                    predicted_std,
-                } => json!({
-                    "row": i + 1,
-                    "target": target,
-                    "q": deg(q),
-                    "residual": num(*residual),
-                    "predicted_std": predicted_std,
-                    "unreachable": null,
-                }),
-                Command::Unreachable { target, reason } => json!({
-                    "row": i + 1,
-                    "target": target,
-                    "q": null,
-                    "residual": null,
-                    "predicted_std": null,
-                    "unreachable": reason.to_string(),
-                }),
-            })
-            .collect();
-        print_json(&json!({ "n": arm.n(), "targets": cmds.len(), "unreachable": unreachable, "commands": rows }))?;
+        print_json(&o.to_json())?;
     } else {
         let mut h: Vec<String> = vec!["row".into(), "x".into(), "y".into()];
         h.extend(
@@ -112,7 +87,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             t.row(r);
         }
         print!("{}", t.render());
-        if cov.is_none() {
+        if request.covariance.is_none() {
             println!("(no covariance in the errors file: predicted accuracy not available; write it with `identify --output`)");
         }
     }

@@ -4,11 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::information::{Accuracy, Information};
-use armcal::{Arm, Error, Plan};
-use serde_json::json;
+use armcal::commands::{EvaluateOutcome, EvaluateRequest};
+use armcal::Error;
 
-use crate::common::{deg, noise_label, num, positive, print_json, resolve_sigma, robot, Outputs};
+use crate::common::{noise_label, positive, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -40,49 +39,28 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;
-    // The criteria are scale-free; the prediction (and the map and test poses) need σ.
-    let (arm, s) = match a.sigma.or(arm.effective_sigma()) {
-        Some(_) => {
-            let (arm, s) = resolve_sigma(a.sigma, &arm, false)?;
-            (arm, Some(s))
-        }
-        None => (arm, None),
+    let test_poses = match &a.test_poses {
+        Some(tp) => Some(armcal::io::read_plan(tp, &arm).map_err(Error::from)?),
+        None => None,
     };
-    let needs_sigma = a.map.is_some() || a.test_poses.is_some();
-    let s_req = || s.ok_or(Error::Data(armcal::error::DataError::NoSigma));
-    if needs_sigma {
-        s_req()?;
+    let request = EvaluateRequest {
+        sigma: a.sigma,
+        test_poses,
+    };
+    let o = armcal::commands::evaluate(&arm, &plan, &request)?;
+    // The map needs σ as the prediction does.
+    let sigma = || o.sigma.ok_or(Error::Data(armcal::error::DataError::NoSigma));
+    if a.map.is_some() {
+        sigma()?;
     }
-    let info = Information::new(&arm, &plan);
-    // One verdict with identify: identifiable and not nearly singular.
-    let verdict = armcal::identification::check_identifiable(&arm, &plan).err();
-    let acc = match (&verdict, s) {
-        (None, Some(s)) => Accuracy::predict(&arm, &plan, &info, s).ok(),
-        _ => None,
-    };
-    let rho = match (&a.test_poses, &verdict) {
-        (Some(tp), None) => {
-            let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
-            armcal::criteria::test_pose_accuracy(&arm, &info, s_req()?, &test)
-        }
-        _ => None,
-    };
-    let reason = verdict.as_ref().map(|e| e.to_string());
     if a.json {
-        let mut v = to_json(&info, acc.as_ref(), reason.as_deref());
-        if let Some(r) = &rho {
-            v["test_poses"] = json!({ "rho": r, "max": r.iter().copied().fold(0.0, f64::max) });
-        }
-        if let (Some(p), Some(s)) = (v.get_mut("predicted").filter(|p| !p.is_null()), s) {
-            p["noise"] = crate::common::noise_json(&arm, s);
-        }
-        print_json(&v)?;
+        print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&arm, &plan, &info, acc.as_ref(), reason.as_deref()));
-        if s.is_none() && verdict.is_none() {
+        print!("{}", render(&o));
+        if o.sigma.is_none() && o.verdict.is_none() {
             println!("\nNo predicted accuracy: give `sigma` in the robot file or --sigma S.");
         }
-        if let Some(r) = &rho {
+        if let Some(r) = &o.test_pose_rho {
             println!("\nTest-pose accuracy ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) (length unit):");
             let mut t = Table::new(&["test pose", "ρ₀"]);
             for (i, v) in r.iter().enumerate() {
@@ -92,7 +70,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             println!("max ρ₀ = {}", sig(r.iter().copied().fold(0.0, f64::max), 4));
         }
     }
-    if let Some(e) = &verdict {
+    if let Some(e) = &o.verdict {
         // An unusable plan: the verdict, and no file of any kind.
         eprintln!("armcal: {e}");
         return Ok(ExitCode::from(1));
@@ -103,43 +81,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "{}: {} poses, D-efficiency {:.4}",
             arm.name().unwrap_or("robot"),
             plan.m(),
-            info.d_efficiency()
+            o.information.d_efficiency()
         );
-        outputs.add(p, armcal::plot::plan_svg(&arm, &plan, &title)?);
+        outputs.add(p, armcal::plot::plan_svg(&o.arm, &plan, &title)?);
     }
     if let Some(p) = &a.map {
-        outputs.add(p, armcal::plot::accuracy_map_svg(&arm, &plan, s_req()?, 1_500_000, 1)?);
+        outputs.add(
+            p,
+            armcal::plot::accuracy_map_svg(&o.arm, &plan, sigma()?, 1_500_000, 1)?,
+        );
     }
     outputs.commit()?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// The JSON document of docs/formats.md `evaluate --json`.
-pub fn to_json(info: &Information, acc: Option<&Accuracy>, reason: Option<&str>) -> serde_json::Value {
-    json!({
-        "n": info.n(),
-        "m": info.m(),
-        "identifiable": reason.is_none(),
-        "rank": info.rank(),
-        "reason": reason,
-        "det_c": num(info.det_c_prime()),
-        "det_s": num(info.det_s_prime()),
-        "det_d": num(info.det_d_prime()),
-        "d_efficiency": num(info.d_efficiency()),
-        "max_offdiag": num(info.max_offdiag()),
-        "condition_number": num(info.condition_number()),
-        "predicted": acc.map(|a| json!({
-            "sigma": a.sigma,
-            "dl_std": a.covariance.dl_std(),
-            "dtheta_std": deg(&a.covariance.dtheta_std()),
-            "dq_std": deg(&a.covariance.dq_std()),
-            "base_std": a.covariance.base_std(),
-            "endeffector_rms": a.endeffector_rms,
-        })),
-    })
-}
-
-fn render(arm: &Arm, plan: &Plan, info: &Information, acc: Option<&Accuracy>, reason: Option<&str>) -> String {
+fn render(o: &EvaluateOutcome) -> String {
+    let (arm, plan, info, acc) = (&o.arm, &o.plan, &o.information, o.accuracy.as_ref());
+    let reason = o.reason();
+    let reason = reason.as_deref();
     let mut s = format!(
         "armcal evaluate: {}, {} links, {} poses\n\n",
         arm.name().unwrap_or("robot"),

@@ -4,11 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::identification::{identify, IterativeOptions, Method};
+use armcal::commands::IdentifyRequest;
+use armcal::identification::Method;
+use armcal::validation::RobustLoss;
 use armcal::{Error, Identification};
-use serde_json::json;
 
-use crate::common::{deg, num, print_json, robot, Outputs};
+use crate::common::{print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 /// Estimator choice on the command line.
@@ -70,28 +71,21 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
-    let mut robust_info = None;
-    let res = match a.robust {
-        Some(loss) => {
-            let loss = match loss {
-                RobustArg::Huber => armcal::validation::RobustLoss::Huber,
-                RobustArg::Tukey => armcal::validation::RobustLoss::Tukey,
-            };
-            let r = armcal::validation::identify_robust(&arm, &data, loss)?;
-            let res = r.result.clone();
-            robust_info = Some(r);
-            res
-        }
-        None => identify(&arm, &data, a.method.into(), &IterativeOptions::default())?,
-    };
-    let validation = match &a.validate {
-        Some(v) => {
-            let held = armcal::io::read_measurements(v, &arm).map_err(Error::from)?;
-            Some(armcal::validation::validate(&arm, &res.errors, &held)?)
-        }
+    let validate = match &a.validate {
+        Some(v) => Some(armcal::io::read_measurements(v, &arm).map_err(Error::from)?),
         None => None,
     };
-    let warnings = armcal::report::calibration_warnings(&arm, Some(&data), &res, arm.sigma());
+    let request = IdentifyRequest {
+        method: a.method.into(),
+        robust: a.robust.map(|l| match l {
+            RobustArg::Huber => RobustLoss::Huber,
+            RobustArg::Tukey => RobustLoss::Tukey,
+        }),
+        validate,
+        ..IdentifyRequest::default()
+    };
+    let o = armcal::commands::identify(&arm, &data, &request)?;
+    let res = &o.result;
     // Every file is written last, together, once the whole result is known.
     let mut outputs = Outputs::default();
     if let Some(path) = &a.report {
@@ -99,7 +93,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         let rep = armcal::report::CalibrationReport {
             arm: &arm,
             data: &data,
-            result: &res,
+            result: res,
             data_name: &name,
             sigma: arm.sigma(),
         };
@@ -123,25 +117,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     outputs.commit()?;
     if a.json {
-        let mut v = to_json(&res);
-        v["warnings"] = serde_json::json!(warnings);
-        if let Some(r) = &robust_info {
-            v["method"] = json!(format!("{}-robust", res.method.name()));
-            v["robust"] = json!({
-                "scale": r.scale,
-                "iterations": r.iterations,
-                "weights": r.weights,
-                "downweighted": r.downweighted.iter().map(|(i, d, w)| json!({ "pose": i + 1, "residual": d, "weight": w })).collect::<Vec<_>>(),
-            });
-        }
-        if let Some(val) = &validation {
-            let st = |s: &armcal::validation::ErrorStats| json!({ "rms": s.rms, "max": s.max, "p95": s.p95 });
-            v["validation"] = json!({ "m": val.m, "nominal": st(&val.nominal), "calibrated": st(&val.calibrated), "improvement_percent": val.improvement_percent });
-        }
-        print_json(&v)?;
+        print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&arm, &res));
-        if let Some(r) = &robust_info {
+        print!("{}", render(&arm, res));
+        if let Some(r) = &o.robust {
             println!(
                 "\nRobust IRLS: scale {} after {} iterations; {} poses down-weighted:",
                 sig(r.scale, 4),
@@ -152,7 +131,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 println!("  pose {:>4}: residual {}  weight {:.3}", i + 1, sig(*d, 4), w);
             }
         }
-        if let Some(val) = &validation {
+        if let Some(val) = &o.validation {
             println!(
                 "\nValidation on {} held-out poses (position error, length unit):",
                 val.m
@@ -165,34 +144,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
             println!("improvement: {:.1}% lower RMS error", val.improvement_percent);
         }
     }
-    for w in &warnings {
+    for w in &o.warnings {
         eprintln!("armcal: warning: {w}");
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The JSON document of docs/formats.md `identify --json`.
-pub fn to_json(r: &Identification) -> serde_json::Value {
-    let cov = r.covariance.as_ref();
-    json!({
-        "n": r.n,
-        "m": r.m,
-        "method": r.method.name(),
-        "iterations": r.iterations(),
-        "dl": r.errors.dl,
-        "dl_std": cov.map(|c| c.dl_std()),
-        "dtheta": deg(&r.dtheta),
-        "dtheta_std": cov.map(|c| deg(&c.dtheta_std())),
-        "dq": deg(&r.errors.dq),
-        "dq_std": cov.map(|c| deg(&c.dq_std())),
-        "base": r.errors.base,
-        "base_std": cov.and_then(|c| c.base_std()),
-        "sigma_hat": r.sigma_hat,
-        "rms_residual": num(r.rms_residual),
-        "max_residual": num(r.max_residual),
-        "condition_number": num(r.condition_number),
-        "converged": r.report.as_ref().is_none_or(|rep| rep.was_successful()),
-    })
 }
 
 fn render(arm: &armcal::Arm, r: &Identification) -> String {

@@ -4,13 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Result};
+use armcal::commands::{PlanOutcome, PlanRequest};
 use armcal::criteria::Criterion;
-use armcal::design::{design_with, poses_for_target_with, DesignHooks, DesignOptions, DesignedPlan, PlanMethod};
-use armcal::information::Information;
-use armcal::{Arm, Error};
-use serde_json::json;
+use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
+use armcal::Error;
 
-use crate::common::{count, deg, emit, noise_label, num, positive, print_json, robot, Outputs};
+use crate::common::{count, emit, noise_label, positive, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -121,22 +120,24 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "--output - writes the plan CSV to stdout, where --json writes its document: give --output FILE with --json"
         )));
     }
-    let opts = DesignOptions {
-        method: a.method.into(),
-        criterion: a.criterion.into(),
-        seed: a.seed,
-        starts: a.starts,
-        certify: !a.no_certificate,
-        ..DesignOptions::default()
+    let test_poses = match &a.test_poses {
+        Some(tp) => Some(armcal::io::read_plan(tp, &arm).map_err(Error::from)?),
+        None => None,
     };
-    opts.validate().map_err(Error::from)?;
-    // The prediction needs a sigma; the design does not (every criterion is scale-free).
-    let (arm, sigma) = match a.sigma.or(arm.effective_sigma()) {
-        Some(_) => {
-            let (arm, s) = crate::common::resolve_sigma(a.sigma, &arm, false)?;
-            (arm, Some(s))
-        }
-        None => (arm, None),
+    let request = PlanRequest {
+        points: a.points,
+        options: DesignOptions {
+            method: a.method.into(),
+            criterion: a.criterion.into(),
+            seed: a.seed,
+            starts: a.starts,
+            certify: !a.no_certificate,
+            ..DesignOptions::default()
+        },
+        target_dl_std: a.target_dl_std,
+        target_dtheta_std_deg: a.target_dtheta_std,
+        sigma: a.sigma,
+        test_poses,
     };
     let cancel = crate::common::cancel_flag();
     let pb = crate::progress::bar(1000, "certificate");
@@ -145,46 +146,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         cancel: Some(cancel),
         progress: Some(&progress),
     };
-    let targeted = a.target_dl_std.is_some() || a.target_dtheta_std.is_some();
-    let (d, chosen_m) = if targeted {
-        let Some(s) = sigma else {
-            return Err(Error::Data(armcal::error::DataError::NoSigma).into());
-        };
-        let (m, d) = poses_for_target_with(
-            &arm,
-            s,
-            a.target_dl_std,
-            a.target_dtheta_std.map(f64::to_radians),
-            &opts,
-            &hooks,
-        )?;
-        (d, Some(m))
-    } else {
-        let Some(m) = a.points else {
-            bail!(Error::Options(armcal::error::OptionsError::Conflict(
-                "give --points M, or a target with --target-dl-std / --target-dtheta-std"
-            )));
-        };
-        if opts.criterion == Criterion::Test {
-            let Some(tp) = &a.test_poses else {
-                bail!(Error::Options(armcal::error::OptionsError::Conflict(
-                    "--criterion test needs --test-poses FILE"
-                )));
-            };
-            let test = armcal::io::read_plan(tp, &arm).map_err(Error::from)?;
-            (armcal::design::design_for_test_poses(&arm, m, &opts, &test)?, None)
-        } else {
-            (design_with(&arm, m, &opts, &hooks)?, None)
-        }
-    };
+    let outcome = armcal::commands::plan(&arm, &request, &hooks);
     pb.finish_and_clear();
-    let info = Information::new(&arm, &d.plan);
-    let id = info.identifiability();
-    if !id.identifiable() {
-        // An unusable plan: the verdict, and no file of any kind.
-        eprintln!("armcal: the plan is not identifiable: {id}");
-        return Ok(ExitCode::from(1));
-    }
+    let outcome = outcome?;
+    let d = &outcome.designed;
     let csv = armcal::io::plan_to_csv(&d.plan);
     let mut outputs = Outputs::default();
     if let Some(p) = &a.svg {
@@ -195,7 +160,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             d.method.name(),
             d.d_efficiency
         );
-        outputs.add(p, armcal::plot::plan_svg(&arm, &d.plan, &title)?);
+        outputs.add(p, armcal::plot::plan_svg(&outcome.arm, &d.plan, &title)?);
     }
     if let Some(out) = a.output.as_ref().filter(|_| !to_stdout) {
         outputs.add(out, csv.clone());
@@ -204,68 +169,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if to_stdout {
         emit(None, &csv)?;
     } else if a.json {
-        print_json(&to_json(&arm, &d, sigma))?;
+        print_json(&outcome.to_json())?;
     } else {
-        print!("{}", render(&arm, &d, sigma, chosen_m));
+        print!("{}", render(&outcome));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Why efficiency 1 is out of reach: narrow joint ranges, and what the certificate
-/// proves the limits and the region cost against the Hadamard bound.
-fn limitations(d: &DesignedPlan) -> Vec<String> {
-    let mut v: Vec<String> = d.limitations.iter().map(|l| l.to_string()).collect();
-    if let Some(c) = d.certificate.as_ref().filter(|c| c.best_possible < 1.0 - 1e-9) {
-        v.push(format!(
-            "under the joint limits and the region no plan can exceed D-efficiency {} against the Hadamard bound (proven by the certificate)",
-            sig(c.best_possible, 4)
-        ));
-    }
-    v
-}
-
-fn to_json(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>) -> serde_json::Value {
-    let info = Information::new(arm, &d.plan);
-    let cov = sigma.and_then(|s| {
-        armcal::Accuracy::predict(arm, &d.plan, &info, s)
-            .ok()
-            .map(|a| a.covariance)
-    });
-    let cert = d.certificate.as_ref();
-    json!({
-        "n": arm.n(),
-        "m": d.plan.m(),
-        "method": d.method.name(),
-        "criterion": d.criterion.name(),
-        "d_efficiency": num(d.d_efficiency),
-        "certified_lower_bound": cert.map(|c| num(c.lower_bound)),
-        "poses": d.plan.poses().map(deg).collect::<Vec<_>>(),
-        "max_abs_q_deg": d.plan.max_relative_angle().to_degrees(),
-        "inside_region": d.inside_region,
-        "efficiency_one_possible": d.limitations.is_empty() && cert.is_none_or(|c| c.best_possible >= 1.0 - 1e-9),
-        "limitations": limitations(d),
-        "fallbacks": d.fallbacks.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
-        "certificate": cert.map(|c| json!({
-            "lower_bound": num(c.lower_bound),
-            "max_variance_bound": num(c.max_variance_bound),
-            "approximate_efficiency": num(c.approximate_efficiency),
-            "support": c.support,
-            "cells": c.cells,
-            "complete": c.complete,
-            "best_possible": num(c.best_possible),
-        })),
-        "predicted": cov.map(|c| json!({
-            "sigma": sigma,
-            "dl_std": c.dl_std(),
-            "dtheta_std": deg(&c.dtheta_std()),
-            "dq_std": deg(&c.dq_std()),
-            "base_std": c.base_std(),
-            "noise": sigma.map(|s| crate::common::noise_json(arm, s)),
-        })),
-    })
-}
-
-fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usize>) -> String {
+fn render(o: &PlanOutcome) -> String {
+    let (arm, d, sigma, chosen_m) = (&o.arm, &o.designed, o.sigma, o.chosen_m);
     let mut s = String::new();
     if let Some(m) = chosen_m {
         s.push_str(&format!("{m} poses reach the target accuracy.\n"));
@@ -312,13 +224,12 @@ fn render(arm: &Arm, d: &DesignedPlan, sigma: Option<f64>, chosen_m: Option<usiz
     if d.certificate.as_ref().is_some_and(|c| !c.complete) {
         s.push_str("note: the certificate stopped at its work budget (20× the design's work): the bound is proven but may be loose\n");
     }
-    for l in limitations(d) {
+    for l in o.limitations() {
         s.push_str(&format!("note: {l}\n"));
     }
-    let info = Information::new(arm, &d.plan);
     match sigma {
         Some(sg) => {
-            if let Ok(acc) = armcal::Accuracy::predict(arm, &d.plan, &info, sg) {
+            if let Some(acc) = o.accuracy() {
                 s.push_str(&format!("\nPredicted accuracy {}:\n", noise_label(arm, sg)));
                 s.push_str(&crate::table::accuracy_table(&acc.covariance));
             }

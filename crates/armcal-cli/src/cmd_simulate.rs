@@ -4,13 +4,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
+use armcal::commands::SimulateRequest;
 use armcal::identification::IterativeOptions;
-use armcal::simulation::{simulate, SimulationOptions, SimulationResult};
+use armcal::simulation::{SimulationOptions, SimulationResult};
 use armcal::Error;
-use serde_json::json;
 
 use crate::cmd_identify::MethodArg;
-use crate::common::{count, deg, noise_json, noise_label, positive, print_json, resolve_sigma, robot};
+use crate::common::{count, noise_label, positive, print_json, robot};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -46,56 +46,32 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
     let truth = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
-    let (arm, s) = resolve_sigma(a.sigma, &arm, false)?;
-    let opts = SimulationOptions {
-        trials: a.trials,
-        seed: a.seed,
-        method: a.method.into(),
-        iterative: IterativeOptions::default(),
+    let request = SimulateRequest {
+        sigma: a.sigma,
+        options: SimulationOptions {
+            trials: a.trials,
+            seed: a.seed,
+            method: a.method.into(),
+            iterative: IterativeOptions::default(),
+        },
     };
     let pb = crate::progress::bar(a.trials as u64, "trials");
     let cancel = crate::common::cancel_flag();
-    let r = simulate(&arm, &plan, &truth, s, &opts, &|k| pb.inc(k as u64), cancel)?;
+    let o = armcal::commands::simulate(&arm, &plan, &truth, &request, &|k| pb.inc(k as u64), cancel);
     pb.finish_and_clear();
+    let o = o?;
     if a.json {
-        let mut v = to_json(&r);
-        v["noise"] = noise_json(&arm, s);
-        print_json(&v)?;
+        print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&r, &noise_label(&arm, s)));
+        print!("{}", render(&o.result, &noise_label(&o.arm, o.sigma)));
     }
-    if r.not_converged > 0 {
+    if o.result.not_converged > 0 {
         eprintln!(
             "armcal: warning: the iterative estimator did not converge in {} of {} trials",
-            r.not_converged, a.trials
+            o.result.not_converged, a.trials
         );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn to_json(r: &SimulationResult) -> serde_json::Value {
-    let c = &r.predicted.covariance;
-    json!({
-        "trials": r.options.trials,
-        "seed": r.options.seed,
-        "sigma": r.sigma,
-        "method": r.options.method.name(),
-        "dl_std": r.dl_std,
-        "dtheta_std": deg(&r.dtheta_std),
-        "dq_std": deg(&r.dq_std),
-        "dl_bias": r.dl_bias,
-        "dtheta_bias": deg(&r.dtheta_bias),
-        "dq_bias": deg(&r.dq_bias),
-        "base_std": r.base_std,
-        "not_converged": r.not_converged,
-        "mean_iterations": r.mean_iterations,
-        "predicted": {
-            "dl_std": c.dl_std(),
-            "dtheta_std": deg(&c.dtheta_std()),
-            "dq_std": deg(&c.dq_std()),
-            "base_std": c.base_std(),
-        },
-    })
 }
 
 fn render(r: &SimulationResult, noise: &str) -> String {

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use armcal::Error;
 
-use crate::common::{deg, emit, non_negative, print_json, resolve_sigma, robot, Outputs};
+use crate::common::{emit, non_negative, print_json, robot, Outputs};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -39,39 +39,19 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;
     let errors = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
-    let (arm, s) = resolve_sigma(a.sigma, &arm, true)?;
-    let data = match arm.weighted_noise() {
-        // The [noise] model (anisotropic device, encoder noise on the readings), scaled
-        // by --sigma when given; --sigma 0 is noise-free.
-        Some(nm) if s > 0.0 => armcal::gls::synthesize_noise(&arm, &plan, &errors, nm, a.seed)?,
-        _ => armcal::simulation::synthesize(&arm, &plan, &errors, s, a.seed)?,
+    let request = armcal::commands::SynthRequest {
+        sigma: a.sigma,
+        seed: a.seed,
     };
-    let csv = armcal::io::measurements_to_csv(&data);
+    let o = armcal::commands::synth(&arm, &plan, &errors, &request)?;
+    let csv = armcal::io::measurements_to_csv(&o.data);
     if let Some(out) = &a.output {
         let mut outputs = Outputs::default();
         outputs.add(out, csv.clone());
         outputs.commit()?;
     }
     if a.json {
-        let rows: Vec<Vec<f64>> = data
-            .plan
-            .poses()
-            .zip(&data.xy)
-            .map(|(q, p)| {
-                let mut r = deg(q);
-                r.extend_from_slice(p);
-                r
-            })
-            .collect();
-        print_json(&serde_json::json!({
-            "n": arm.n(),
-            "m": data.plan.m(),
-            "sigma": s,
-            "seed": a.seed,
-            "noise": crate::common::noise_json(&arm, s),
-            "header": armcal::io::header(arm.n(), true),
-            "measurements": rows,
-        }))?;
+        print_json(&o.to_json())?;
     } else if a.output.is_none() {
         emit(None, &csv)?;
     }

@@ -43,23 +43,6 @@ pub fn robot(path: &Path) -> Result<Arm> {
     Ok(armcal::io::read_robot(path).map_err(Error::from)?)
 }
 
-/// The arm and measurement sigma in force: `--sigma` if given (under a `[noise]` table
-/// it scales the device covariance to that per-coordinate RMS σ), else the robot's
-/// ([`Arm::effective_sigma`]). `allow_zero` admits 0 (noise-free synthesis), which
-/// leaves the arm as it is.
-pub fn resolve_sigma(arg: Option<f64>, arm: &Arm, allow_zero: bool) -> Result<(Arm, f64)> {
-    let s = arg.or(arm.effective_sigma()).ok_or(Error::Data(DataError::NoSigma))?;
-    let ok = s.is_finite() && (s > 0.0 || (allow_zero && s == 0.0));
-    if !ok {
-        return Err(Error::Data(DataError::BadSigma { value: s }).into());
-    }
-    let arm = match arg {
-        Some(v) if v > 0.0 => arm.with_sigma(v).map_err(Error::from)?,
-        _ => arm.clone(),
-    };
-    Ok((arm, s))
-}
-
 /// The noise model behind a prediction, for labels and JSON: iid σ, or the `[noise]`
 /// table with its covariance and encoder noise.
 pub fn noise_label(arm: &Arm, sigma: f64) -> String {
@@ -74,23 +57,6 @@ pub fn noise_label(arm: &Arm, sigma: f64) -> String {
             nm.joint_sigma.iter().map(|v| sig(v.to_degrees(), 3)).collect::<Vec<_>>().join(", ")
         ),
         None => format!("at σ = {} on x and y (σ²(ΣJᵀJ)⁻¹)", sig(sigma, 4)),
-    }
-}
-
-/// The noise model as JSON: `{ "kind": "iid" | "noise-table", "covariance",
-/// "joint_sigma" (degrees) }`.
-pub fn noise_json(arm: &Arm, sigma: f64) -> serde_json::Value {
-    match arm.weighted_noise() {
-        Some(nm) => serde_json::json!({
-            "kind": "noise-table",
-            "covariance": nm.covariance,
-            "joint_sigma": deg(&nm.joint_sigma),
-        }),
-        None => serde_json::json!({
-            "kind": "iid",
-            "covariance": [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
-            "joint_sigma": vec![0.0; arm.n()],
-        }),
     }
 }
 
@@ -179,18 +145,4 @@ pub fn print_json(v: &serde_json::Value) -> Result<()> {
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{}", serde_json::to_string_pretty(v)?);
     Ok(())
-}
-
-/// Degrees of a radian slice.
-pub fn deg(v: &[f64]) -> Vec<f64> {
-    v.iter().map(|r| r.to_degrees()).collect()
-}
-
-/// A JSON number, or null when not finite.
-pub fn num(v: f64) -> serde_json::Value {
-    if v.is_finite() {
-        serde_json::json!(v)
-    } else {
-        serde_json::Value::Null
-    }
 }

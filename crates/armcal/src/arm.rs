@@ -499,6 +499,40 @@ impl GeometricErrors {
             .collect()
     }
 
+    /// Checks that errors given by a user are physically possible for `arm`: geometric
+    /// errors are small deviations, so |Δl_k| ≥ l_k/2 or |Δq_k| > 180° is a typing or
+    /// unit mistake (the rule of identification's plausibility check). Counts and
+    /// finiteness are [`GeometricErrors::check`]'s.
+    pub fn check_plausible(&self, arm: &Arm) -> Result<(), DataError> {
+        self.check(arm)?;
+        for (k, (&d, &l)) in self.dl.iter().zip(arm.lengths()).enumerate() {
+            if d.abs() >= 0.5 * l {
+                return Err(DataError::ImplausibleErrors {
+                    field: format!("dl[{}]", k + 1),
+                    value: d,
+                    requirement: format!("|Δl{}| must be below half the nominal length {l}", k + 1),
+                });
+            }
+        }
+        for (k, &d) in self.dq.iter().enumerate() {
+            if d.to_degrees().abs() > 180.0 {
+                return Err(DataError::ImplausibleErrors {
+                    field: format!("dq[{}]", k + 1),
+                    value: d.to_degrees(),
+                    requirement: format!("|Δq{}| must be at most 180°", k + 1),
+                });
+            }
+        }
+        if let Some(b) = self.base.filter(|b| b.iter().any(|x| !x.is_finite())) {
+            return Err(DataError::NotFinite {
+                pose: 0,
+                field: "base".into(),
+                value: if b[0].is_finite() { b[1] } else { b[0] },
+            });
+        }
+        Ok(())
+    }
+
     /// Checks that the errors have one entry per link of `arm` and are finite.
     pub fn check(&self, arm: &Arm) -> Result<(), DataError> {
         for (field, v) in [("dl", &self.dl), ("dq", &self.dq)] {

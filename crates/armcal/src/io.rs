@@ -636,25 +636,15 @@ pub fn read_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
 /// end-effector inside the robot's `[region]`, when it has one (an error names the line).
 pub fn parse_measurable_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
     let plan = parse_plan(text, path, arm)?;
-    if let Some(region) = arm.region() {
+    if let Err(e @ DataError::OutsideRegion { pose, .. }) = plan.check_measurable(arm) {
         let (_, lines) = parse_table(text, path, &header(arm.n(), false))?;
-        for (i, q) in plan.poses().enumerate() {
-            let point = crate::kinematics::position(arm, q, None);
-            if !region.contains(point) {
-                return Err(FileError::BadField {
-                    path: path.to_path_buf(),
-                    line: lines.get(i).copied().unwrap_or(0),
-                    column: 1,
-                    field: "q".into(),
-                    problem: DataError::OutsideRegion {
-                        pose: i + 1,
-                        point,
-                        region: *region,
-                    }
-                    .to_string(),
-                });
-            }
-        }
+        return Err(FileError::BadField {
+            path: path.to_path_buf(),
+            line: lines.get(pose - 1).copied().unwrap_or(0),
+            column: 1,
+            field: "q".into(),
+            problem: e.to_string(),
+        });
     }
     Ok(plan)
 }

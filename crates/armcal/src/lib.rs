@@ -22,6 +22,7 @@
 //! The math modules do no I/O; only [`io`] touches files.
 
 pub mod arm;
+pub mod commands;
 pub mod compensation;
 pub mod criteria;
 pub mod design;

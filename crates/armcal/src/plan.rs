@@ -77,6 +77,25 @@ impl Plan {
         Ok(())
     }
 
+    /// Checks a plan that is to be measured: [`Plan::check`], and every pose's nominal
+    /// end-effector inside the arm's region (the field of view), when it has one.
+    pub fn check_measurable(&self, arm: &Arm) -> Result<(), DataError> {
+        self.check(arm)?;
+        if let Some(region) = arm.region() {
+            for (i, q) in self.poses().enumerate() {
+                let point = crate::kinematics::position(arm, q, None);
+                if !region.contains(point) {
+                    return Err(DataError::OutsideRegion {
+                        pose: i + 1,
+                        point,
+                        region: *region,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The largest |q_j| over the plan for joints j ≥ 2 (rad); 0 for n = 1.
     pub fn max_relative_angle(&self) -> f64 {
         self.poses()

@@ -1,0 +1,146 @@
+"""armcal: design of experiments and calibration for robot arms.
+
+Angles are in degrees and lengths in the robot file's unit, everywhere. Results are
+dicts with the keys of the matching CLI command's ``--json`` document
+(docs/formats.md); their numeric arrays are float64 numpy arrays.
+"""
+
+from os import PathLike
+from typing import Any, Literal, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Path = Union[str, "PathLike[str]"]
+_Array = npt.ArrayLike
+_Errors = Union[Mapping[str, Any], _Path]
+_Result = dict[str, Any]
+
+class InputError(ValueError):
+    """Bad input: a file, an array or an argument is wrong (the CLI exits 2)."""
+
+class UnusableResultError(RuntimeError):
+    """The input was valid but the result is not usable (the CLI exits 1)."""
+
+    result: _Result
+    """For ``compensate``: the whole result, with the unreachable targets."""
+
+class Arm:
+    """A planar n-link arm: nominal link lengths, joint limits (degrees), base offset,
+    measurement sigma (length unit) and the region the measuring device sees."""
+
+    def __init__(
+        self,
+        *,
+        lengths: Sequence[float],
+        joint_min: Optional[Sequence[float]] = None,
+        joint_max: Optional[Sequence[float]] = None,
+        base_offset: bool = False,
+        sigma: Optional[float] = None,
+        name: Optional[str] = None,
+        region: Optional[Mapping[str, Sequence[float]]] = None,
+    ) -> None: ...
+    @staticmethod
+    def from_toml(path: _Path) -> "Arm":
+        """Reads a robot file (TOML)."""
+    @property
+    def n(self) -> int:
+        """Number of links."""
+    @property
+    def name(self) -> Optional[str]: ...
+    @property
+    def lengths(self) -> list[float]:
+        """Nominal link lengths (length unit)."""
+    @property
+    def joint_min(self) -> Optional[list[float]]:
+        """Lower joint limits (degrees), None when unrestricted."""
+    @property
+    def joint_max(self) -> Optional[list[float]]:
+        """Upper joint limits (degrees), None when unrestricted."""
+    @property
+    def base_offset(self) -> bool: ...
+    @property
+    def sigma(self) -> Optional[float]:
+        """Measurement sigma in force (length unit)."""
+    @property
+    def region(self) -> Optional[dict[str, list[float]]]: ...
+    @property
+    def parameters(self) -> list[str]:
+        """Names of the identified parameters, in the library's order."""
+
+def plan(
+    arm: Arm,
+    m: Optional[int] = None,
+    *,
+    points: Optional[int] = None,
+    method: Literal["auto", "fourier", "two-level", "optimize", "random"] = "auto",
+    criterion: Literal["d", "a", "e", "g", "test"] = "d",
+    seed: int = 1,
+    starts: int = 10,
+    target_dl_std: Optional[float] = None,
+    target_dtheta_std: Optional[float] = None,
+    sigma: Optional[float] = None,
+    test_poses: Optional[Union[_Array, _Path]] = None,
+    certificate: bool = True,
+    svg: Optional[_Path] = None,
+    output: Optional[_Path] = None,
+) -> _Result:
+    """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees."""
+
+def evaluate(
+    arm: Arm,
+    poses: Union[_Array, _Path],
+    *,
+    sigma: Optional[float] = None,
+    test_poses: Optional[Union[_Array, _Path]] = None,
+    svg: Optional[_Path] = None,
+    map: Optional[_Path] = None,
+) -> _Result:
+    """Scores a plan; an unidentifiable plan gives ``identifiable: False``."""
+
+def synth(
+    arm: Arm,
+    poses: Union[_Array, _Path],
+    errors: _Errors,
+    *,
+    sigma: Optional[float] = None,
+    seed: int = 1,
+    output: Optional[_Path] = None,
+) -> npt.NDArray[np.float64]:
+    """Virtual measurements, (m, n + 2): q1..qn (degrees), x, y."""
+
+def identify(
+    arm: Arm,
+    data: Union[_Array, Tuple[_Array, _Array], _Path],
+    *,
+    method: Literal["exact", "iterative"] = "exact",
+    robust: Optional[Union[bool, Literal["huber", "tukey"]]] = None,
+    validate: Optional[Union[_Array, Tuple[_Array, _Array], _Path]] = None,
+    output: Optional[_Path] = None,
+    report: Optional[_Path] = None,
+) -> _Result:
+    """Identifies the geometric errors from measurements."""
+
+def simulate(
+    arm: Arm,
+    poses: Union[_Array, _Path],
+    errors: _Errors,
+    *,
+    sigma: Optional[float] = None,
+    trials: int = 10000,
+    seed: int = 2011,
+    method: Literal["exact", "iterative"] = "exact",
+) -> _Result:
+    """Monte Carlo spread of the identified errors against the prediction."""
+
+def compensate(
+    arm: Arm,
+    errors: _Errors,
+    targets: Union[_Array, _Path],
+    *,
+    tolerance: Optional[float] = None,
+    output: Optional[_Path] = None,
+) -> _Result:
+    """Joint commands for targets; ``result["q"]`` is (k, n), degrees."""

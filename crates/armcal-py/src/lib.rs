@@ -1,0 +1,462 @@
+//! `import armcal`: the Python package of armcal.
+//!
+//! The bindings only convert and call: every function turns its numpy arrays and
+//! keywords into the library's inputs, calls one function of [`armcal::commands`], and
+//! returns its JSON document as a dict (numeric arrays as numpy arrays). So Python and
+//! the CLI's `--json` give the same numbers to the last bit. The keywords are the CLI's
+//! flags, with the CLI's defaults; angles are in degrees and lengths in the robot
+//! file's unit, as everywhere.
+
+use std::path::{Path, PathBuf};
+
+use armcal::commands::{
+    CompensateRequest, EvaluateRequest, IdentifyRequest, PlanRequest, SimulateRequest, SynthRequest,
+};
+use armcal::compensation::CompensationOptions;
+use armcal::criteria::Criterion;
+use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
+use armcal::simulation::SimulationOptions;
+use armcal::validation::RobustLoss;
+use armcal::{Method, Plan};
+use numpy::PyArray2;
+use pyo3::prelude::*;
+
+mod arm;
+mod convert;
+mod errors;
+mod run;
+
+use arm::PyArm;
+use errors::{input, InputError, IntoPy, UnusableResultError};
+
+/// Writes the files of a call together, atomically, once its result is known.
+fn commit(files: Vec<(PathBuf, Vec<u8>)>) -> PyResult<()> {
+    let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
+    armcal::io::write_all_atomic(&refs).py()
+}
+
+/// A picture that cannot be drawn: the result it shows is not usable.
+fn drawing(e: armcal::plot::PlotError) -> PyErr {
+    UnusableResultError::new_err(e.to_string())
+}
+
+fn plan_method(s: &str) -> PyResult<PlanMethod> {
+    Ok(match s.to_ascii_lowercase().replace('_', "-").as_str() {
+        "auto" => PlanMethod::Auto,
+        "fourier" => PlanMethod::Fourier,
+        "two-level" => PlanMethod::TwoLevel,
+        "optimize" => PlanMethod::Optimize,
+        "random" => PlanMethod::Random,
+        _ => {
+            return Err(input(format!(
+                "method: `{s}` is not one of auto, fourier, two-level, optimize, random"
+            )))
+        }
+    })
+}
+
+fn criterion(s: &str) -> PyResult<Criterion> {
+    Ok(match s.to_ascii_lowercase().as_str() {
+        "d" => Criterion::D,
+        "a" => Criterion::A,
+        "e" => Criterion::E,
+        "g" => Criterion::G,
+        "test" => Criterion::Test,
+        _ => return Err(input(format!("criterion: `{s}` is not one of d, a, e, g, test"))),
+    })
+}
+
+fn estimator(s: &str) -> PyResult<Method> {
+    Ok(match s.to_ascii_lowercase().as_str() {
+        "exact" => Method::Exact,
+        "iterative" => Method::Iterative,
+        _ => return Err(input(format!("method: `{s}` is not one of exact, iterative"))),
+    })
+}
+
+fn robust_loss(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<RobustLoss>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    if let Ok(b) = obj.extract::<bool>() {
+        return Ok(b.then_some(RobustLoss::Huber));
+    }
+    match obj.extract::<String>()?.to_ascii_lowercase().as_str() {
+        "huber" => Ok(Some(RobustLoss::Huber)),
+        "tukey" => Ok(Some(RobustLoss::Tukey)),
+        s => Err(input(format!(
+            "robust: `{s}` is not one of huber, tukey (or True for huber)"
+        ))),
+    }
+}
+
+/// A plan given as an (m, n) array of degrees, or as the path of a plan CSV.
+fn plan_input(arm: &armcal::Arm, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> PyResult<Plan> {
+    match convert::path(obj) {
+        Some(p) if measurable => armcal::io::read_measurable_plan(&p, arm).py(),
+        Some(p) => armcal::io::read_plan(&p, arm).py(),
+        None => convert::plan(arm, obj, what, measurable),
+    }
+}
+
+/// The number of positive integers: a count keyword.
+fn count(v: Option<i64>, name: &str) -> PyResult<Option<usize>> {
+    match v {
+        Some(v) if v < 1 => Err(input(format!("{name} = {v} is out of range: give a whole number ≥ 1"))),
+        Some(v) => Ok(Some(v as usize)),
+        None => Ok(None),
+    }
+}
+
+/// Designs a calibration plan of `m` poses within the joint limits and the region
+/// (`armcal plan`). Returns the `plan --json` dict; `poses` is an (m, n) array of
+/// degrees. `target_dl_std` (length unit) or `target_dtheta_std` (degrees) instead of
+/// `m` chooses the smallest m that reaches the accuracy. Raises UnusableResultError for
+/// a plan that cannot identify every parameter. Releases the GIL; Ctrl-C interrupts the
+/// certificate.
+#[pyfunction]
+#[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=1, starts=10,
+                    target_dl_std=None, target_dtheta_std=None, sigma=None, test_poses=None,
+                    certificate=true, svg=None, output=None))]
+fn plan<'py>(
+    py: Python<'py>,
+    arm: &PyArm,
+    m: Option<i64>,
+    points: Option<i64>,
+    method: &str,
+    criterion: &str,
+    seed: u64,
+    starts: i64,
+    target_dl_std: Option<f64>,
+    target_dtheta_std: Option<f64>,
+    sigma: Option<f64>,
+    test_poses: Option<&Bound<'py, PyAny>>,
+    certificate: bool,
+    svg: Option<PathBuf>,
+    output: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = &arm.inner;
+    let points = match (count(m, "m")?, count(points, "points")?) {
+        (Some(x), Some(y)) if x != y => return Err(input(format!("m = {x} and points = {y}: give one of them"))),
+        (x, y) => x.or(y),
+    };
+    let request = PlanRequest {
+        points,
+        options: DesignOptions {
+            method: plan_method(method)?,
+            criterion: self::criterion(criterion)?,
+            seed,
+            starts: count(Some(starts), "starts")?.unwrap_or(1),
+            certify: certificate,
+            ..DesignOptions::default()
+        },
+        target_dl_std,
+        target_dtheta_std_deg: target_dtheta_std,
+        sigma,
+        test_poses: match test_poses.filter(|t| !t.is_none()) {
+            Some(t) => Some(plan_input(a, t, "test_poses", false)?),
+            None => None,
+        },
+    };
+    let outcome = run::interruptible(py, |cancel| {
+        let hooks = DesignHooks {
+            cancel: Some(cancel),
+            progress: None,
+        };
+        armcal::commands::plan(a, &request, &hooks)
+    })?
+    .py()?;
+    let d = &outcome.designed;
+    let mut files = Vec::new();
+    if let Some(p) = svg {
+        let title = format!(
+            "{}: {} poses, {} plan, D-efficiency {:.4}",
+            a.name().unwrap_or("robot"),
+            d.plan.m(),
+            d.method.name(),
+            d.d_efficiency
+        );
+        files.push((
+            p,
+            armcal::plot::plan_svg(&outcome.arm, &d.plan, &title)
+                .map_err(drawing)?
+                .into_bytes(),
+        ));
+    }
+    if let Some(p) = output {
+        files.push((p, armcal::io::plan_to_csv(&d.plan).into_bytes()));
+    }
+    commit(files)?;
+    convert::to_py(py, &outcome.to_json())
+}
+
+/// Scores a plan (`armcal evaluate`): the information matrix, the criteria, the
+/// predicted accuracy at `sigma` (length unit) and identifiability. `poses` is an
+/// (m, n) array of degrees or the path of a plan CSV. Returns the `evaluate --json`
+/// dict; a plan that cannot be identified gives `identifiable: False` and its `reason`
+/// rather than an exception.
+#[pyfunction]
+#[pyo3(signature = (arm, poses, *, sigma=None, test_poses=None, svg=None, map=None))]
+fn evaluate<'py>(
+    py: Python<'py>,
+    arm: &PyArm,
+    poses: &Bound<'py, PyAny>,
+    sigma: Option<f64>,
+    test_poses: Option<&Bound<'py, PyAny>>,
+    svg: Option<PathBuf>,
+    map: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = &arm.inner;
+    let plan = plan_input(a, poses, "poses", true)?;
+    let request = EvaluateRequest {
+        sigma,
+        test_poses: match test_poses.filter(|t| !t.is_none()) {
+            Some(t) => Some(plan_input(a, t, "test_poses", false)?),
+            None => None,
+        },
+    };
+    let o = py.detach(|| armcal::commands::evaluate(a, &plan, &request)).py()?;
+    let mut files = Vec::new();
+    if o.verdict.is_none() {
+        if let Some(p) = svg {
+            let title = format!(
+                "{}: {} poses, D-efficiency {:.4}",
+                a.name().unwrap_or("robot"),
+                plan.m(),
+                o.information.d_efficiency()
+            );
+            files.push((
+                p,
+                armcal::plot::plan_svg(&o.arm, &plan, &title)
+                    .map_err(drawing)?
+                    .into_bytes(),
+            ));
+        }
+        if let Some(p) = map {
+            let s = o.sigma.ok_or(armcal::error::DataError::NoSigma).py()?;
+            let svg = py
+                .detach(|| armcal::plot::accuracy_map_svg(&o.arm, &plan, s, 1_500_000, 1))
+                .map_err(drawing)?;
+            files.push((p, svg.into_bytes()));
+        }
+    }
+    commit(files)?;
+    convert::to_py(py, &o.to_json())
+}
+
+/// Measures a plan on a virtual arm with the true `errors` (`armcal synth`): a dict
+/// `{"dl", "dq" (degrees), "base"}` or the path of an errors file. Returns the
+/// measurements as an (m, n + 2) array: q1..qn (degrees), x, y. `sigma` (length unit)
+/// 0 gives noise-free measurements.
+#[pyfunction]
+#[pyo3(signature = (arm, poses, errors, *, sigma=None, seed=1, output=None))]
+fn synth<'py>(
+    py: Python<'py>,
+    arm: &PyArm,
+    poses: &Bound<'py, PyAny>,
+    errors: &Bound<'py, PyAny>,
+    sigma: Option<f64>,
+    seed: u64,
+    output: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let a = &arm.inner;
+    let plan = plan_input(a, poses, "poses", true)?;
+    let (truth, _) = convert::errors(a, errors)?;
+    let request = SynthRequest { sigma, seed };
+    let o = py.detach(|| armcal::commands::synth(a, &plan, &truth, &request)).py()?;
+    if let Some(p) = output {
+        commit(vec![(p, armcal::io::measurements_to_csv(&o.data).into_bytes())])?;
+    }
+    PyArray2::from_vec2(py, &o.rows()).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+}
+
+/// Identifies the geometric errors from measurements (`armcal identify`). `data` is an
+/// (m, n + 2) array (q1..qn in degrees, x, y), a pair `(q, xy)`, or the path of a
+/// measurements CSV. `method` is "exact" or "iterative"; `robust` "huber", "tukey" or
+/// True; `validate` held-out measurements in the same forms. Returns the
+/// `identify --json` dict. Raises UnusableResultError when the data do not identify
+/// every parameter or the estimate is not usable.
+#[pyfunction]
+#[pyo3(signature = (arm, data, *, method="exact", robust=None, validate=None, output=None, report=None))]
+fn identify<'py>(
+    py: Python<'py>,
+    arm: &PyArm,
+    data: &Bound<'py, PyAny>,
+    method: &str,
+    robust: Option<&Bound<'py, PyAny>>,
+    validate: Option<&Bound<'py, PyAny>>,
+    output: Option<PathBuf>,
+    report: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = &arm.inner;
+    let measurements = |obj: &Bound<'py, PyAny>| match convert::path(obj) {
+        Some(p) => armcal::io::read_measurements(&p, a).py(),
+        None => convert::measurements(a, obj),
+    };
+    let data = measurements(data)?;
+    let request = IdentifyRequest {
+        method: estimator(method)?,
+        robust: robust_loss(robust)?,
+        validate: match validate.filter(|v| !v.is_none()) {
+            Some(v) => Some(measurements(v)?),
+            None => None,
+        },
+        ..IdentifyRequest::default()
+    };
+    let o = if data.m() < 10_000 {
+        armcal::commands::identify(a, &data, &request)
+    } else {
+        py.detach(|| armcal::commands::identify(a, &data, &request))
+    }
+    .py()?;
+    let res = &o.result;
+    let mut files = Vec::new();
+    if let Some(p) = report {
+        let rep = armcal::report::CalibrationReport {
+            arm: a,
+            data: &data,
+            result: res,
+            data_name: "measurements from Python",
+            sigma: a.sigma(),
+        };
+        files.push((p, armcal::report::calibration_html(&rep).map_err(drawing)?.into_bytes()));
+    }
+    if let Some(p) = output {
+        let comment = format!(
+            "identified by armcal {} ({} estimator) from {} poses",
+            env!("CARGO_PKG_VERSION"),
+            res.method.name(),
+            res.m
+        );
+        let toml = armcal::io::errors_to_toml_with_covariance(
+            &res.errors,
+            res.sigma_hat,
+            res.covariance.as_ref(),
+            Some(&comment),
+        );
+        files.push((p, toml.into_bytes()));
+    }
+    commit(files)?;
+    convert::to_py(py, &o.to_json())
+}
+
+/// Monte Carlo (`armcal simulate`): the spread of the identified errors over `trials`
+/// noisy repetitions of the plan, against the predicted covariance. Trial t uses
+/// stream t of `seed`, whatever the thread count. Returns the `simulate --json` dict.
+/// Releases the GIL; Ctrl-C interrupts it.
+#[pyfunction]
+#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=10000, seed=2011, method="exact"))]
+fn simulate<'py>(
+    py: Python<'py>,
+    arm: &PyArm,
+    poses: &Bound<'py, PyAny>,
+    errors: &Bound<'py, PyAny>,
+    sigma: Option<f64>,
+    trials: i64,
+    seed: u64,
+    method: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = &arm.inner;
+    let plan = plan_input(a, poses, "poses", false)?;
+    let (truth, _) = convert::errors(a, errors)?;
+    let request = SimulateRequest {
+        sigma,
+        options: SimulationOptions {
+            trials: count(Some(trials), "trials")?.unwrap_or(1),
+            seed,
+            method: estimator(method)?,
+            ..SimulationOptions::default()
+        },
+    };
+    let o = run::interruptible(py, |cancel| {
+        armcal::commands::simulate(a, &plan, &truth, &request, &|_| {}, cancel)
+    })?
+    .py()?;
+    convert::to_py(py, &o.to_json())
+}
+
+/// Joint commands that put the real (identified) arm on target positions
+/// (`armcal compensate`). `errors` is an identify result, a dict
+/// `{"dl", "dq" (degrees), "base"}`, or the path of an errors file (whose covariance
+/// gives each command's predicted accuracy); `targets` a (k, 2) array of x, y, or
+/// (k, 2 + n) with seed postures in degrees, or the path of a targets CSV. Returns the
+/// `compensate --json` dict, with `q` the (k, n) commands in degrees. Raises
+/// UnusableResultError when a target cannot be reached; its `result` attribute holds
+/// the dict.
+#[pyfunction]
+#[pyo3(signature = (arm, errors, targets, *, tolerance=None, output=None))]
+fn compensate<'py>(
+    py: Python<'py>,
+    arm: &PyArm,
+    errors: &Bound<'py, PyAny>,
+    targets: &Bound<'py, PyAny>,
+    tolerance: Option<f64>,
+    output: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let a = &arm.inner;
+    let (errors, covariance) = convert::errors(a, errors)?;
+    let (targets, seeds) = convert::targets(a, targets)?;
+    let request = CompensateRequest {
+        targets,
+        seeds,
+        covariance,
+        options: CompensationOptions {
+            tolerance,
+            ..CompensationOptions::default()
+        },
+    };
+    let o = py.detach(|| armcal::commands::compensate(a, &errors, &request)).py()?;
+    let result = convert::to_py(py, &o.to_json())?;
+    match o.plan() {
+        Some(plan) => {
+            if let Some(p) = output {
+                commit(vec![(p, armcal::io::plan_to_csv(&plan).into_bytes())])?;
+            }
+            Ok(result)
+        }
+        None => {
+            let rows: Vec<String> = o
+                .commands
+                .iter()
+                .enumerate()
+                .filter_map(|(i, c)| match c {
+                    armcal::compensation::Command::Unreachable { target, reason } => Some(format!(
+                        "row {}: target ({}, {}) is unreachable: {reason}",
+                        i + 1,
+                        target[0],
+                        target[1]
+                    )),
+                    _ => None,
+                })
+                .collect();
+            let err = UnusableResultError::new_err(format!(
+                "{} of {} targets unreachable: {}",
+                o.unreachable(),
+                o.commands.len(),
+                rows.join("; ")
+            ));
+            err.value(py).setattr("result", result)?;
+            Err(err)
+        }
+    }
+}
+
+/// armcal: design of experiments and calibration for robot arms.
+///
+/// Optimal, certified calibration plans; exact identification; Monte Carlo; joint
+/// compensation. Angles are in degrees, lengths in the robot file's unit. Results are
+/// dicts with the keys of the CLI's `--json` documents, numeric arrays as numpy arrays.
+#[pymodule(name = "armcal")]
+fn armcal_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<PyArm>()?;
+    m.add("InputError", m.py().get_type::<InputError>())?;
+    m.add("UnusableResultError", m.py().get_type::<UnusableResultError>())?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(synth, m)?)?;
+    m.add_function(wrap_pyfunction!(identify, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(compensate, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,83 @@
+"""Long calls release the GIL and Ctrl-C interrupts them."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import armcal
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+CHILD = textwrap.dedent("""
+    import sys, armcal
+    arm = armcal.Arm.from_toml(sys.argv[1])
+    poses = armcal.plan(arm, m=8)["poses"]
+    print("ready", flush=True)
+    try:
+        armcal.simulate(arm, poses, errors={"dl": [0, 0, 0, 0], "dq": [0, 0, 0, 0]}, trials=10**9)
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+        sys.exit(3)
+    print("finished", flush=True)
+""")
+
+
+def cpu_seconds(pid):
+    """User + system CPU time of a process, from /proc (Linux)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_ctrl_c_interrupts_a_long_simulate():
+    """10^9 trials would take hours; SIGINT once the call is computing ends it at once.
+    The signal is sent when the child has spent 1.5 s of CPU time after saying it is
+    about to call (its start-up takes a fraction of that), so the signal lands inside
+    simulate: no sleep decides the outcome."""
+    robot = os.path.join(ROOT, "examples", "paper-4link.toml")
+    child = subprocess.Popen([sys.executable, "-c", CHILD, robot], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout.readline().strip() == "ready"
+        start = cpu_seconds(child.pid)
+        while cpu_seconds(child.pid) < start + 1.5:
+            assert child.poll() is None, child.communicate()
+            time.sleep(0.01)
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=120)
+    finally:
+        child.kill()
+    assert child.returncode == 3, (out, err)
+    assert out.strip() == "interrupted", (out, err)
+
+
+def test_two_threads_simulate_concurrently(examples):
+    """Both threads run simulate to completion with the GIL released and give the result
+    of a single call (their speed is measured by bench/gil.py, not asserted here)."""
+    arm = armcal.Arm.from_toml(examples / "paper-4link.toml")
+    poses = armcal.plan(arm, m=8)["poses"]
+    errors = {"dl": [1.5, -0.6, -0.4, 0.7], "dq": [0.5, -0.5, 0.7, -0.3]}
+    single = armcal.simulate(arm, poses, errors=errors, trials=20000, seed=4)
+    results = [None, None]
+    ticks = []
+
+    def work(i):
+        results[i] = armcal.simulate(arm, poses, errors=errors, trials=20000, seed=4)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    # While the workers run without the GIL this thread still runs Python code.
+    while any(t.is_alive() for t in threads):
+        ticks.append(1)
+        threads[0].join(0.001)
+    for t in threads:
+        t.join()
+    # Under a GIL held by the workers this loop could not turn while they compute.
+    assert len(ticks) >= 5, f"the main thread ran only {len(ticks)} times while the workers computed"
+    for r in results:
+        assert (r["dl_std"] == single["dl_std"]).all()
+        assert (r["dq_std"] == single["dq_std"]).all()

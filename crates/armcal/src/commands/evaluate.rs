@@ -1,0 +1,116 @@
+//! `evaluate`: score a plan, and its JSON document.
+
+use serde_json::{json, Value};
+
+use super::json::{deg, num};
+use super::noise::{noise_json, optional_sigma};
+use crate::criteria::test_pose_accuracy;
+use crate::error::{DataError, Error, Result};
+use crate::identification::check_identifiable;
+use crate::information::{Accuracy, Information};
+use crate::{Arm, Plan};
+
+/// What to score beyond the information matrix.
+#[derive(Debug, Clone, Default)]
+pub struct EvaluateRequest {
+    /// Measurement sigma for the prediction; `None`: the robot's.
+    pub sigma: Option<f64>,
+    /// Poses at which to report ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)); they need a sigma.
+    pub test_poses: Option<Plan>,
+}
+
+/// The score of a plan. A plan that cannot be identified is a valid outcome, with its
+/// [`verdict`](EvaluateOutcome::verdict): the criteria still say how far it is from one
+/// that can.
+#[derive(Debug)]
+pub struct EvaluateOutcome {
+    /// The arm, with the request's sigma in force.
+    pub arm: Arm,
+    /// The plan scored.
+    pub plan: Plan,
+    /// The sigma of the prediction, if any is known.
+    pub sigma: Option<f64>,
+    /// The information matrix (17)–(19) and the criteria.
+    pub information: Information,
+    /// Why the plan is not usable for identification (the one verdict `identify` gives):
+    /// not identifiable, or nearly singular. `None` for a usable plan.
+    pub verdict: Option<Error>,
+    /// The predicted accuracy (24)–(25), for a usable plan with a sigma.
+    pub accuracy: Option<Accuracy>,
+    /// ρ₀ at each test pose, for a usable plan.
+    pub test_pose_rho: Option<Vec<f64>>,
+}
+
+/// Scores `plan` on `arm`: the information matrix, the criteria, the verdict of
+/// [`check_identifiable`], the predicted accuracy and the test-pose accuracy.
+///
+/// Errors: an invalid sigma, a plan that does not fit the arm, or test poses without a
+/// sigma ([`DataError::NoSigma`]). An unidentifiable plan is not an error here.
+pub fn evaluate(arm: &Arm, plan: &Plan, request: &EvaluateRequest) -> Result<EvaluateOutcome> {
+    plan.check(arm)?;
+    let (arm, sigma) = optional_sigma(request.sigma, arm)?;
+    if request.test_poses.is_some() && sigma.is_none() {
+        return Err(Error::Data(DataError::NoSigma));
+    }
+    if let Some(test) = &request.test_poses {
+        test.check(&arm)?;
+    }
+    let information = Information::new(&arm, plan);
+    let verdict = check_identifiable(&arm, plan).err();
+    let accuracy = match (&verdict, sigma) {
+        (None, Some(s)) => Accuracy::predict(&arm, plan, &information, s).ok(),
+        _ => None,
+    };
+    let test_pose_rho = match (&request.test_poses, &verdict, sigma) {
+        (Some(test), None, Some(s)) => test_pose_accuracy(&arm, &information, s, test),
+        _ => None,
+    };
+    Ok(EvaluateOutcome {
+        arm,
+        plan: plan.clone(),
+        sigma,
+        information,
+        verdict,
+        accuracy,
+        test_pose_rho,
+    })
+}
+
+impl EvaluateOutcome {
+    /// The verdict's message, `None` for a usable plan.
+    pub fn reason(&self) -> Option<String> {
+        self.verdict.as_ref().map(|e| e.to_string())
+    }
+
+    /// The document of `evaluate --json` (docs/formats.md).
+    pub fn to_json(&self) -> Value {
+        let info = &self.information;
+        let reason = self.reason();
+        let mut v = json!({
+            "n": info.n(),
+            "m": info.m(),
+            "identifiable": reason.is_none(),
+            "rank": info.rank(),
+            "reason": reason,
+            "det_c": num(info.det_c_prime()),
+            "det_s": num(info.det_s_prime()),
+            "det_d": num(info.det_d_prime()),
+            "d_efficiency": num(info.d_efficiency()),
+            "max_offdiag": num(info.max_offdiag()),
+            "condition_number": num(info.condition_number()),
+            "predicted": self.accuracy.as_ref().map(|a| json!({
+                "sigma": a.sigma,
+                "dl_std": a.covariance.dl_std(),
+                "dtheta_std": deg(&a.covariance.dtheta_std()),
+                "dq_std": deg(&a.covariance.dq_std()),
+                "base_std": a.covariance.base_std(),
+                "endeffector_rms": a.endeffector_rms,
+                "noise": noise_json(&self.arm, a.sigma),
+            })),
+        });
+        if let Some(r) = &self.test_pose_rho {
+            v["test_poses"] = json!({ "rho": r, "max": r.iter().copied().fold(0.0, f64::max) });
+        }
+        v
+    }
+}

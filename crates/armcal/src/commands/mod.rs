@@ -1,0 +1,35 @@
+//! The commands, as library calls: what `armcal plan`, `evaluate`, `synth`, `identify`,
+//! `simulate` and `compensate` compute, with their options policy, verdicts and JSON
+//! documents.
+//!
+//! The command-line tool and the Python package are both thin layers over this module:
+//! they convert their inputs (flags, files, numpy arrays) into an arm, a request with
+//! named fields and data, call one function here, and print or return the outcome. So
+//! the two give the same numbers to the last bit, and the JSON keys of
+//! `docs/formats.md` are written in one place: each outcome's `to_json`.
+//!
+//! | command | request | function | outcome |
+//! |---|---|---|---|
+//! | `plan` | [`PlanRequest`] | [`plan()`] | [`PlanOutcome`] |
+//! | `evaluate` | [`EvaluateRequest`] | [`evaluate()`] | [`EvaluateOutcome`] |
+//! | `synth` | [`SynthRequest`] | [`synth()`] | [`SynthOutcome`] |
+//! | `identify` | [`IdentifyRequest`] | [`identify()`] | [`IdentifyOutcome`] |
+//! | `simulate` | [`SimulateRequest`] | [`simulate()`] | [`SimulateOutcome`] |
+//! | `compensate` | [`CompensateRequest`] | [`compensate()`] | [`CompensateOutcome`] |
+
+mod compensate;
+mod evaluate;
+mod identify;
+mod json;
+mod noise;
+mod plan;
+mod simulate;
+mod synth;
+
+pub use compensate::{compensate, CompensateOutcome, CompensateRequest};
+pub use evaluate::{evaluate, EvaluateOutcome, EvaluateRequest};
+pub use identify::{identify, IdentifyOutcome, IdentifyRequest};
+pub use noise::{noise_json, optional_sigma, resolve_sigma, SigmaUse};
+pub use plan::{plan, PlanOutcome, PlanRequest};
+pub use simulate::{simulate, SimulateOutcome, SimulateRequest};
+pub use synth::{synth, SynthOutcome, SynthRequest};

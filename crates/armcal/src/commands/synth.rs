@@ -1,0 +1,84 @@
+//! `synth`: a virtual robot that measures a plan, and its JSON document.
+
+use serde_json::{json, Value};
+
+use super::json::deg;
+use super::noise::{noise_json, resolve_sigma, SigmaUse};
+use crate::error::Result;
+use crate::{Arm, GeometricErrors, Measurements, Plan};
+
+/// The noise of the virtual measurements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SynthRequest {
+    /// Noise sigma on x and y (length unit; 0 for noise-free); `None`: the robot's.
+    pub sigma: Option<f64>,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl Default for SynthRequest {
+    /// The CLI's defaults: the robot's sigma, seed 1.
+    fn default() -> Self {
+        SynthRequest { sigma: None, seed: 1 }
+    }
+}
+
+/// Virtual measurements, with the noise they were drawn under.
+#[derive(Debug, Clone)]
+pub struct SynthOutcome {
+    /// The arm, with the request's sigma in force.
+    pub arm: Arm,
+    /// The sigma in force.
+    pub sigma: f64,
+    /// The seed used.
+    pub seed: u64,
+    /// The measurements: the plan's poses as read by the encoders, and the positions.
+    pub data: Measurements,
+}
+
+/// Measures `plan` on the arm with the true errors `truth`: the `[noise]` model when the
+/// robot has one that is not iid (encoder noise on the readings, an anisotropic device,
+/// [`crate::gls::synthesize_noise`]), else iid N(0, σ²) on x and y
+/// ([`crate::simulation::synthesize`]). σ = 0 is noise-free.
+pub fn synth(arm: &Arm, plan: &Plan, truth: &GeometricErrors, request: &SynthRequest) -> Result<SynthOutcome> {
+    let (arm, sigma) = resolve_sigma(request.sigma, arm, SigmaUse::NoiseFreeAllowed)?;
+    let data = match arm.weighted_noise() {
+        Some(nm) if sigma > 0.0 => crate::gls::synthesize_noise(&arm, plan, truth, nm, request.seed)?,
+        _ => crate::simulation::synthesize(&arm, plan, truth, sigma, request.seed)?,
+    };
+    Ok(SynthOutcome {
+        arm,
+        sigma,
+        seed: request.seed,
+        data,
+    })
+}
+
+impl SynthOutcome {
+    /// The measurement rows q1..qn (degrees), x, y.
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        self.data
+            .plan
+            .poses()
+            .zip(&self.data.xy)
+            .map(|(q, p)| {
+                let mut r = deg(q);
+                r.extend_from_slice(p);
+                r
+            })
+            .collect()
+    }
+
+    /// The document of `synth --json` (docs/formats.md).
+    pub fn to_json(&self) -> Value {
+        json!({
+            "n": self.arm.n(),
+            "m": self.data.plan.m(),
+            "sigma": self.sigma,
+            "seed": self.seed,
+            "noise": noise_json(&self.arm, self.sigma),
+            "header": crate::io::header(self.arm.n(), true),
+            "measurements": self.rows(),
+        })
+    }
+}
