@@ -26,6 +26,10 @@ pub struct Table {
 
 /// `numpy.asarray(obj)` as float64, when its dtype is bool, integer or float.
 fn float_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    // A float64 array is read as it is, without a copy.
+    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
+        return Ok(arr.clone());
+    }
     let np = obj.py().import("numpy")?;
     let arr = np
         .call_method1("asarray", (obj,))

@@ -341,9 +341,12 @@ fn identify<'py>(
 }
 
 /// Monte Carlo (`armcal simulate`): the spread of the identified errors over `trials`
-/// noisy repetitions of the plan, against the predicted covariance. Trial t uses
-/// stream t of `seed`, whatever the thread count. Returns the `simulate --json` dict.
-/// Releases the GIL; Ctrl-C interrupts it.
+/// noisy repetitions of the plan, against the predicted covariance. `poses` is an
+/// (m, n) array of degrees or a plan CSV path; `errors` the true errors, a dict
+/// `{"dl" (length unit), "dq" (degrees), "base"}` or an errors file path; `sigma` the
+/// noise on x and y (length unit). Trial t uses stream t of `seed`, whatever the
+/// thread count. Returns the `simulate --json` dict (`*_std` in the length unit and
+/// degrees). Releases the GIL; Ctrl-C interrupts it.
 #[pyfunction]
 #[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=10000, seed=2011, method="exact"))]
 fn simulate<'py>(

@@ -36,6 +36,24 @@ fn bench(c: &mut Criterion) {
     c.bench_function("identify_iterative n=4 m=20", |b| {
         b.iter(|| identify_iterative(black_box(&arm), black_box(&meas), &IterativeOptions::default()).unwrap())
     });
+    // The work of one `armcal.identify(arm, meas)` call from Python (and of
+    // `armcal identify --json` after reading its files): the command and its JSON
+    // document, on the inputs of crates/armcal-py/bench/bench.py.
+    let paper = armcal::study::paper_arm(4);
+    let design = armcal::design::DesignOptions {
+        certify: false,
+        ..Default::default()
+    };
+    let plan20 = armcal::design::design(&paper, 20, &design).unwrap().plan;
+    let meas20 = synthesize(&paper, &plan20, &armcal::study::paper_errors(4), 0.1, 7).unwrap();
+    let request = armcal::commands::IdentifyRequest::default();
+    c.bench_function("commands_identify n=4 m=20 (with its JSON)", |b| {
+        b.iter(|| {
+            armcal::commands::identify(black_box(&paper), black_box(&meas20), &request)
+                .unwrap()
+                .to_json()
+        })
+    });
     let (arm6, big) = data(6, 1_000_000);
     let mut g = c.benchmark_group("large");
     g.sample_size(10);
