@@ -1700,6 +1700,67 @@ pub fn poses_for_target_with(
 mod tests {
     use super::*;
 
+    /// A 4-link arm and m random poses.
+    fn random_poses(seed: u64, m: usize) -> (Arm, Vec<Vec<f64>>, ChaCha8Rng) {
+        let arm = Arm::with_lengths(&[3.0, 2.0, 1.5, 1.0]).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let q: Vec<Vec<f64>> = (0..m)
+            .map(|_| (0..4).map(|_| rng.random_range(-PI..PI)).collect())
+            .collect();
+        (arm, q, rng)
+    }
+
+    fn max_abs_diff(a: &DMatrix<Complex64>, b: &DMatrix<Complex64>) -> f64 {
+        (a - b).iter().map(|c| c.norm()).fold(0.0, f64::max)
+    }
+
+    /// The rank-1 Sherman–Morrison step, both signs, against the inverse from scratch.
+    #[test]
+    fn sherman_morrison_matches_the_inverse_of_the_updated_matrix() {
+        let (arm, q, mut rng) = random_poses(11, 7);
+        let x = Exchange::new(&arm, Criterion::A, &[], q);
+        for sign in [1.0, -1.0] {
+            for _ in 0..5 {
+                // A row small enough that G − eᴴe stays positive definite.
+                let e: Vec<Complex64> = (0..4)
+                    .map(|_| Complex64::new(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3)))
+                    .collect();
+                let mut g = x.g.clone();
+                for a in 0..4 {
+                    for c in 0..4 {
+                        g[(a, c)] += e[a].conj() * e[c] * sign;
+                    }
+                }
+                let mut b = x.b.clone();
+                sherman_morrison(&mut b, &e, sign);
+                let exact = g.clone().try_inverse().unwrap();
+                let scale = exact.iter().map(|c| c.norm()).fold(0.0, f64::max);
+                assert!(max_abs_diff(&b, &exact) < 1e-10 * scale, "sign {sign}");
+            }
+        }
+    }
+
+    /// A sequence of applied moves keeps G and B = G⁻¹ equal to their recomputation.
+    #[test]
+    fn applied_moves_keep_g_and_its_inverse_exact() {
+        let (arm, q, mut rng) = random_poses(12, 9);
+        let mut x = Exchange::new(&arm, Criterion::A, &[], q);
+        for _ in 0..40 {
+            let i = rng.random_range(0..9);
+            let j = rng.random_range(0..4);
+            let delta = rng.random_range(-1.0..1.0);
+            let new_q = x.q[i][j] + delta;
+            x.apply(i, j, delta, new_q);
+        }
+        let plan = Plan::from_rows(4, &x.q).unwrap();
+        let g = Information::new(&arm, &plan).complex_matrix().clone();
+        let scale_g = g.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        assert!(max_abs_diff(&x.g, &g) < 1e-10 * scale_g);
+        let exact = g.try_inverse().unwrap();
+        let scale_b = exact.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        assert!(max_abs_diff(&x.b, &exact) < 1e-8 * scale_b);
+    }
+
     /// The O(p²) rank-2 formulas against recomputation from scratch.
     #[test]
     fn rank_two_updates_match_recomputation() {

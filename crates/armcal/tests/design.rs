@@ -268,9 +268,12 @@ proptest! {
 }
 
 #[test]
-fn rank_two_trace_update_matches_recomputation() {
-    // The A-criterion exchange evaluates tr G'⁻¹ by two Sherman–Morrison steps; the
-    // optimised plan's value must equal tr G⁻¹ computed from scratch, and beat random.
+fn a_optimal_plan_has_the_trace_it_reports_and_beats_random() {
+    // The A-criterion exchange's plan: its tr G⁻¹ equals the one computed from scratch,
+    // and beats random. The rank-1 and rank-2 updates themselves are unit-tested beside
+    // them in design.rs (rank_two_updates_match_recomputation,
+    // sherman_morrison_matches_the_inverse_of_the_updated_matrix,
+    // applied_moves_keep_g_and_its_inverse_exact).
     let arm = limited_arm(&[260.0, 180.0, 120.0], 70.0);
     let opts = DesignOptions {
         method: PlanMethod::Optimize,
