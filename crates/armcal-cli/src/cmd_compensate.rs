@@ -91,16 +91,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             println!("(no covariance in the errors file: predicted accuracy not available; write it with `identify --output`)");
         }
     }
-    for (i, c) in cmds.iter().enumerate() {
-        if let Command::Unreachable { target, reason } = c {
-            eprintln!(
-                "armcal: {}: row {}: target ({}, {}) is unreachable: {reason}",
-                a.targets.display(),
-                i + 1,
-                target[0],
-                target[1]
-            );
-        }
+    for row in o.unreachable_rows() {
+        eprintln!("armcal: {}: {row}", a.targets.display());
     }
     if unreachable > 0 {
         if a.output.is_some() {

@@ -77,18 +77,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let mut outputs = Outputs::default();
     if let Some(p) = &a.svg {
-        let title = format!(
-            "{}: {} poses, D-efficiency {:.4}",
-            arm.name().unwrap_or("robot"),
-            plan.m(),
-            o.information.d_efficiency()
-        );
-        outputs.add(p, armcal::plot::plan_svg(&o.arm, &plan, &title)?);
+        outputs.add(p, o.svg()?);
     }
     if let Some(p) = &a.map {
         outputs.add(
             p,
-            armcal::plot::accuracy_map_svg(&o.arm, &plan, sigma()?, 1_500_000, 1)?,
+            o.accuracy_map()
+                .ok_or(Error::Data(armcal::error::DataError::NoSigma))??,
         );
     }
     outputs.commit()?;

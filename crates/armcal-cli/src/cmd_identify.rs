@@ -100,19 +100,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         outputs.add(path, armcal::report::calibration_html(&rep)?);
     }
     if let Some(out) = &a.output {
-        let comment = format!(
-            "identified by armcal {} ({} estimator) from {} poses of {}",
-            env!("CARGO_PKG_VERSION"),
-            res.method.name(),
-            res.m,
-            a.data.display()
-        );
-        let toml = armcal::io::errors_to_toml_with_covariance(
-            &res.errors,
-            res.sigma_hat,
-            res.covariance.as_ref(),
-            Some(&comment),
-        );
+        let toml = o.errors_toml(Some(&a.data.display().to_string()));
         outputs.add(out, toml);
     }
     outputs.commit()?;

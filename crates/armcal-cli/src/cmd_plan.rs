@@ -153,14 +153,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let csv = armcal::io::plan_to_csv(&d.plan);
     let mut outputs = Outputs::default();
     if let Some(p) = &a.svg {
-        let title = format!(
-            "{}: {} poses, {} plan, D-efficiency {:.4}",
-            arm.name().unwrap_or("robot"),
-            d.plan.m(),
-            d.method.name(),
-            d.d_efficiency
-        );
-        outputs.add(p, armcal::plot::plan_svg(&outcome.arm, &d.plan, &title)?);
+        outputs.add(p, outcome.svg()?);
     }
     if let Some(out) = a.output.as_ref().filter(|_| !to_stdout) {
         outputs.add(out, csv.clone());

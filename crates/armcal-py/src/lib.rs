@@ -99,13 +99,12 @@ fn plan_input(arm: &armcal::Arm, obj: &Bound<'_, PyAny>, what: &str, measurable:
     }
 }
 
-/// The number of positive integers: a count keyword.
-fn count(v: Option<i64>, name: &str) -> PyResult<Option<usize>> {
-    match v {
-        Some(v) if v < 1 => Err(input(format!("{name} = {v} is out of range: give a whole number ≥ 1"))),
-        Some(v) => Ok(Some(v as usize)),
-        None => Ok(None),
-    }
+/// A count keyword (m, points, starts, trials): a whole number ≥ 1.
+fn count(v: i64, name: &str) -> PyResult<usize> {
+    usize::try_from(v)
+        .ok()
+        .filter(|&c| c >= 1)
+        .ok_or_else(|| input(format!("{name} = {v} is out of range: give a whole number ≥ 1")))
 }
 
 /// Designs a calibration plan of `m` poses within the joint limits and the region
@@ -136,7 +135,10 @@ fn plan<'py>(
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let a = &arm.inner;
-    let points = match (count(m, "m")?, count(points, "points")?) {
+    let points = match (
+        m.map(|v| count(v, "m")).transpose()?,
+        points.map(|v| count(v, "points")).transpose()?,
+    ) {
         (Some(x), Some(y)) if x != y => return Err(input(format!("m = {x} and points = {y}: give one of them"))),
         (x, y) => x.or(y),
     };
@@ -146,7 +148,7 @@ fn plan<'py>(
             method: plan_method(method)?,
             criterion: self::criterion(criterion)?,
             seed,
-            starts: count(Some(starts), "starts")?.unwrap_or(1),
+            starts: count(starts, "starts")?,
             certify: certificate,
             ..DesignOptions::default()
         },
@@ -169,19 +171,7 @@ fn plan<'py>(
     let d = &outcome.designed;
     let mut files = Vec::new();
     if let Some(p) = svg {
-        let title = format!(
-            "{}: {} poses, {} plan, D-efficiency {:.4}",
-            a.name().unwrap_or("robot"),
-            d.plan.m(),
-            d.method.name(),
-            d.d_efficiency
-        );
-        files.push((
-            p,
-            armcal::plot::plan_svg(&outcome.arm, &d.plan, &title)
-                .map_err(drawing)?
-                .into_bytes(),
-        ));
+        files.push((p, outcome.svg().map_err(drawing)?.into_bytes()));
     }
     if let Some(p) = output {
         files.push((p, armcal::io::plan_to_csv(&d.plan).into_bytes()));
@@ -219,24 +209,11 @@ fn evaluate<'py>(
     let mut files = Vec::new();
     if o.verdict.is_none() {
         if let Some(p) = svg {
-            let title = format!(
-                "{}: {} poses, D-efficiency {:.4}",
-                a.name().unwrap_or("robot"),
-                plan.m(),
-                o.information.d_efficiency()
-            );
-            files.push((
-                p,
-                armcal::plot::plan_svg(&o.arm, &plan, &title)
-                    .map_err(drawing)?
-                    .into_bytes(),
-            ));
+            files.push((p, o.svg().map_err(drawing)?.into_bytes()));
         }
         if let Some(p) = map {
-            let s = o.sigma.ok_or(armcal::error::DataError::NoSigma).py()?;
-            let svg = py
-                .detach(|| armcal::plot::accuracy_map_svg(&o.arm, &plan, s, 1_500_000, 1))
-                .map_err(drawing)?;
+            let map = py.detach(|| o.accuracy_map());
+            let svg = map.ok_or(armcal::error::DataError::NoSigma).py()?.map_err(drawing)?;
             files.push((p, svg.into_bytes()));
         }
     }
@@ -322,19 +299,7 @@ fn identify<'py>(
         files.push((p, armcal::report::calibration_html(&rep).map_err(drawing)?.into_bytes()));
     }
     if let Some(p) = output {
-        let comment = format!(
-            "identified by armcal {} ({} estimator) from {} poses",
-            env!("CARGO_PKG_VERSION"),
-            res.method.name(),
-            res.m
-        );
-        let toml = armcal::io::errors_to_toml_with_covariance(
-            &res.errors,
-            res.sigma_hat,
-            res.covariance.as_ref(),
-            Some(&comment),
-        );
-        files.push((p, toml.into_bytes()));
+        files.push((p, o.errors_toml(None).into_bytes()));
     }
     commit(files)?;
     convert::to_py(py, &o.to_json())
@@ -365,7 +330,7 @@ fn simulate<'py>(
     let request = SimulateRequest {
         sigma,
         options: SimulationOptions {
-            trials: count(Some(trials), "trials")?.unwrap_or(1),
+            trials: count(trials, "trials")?,
             seed,
             method: estimator(method)?,
             ..SimulationOptions::default()
@@ -418,20 +383,7 @@ fn compensate<'py>(
             Ok(result)
         }
         None => {
-            let rows: Vec<String> = o
-                .commands
-                .iter()
-                .enumerate()
-                .filter_map(|(i, c)| match c {
-                    armcal::compensation::Command::Unreachable { target, reason } => Some(format!(
-                        "row {}: target ({}, {}) is unreachable: {reason}",
-                        i + 1,
-                        target[0],
-                        target[1]
-                    )),
-                    _ => None,
-                })
-                .collect();
+            let rows = o.unreachable_rows();
             let err = UnusableResultError::new_err(format!(
                 "{} of {} targets unreachable: {}",
                 o.unreachable(),

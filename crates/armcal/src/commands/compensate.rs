@@ -51,6 +51,23 @@ impl CompensateOutcome {
         self.commands.iter().filter(|c| c.q().is_none()).count()
     }
 
+    /// One line per unreachable target: `row i: target (x, y) is unreachable: reason`.
+    pub fn unreachable_rows(&self) -> Vec<String> {
+        self.commands
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| match c {
+                Command::Unreachable { target, reason } => Some(format!(
+                    "row {}: target ({}, {}) is unreachable: {reason}",
+                    i + 1,
+                    target[0],
+                    target[1]
+                )),
+                Command::Reached { .. } => None,
+            })
+            .collect()
+    }
+
     /// The commands as a plan (rad), when every target is reached.
     pub fn plan(&self) -> Option<Plan> {
         let rows: Vec<&[f64]> = self.commands.iter().map(Command::q).collect::<Option<_>>()?;

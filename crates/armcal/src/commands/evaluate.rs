@@ -82,6 +82,24 @@ impl EvaluateOutcome {
         self.verdict.as_ref().map(|e| e.to_string())
     }
 
+    /// The plan drawn as SVG (`evaluate --svg`), titled with its D-efficiency.
+    pub fn svg(&self) -> Result<String, crate::plot::PlotError> {
+        let title = format!(
+            "{}: {} poses, D-efficiency {:.4}",
+            self.arm.name().unwrap_or("robot"),
+            self.plan.m(),
+            self.information.d_efficiency()
+        );
+        crate::plot::plan_svg(&self.arm, &self.plan, &title)
+    }
+
+    /// The predicted end-effector error over the workspace as an SVG heat map
+    /// (`evaluate --map`); `None` without a sigma, which the map needs.
+    pub fn accuracy_map(&self) -> Option<Result<String, crate::plot::PlotError>> {
+        let s = self.sigma?;
+        Some(crate::plot::accuracy_map_svg(&self.arm, &self.plan, s, 1_500_000, 1))
+    }
+
     /// The document of `evaluate --json` (docs/formats.md).
     pub fn to_json(&self) -> Value {
         let info = &self.information;

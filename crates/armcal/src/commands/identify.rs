@@ -70,6 +70,22 @@ impl IdentifyOutcome {
         }
     }
 
+    /// The identified errors as an errors file (`identify --output`), with σ̂ and the
+    /// covariance, and a comment naming the estimator and `source` (the data's name).
+    pub fn errors_toml(&self, source: Option<&str>) -> String {
+        let r = &self.result;
+        let mut comment = format!(
+            "identified by armcal {} ({} estimator) from {} poses",
+            env!("CARGO_PKG_VERSION"),
+            r.method.name(),
+            r.m
+        );
+        if let Some(src) = source {
+            comment.push_str(&format!(" of {src}"));
+        }
+        crate::io::errors_to_toml_with_covariance(&r.errors, r.sigma_hat, r.covariance.as_ref(), Some(&comment))
+    }
+
     /// The document of `identify --json` (docs/formats.md).
     pub fn to_json(&self) -> Value {
         let r = &self.result;

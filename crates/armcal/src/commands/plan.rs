@@ -145,6 +145,20 @@ impl PlanOutcome {
         v
     }
 
+    /// The plan drawn as SVG (`plan --svg`): postures, annulus, region and points,
+    /// titled with the method and the D-efficiency.
+    pub fn svg(&self) -> Result<String, crate::plot::PlotError> {
+        let d = &self.designed;
+        let title = format!(
+            "{}: {} poses, {} plan, D-efficiency {:.4}",
+            self.arm.name().unwrap_or("robot"),
+            d.plan.m(),
+            d.method.name(),
+            d.d_efficiency
+        );
+        crate::plot::plan_svg(&self.arm, &d.plan, &title)
+    }
+
     /// The document of `plan --json` (docs/formats.md).
     pub fn to_json(&self) -> Value {
         let (arm, d, sigma) = (&self.arm, &self.designed, self.sigma);
