@@ -182,13 +182,14 @@ fn ink_share(png_path: &Path) -> f64 {
 
 #[test]
 fn reports_render_in_a_headless_browser() {
+    // The test is required: without Chromium it fails, unless the user opts out
+    // explicitly with ARMCAL_SKIP_BROWSER=1 (never set by .ci/run, which installs it).
     let Some(browser) = chromium() else {
-        // CI installs Chromium (.ci/run); there, its absence is a failure.
         assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must install chromium for the browser test"
+            std::env::var_os("ARMCAL_SKIP_BROWSER").is_some_and(|v| v == "1"),
+            "the browser test needs chromium (apt-get install chromium), or ARMCAL_SKIP_BROWSER=1 to skip it"
         );
-        eprintln!("chromium not found: browser test skipped outside CI");
+        eprintln!("chromium not found: browser test skipped because ARMCAL_SKIP_BROWSER=1");
         return;
     };
     let f = make_pictures();

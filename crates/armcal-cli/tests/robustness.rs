@@ -9,9 +9,28 @@ use assert_cmd::cargo::cargo_bin;
 use assert_cmd::Command;
 use predicates::prelude::*;
 
-fn sigint_after(mut cmd: Proc, delay: Duration) -> i32 {
-    let child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
-    std::thread::sleep(delay);
+/// User + system CPU seconds of a running process (Linux `/proc/PID/stat`).
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    // /proc reports clock ticks of USER_HZ, which the kernel ABI fixes at 100.
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// Sends SIGINT once the child has computed for `cpu` seconds of CPU time: a condition
+/// on the child's own progress, not a sleep that a slow machine could outrun.
+fn sigint_after(mut cmd: Proc, cpu: Duration) -> i32 {
+    let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    while cpu_seconds(child.id()) < cpu.as_secs_f64() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the command ended before it was interrupted"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
     let st = Proc::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -29,7 +48,7 @@ fn interrupted_reproduce_leaves_no_partial_output() {
     let out = d.path().join("rep");
     let mut cmd = Proc::new(cargo_bin("armcal"));
     cmd.args(["reproduce", "--trials", "3000000", "--out"]).arg(&out);
-    let code = sigint_after(cmd, Duration::from_millis(1000));
+    let code = sigint_after(cmd, Duration::from_millis(500));
     assert_eq!(code, 130, "interrupted runs exit with 128 + SIGINT");
     let files: Vec<_> = fs::read_dir(&out)
         .map(|r| r.filter_map(|e| e.ok()).collect())
@@ -70,7 +89,7 @@ fn interrupted_simulate_exits_130() {
         "--method",
         "iterative",
     ]);
-    assert_eq!(sigint_after(cmd, Duration::from_millis(1000)), 130);
+    assert_eq!(sigint_after(cmd, Duration::from_millis(500)), 130);
 }
 
 #[test]

@@ -260,7 +260,13 @@ proptest! {
                     }
                     d.plan.check(&arm).unwrap();
                 }
-                Err(armcal::Error::Infeasible(_)) => {}
+                // Only a closed form may not fit the limits and the region; the exchange
+                // and random plans find feasible poses whenever the feasible set has one.
+                Err(armcal::Error::Infeasible(_)) if matches!(method, PlanMethod::Fourier | PlanMethod::TwoLevel) => {}
+                Err(armcal::Error::Infeasible(armcal::design::Infeasibility::NoFeasiblePose)) => {
+                    let mut rng = common::rng(seed ^ 0x5eed);
+                    prop_assert!(feas.sample(&mut rng, 200_000).is_none(), "{method:?} found no pose where sampling does");
+                }
                 Err(e) => prop_assert!(false, "{method:?}: {e}"),
             }
         }

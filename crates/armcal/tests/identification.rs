@@ -97,7 +97,16 @@ fn huge_errors_exact_is_right_iterative_converges_or_says_so() {
     assert!(recovery_error(&arm, &ex.errors, &truth) < 1e-9);
     match identify_iterative(&arm, &data, &IterativeOptions::default()) {
         Ok(it) => assert!(recovery_error(&arm, &it.errors, &truth) < 1e-9),
-        Err(Error::NotConverged(r)) => assert!(!r.was_successful()),
+        // Saying so is honest only when the returned point is not the optimum, which
+        // the exact estimator shows has RSS ≈ 0 on noise-free data.
+        Err(Error::NotConverged(r)) => {
+            let exact_rss = ex.rms_residual.powi(2) * (2 * data.m()) as f64;
+            assert!(
+                r.rss > 1e6 * exact_rss.max(1e-24),
+                "{r}: RSS {} at the optimum {exact_rss}",
+                r.rss
+            );
+        }
         Err(e) => panic!("unexpected error {e}"),
     }
     let opts = IterativeOptions {

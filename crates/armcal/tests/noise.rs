@@ -82,8 +82,19 @@ fn gls_is_more_efficient_than_ordinary_least_squares() {
         }
     }
     assert!(v_gls < 0.9 * v_ols, "GLS {v_gls} vs OLS {v_ols}");
-    // The prediction exists and differs from the isotropic one.
-    assert!(predicted_covariance(&arm, &plan, &noise).is_some());
+    // The prediction differs from the isotropic one at the device's RMS σ: the
+    // correlated, anisotropic device and the encoder noise change the spreads.
+    let gls = predicted_covariance(&arm, &plan, &noise).unwrap();
+    let iid = armcal::Information::new(&arm, &plan)
+        .covariance(noise.device_sigma())
+        .unwrap();
+    let rel = gls
+        .dl_std()
+        .iter()
+        .zip(iid.dl_std())
+        .map(|(a, b)| (a - b).abs() / b)
+        .fold(0.0, f64::max);
+    assert!(rel > 0.05, "GLS and iid predictions differ by only {rel}");
 }
 
 #[test]
