@@ -60,12 +60,12 @@ def test_two_threads_simulate_concurrently(examples):
     arm = armcal.Arm.from_toml(examples / "paper-4link.toml")
     poses = armcal.plan(arm, m=8)["poses"]
     errors = {"dl": [1.5, -0.6, -0.4, 0.7], "dq": [0.5, -0.5, 0.7, -0.3]}
-    single = armcal.simulate(arm, poses, errors=errors, trials=20000, seed=4)
+    single = armcal.simulate(arm, poses, errors=errors, trials=1_000_000, seed=4)
     results = [None, None]
     ticks = []
 
     def work(i):
-        results[i] = armcal.simulate(arm, poses, errors=errors, trials=20000, seed=4)
+        results[i] = armcal.simulate(arm, poses, errors=errors, trials=1_000_000, seed=4)
 
     threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
     for t in threads:
@@ -76,7 +76,8 @@ def test_two_threads_simulate_concurrently(examples):
         threads[0].join(0.001)
     for t in threads:
         t.join()
-    # Under a GIL held by the workers this loop could not turn while they compute.
+    # Under a GIL held by the workers this loop could not turn while they compute; 10^6
+    # trials keep them busy for tens of milliseconds, hundreds of turns of 1 ms.
     assert len(ticks) >= 5, f"the main thread ran only {len(ticks)} times while the workers computed"
     for r in results:
         assert (r["dl_std"] == single["dl_std"]).all()
