@@ -36,14 +36,17 @@ pub mod io;
 pub mod kinematics;
 mod linalg;
 pub mod plan;
+#[cfg(feature = "render")]
 pub mod plot;
 pub mod reach;
 mod refine;
+#[cfg(feature = "render")]
 pub mod report;
 pub mod simulation;
 pub mod study;
 mod trig_bound;
 pub mod validation;
+pub mod warnings;
 
 pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};
 pub use error::{Error, Result};

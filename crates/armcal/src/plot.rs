@@ -18,13 +18,20 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(0, 0, 0),
 ];
 
-/// Drawing failed inside plotters.
+/// Why a picture could not be drawn.
 #[derive(Debug, thiserror::Error)]
-#[error("drawing the plot failed: {0}")]
-pub struct PlotError(String);
+pub enum PlotError {
+    /// The drawing backend (plotters) failed; its message is all it reports.
+    #[error("drawing the plot failed: {0}")]
+    Backend(String),
+    /// The picture shows a predicted accuracy, and the plan does not identify every
+    /// parameter, so there is none.
+    #[error("the plan is not identifiable: no accuracy to map")]
+    NotIdentifiable,
+}
 
 fn perr<E: std::fmt::Display>(e: E) -> PlotError {
-    PlotError(e.to_string())
+    PlotError::Backend(e.to_string())
 }
 
 /// Figure 1: histograms of det(C′), det(S′) and det(D′) over random plans, with the
@@ -587,9 +594,7 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
     use crate::information::{design_row, Information};
 
     let info = Information::new(arm, plan);
-    let h = info
-        .inverse()
-        .ok_or_else(|| PlotError("the plan is not identifiable: no accuracy to map".into()))?;
+    let h = info.inverse().ok_or(PlotError::NotIdentifiable)?;
     let (x0, x1, y0, y1) = workspace_box(arm);
     let cells = 90usize;
     let mut worst = vec![f64::NAN; cells * cells];

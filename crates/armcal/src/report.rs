@@ -198,7 +198,6 @@ pub fn reproduce_html(study: &Study, fig1_svg: &str, fig2_svg: &str) -> String {
 }
 
 use crate::arm::Arm;
-use crate::diagnostics::{outliers, poorly_identified, sigma_consistency};
 use crate::identification::Identification;
 use crate::information::Information;
 use crate::kinematics::position;
@@ -220,57 +219,7 @@ pub struct CalibrationReport<'a> {
     pub sigma: Option<f64>,
 }
 
-/// The warnings of a calibration: σ̂ against σ (χ², 99%), outlier poses, poorly
-/// identified parameters.
-pub fn calibration_warnings(
-    arm: &Arm,
-    data: Option<&Measurements>,
-    r: &Identification,
-    sigma: Option<f64>,
-) -> Vec<String> {
-    let mut w = Vec::new();
-    let dof = (2 * r.m).saturating_sub(arm.params());
-    let gls = arm.weighted_noise();
-    if let (Some(nm), Some(data)) = (gls, data) {
-        // Under GLS the whitened residuals have unit variance if the model is right.
-        if let Some(sw) = crate::gls::whitened_scale(arm, data, &r.errors, &r.residuals, nm) {
-            if let Some(x) = sigma_consistency(sw, 1.0, dof) {
-                w.push(format!(
-                    "under the [noise] model the whitened residual scale {sw:.3} is outside the 99% interval [{:.3}, {:.3}] around 1: the noise model does not describe these data",
-                    x.interval.0, x.interval.1
-                ));
-            }
-        }
-    }
-    if let (Some(sh), Some(s), true) = (r.sigma_hat, sigma, gls.is_none()) {
-        if let Some(x) = sigma_consistency(sh, s, dof) {
-            w.push(x.to_string());
-        }
-    }
-    if let Some(s) = r.sigma_hat.or(sigma) {
-        for (i, d, z) in outliers(r, s) {
-            w.push(format!(
-                "pose {} has a residual of {} ({z:.1}σ): an outlier (threshold {:.1}σ)",
-                i + 1,
-                crate::diagnostics::significant(d, 4),
-                crate::diagnostics::outlier_threshold(r.m)
-            ));
-        }
-    }
-    for p in poorly_identified(arm, r, 3.0) {
-        w.push(format!(
-            "{} is poorly identified: its standard error {}{} is {:.1}× that of an optimal plan of the same size",
-            p.name,
-            crate::diagnostics::significant(p.std, 3),
-            p.unit,
-            p.ratio
-        ));
-    }
-    if r.sigma_hat.is_none() {
-        w.push("2m = p: no redundancy, so σ̂ and the standard errors cannot be estimated".into());
-    }
-    w
-}
+pub use crate::warnings::{calibration_warnings, Warning};
 
 /// A self-contained HTML calibration report (inline SVG and CSS, no network): the
 /// robot and data, the identified errors with standard errors and 95% intervals, the
@@ -333,7 +282,7 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
     } else {
         h.push_str("<ul>");
         for w in &warnings {
-            h.push_str(&format!("<li class=\"bad\">{}</li>", esc(w)));
+            h.push_str(&format!("<li class=\"bad\">{}</li>", esc(&w.to_string())));
         }
         h.push_str("</ul>");
     }

@@ -217,11 +217,19 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
     };
     let data = armcal::gls::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noisier, 2).unwrap();
     let r = identify_exact(&arm, &data).unwrap();
-    let w = armcal::report::calibration_warnings(&arm, Some(&data), &r, None);
-    assert!(w.iter().any(|s| s.contains("whitened residual scale")), "{w:?}");
+    let w = armcal::warnings::calibration_warnings(&arm, Some(&data), &r, None);
+    assert!(
+        w.iter()
+            .any(|x| matches!(x, armcal::warnings::Warning::NoiseModelMismatch { scale, .. } if *scale > 1.0)),
+        "{w:?}"
+    );
+    assert!(
+        w.iter().any(|x| x.to_string().contains("whitened residual scale")),
+        "{w:?}"
+    );
     let clean = armcal::gls::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noise, 2).unwrap();
     let r = identify_exact(&arm, &clean).unwrap();
-    assert!(!armcal::report::calibration_warnings(&arm, Some(&clean), &r, None)
+    assert!(!armcal::warnings::calibration_warnings(&arm, Some(&clean), &r, None)
         .iter()
-        .any(|s| s.contains("whitened")));
+        .any(|x| matches!(x, armcal::warnings::Warning::NoiseModelMismatch { .. })));
 }

@@ -57,7 +57,13 @@ fn study_tables_errata_and_report() {
     let d = s.fig1.series.iter().find(|x| x.name == "det_d").unwrap();
     assert_eq!(d.optimal.round(), 1.0);
     assert!(d.summary.max < 1.0);
-    // The figures and the report are well-formed XML.
+    #[cfg(feature = "render")]
+    pictures_and_report(&s);
+}
+
+/// The figures and the report of the study are well-formed, self-contained XML.
+#[cfg(feature = "render")]
+fn pictures_and_report(s: &armcal::study::Study) {
     let f1 = armcal::plot::fig1_svg(&s.fig1).unwrap();
     let f2 = armcal::plot::fig2_svg(&s.fig2).unwrap();
     for svg in [&f1, &f2] {
@@ -68,7 +74,7 @@ fn study_tables_errata_and_report() {
             "axis labels and titles"
         );
     }
-    let html = armcal::report::reproduce_html(&s, &f1, &f2);
+    let html = armcal::report::reproduce_html(s, &f1, &f2);
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()

@@ -83,6 +83,7 @@ impl EvaluateOutcome {
     }
 
     /// The plan drawn as SVG (`evaluate --svg`), titled with its D-efficiency.
+    #[cfg(feature = "render")]
     pub fn svg(&self) -> Result<String, crate::plot::PlotError> {
         let title = format!(
             "{}: {} poses, D-efficiency {:.4}",
@@ -95,6 +96,7 @@ impl EvaluateOutcome {
 
     /// The predicted end-effector error over the workspace as an SVG heat map
     /// (`evaluate --map`); `None` without a sigma, which the map needs.
+    #[cfg(feature = "render")]
     pub fn accuracy_map(&self) -> Option<Result<String, crate::plot::PlotError>> {
         let s = self.sigma?;
         Some(crate::plot::accuracy_map_svg(&self.arm, &self.plan, s, 1_500_000, 1))

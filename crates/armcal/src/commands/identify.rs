@@ -31,8 +31,8 @@ pub struct IdentifyOutcome {
     pub robust: Option<RobustIdentification>,
     /// The validation on held-out poses, when asked for.
     pub validation: Option<Validation>,
-    /// What a calibration engineer should check (report::calibration_warnings).
-    pub warnings: Vec<String>,
+    /// What a calibration engineer should check ([`crate::warnings::calibration_warnings`]).
+    pub warnings: Vec<crate::warnings::Warning>,
 }
 
 /// Identifies the geometric errors from `data` ([`crate::identify`] or
@@ -52,7 +52,7 @@ pub fn identify(arm: &Arm, data: &Measurements, request: &IdentifyRequest) -> Re
         Some(held) => Some(validate(arm, &result.errors, held)?),
         None => None,
     };
-    let warnings = crate::report::calibration_warnings(arm, Some(data), &result, arm.sigma());
+    let warnings = crate::warnings::calibration_warnings(arm, Some(data), &result, arm.sigma());
     Ok(IdentifyOutcome {
         result,
         robust,
@@ -108,7 +108,7 @@ impl IdentifyOutcome {
             "max_residual": num(r.max_residual),
             "condition_number": num(r.condition_number),
             "converged": r.report.as_ref().is_none_or(|rep| rep.was_successful()),
-            "warnings": self.warnings,
+            "warnings": self.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
         });
         if let Some(rb) = &self.robust {
             v["robust"] = json!({

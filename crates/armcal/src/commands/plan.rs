@@ -147,6 +147,7 @@ impl PlanOutcome {
 
     /// The plan drawn as SVG (`plan --svg`): postures, annulus, region and points,
     /// titled with the method and the D-efficiency.
+    #[cfg(feature = "render")]
     pub fn svg(&self) -> Result<String, crate::plot::PlotError> {
         let d = &self.designed;
         let title = format!(
