@@ -13,6 +13,8 @@
 //! Δq_k; the identifiable absolute link orientation offsets are Δθ_k = Σ_{j≤k} Δq_j
 //! (docs/theory.md §1). Angles are radians everywhere in the library.
 
+pub use crate::region::Region;
+
 use std::f64::consts::PI;
 
 use crate::error::{ArmError, DataError};
@@ -67,26 +69,6 @@ impl JointRange {
     }
 }
 
-/// An axis-aligned box in the base frame where the measuring device sees the
-/// end-effector (the robot file's `[region]`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Region {
-    /// `[x_min, x_max]` in the length unit.
-    pub x: [f64; 2],
-    /// `[y_min, y_max]` in the length unit.
-    pub y: [f64; 2],
-}
-
-impl Region {
-    /// True when the point lies in the box (boundary included, with a relative
-    /// tolerance of 1e-12 of the box size).
-    pub fn contains(&self, p: [f64; 2]) -> bool {
-        let tx = 1e-12 * (self.x[1] - self.x[0]).abs().max(1.0);
-        let ty = 1e-12 * (self.y[1] - self.y[0]).abs().max(1.0);
-        p[0] >= self.x[0] - tx && p[0] <= self.x[1] + tx && p[1] >= self.y[0] - ty && p[1] <= self.y[1] + ty
-    }
-}
-
 /// The measurement noise model of the robot file's `[noise]` table: a 2×2 covariance of
 /// the measured (x, y) and encoder noise σ_q per joint. The position noise of pose p is
 /// Σ_p = Σ_meas + J_q·diag(σ_q²)·J_qᵀ, with J_q the joint Jacobian at p.
@@ -132,22 +114,6 @@ impl NoiseModel {
     /// True when some encoder has noise.
     pub fn has_joint_noise(&self) -> bool {
         self.joint_sigma.iter().any(|&s| s > 0.0)
-    }
-
-    /// The position covariance Σ_p = Σ_meas + J_q·diag(σ_q²)·J_qᵀ at pose `q`.
-    pub fn position_covariance(&self, arm: &Arm, q: &[f64], errors: Option<&GeometricErrors>) -> [[f64; 2]; 2] {
-        let mut s = self.covariance;
-        if self.has_joint_noise() {
-            let j = crate::kinematics::joint_jacobian(arm, q, errors);
-            for (k, &sq) in self.joint_sigma.iter().enumerate() {
-                let v = sq * sq;
-                s[0][0] += v * j[(0, k)] * j[(0, k)];
-                s[0][1] += v * j[(0, k)] * j[(1, k)];
-                s[1][1] += v * j[(1, k)] * j[(1, k)];
-            }
-            s[1][0] = s[0][1];
-        }
-        s
     }
 
     /// The whitening matrix W = L⁻¹ for Σ = L·Lᵀ (lower triangular), so that W·r has

@@ -22,6 +22,8 @@
 //!   best exact m-point plan has G ≤ m·G(ξ*) in determinant, the plan's efficiency
 //!   against it is at least (det G/m^p)^{1/p} / (det G(ξ_a)^{1/p}·max d/p).
 
+pub use crate::infeasibility::Infeasibility;
+
 use std::f64::consts::PI;
 use std::fmt;
 use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
@@ -32,13 +34,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::arm::{Arm, JointRange};
+use crate::arm::{Arm, JointRange, NoiseModel};
 use crate::criteria::{a_value, e_value, g_value, log_det, quad, Criterion};
 use crate::error::{Error, OptionsError, Result};
 use crate::feasible::{wrap_pi, Feasible};
 use crate::information::{design_row, Information};
 use crate::plan::Plan;
 use crate::trig_bound::{self, Budget, TrigForm};
+use crate::weighted::{pose_information, weighted_value};
 
 /// How to design the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -65,67 +68,6 @@ impl PlanMethod {
             PlanMethod::TwoLevel => "two-level",
             PlanMethod::Optimize => "optimize",
             PlanMethod::Random => "random",
-        }
-    }
-}
-
-/// Why a plan of the requested kind cannot be built.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Infeasibility {
-    /// Fewer poses than complex unknowns.
-    TooFewPoses { m: usize, min: usize },
-    /// A joint's range is too narrow for any Fourier frequency.
-    FourierJoint { joint: usize, width_deg: f64 },
-    /// No assignment of distinct frequencies fits every joint.
-    FourierFrequencies { m: usize },
-    /// A joint's range is narrower than the 180° a two-level plan needs.
-    TwoLevelJoint { joint: usize, width_deg: f64 },
-    /// m is not a multiple of a two-level fraction's size.
-    TwoLevelSize { m: usize, fraction: usize },
-    /// No balanced two-level fraction exists in the sizes searched.
-    TwoLevelFraction { columns: usize },
-    /// The closed form cannot keep every pose in the region.
-    Region { method: &'static str },
-    /// No feasible pose was found at all.
-    NoFeasiblePose,
-    /// The robot's noise model is not iid isotropic, so closed forms are not optimal.
-    NoiseModel,
-}
-
-impl fmt::Display for Infeasibility {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Infeasibility::TooFewPoses { m, min } => {
-                write!(f, "{m} poses cannot identify the arm: at least {min} poses are needed")
-            }
-            Infeasibility::FourierJoint { joint, width_deg } => write!(
-                f,
-                "joint {joint}'s range ({width_deg:.1}°) is too narrow for a Fourier plan (it needs 180° with m even, 240° with m divisible by 3, …)"
-            ),
-            Infeasibility::FourierFrequencies { m } => {
-                write!(f, "no set of distinct frequencies mod {m} fits every joint's range")
-            }
-            Infeasibility::TwoLevelJoint { joint, width_deg } => write!(
-                f,
-                "joint {joint}'s range ({width_deg:.1}°) is narrower than the 180° a two-level plan needs"
-            ),
-            Infeasibility::TwoLevelSize { m, fraction } => write!(
-                f,
-                "a two-level plan for this arm has blocks of {fraction} poses; {m} is not a multiple of {fraction}"
-            ),
-            Infeasibility::TwoLevelFraction { columns } => {
-                write!(f, "no balanced two-level fraction with {columns} orthogonal columns was found")
-            }
-            Infeasibility::Region { method } => {
-                write!(f, "the {method} plan cannot keep every pose inside the region")
-            }
-            Infeasibility::NoiseModel => write!(
-                f,
-                "the robot's [noise] model is not iid isotropic: the plan D-optimises the weighted information Σ AᵀΣ⁻¹A (no certificate)"
-            ),
-            Infeasibility::NoFeasiblePose => {
-                write!(f, "no pose within the joint limits puts the end-effector inside the region")
-            }
         }
     }
 }
@@ -320,7 +262,7 @@ pub fn design_with(arm: &Arm, m: usize, opts: &DesignOptions, hooks: &DesignHook
             .into());
         }
         if matches!(opts.method, PlanMethod::Auto | PlanMethod::Optimize) {
-            let plan = crate::gls::optimize_weighted(
+            let plan = optimize_weighted(
                 arm,
                 m,
                 noise,
@@ -1694,6 +1636,98 @@ pub fn poses_for_target_with(
         m = ((m as f64) * ratio * ratio).ceil() as usize + 1;
     }
     Err(Error::Infeasible(Infeasibility::NoFeasiblePose))
+}
+
+/// Exact design under a noise model for the D, A or E criterion on the weighted
+/// information (log det M, −tr M⁻¹, λ_min M): coordinate exchange with
+/// M = Σ_p A_pᵀΣ_p⁻¹A_p, from `starts` random feasible plans (each on its own stream).
+/// Encoder noise makes poses with a large joint Jacobian less informative, and the
+/// exchange moves away from them.
+pub fn optimize_weighted(
+    arm: &Arm,
+    m: usize,
+    noise: &NoiseModel,
+    criterion: crate::criteria::Criterion,
+    starts: usize,
+    sweeps: usize,
+    seed: u64,
+) -> Result<Plan> {
+    use rayon::prelude::*;
+    let feas = crate::feasible::Feasible::new(arm);
+    let n = arm.n();
+    // Joint 1 matters too: encoder noise on q_1 turns the whole arm, and Σ_p depends on it
+    // only through the joint Jacobian's shape, so every joint is searched.
+    let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..starts)
+        .into_par_iter()
+        .map(|s| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(5000 + s as u64);
+            let mut q: Vec<Vec<f64>> = (0..m).map(|_| feas.sample(&mut rng, 100_000)).collect::<Option<_>>()?;
+            let mut parts: Vec<DMatrix<f64>> = q.iter().map(|p| pose_information(arm, p, noise)).collect();
+            let mut total = parts
+                .iter()
+                .fold(DMatrix::zeros(parts[0].nrows(), parts[0].ncols()), |a, b| a + b);
+            let mut val = weighted_value(&total, criterion);
+            for _ in 0..sweeps {
+                let before = val;
+                for i in 0..m {
+                    for j in 0..n {
+                        let lim = arm.limits()[j];
+                        let cur = q[i][j];
+                        let mut cands: Vec<f64> = (0..16)
+                            .map(|t| {
+                                if lim.is_full() {
+                                    -std::f64::consts::PI
+                                        + std::f64::consts::TAU * (t as f64 + rng.random::<f64>()) / 16.0
+                                } else {
+                                    lim.min + lim.width() * t as f64 / 15.0
+                                }
+                            })
+                            .collect();
+                        for h in [0.05, 0.01, 0.002] {
+                            cands.push(if lim.is_full() {
+                                crate::feasible::wrap_pi(cur + h)
+                            } else {
+                                (cur + h).min(lim.max)
+                            });
+                            cands.push(if lim.is_full() {
+                                crate::feasible::wrap_pi(cur - h)
+                            } else {
+                                (cur - h).max(lim.min)
+                            });
+                        }
+                        let mut best = (val, cur, None);
+                        for v in cands {
+                            let mut qq = q[i].clone();
+                            qq[j] = v;
+                            if !feas.contains(&qq) {
+                                continue;
+                            }
+                            let part = pose_information(arm, &qq, noise);
+                            let cand = &total - &parts[i] + &part;
+                            let lv = weighted_value(&cand, criterion);
+                            if lv > best.0 + 1e-13 * best.0.abs().max(1.0) {
+                                best = (lv, v, Some((part, cand)));
+                            }
+                        }
+                        if let (v, newq, Some((part, cand))) = best {
+                            q[i][j] = newq;
+                            parts[i] = part;
+                            total = cand;
+                            val = v;
+                        }
+                    }
+                }
+                if (val - before).abs() <= 1e-10 * before.abs().max(1.0) {
+                    break;
+                }
+            }
+            Some((val, q))
+        })
+        .collect();
+    let best =
+        crate::design::best_start(results).ok_or(Error::Infeasible(crate::design::Infeasibility::NoFeasiblePose))?;
+    Ok(Plan::from_rows(n, &best.1)?)
 }
 
 #[cfg(test)]

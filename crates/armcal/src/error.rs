@@ -7,8 +7,10 @@
 
 use std::path::PathBuf;
 
-use crate::identification::TerminationReport;
-use crate::information::Identifiability;
+use crate::identifiability::{Combination, Identifiability};
+use crate::infeasibility::Infeasibility;
+use crate::region::Region;
+use crate::termination::TerminationReport;
 
 /// A problem with the arm description itself.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -89,7 +91,7 @@ pub enum DataError {
     OutsideRegion {
         pose: usize,
         point: [f64; 2],
-        region: crate::arm::Region,
+        region: Region,
     },
     /// An errors value is physically impossible for the arm.
     #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
@@ -213,7 +215,7 @@ pub enum Error {
     #[error("the iterative identification did not converge: {0}")]
     NotConverged(Box<TerminationReport>),
     /// The plan is so nearly singular that the estimates would be noise: cond(G) above
-    /// [`crate::identification::MAX_CONDITION`].
+    /// [`crate::information::MAX_CONDITION`].
     #[error("the poses are nearly degenerate: the condition number of G is {condition:.3e} (above {limit:.0e}), so the estimates would be dominated by noise; the weakest direction is [{weakest}]; choose poses whose link orientations differ (see `armcal plan`)")]
     IllConditioned {
         /// cond(G) = λ_max/λ_min.
@@ -221,7 +223,7 @@ pub enum Error {
         /// The limit.
         limit: f64,
         /// The least identified combination of normalised parameters.
-        weakest: crate::information::Combination,
+        weakest: Combination,
     },
     /// The estimate cannot describe this arm (for example |Δl_k| ≥ l_k): the data are not
     /// measurements of it, or are in another unit or frame.
@@ -239,7 +241,7 @@ pub enum Error {
     },
     /// No plan of the requested kind satisfies the constraints.
     #[error("{0}")]
-    Infeasible(crate::design::Infeasibility),
+    Infeasible(Infeasibility),
     /// The run was cancelled (for example by Ctrl-C) before it finished.
     #[error("cancelled before completion")]
     Cancelled,

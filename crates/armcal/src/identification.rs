@@ -8,6 +8,10 @@
 //! Δl_k = |z_k| − l_k, Δθ_k = arg z_k. The iterative estimator linearises (6) at the
 //! current estimate and repeats the linear solve (11) until the step is negligible.
 
+pub use crate::information::MAX_CONDITION;
+
+pub use crate::termination::{Termination, TerminationReport};
+
 use nalgebra::DVector;
 use num_complex::Complex64;
 
@@ -75,52 +79,6 @@ impl IterativeOptions {
             });
         }
         Ok(())
-    }
-}
-
-/// Why the iterative estimator stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Termination {
-    /// The step fell below the tolerance.
-    Converged,
-    /// The iteration limit was reached first.
-    MaxIterations,
-    /// The iterate or the residual became non-finite.
-    Diverged,
-}
-
-/// How the iterative estimator ended (after the levenberg-marquardt crate's report).
-#[derive(Debug, Clone, PartialEq)]
-pub struct TerminationReport {
-    /// Why it stopped.
-    pub termination: Termination,
-    /// Iterations run (linear solves).
-    pub iterations: usize,
-    /// The last step's size in length units.
-    pub final_step: f64,
-    /// The residual sum of squares at the returned estimate.
-    pub rss: f64,
-}
-
-impl TerminationReport {
-    /// True when the iteration converged.
-    pub fn was_successful(&self) -> bool {
-        self.termination == Termination::Converged
-    }
-}
-
-impl std::fmt::Display for TerminationReport {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let why = match self.termination {
-            Termination::Converged => "converged",
-            Termination::MaxIterations => "reached the iteration limit",
-            Termination::Diverged => "diverged (non-finite values)",
-        };
-        write!(
-            f,
-            "{why} after {} iterations; last step {:.3e}, RSS {:.6e}",
-            self.iterations, self.final_step, self.rss
-        )
     }
 }
 
@@ -202,10 +160,6 @@ pub fn check_identifiable(arm: &Arm, plan: &crate::plan::Plan) -> Result<Informa
     }
     Ok(info)
 }
-
-/// The largest condition number of G = EᴴE that identification accepts: beyond it the
-/// estimates lose more than 12 of the 16 digits to rounding and are dominated by noise.
-pub const MAX_CONDITION: f64 = 1e12;
 
 /// The least-squares estimate alone: what the exact estimator computes in one pass over
 /// the data, with memory O(p²) beyond the input.
@@ -442,7 +396,7 @@ fn weighted_rows(
     match arm.weighted_noise() {
         None => (r0, r1, r[0], r[1]),
         Some(nm) => {
-            let w = crate::arm::NoiseModel::whitener(nm.position_covariance(arm, q, Some(at)));
+            let w = crate::arm::NoiseModel::whitener(crate::kinematics::position_covariance(nm, arm, q, Some(at)));
             let a: Vec<f64> = r0.iter().map(|v| w[0][0] * v).collect();
             let b: Vec<f64> = r0.iter().zip(&r1).map(|(x, y)| w[1][0] * x + w[1][1] * y).collect();
             (a, b, w[0][0] * r[0], w[1][0] * r[0] + w[1][1] * r[1])

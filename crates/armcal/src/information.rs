@@ -12,7 +12,7 @@
 //! det ΣJᵀJ = Π l_k² · det(G)² and det G ≤ m^n (Hadamard), so the D-efficiency
 //! (det G / m^p)^{1/p} lies in [0, 1] and equals 1 exactly under condition (21).
 
-use std::fmt;
+pub use crate::identifiability::{Combination, Identifiability};
 
 use nalgebra::{DMatrix, SymmetricEigen};
 use num_complex::Complex64;
@@ -352,98 +352,6 @@ fn param_labels(n: usize, base: bool) -> Vec<String> {
     v
 }
 
-/// A linear combination of parameters that the measurements cannot see.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Combination {
-    /// (parameter label, coefficient), coefficients of a unit vector.
-    pub terms: Vec<(String, f64)>,
-}
-
-impl fmt::Display for Combination {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, (name, c)) in self.terms.iter().enumerate() {
-            let sign = if *c < 0.0 {
-                "−"
-            } else if i > 0 {
-                "+"
-            } else {
-                ""
-            };
-            if i > 0 {
-                write!(f, " ")?;
-            }
-            write!(f, "{sign}{:.3}·{name}", c.abs())?;
-        }
-        Ok(())
-    }
-}
-
-/// Whether a plan identifies every parameter, and if not, what it cannot identify.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Identifiability {
-    /// Links.
-    pub n: usize,
-    /// Poses.
-    pub m: usize,
-    /// Base offset identified.
-    pub base: bool,
-    /// Number of real parameters p.
-    pub params: usize,
-    /// Rank of ΣJᵀJ.
-    pub rank: usize,
-    /// The least number of poses that can identify every parameter.
-    pub min_poses: usize,
-    /// A basis of the unidentifiable directions (normalised parameters).
-    pub unidentified: Vec<Combination>,
-}
-
-impl Identifiability {
-    /// True when the rank is full.
-    pub fn identifiable(&self) -> bool {
-        self.rank == self.params
-    }
-}
-
-impl fmt::Display for Identifiability {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let what = if self.base {
-            format!("{}-link arm with a base offset", self.n)
-        } else {
-            format!("{}-link arm", self.n)
-        };
-        if self.identifiable() {
-            return write!(f, "the plan identifies all {} parameters of the {what}", self.params);
-        }
-        if self.m < self.min_poses {
-            write!(
-                f,
-                "{} pose{} identify at most {} of the {} parameters of a {what}; at least {} poses are needed",
-                self.m,
-                if self.m == 1 { "" } else { "s" },
-                (2 * self.m).min(self.params),
-                self.params,
-                self.min_poses
-            )?;
-        } else {
-            write!(
-                f,
-                "the plan's {} poses identify only {} of the {} parameters of the {what}: its poses do not differ enough (identical or aligned link orientations)",
-                self.m, self.rank, self.params
-            )?;
-        }
-        if !self.unidentified.is_empty() {
-            write!(f, "; not identifiable:")?;
-            for c in self.unidentified.iter().take(6) {
-                write!(f, " [{c}]")?;
-            }
-            if self.unidentified.len() > 6 {
-                write!(f, " and {} more", self.unidentified.len() - 6)?;
-            }
-        }
-        Ok(())
-    }
-}
-
 /// A covariance of the real parameters (Δθ_1..Δθ_n, Δl_1..Δl_n, x₀, y₀), with the
 /// derived standard deviations.
 #[derive(Debug, Clone, PartialEq)]
@@ -582,39 +490,6 @@ fn clean_determinant(a: &DMatrix<f64>) -> f64 {
     }
 }
 
-/// The predicted accuracy of calibrating with a plan: σ²(ΣJᵀJ)⁻¹ in the general form
-/// (formula (25) is its value under an optimal plan) and the end-effector error.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Accuracy {
-    /// Measurement sigma used.
-    pub sigma: f64,
-    /// The covariance of the parameters.
-    pub covariance: Covariance,
-    /// RMS over the plan's poses of √(tr(J₀·cov·J₀ᵀ)) (docs/theory.md §5).
-    pub endeffector_rms: f64,
-}
-
-impl Accuracy {
-    /// Predicted accuracy of a plan at measurement sigma `sigma` (or under the robot
-    /// file's noise model, when it has one that is not isotropic).
-    pub fn predict(arm: &Arm, plan: &Plan, info: &Information, sigma: f64) -> Result<Accuracy, Box<Identifiability>> {
-        let covariance = match arm.weighted_noise() {
-            // Under the robot file's noise model: (Σ_p A_pᵀ Σ_p⁻¹ A_p)⁻¹ (crate::gls).
-            Some(nm) => {
-                crate::gls::predicted_covariance(arm, plan, nm).ok_or_else(|| Box::new(info.identifiability()))?
-            }
-            None => info.covariance(sigma)?,
-        };
-        let zero = crate::arm::GeometricErrors::zero(arm.n());
-        let mean_sq = plan
-            .poses()
-            .map(|q| covariance.endeffector_variance(&crate::kinematics::identification_jacobian(arm, q, &zero)))
-            .sum::<f64>()
-            / plan.m() as f64;
-        Ok(Accuracy {
-            sigma,
-            covariance,
-            endeffector_rms: mean_sq.sqrt(),
-        })
-    }
-}
+/// The largest condition number of G = EᴴE that identification accepts: beyond it the
+/// estimates lose more than 12 of the 16 digits to rounding and are dominated by noise.
+pub const MAX_CONDITION: f64 = 1e12;

@@ -8,7 +8,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::arm::{Arm, GeometricErrors};
+use crate::arm::{Arm, GeometricErrors, NoiseModel};
 
 /// Link orientations θ_k = q_1 + … + q_k (rad).
 pub fn link_angles(q: &[f64]) -> Vec<f64> {
@@ -122,4 +122,27 @@ pub fn joint_jacobian(arm: &Arm, q: &[f64], errors: Option<&GeometricErrors>) ->
         j[(1, k)] = acc[1];
     }
     j
+}
+
+/// The position covariance Σ_p = Σ_meas + J_q·diag(σ_q²)·J_qᵀ at pose `q` under the
+/// noise model: the device's covariance plus the encoder noise carried through the
+/// joint Jacobian (8).
+pub fn position_covariance(
+    noise: &NoiseModel,
+    arm: &Arm,
+    q: &[f64],
+    errors: Option<&GeometricErrors>,
+) -> [[f64; 2]; 2] {
+    let mut s = noise.covariance;
+    if noise.has_joint_noise() {
+        let j = joint_jacobian(arm, q, errors);
+        for (k, &sq) in noise.joint_sigma.iter().enumerate() {
+            let v = sq * sq;
+            s[0][0] += v * j[(0, k)] * j[(0, k)];
+            s[0][1] += v * j[(0, k)] * j[(1, k)];
+            s[1][1] += v * j[(1, k)] * j[(1, k)];
+        }
+        s[1][0] = s[0][1];
+    }
+    s
 }

@@ -11,16 +11,23 @@
 //! | forward kinematics and the Jacobians (7)–(8) | [`kinematics`] |
 //! | plans and measurements | [`plan`] |
 //! | identification: exact and Steps 1–5 | [`identification`] |
-//! | information matrix (17)–(19), covariance (16), accuracy (24)–(25) | [`information`] |
+//! | information matrix (17)–(19), covariance (16) | [`information`] |
+//! | predicted accuracy (24)–(25) | [`accuracy`] |
+//! | identifiability verdicts | [`identifiability`] |
+//! | weighted information and GLS under a noise model | [`weighted`], [`gls`] |
 //! | D, A, E, G and D* criteria (20)–(21), Table I | [`criteria`] |
 //! | optimal plan design | [`design`] |
 //! | Monte Carlo simulation | [`simulation`] |
 //! | the paper's study (Tables II–III, Figs. 1–2) | [`study`] |
 //! | files | [`io`] |
-//! | plots and reports | [`plot`], [`report`] |
+//! | calibration warnings | [`warnings`] |
+//! | plots and reports (feature `render`) | `plot`, `report` |
+//! | the commands, as requests, outcomes and JSON documents | [`commands`] |
 //!
-//! The math modules do no I/O; only [`io`] touches files.
+//! The math modules do no I/O; only [`io`] touches files. Modules import only
+//! downwards (docs/architecture.md; checked by `tests/layers.rs`).
 
+pub mod accuracy;
 pub mod arm;
 pub mod commands;
 pub mod compensation;
@@ -30,7 +37,9 @@ pub mod diagnostics;
 pub mod error;
 pub mod feasible;
 pub mod gls;
+pub mod identifiability;
 pub mod identification;
+pub mod infeasibility;
 pub mod information;
 pub mod io;
 pub mod kinematics;
@@ -40,16 +49,20 @@ pub mod plan;
 pub mod plot;
 pub mod reach;
 mod refine;
+pub mod region;
 #[cfg(feature = "render")]
 pub mod report;
 pub mod simulation;
 pub mod study;
+pub mod termination;
 mod trig_bound;
 pub mod validation;
 pub mod warnings;
+pub mod weighted;
 
+pub use accuracy::Accuracy;
 pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};
 pub use error::{Error, Result};
 pub use identification::{identify, Identification, IterativeOptions, Method};
-pub use information::{Accuracy, Covariance, Identifiability, Information};
+pub use information::{Covariance, Identifiability, Information};
 pub use plan::{Measurements, Plan};

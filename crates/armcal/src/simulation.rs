@@ -24,10 +24,11 @@ use rand_distr::StandardNormal;
 use rand_pcg::Pcg64;
 use rayon::prelude::*;
 
-use crate::arm::{Arm, GeometricErrors};
+use crate::accuracy::Accuracy;
+use crate::arm::{Arm, GeometricErrors, NoiseModel};
 use crate::error::{DataError, Error, Result};
 use crate::identification::{IterativeOptions, Method};
-use crate::information::{design_matrix, Accuracy, Information};
+use crate::information::{design_matrix, Information};
 use crate::kinematics::position;
 use crate::plan::{Measurements, Plan};
 
@@ -523,7 +524,7 @@ pub fn simulate(
 }
 
 /// Monte Carlo under a noise model (anisotropic measurement noise, encoder noise): each
-/// trial synthesises the data with [`crate::gls::synth_rng`] on its own stream and runs
+/// trial synthesises the data with [`synth_rng`] on its own stream and runs
 /// the generalised least-squares estimator in full.
 #[allow(clippy::too_many_arguments)]
 fn simulate_noise_model(
@@ -552,7 +553,7 @@ fn simulate_noise_model(
             let mut sums = Sums::new(k);
             for t in a..b {
                 let mut rng = trial_rng(options.seed, t as u64);
-                let data = crate::gls::synth_rng(arm, plan, truth, noise, &mut rng);
+                let data = synth_rng(arm, plan, truth, noise, &mut rng);
                 let est = match options.method {
                     Method::Exact => crate::identification::identify_exact(arm, &data),
                     Method::Iterative => crate::identification::identify_iterative(arm, &data, &options.iterative),
@@ -589,4 +590,47 @@ fn wrap(a: f64) -> f64 {
         x += 2.0 * PI;
     }
     x
+}
+
+/// Measurements of the true arm under the noise model: the arm goes to the commanded
+/// angles q; the encoders report q + ε_q (ε_q ~ N(0, diag σ_q²)); the device measures
+/// f(q) + ε with ε ~ N(0, Σ_meas).
+pub fn synthesize_noise(
+    arm: &Arm,
+    plan: &Plan,
+    truth: &GeometricErrors,
+    noise: &NoiseModel,
+    seed: u64,
+) -> Result<Measurements> {
+    plan.check(arm)?;
+    truth.check(arm)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    Ok(synth_rng(arm, plan, truth, noise, &mut rng))
+}
+
+/// As [`synthesize_noise`], with the caller's generator (one per Monte Carlo trial).
+pub fn synth_rng<R: Rng>(
+    arm: &Arm,
+    plan: &Plan,
+    truth: &GeometricErrors,
+    noise: &NoiseModel,
+    rng: &mut R,
+) -> Measurements {
+    let c = noise.covariance;
+    let l00 = c[0][0].sqrt();
+    let l10 = c[1][0] / l00;
+    let l11 = (c[1][1] - l10 * l10).max(0.0).sqrt();
+    let mut q_read = Vec::with_capacity(plan.m() * arm.n());
+    let mut xy = Vec::with_capacity(plan.m());
+    for q in plan.poses() {
+        let p = position(arm, q, Some(truth));
+        let (g0, g1): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
+        xy.push([p[0] + l00 * g0, p[1] + l10 * g0 + l11 * g1]);
+        for (a, s) in q.iter().zip(&noise.joint_sigma) {
+            let g: f64 = rng.sample(StandardNormal);
+            q_read.push(a + s * g);
+        }
+    }
+    let plan = Plan::from_flat(arm.n(), q_read).expect("n angles per pose");
+    Measurements { plan, xy }
 }

@@ -2,8 +2,9 @@
 
 mod common;
 
-use armcal::information::{Accuracy, Information};
+use armcal::information::Information;
 use armcal::kinematics::identification_jacobian;
+use armcal::Accuracy;
 use armcal::GeometricErrors;
 use nalgebra::DMatrix;
 use proptest::prelude::*;

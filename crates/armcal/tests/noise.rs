@@ -5,8 +5,9 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use armcal::gls::{predicted_covariance, synth_rng};
+use armcal::gls::predicted_covariance;
 use armcal::identification::{estimate_exact, identify_exact, IterativeOptions, Method};
+use armcal::simulation::synth_rng;
 use armcal::simulation::{simulate, trial_rng, SimulationOptions};
 use armcal::{Arm, ArmSpec, NoiseModel};
 
@@ -102,7 +103,7 @@ fn synth_draws_encoder_noise_on_the_joint_readings() {
     let arm = noisy_arm(0.1);
     let plan = common::fourier_by_hand(4, 10, false, 0.0);
     let truth = common::paper_errors(4);
-    let d = armcal::gls::synthesize_noise(&arm, &plan, &truth, arm.noise().unwrap(), 1).unwrap();
+    let d = armcal::simulation::synthesize_noise(&arm, &plan, &truth, arm.noise().unwrap(), 1).unwrap();
     let moved = d
         .plan
         .as_flat()
@@ -215,7 +216,7 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
         covariance: [[0.09, 0.0], [0.0, 0.09]],
         joint_sigma: noise.joint_sigma.clone(),
     };
-    let data = armcal::gls::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noisier, 2).unwrap();
+    let data = armcal::simulation::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noisier, 2).unwrap();
     let r = identify_exact(&arm, &data).unwrap();
     let w = armcal::warnings::calibration_warnings(&arm, Some(&data), &r, None);
     assert!(
@@ -227,7 +228,7 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
         w.iter().any(|x| x.to_string().contains("whitened residual scale")),
         "{w:?}"
     );
-    let clean = armcal::gls::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noise, 2).unwrap();
+    let clean = armcal::simulation::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noise, 2).unwrap();
     let r = identify_exact(&arm, &clean).unwrap();
     assert!(!armcal::warnings::calibration_warnings(&arm, Some(&clean), &r, None)
         .iter()

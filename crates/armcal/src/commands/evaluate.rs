@@ -4,10 +4,11 @@ use serde_json::{json, Value};
 
 use super::json::{deg, num};
 use super::noise::{noise_json, optional_sigma};
+use crate::accuracy::Accuracy;
 use crate::criteria::test_pose_accuracy;
 use crate::error::{DataError, Error, Result};
 use crate::identification::check_identifiable;
-use crate::information::{Accuracy, Information};
+use crate::information::Information;
 use crate::{Arm, Plan};
 
 /// What to score beyond the information matrix.

@@ -4,12 +4,13 @@ use serde_json::{json, Value};
 
 use super::json::{deg, num};
 use super::noise::{noise_json, optional_sigma};
+use crate::accuracy::Accuracy;
 use crate::criteria::Criterion;
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, DesignHooks, DesignOptions, DesignedPlan,
 };
 use crate::error::{DataError, Error, OptionsError, Result};
-use crate::information::{Accuracy, Information};
+use crate::information::Information;
 use crate::{Arm, Plan};
 
 /// What to design: m poses, or the smallest m that reaches a target accuracy.

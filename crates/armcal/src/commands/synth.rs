@@ -38,12 +38,12 @@ pub struct SynthOutcome {
 
 /// Measures `plan` on the arm with the true errors `truth`: the `[noise]` model when the
 /// robot has one that is not iid (encoder noise on the readings, an anisotropic device,
-/// [`crate::gls::synthesize_noise`]), else iid N(0, σ²) on x and y
+/// [`crate::simulation::synthesize_noise`]), else iid N(0, σ²) on x and y
 /// ([`crate::simulation::synthesize`]). σ = 0 is noise-free.
 pub fn synth(arm: &Arm, plan: &Plan, truth: &GeometricErrors, request: &SynthRequest) -> Result<SynthOutcome> {
     let (arm, sigma) = resolve_sigma(request.sigma, arm, SigmaUse::NoiseFreeAllowed)?;
     let data = match arm.weighted_noise() {
-        Some(nm) if sigma > 0.0 => crate::gls::synthesize_noise(&arm, plan, truth, nm, request.seed)?,
+        Some(nm) if sigma > 0.0 => crate::simulation::synthesize_noise(&arm, plan, truth, nm, request.seed)?,
         _ => crate::simulation::synthesize(&arm, plan, truth, sigma, request.seed)?,
     };
     Ok(SynthOutcome {

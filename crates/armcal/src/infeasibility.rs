@@ -1,0 +1,65 @@
+//! Why a plan of the requested kind cannot be built under the joint limits, the
+//! region and the noise model. A leaf of the library: it imports nothing.
+
+use std::fmt;
+
+/// Why a plan of the requested kind cannot be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Infeasibility {
+    /// Fewer poses than complex unknowns.
+    TooFewPoses { m: usize, min: usize },
+    /// A joint's range is too narrow for any Fourier frequency.
+    FourierJoint { joint: usize, width_deg: f64 },
+    /// No assignment of distinct frequencies fits every joint.
+    FourierFrequencies { m: usize },
+    /// A joint's range is narrower than the 180° a two-level plan needs.
+    TwoLevelJoint { joint: usize, width_deg: f64 },
+    /// m is not a multiple of a two-level fraction's size.
+    TwoLevelSize { m: usize, fraction: usize },
+    /// No balanced two-level fraction exists in the sizes searched.
+    TwoLevelFraction { columns: usize },
+    /// The closed form cannot keep every pose in the region.
+    Region { method: &'static str },
+    /// No feasible pose was found at all.
+    NoFeasiblePose,
+    /// The robot's noise model is not iid isotropic, so closed forms are not optimal.
+    NoiseModel,
+}
+
+impl fmt::Display for Infeasibility {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Infeasibility::TooFewPoses { m, min } => {
+                write!(f, "{m} poses cannot identify the arm: at least {min} poses are needed")
+            }
+            Infeasibility::FourierJoint { joint, width_deg } => write!(
+                f,
+                "joint {joint}'s range ({width_deg:.1}°) is too narrow for a Fourier plan (it needs 180° with m even, 240° with m divisible by 3, …)"
+            ),
+            Infeasibility::FourierFrequencies { m } => {
+                write!(f, "no set of distinct frequencies mod {m} fits every joint's range")
+            }
+            Infeasibility::TwoLevelJoint { joint, width_deg } => write!(
+                f,
+                "joint {joint}'s range ({width_deg:.1}°) is narrower than the 180° a two-level plan needs"
+            ),
+            Infeasibility::TwoLevelSize { m, fraction } => write!(
+                f,
+                "a two-level plan for this arm has blocks of {fraction} poses; {m} is not a multiple of {fraction}"
+            ),
+            Infeasibility::TwoLevelFraction { columns } => {
+                write!(f, "no balanced two-level fraction with {columns} orthogonal columns was found")
+            }
+            Infeasibility::Region { method } => {
+                write!(f, "the {method} plan cannot keep every pose inside the region")
+            }
+            Infeasibility::NoiseModel => write!(
+                f,
+                "the robot's [noise] model is not iid isotropic: the plan D-optimises the weighted information Σ AᵀΣ⁻¹A (no certificate)"
+            ),
+            Infeasibility::NoFeasiblePose => {
+                write!(f, "no pose within the joint limits puts the end-effector inside the region")
+            }
+        }
+    }
+}
