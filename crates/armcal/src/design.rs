@@ -34,14 +34,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::arm::{Arm, JointRange, NoiseModel};
+use crate::arm::{Arm, JointRange};
 use crate::criteria::{a_value, e_value, g_value, log_det, quad, Criterion};
 use crate::error::{Error, OptionsError, Result};
 use crate::feasible::{wrap_pi, Feasible};
 use crate::information::{design_row, Information};
 use crate::plan::Plan;
 use crate::trig_bound::{self, Budget, TrigForm};
-use crate::weighted::{pose_information, weighted_value};
+use crate::weighted_design::{best_start, optimize_weighted};
 
 /// How to design the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -950,12 +950,14 @@ impl<'a> Exchange<'a> {
     }
 }
 
+#[inline]
 fn mul(b: &DMatrix<Complex64>, e: &[Complex64]) -> Vec<Complex64> {
     // B·eᴴ as a column: (B·eᴴ)_j = Σ_k B_jk·conj(e_k).
     let p = e.len();
     (0..p).map(|j| (0..p).map(|k| b[(j, k)] * e[k].conj()).sum()).collect()
 }
 
+#[inline]
 fn dot(e: &[Complex64], v: &[Complex64]) -> Complex64 {
     // e·v = Σ_j e_j·v_j, so dot(e, mul(B, f)) = e·B·fᴴ.
     e.iter().zip(v).map(|(a, b)| a * b).sum()
@@ -1123,18 +1125,6 @@ fn spread_first_joint(arm: &Arm, rows: &mut [Vec<f64>]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// The best of several starts: the highest value, the earliest start on ties (so the
-/// result does not depend on how the starts were scheduled).
-pub(crate) fn best_start<T>(results: Vec<Option<(f64, T)>>) -> Option<(f64, T)> {
-    results
-        .into_iter()
-        .flatten()
-        .fold(None, |acc: Option<(f64, T)>, r| match acc {
-            Some(a) if a.0 >= r.0 => Some(a),
-            _ => Some(r),
-        })
 }
 
 /// True when the pose is feasible for the certificate: within the limits and the
@@ -1636,98 +1626,6 @@ pub fn poses_for_target_with(
         m = ((m as f64) * ratio * ratio).ceil() as usize + 1;
     }
     Err(Error::Infeasible(Infeasibility::NoFeasiblePose))
-}
-
-/// Exact design under a noise model for the D, A or E criterion on the weighted
-/// information (log det M, −tr M⁻¹, λ_min M): coordinate exchange with
-/// M = Σ_p A_pᵀΣ_p⁻¹A_p, from `starts` random feasible plans (each on its own stream).
-/// Encoder noise makes poses with a large joint Jacobian less informative, and the
-/// exchange moves away from them.
-pub fn optimize_weighted(
-    arm: &Arm,
-    m: usize,
-    noise: &NoiseModel,
-    criterion: crate::criteria::Criterion,
-    starts: usize,
-    sweeps: usize,
-    seed: u64,
-) -> Result<Plan> {
-    use rayon::prelude::*;
-    let feas = crate::feasible::Feasible::new(arm);
-    let n = arm.n();
-    // Joint 1 matters too: encoder noise on q_1 turns the whole arm, and Σ_p depends on it
-    // only through the joint Jacobian's shape, so every joint is searched.
-    let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..starts)
-        .into_par_iter()
-        .map(|s| {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(5000 + s as u64);
-            let mut q: Vec<Vec<f64>> = (0..m).map(|_| feas.sample(&mut rng, 100_000)).collect::<Option<_>>()?;
-            let mut parts: Vec<DMatrix<f64>> = q.iter().map(|p| pose_information(arm, p, noise)).collect();
-            let mut total = parts
-                .iter()
-                .fold(DMatrix::zeros(parts[0].nrows(), parts[0].ncols()), |a, b| a + b);
-            let mut val = weighted_value(&total, criterion);
-            for _ in 0..sweeps {
-                let before = val;
-                for i in 0..m {
-                    for j in 0..n {
-                        let lim = arm.limits()[j];
-                        let cur = q[i][j];
-                        let mut cands: Vec<f64> = (0..16)
-                            .map(|t| {
-                                if lim.is_full() {
-                                    -std::f64::consts::PI
-                                        + std::f64::consts::TAU * (t as f64 + rng.random::<f64>()) / 16.0
-                                } else {
-                                    lim.min + lim.width() * t as f64 / 15.0
-                                }
-                            })
-                            .collect();
-                        for h in [0.05, 0.01, 0.002] {
-                            cands.push(if lim.is_full() {
-                                crate::feasible::wrap_pi(cur + h)
-                            } else {
-                                (cur + h).min(lim.max)
-                            });
-                            cands.push(if lim.is_full() {
-                                crate::feasible::wrap_pi(cur - h)
-                            } else {
-                                (cur - h).max(lim.min)
-                            });
-                        }
-                        let mut best = (val, cur, None);
-                        for v in cands {
-                            let mut qq = q[i].clone();
-                            qq[j] = v;
-                            if !feas.contains(&qq) {
-                                continue;
-                            }
-                            let part = pose_information(arm, &qq, noise);
-                            let cand = &total - &parts[i] + &part;
-                            let lv = weighted_value(&cand, criterion);
-                            if lv > best.0 + 1e-13 * best.0.abs().max(1.0) {
-                                best = (lv, v, Some((part, cand)));
-                            }
-                        }
-                        if let (v, newq, Some((part, cand))) = best {
-                            q[i][j] = newq;
-                            parts[i] = part;
-                            total = cand;
-                            val = v;
-                        }
-                    }
-                }
-                if (val - before).abs() <= 1e-10 * before.abs().max(1.0) {
-                    break;
-                }
-            }
-            Some((val, q))
-        })
-        .collect();
-    let best =
-        crate::design::best_start(results).ok_or(Error::Infeasible(crate::design::Infeasibility::NoFeasiblePose))?;
-    Ok(Plan::from_rows(n, &best.1)?)
 }
 
 #[cfg(test)]

@@ -59,6 +59,7 @@ mod trig_bound;
 pub mod validation;
 pub mod warnings;
 pub mod weighted;
+mod weighted_design;
 
 pub use accuracy::Accuracy;
 pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};

@@ -14,6 +14,7 @@ pub struct Region {
 impl Region {
     /// True when the point lies in the box (boundary included, with a relative
     /// tolerance of 1e-12 of the box size).
+    #[inline]
     pub fn contains(&self, p: [f64; 2]) -> bool {
         let tx = 1e-12 * (self.x[1] - self.x[0]).abs().max(1.0);
         let ty = 1e-12 * (self.y[1] - self.y[0]).abs().max(1.0);
