@@ -7,8 +7,8 @@
   the same work (`cargo bench -p armcal --bench identification -- commands_identify`).
 - `simulate`: 10^4 trials in the call, against `armcal simulate --trials 10000` (run
   the CLI side with hyperfine or farm-bench).
-- `gil`: two threads each running `simulate` against one thread; with one rayon thread
-  per call, a released GIL lets the two calls share the machine's two cores.
+- `gil` (run with RAYON_NUM_THREADS=1): `simulate` on one thread beside pure-Python work
+  on another; with the GIL released the pair takes about the longer of the two.
 """
 
 import pathlib
@@ -40,20 +40,40 @@ def simulate():
     print(f"simulate, 10^4 trials, m = 20: {t * 1e3:.2f} ms per call")
 
 
+def python_work():
+    """Pure-Python work that needs the GIL throughout."""
+    x = 0
+    for i in range(3_000_000):
+        x += i * i
+    return x
+
+
 def gil():
-    call = lambda: armcal.simulate(ARM, POSES20, errors=ERRORS, trials=100_000)  # noqa: E731
-    call()
-    start = time.perf_counter()
-    call()
-    one = time.perf_counter() - start
-    threads = [threading.Thread(target=call) for _ in range(2)]
-    start = time.perf_counter()
-    for t in threads:
+    """simulate on one rayon thread beside pure-Python work on another Python thread.
+    Each needs one core; if simulate released the GIL the pair takes about the longer of
+    the two, if it held it, about their sum. (Two simulate calls cannot show this on
+    two cores: one call's rayon pool already uses both.)"""
+    sim = lambda: armcal.simulate(ARM, POSES20, errors=ERRORS, trials=300_000)  # noqa: E731
+
+    def timed(fn):
+        start = time.perf_counter()
+        fn()
+        return time.perf_counter() - start
+
+    sim()
+    t_sim, t_py = timed(sim), timed(python_work)
+
+    def both():
+        t = threading.Thread(target=sim)
         t.start()
-    for t in threads:
+        python_work()
         t.join()
-    two = time.perf_counter() - start
-    print(f"simulate 10^5 trials: one call {one:.3f} s, two calls on two threads {two:.3f} s ({two / one:.2f}× one)")
+
+    t_both = timed(both)
+    print(
+        f"simulate {t_sim:.3f} s, Python loop {t_py:.3f} s, both at once {t_both:.3f} s "
+        f"({t_both / max(t_sim, t_py):.2f}× the longer, {t_both / (t_sim + t_py):.2f}× the sum)"
+    )
 
 
 if __name__ == "__main__":
