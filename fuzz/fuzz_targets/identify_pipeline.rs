@@ -4,7 +4,7 @@
 #![no_main]
 use std::path::Path;
 
-use armcal::identification::{identify_exact, identify_iterative, IterativeOptions};
+use armcal::estimate::{identify_exact, identify_iterative, IterativeOptions};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

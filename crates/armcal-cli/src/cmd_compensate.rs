@@ -59,7 +59,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     } else {
         let mut h: Vec<String> = vec!["row".into(), "x".into(), "y".into()];
         h.extend(
-            armcal::io::header(arm.n(), false)
+            armcal::io::plan_header(arm.n())
                 .into_iter()
                 .map(|s| format!("{s} (deg)")),
         );

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use armcal::commands::IdentifyRequest;
-use armcal::identification::Method;
-use armcal::validation::RobustLoss;
+use armcal::estimate::robust::RobustLoss;
+use armcal::estimate::Method;
 use armcal::{Error, Identification};
 
 use crate::common::{print_json, robot, Outputs};
@@ -90,14 +90,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let mut outputs = Outputs::default();
     if let Some(path) = &a.report {
         let name = a.data.display().to_string();
-        let rep = armcal::report::CalibrationReport {
+        let rep = armcal::render::report::CalibrationReport {
             arm: &arm,
             data: &data,
             result: res,
             data_name: &name,
             sigma: arm.sigma(),
         };
-        outputs.add(path, armcal::report::calibration_html(&rep)?);
+        outputs.add(path, armcal::render::report::calibration_html(&rep)?);
     }
     if let Some(out) = &a.output {
         let toml = o.errors_toml(Some(&a.data.display().to_string()));
@@ -148,47 +148,10 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
         r.method.name(),
         r.report.as_ref().map_or(String::new(), |rep| format!(" ({rep})"))
     ));
-    let cov = r.covariance.as_ref();
     let mut t = Table::new(&["parameter", "estimate", "std error", "95% interval"]);
-    let mut add = |name: String, v: f64, sd: Option<f64>| {
-        let (se, ci) = match sd {
-            Some(sd) => (
-                sig(sd, 3),
-                format!(
-                    "[{}, {}]",
-                    to_precision(v - 1.96 * sd, sd),
-                    to_precision(v + 1.96 * sd, sd)
-                ),
-            ),
-            None => ("n/a".into(), "n/a".into()),
-        };
-        t.row(vec![name, sd.map_or(sig(v, 6), |sd| to_precision(v, sd)), se, ci]);
-    };
-    for k in 0..r.n {
-        add(
-            format!("Δl{} (length)", k + 1),
-            r.errors.dl[k],
-            cov.map(|c| c.dl_std()[k]),
-        );
-    }
-    for k in 0..r.n {
-        add(
-            format!("Δθ{} (deg)", k + 1),
-            r.dtheta[k].to_degrees(),
-            cov.map(|c| c.dtheta_std()[k].to_degrees()),
-        );
-    }
-    for k in 0..r.n {
-        add(
-            format!("Δq{} (deg)", k + 1),
-            r.errors.dq[k].to_degrees(),
-            cov.map(|c| c.dq_std()[k].to_degrees()),
-        );
-    }
-    if let Some(b) = r.errors.base {
-        let bs = cov.and_then(|c| c.base_std());
-        add("x0 (length)".into(), b[0], bs.map(|v| v[0]));
-        add("y0 (length)".into(), b[1], bs.map(|v| v[1]));
+    for row in armcal::estimate::diagnostics::parameter_rows(r) {
+        let [est, se, ci] = row.cells("n/a");
+        t.row(vec![row.label, est, se, ci]);
     }
     s.push_str(&t.render());
     s.push('\n');
@@ -202,5 +165,3 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
     s.push_str("Δθ_k = Δq_1 + … + Δq_k is the link orientation offset; Δq_k are the joint zero offsets.\n");
     s
 }
-
-use armcal::diagnostics::to_precision;

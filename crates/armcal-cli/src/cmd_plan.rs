@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 use armcal::commands::{PlanOutcome, PlanRequest};
-use armcal::criteria::Criterion;
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
+use armcal::information::criteria::Criterion;
 use armcal::Error;
 
 use crate::common::{count, emit, noise_label, positive, print_json, robot, Outputs};
@@ -231,7 +231,7 @@ fn render(o: &PlanOutcome) -> String {
     }
     if d.plan.m() <= 40 {
         s.push_str("\nPoses (deg):\n");
-        let mut t = Table::new(&armcal::io::header(arm.n(), false));
+        let mut t = Table::new(&armcal::io::plan_header(arm.n()));
         for q in d.plan.poses() {
             t.row(q.iter().map(|a| format!("{:.3}", a.to_degrees())).collect());
         }

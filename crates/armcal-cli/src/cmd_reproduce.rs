@@ -85,9 +85,9 @@ fn write_dir(dir: &Path, s: &study::Study, json: &serde_json::Value) -> Result<(
         })
     })?;
     // Render everything first: a failure leaves no file behind.
-    let fig1 = armcal::plot::fig1_svg(&s.fig1)?;
-    let fig2 = armcal::plot::fig2_svg(&s.fig2)?;
-    let html = armcal::report::reproduce_html(s, &fig1, &fig2);
+    let fig1 = armcal::render::plot::fig1_svg(&s.fig1)?;
+    let fig2 = armcal::render::plot::fig2_svg(&s.fig2)?;
+    let html = armcal::render::report::reproduce_html(s, &fig1, &fig2);
     let mut t2 = String::from("n,m,parameter,diag_over_m,computed_std,formula_25_std,unit\n");
     for e in &s.table2 {
         for k in 0..e.n {

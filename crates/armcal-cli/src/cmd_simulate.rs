@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use armcal::commands::SimulateRequest;
-use armcal::identification::IterativeOptions;
+use armcal::estimate::IterativeOptions;
 use armcal::simulation::{SimulationOptions, SimulationResult};
 use armcal::Error;
 

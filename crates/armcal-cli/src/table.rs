@@ -73,7 +73,7 @@ pub fn sig(v: f64, sig: usize) -> String {
             "-inf".into()
         };
     }
-    armcal::diagnostics::significant(v, sig)
+    armcal::estimate::diagnostics::significant(v, sig)
 }
 
 /// The predicted standard deviations of Δl, Δθ and Δq per link, as a table.

@@ -131,7 +131,7 @@ fn plausible(t: &Table, what: &str, columns: &[String], angles: usize) -> PyResu
 /// A plan from an (m, n) array of joint angles in degrees, checked against the arm's
 /// limits, and against its region when `measurable`.
 pub fn plan(arm: &Arm, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> PyResult<Plan> {
-    let header = armcal::io::header(arm.n(), false);
+    let header = armcal::io::plan_header(arm.n());
     let t = table(obj, what, &header)?;
     plausible(&t, what, &header, arm.n())?;
     let q = t.values.iter().map(|d| d.to_radians()).collect();
@@ -149,7 +149,7 @@ pub fn plan(arm: &Arm, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> 
 /// `(q, xy)` of an (m, n) and an (m, 2) array.
 pub fn measurements(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<Measurements> {
     let n = arm.n();
-    let full = armcal::io::header(n, true);
+    let full = armcal::io::measurements_header(n);
     let values = match obj.cast::<PyTuple>() {
         Ok(pair) if pair.len() == 2 => {
             let q = table(&pair.get_item(0)?, "data[0] (q)", &full[..n])?;
@@ -238,7 +238,7 @@ pub fn targets(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<armcal::io::Target
     }
     let n = arm.n();
     let mut with_seeds = vec!["x".to_string(), "y".to_string()];
-    with_seeds.extend(armcal::io::header(n, false));
+    with_seeds.extend(armcal::io::plan_header(n));
     let width: usize = obj
         .py()
         .import("numpy")?

@@ -13,10 +13,10 @@ use armcal::commands::{
     CompensateRequest, EvaluateRequest, IdentifyRequest, PlanRequest, SimulateRequest, SynthRequest,
 };
 use armcal::compensation::CompensationOptions;
-use armcal::criteria::Criterion;
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
+use armcal::estimate::robust::RobustLoss;
+use armcal::information::criteria::Criterion;
 use armcal::simulation::SimulationOptions;
-use armcal::validation::RobustLoss;
 use armcal::{Method, Plan};
 use numpy::PyArray2;
 use pyo3::prelude::*;
@@ -36,7 +36,7 @@ fn commit(files: Vec<(PathBuf, Vec<u8>)>) -> PyResult<()> {
 }
 
 /// A picture that cannot be drawn: the result it shows is not usable.
-fn drawing(e: armcal::plot::PlotError) -> PyErr {
+fn drawing(e: armcal::render::plot::PlotError) -> PyErr {
     UnusableResultError::new_err(e.to_string())
 }
 
@@ -289,14 +289,19 @@ fn identify<'py>(
     let res = &o.result;
     let mut files = Vec::new();
     if let Some(p) = report {
-        let rep = armcal::report::CalibrationReport {
+        let rep = armcal::render::report::CalibrationReport {
             arm: a,
             data: &data,
             result: res,
             data_name: "measurements from Python",
             sigma: a.sigma(),
         };
-        files.push((p, armcal::report::calibration_html(&rep).map_err(drawing)?.into_bytes()));
+        files.push((
+            p,
+            armcal::render::report::calibration_html(&rep)
+                .map_err(drawing)?
+                .into_bytes(),
+        ));
     }
     if let Some(p) = output {
         files.push((p, o.errors_toml(None).into_bytes()));

@@ -2,7 +2,7 @@
 //! (target ≤ 150 ms on one thread).
 use std::hint::black_box;
 
-use armcal::identification::{estimate_exact, identify_exact, identify_iterative, IterativeOptions};
+use armcal::estimate::{estimate_exact, identify_exact, identify_iterative, IterativeOptions};
 use armcal::simulation::synthesize;
 use armcal::{Arm, GeometricErrors, Plan};
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -4,8 +4,8 @@ use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
 
 use armcal::design::fourier;
-use armcal::identification::{IterativeOptions, Method};
-use armcal::kinematics::position;
+use armcal::estimate::{IterativeOptions, Method};
+use armcal::model::kinematics::position;
 use armcal::simulation::{simulate, trial_positions, PlanSolver, SimulationOptions};
 use armcal::study::{paper_arm, paper_errors};
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -1,6 +1,6 @@
 //! Times exact identification with n = 6 and m = 1,000,000 outside criterion:
 //! `cargo run --release -p armcal --example big_exact`.
-use armcal::identification::estimate_exact;
+use armcal::estimate::estimate_exact;
 use armcal::simulation::synthesize;
 use armcal::{Arm, GeometricErrors, Plan};
 use rand::{Rng, SeedableRng};

@@ -1,5 +1,5 @@
 //! Profiling helper: exact identification with n = 4, m = 20, repeated.
-use armcal::identification::estimate_exact;
+use armcal::estimate::estimate_exact;
 use armcal::simulation::synthesize;
 use armcal::{Arm, GeometricErrors, Plan};
 use rand::{Rng, SeedableRng};

@@ -27,43 +27,23 @@
 //! The math modules do no I/O; only [`io`] touches files. Modules import only
 //! downwards (docs/architecture.md; checked by `tests/layers.rs`).
 
-pub mod accuracy;
-pub mod arm;
 pub mod commands;
 pub mod compensation;
-pub mod criteria;
 pub mod design;
-pub mod diagnostics;
 pub mod error;
-pub mod feasible;
-pub mod gls;
-pub mod identifiability;
-pub mod identification;
-pub mod infeasibility;
+pub mod estimate;
 pub mod information;
 pub mod io;
-pub mod kinematics;
 mod linalg;
-pub mod plan;
+pub mod model;
 #[cfg(feature = "render")]
-pub mod plot;
-pub mod reach;
-mod refine;
-pub mod region;
-#[cfg(feature = "render")]
-pub mod report;
+pub mod render;
 pub mod simulation;
 pub mod study;
-pub mod termination;
-mod trig_bound;
-pub mod validation;
-pub mod warnings;
-pub mod weighted;
-mod weighted_design;
 
-pub use accuracy::Accuracy;
-pub use arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};
 pub use error::{Error, Result};
-pub use identification::{identify, Identification, IterativeOptions, Method};
+pub use estimate::{identify, Identification, IterativeOptions, Method};
+pub use information::accuracy::Accuracy;
 pub use information::{Covariance, Identifiability, Information};
-pub use plan::{Measurements, Plan};
+pub use model::arm::{Arm, ArmSpec, GeometricErrors, JointRange, NoiseModel, Region};
+pub use model::plan::{Measurements, Plan};

@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 
 use armcal::compensation::{compensate, Command, CompensationOptions, Unreachable};
-use armcal::kinematics::position;
+use armcal::model::kinematics::position;
 use armcal::{Arm, ArmSpec, GeometricErrors};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -2,10 +2,10 @@
 
 mod common;
 
-use armcal::criteria::{table1_sums, Criterion};
 use armcal::design::{self, certify, design, DesignOptions, PlanMethod};
-use armcal::feasible::Feasible;
+use armcal::information::criteria::{table1_sums, Criterion};
 use armcal::information::Information;
+use armcal::model::feasible::Feasible;
 use armcal::{Arm, ArmSpec, Region};
 use proptest::prelude::*;
 
@@ -181,12 +181,12 @@ fn other_criteria_improve_on_random_starts() {
         let gr = Information::new(&arm, &r);
         let (vd, vr) = match crit {
             Criterion::A => (
-                -armcal::criteria::a_value(gd.complex_matrix()),
-                -armcal::criteria::a_value(gr.complex_matrix()),
+                -armcal::information::criteria::a_value(gd.complex_matrix()),
+                -armcal::information::criteria::a_value(gr.complex_matrix()),
             ),
             Criterion::E => (
-                armcal::criteria::e_value(gd.complex_matrix()),
-                armcal::criteria::e_value(gr.complex_matrix()),
+                armcal::information::criteria::e_value(gd.complex_matrix()),
+                armcal::information::criteria::e_value(gr.complex_matrix()),
             ),
             _ => (gd.d_efficiency(), gr.d_efficiency()),
         };
@@ -291,14 +291,14 @@ fn a_optimal_plan_has_the_trace_it_reports_and_beats_random() {
     };
     let d = design(&arm, 8, &opts).unwrap();
     let g = Information::new(&arm, &d.plan);
-    let a = armcal::criteria::a_value(g.complex_matrix());
+    let a = armcal::information::criteria::a_value(g.complex_matrix());
     let inv = g.inverse().unwrap();
     let tr: f64 = (0..3).map(|k| inv[(k, k)].re).sum();
     assert!((a - tr).abs() < 1e-12 * tr);
     // Under ±70° no plan reaches tr G⁻¹ = n/m; the optimum is above it.
     assert!(a > 3.0 / 8.0);
     let r = design::random_plan(&arm, 8, 9).unwrap();
-    assert!(a < armcal::criteria::a_value(Information::new(&arm, &r).complex_matrix()));
+    assert!(a < armcal::information::criteria::a_value(Information::new(&arm, &r).complex_matrix()));
 }
 
 #[test]
@@ -325,7 +325,7 @@ fn test_pose_criterion_beats_d_optimal_plans_at_the_test_poses() {
     let t = design::design_for_test_poses(&arm, 9, &opts, &test).unwrap();
     let worst = |p: &armcal::Plan| {
         let info = Information::new(&arm, p);
-        armcal::criteria::test_pose_accuracy(&arm, &info, 0.1, &test)
+        armcal::information::criteria::test_pose_accuracy(&arm, &info, 0.1, &test)
             .unwrap()
             .into_iter()
             .fold(0.0, f64::max)
@@ -336,7 +336,7 @@ fn test_pose_criterion_beats_d_optimal_plans_at_the_test_poses() {
     // docs/theory.md §5 under an optimal plan: ρ₀² = 2nσ²/m at every pose.
     let arm4 = common::paper_arm(4);
     let p = design::fourier(&arm4, 20, 1).unwrap();
-    let r = armcal::criteria::test_pose_accuracy(&arm4, &Information::new(&arm4, &p), 0.1, &p).unwrap();
+    let r = armcal::information::criteria::test_pose_accuracy(&arm4, &Information::new(&arm4, &p), 0.1, &p).unwrap();
     for v in r {
         assert!((v - (8.0 * 0.01 / 20.0f64).sqrt()).abs() < 1e-12);
     }

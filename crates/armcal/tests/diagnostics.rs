@@ -2,8 +2,8 @@
 
 mod common;
 
-use armcal::diagnostics::{chi2_quantile, outlier_threshold, outliers, sigma_consistency};
-use armcal::identification::identify_exact;
+use armcal::estimate::diagnostics::{chi2_quantile, outlier_threshold, outliers, sigma_consistency};
+use armcal::estimate::identify_exact;
 use armcal::simulation::synthesize;
 use armcal::{Arm, GeometricErrors};
 
@@ -70,7 +70,7 @@ fn poorly_identified_parameters_are_reported_in_degrees() {
     let truth = GeometricErrors::zero(4);
     let data = synthesize(&arm, &plan, &truth, 0.01, 3).unwrap();
     let id = identify_exact(&arm, &data).unwrap();
-    let poor = armcal::diagnostics::poorly_identified(&arm, &id, 3.0);
+    let poor = armcal::estimate::diagnostics::poorly_identified(&arm, &id, 3.0);
     let cov = id.covariance.as_ref().unwrap();
     let theta: Vec<_> = poor.iter().filter(|p| p.name.starts_with("Δθ")).collect();
     assert!(!theta.is_empty(), "{poor:?}");

@@ -2,8 +2,8 @@
 
 mod common;
 
-use armcal::identification::{identify_exact, identify_iterative, IterativeOptions, Termination};
-use armcal::kinematics::{identification_jacobian, position};
+use armcal::estimate::{identify_exact, identify_iterative, IterativeOptions, Termination};
+use armcal::model::kinematics::{identification_jacobian, position};
 use armcal::simulation::synthesize;
 use armcal::{Arm, ArmSpec, Error, GeometricErrors, Measurements, Plan};
 use nalgebra::DMatrix;

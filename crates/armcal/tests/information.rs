@@ -3,7 +3,7 @@
 mod common;
 
 use armcal::information::Information;
-use armcal::kinematics::identification_jacobian;
+use armcal::model::kinematics::identification_jacobian;
 use armcal::Accuracy;
 use armcal::GeometricErrors;
 use nalgebra::DMatrix;

@@ -2,7 +2,7 @@
 
 mod common;
 
-use armcal::kinematics::{identification_jacobian, joint_jacobian, link_points, position};
+use armcal::model::kinematics::{identification_jacobian, joint_jacobian, link_points, position};
 use armcal::GeometricErrors;
 use proptest::prelude::*;
 
@@ -33,7 +33,7 @@ fn fd_identification_jacobian_error(seed: u64, n: usize, base: bool) -> f64 {
     let plan = common::random_plan(&mut r, n, 1);
     let q = plan.pose(0);
     let j = identification_jacobian(&arm, q, &e);
-    let p0 = e.to_params(base);
+    let p0 = e.to_params(&arm);
     let mut worst: f64 = 0.0;
     for i in 0..p0.len() {
         let h = 1e-6 * if i < n { 1.0 } else { 1.0 + p0[i].abs() };
@@ -41,8 +41,8 @@ fn fd_identification_jacobian_error(seed: u64, n: usize, base: bool) -> f64 {
         let mut pm = p0.clone();
         pp[i] += h;
         pm[i] -= h;
-        let fp = position(&arm, q, Some(&GeometricErrors::from_params(n, &pp, base)));
-        let fm = position(&arm, q, Some(&GeometricErrors::from_params(n, &pm, base)));
+        let fp = position(&arm, q, Some(&GeometricErrors::from_params(&arm, &pp)));
+        let fm = position(&arm, q, Some(&GeometricErrors::from_params(&arm, &pm)));
         for c in 0..2 {
             let fd = (fp[c] - fm[c]) / (2.0 * h);
             let scale = 1.0 + j[(c, i)].abs();

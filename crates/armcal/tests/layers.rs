@@ -1,51 +1,123 @@
-//! The library's modules import only downwards: the graph of `crate::module` references
-//! between the files of `src/` has no cycle (a file of a folder counts as its folder's
-//! module). Read from the sources, so a new upward import fails here.
+//! The library's modules import only downwards, checked on two levels from the sources
+//! (so a new upward import fails here):
+//! - files: the graph of `crate::…` and `super::…` references between the files of
+//!   `src/` (each file is the module it declares) has no cycle;
+//! - layers: the top-level folders import only the layers the table of
+//!   docs/architecture.md allows.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// module -> the modules its files name as `crate::m`.
-fn imports() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    let mut visit = |module: String, text: String| {
-        let deps = graph.entry(module.clone()).or_default();
-        for (i, _) in text.match_indices("crate::") {
-            let name: String = text[i + 7..]
-                .chars()
-                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                .collect();
-            // Doc links (`[`crate::x`]`) name a module without importing it.
-            let line_start = text[..i].rfind('\n').map_or(0, |p| p + 1);
-            let is_doc = text[line_start..i].trim_start().starts_with("//");
-            if !is_doc && !name.is_empty() && name != module {
-                deps.insert(name);
+type Graph = BTreeMap<String, BTreeSet<String>>;
+
+/// Every module path of `src/` (`model::arm`, `estimate`, …) with its file's text.
+fn modules() -> BTreeMap<String, String> {
+    fn walk(dir: &Path, prefix: &str, out: &mut BTreeMap<String, String>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            let stem = path.file_stem().unwrap().to_string_lossy().to_string();
+            let join = |s: &str| {
+                if prefix.is_empty() {
+                    s.to_string()
+                } else {
+                    format!("{prefix}::{s}")
+                }
+            };
+            if path.is_dir() {
+                walk(&path, &join(&stem), out);
+            } else if stem == "mod" {
+                out.insert(prefix.to_string(), std::fs::read_to_string(&path).unwrap());
+            } else if !(stem == "lib" && prefix.is_empty()) {
+                out.insert(join(&stem), std::fs::read_to_string(&path).unwrap());
             }
         }
-    };
-    for entry in std::fs::read_dir(&src).unwrap() {
-        let path = entry.unwrap().path();
-        let name = path.file_stem().unwrap().to_string_lossy().to_string();
-        if path.is_dir() {
-            for f in std::fs::read_dir(&path).unwrap() {
-                visit(name.clone(), std::fs::read_to_string(f.unwrap().path()).unwrap());
+    }
+    let mut out = BTreeMap::new();
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), "", &mut out);
+    out
+}
+
+/// The longest module path that `path` (a `::`-separated reference) starts with.
+fn resolve(path: &[String], known: &BTreeMap<String, String>) -> Option<String> {
+    (1..=path.len())
+        .rev()
+        .map(|k| path[..k].join("::"))
+        .find(|p| known.contains_key(p))
+}
+
+/// module → the modules its code references (doc comments excepted: a doc link names a
+/// module without importing it).
+fn file_graph() -> Graph {
+    let mods = modules();
+    let mut graph = Graph::new();
+    for (module, text) in &mods {
+        let deps = graph.entry(module.clone()).or_default();
+        // `use super::*` is a unit-test module's view of its own file.
+        let code = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//") && l.trim() != "use super::*;");
+        for line in code {
+            for (kw, base) in [
+                ("crate::", Vec::<String>::new()),
+                ("super::", {
+                    let mut b: Vec<String> = module.split("::").map(String::from).collect();
+                    b.pop();
+                    b
+                }),
+            ] {
+                for (i, _) in line.match_indices(kw) {
+                    if kw == "super::" && line[..i].ends_with("::") {
+                        continue;
+                    }
+                    let rest: String = line[i + kw.len()..]
+                        .chars()
+                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == ':')
+                        .collect();
+                    let mut path = base.clone();
+                    path.extend(rest.split("::").filter(|s| !s.is_empty()).map(String::from));
+                    if let Some(target) = resolve(&path, &mods).filter(|t| t != module) {
+                        deps.insert(target);
+                    }
+                }
             }
-        } else if name != "lib" {
-            visit(name, std::fs::read_to_string(&path).unwrap());
+            // A folder's mod.rs names its children by relative paths (`pub use
+            // exchange::…`): those are edges too, so a child that imports its parent
+            // back closes a cycle.
+            for child in mods.keys().filter(|k| is_child(k, module)) {
+                let name = child.rsplit("::").next().unwrap_or("");
+                let pat = format!("{name}::");
+                for (i, _) in line.match_indices(&pat) {
+                    let before = line[..i].chars().last();
+                    let relative = before.is_none_or(|c| !(c.is_ascii_alphanumeric() || c == '_' || c == ':'))
+                        || line[..i].ends_with("self::");
+                    if relative {
+                        deps.insert(child.clone());
+                    }
+                }
+            }
         }
     }
     graph
 }
 
+/// True when `child` is a direct child module of `parent` ("" is the crate root).
+fn is_child(child: &str, parent: &str) -> bool {
+    let rest = if parent.is_empty() {
+        Some(child)
+    } else {
+        child.strip_prefix(parent).and_then(|r| r.strip_prefix("::"))
+    };
+    rest.is_some_and(|r| !r.is_empty() && !r.contains("::"))
+}
+
+/// The layer (top-level folder or file) of a module path.
+fn layer(module: &str) -> String {
+    module.split("::").next().unwrap_or("").to_string()
+}
+
 /// A cycle of the graph, if it has one (depth-first search with colours).
-fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
-    fn dfs(
-        g: &BTreeMap<String, BTreeSet<String>>,
-        v: &str,
-        state: &mut BTreeMap<String, u8>,
-        stack: &mut Vec<String>,
-    ) -> Option<Vec<String>> {
+fn find_cycle(graph: &Graph) -> Option<Vec<String>> {
+    fn dfs(g: &Graph, v: &str, state: &mut BTreeMap<String, u8>, stack: &mut Vec<String>) -> Option<Vec<String>> {
         state.insert(v.to_string(), 1);
         stack.push(v.to_string());
         for w in g.get(v).into_iter().flatten() {
@@ -79,36 +151,124 @@ fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
     None
 }
 
+/// Which layers each layer may import (docs/architecture.md).
+fn allowed() -> BTreeMap<&'static str, Vec<&'static str>> {
+    let below_estimate = vec!["error", "linalg", "model", "information"];
+    let mut a = BTreeMap::new();
+    a.insert("error", vec![]);
+    a.insert("linalg", vec![]);
+    a.insert("model", vec!["error", "linalg"]);
+    a.insert("information", vec!["error", "linalg", "model"]);
+    a.insert("io", vec!["error", "model", "information"]);
+    a.insert("estimate", below_estimate.clone());
+    a.insert("design", [below_estimate.clone(), vec!["estimate"]].concat());
+    a.insert("compensation", [below_estimate.clone(), vec!["estimate"]].concat());
+    a.insert(
+        "simulation",
+        [below_estimate.clone(), vec!["estimate", "design"]].concat(),
+    );
+    a.insert(
+        "study",
+        [
+            below_estimate.clone(),
+            vec!["estimate", "design", "simulation", "compensation"],
+        ]
+        .concat(),
+    );
+    a.insert(
+        "render",
+        [
+            below_estimate.clone(),
+            vec!["estimate", "design", "simulation", "compensation", "study"],
+        ]
+        .concat(),
+    );
+    a.insert(
+        "commands",
+        [
+            below_estimate,
+            vec![
+                "estimate",
+                "design",
+                "simulation",
+                "compensation",
+                "study",
+                "io",
+                "render",
+            ],
+        ]
+        .concat(),
+    );
+    a
+}
+
 #[test]
-fn modules_import_only_downwards() {
-    let graph = imports();
-    assert!(graph.len() > 20, "the sources were read: {:?}", graph.keys());
+fn files_import_without_cycles() {
+    let graph = file_graph();
+    assert!(graph.len() > 40, "the sources were read: {:?}", graph.keys());
+    assert!(
+        graph["estimate::exact"].contains("estimate::identification"),
+        "{:?}",
+        graph["estimate::exact"]
+    );
     if let Some(c) = find_cycle(&graph) {
         panic!("import cycle: {}", c.join(" -> "));
     }
 }
 
 #[test]
-fn the_leaves_import_nothing() {
-    let graph = imports();
-    for leaf in ["identifiability", "infeasibility", "region", "termination", "linalg"] {
-        assert!(graph[leaf].is_empty(), "{leaf} imports {:?}", graph[leaf]);
+fn layers_import_only_the_layers_below() {
+    let allowed = allowed();
+    let mut layers = Graph::new();
+    for (module, deps) in file_graph() {
+        for d in deps {
+            let (a, b) = (layer(&module), layer(&d));
+            if a != b {
+                layers.entry(a).or_default().insert(b);
+            }
+        }
     }
-    // The errors sit just above the leaves.
-    let allowed: BTreeSet<String> = ["identifiability", "infeasibility", "region", "termination"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    assert!(graph["error"].is_subset(&allowed), "error imports {:?}", graph["error"]);
+    for (a, deps) in &layers {
+        let ok = allowed
+            .get(a.as_str())
+            .unwrap_or_else(|| panic!("layer {a} is not in the table"));
+        for b in deps {
+            assert!(ok.contains(&b.as_str()), "{a} imports {b}, which is not below it");
+        }
+    }
+    assert!(find_cycle(&layers).is_none());
+    // The errors import nothing but their own payloads.
+    assert!(!layers.contains_key("error"), "error imports {:?}", layers.get("error"));
+}
+
+#[test]
+#[ignore = "prints the graphs"]
+fn print_graphs() {
+    for (m, d) in file_graph() {
+        println!("{m} -> {d:?}");
+    }
 }
 
 #[test]
 fn the_cycle_finder_finds_a_cycle() {
-    let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut g = Graph::new();
     g.entry("a".into()).or_default().insert("b".into());
     g.entry("b".into()).or_default().insert("c".into());
     g.entry("c".into()).or_default().insert("a".into());
     assert_eq!(find_cycle(&g).unwrap(), ["a", "b", "c", "a"]);
     g.get_mut("c").unwrap().clear();
     assert!(find_cycle(&g).is_none());
+}
+
+#[test]
+fn references_resolve_to_the_longest_module() {
+    let mods: BTreeMap<String, String> = [
+        ("model".to_string(), String::new()),
+        ("model::arm".to_string(), String::new()),
+    ]
+    .into();
+    let p = |s: &str| s.split("::").map(String::from).collect::<Vec<_>>();
+    assert_eq!(resolve(&p("model::arm::Arm"), &mods).as_deref(), Some("model::arm"));
+    assert_eq!(resolve(&p("model::Plan"), &mods).as_deref(), Some("model"));
+    assert_eq!(resolve(&p("nothing"), &mods), None);
 }

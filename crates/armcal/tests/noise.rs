@@ -5,8 +5,8 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use armcal::gls::predicted_covariance;
-use armcal::identification::{estimate_exact, identify_exact, IterativeOptions, Method};
+use armcal::estimate::gls::predicted_covariance;
+use armcal::estimate::{estimate_exact, identify_exact, IterativeOptions, Method};
 use armcal::simulation::synth_rng;
 use armcal::simulation::{simulate, trial_rng, SimulationOptions};
 use armcal::{Arm, ArmSpec, NoiseModel};
@@ -141,15 +141,15 @@ fn plans_under_encoder_noise_avoid_large_joint_jacobians() {
     let plain = Arm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
     let fourier = armcal::design::fourier(&plain, 12, 1).unwrap();
     let (lw, lf) = (
-        armcal::gls::weighted_log_det(&arm, &d.plan, &noise),
-        armcal::gls::weighted_log_det(&arm, &fourier, &noise),
+        armcal::estimate::gls::weighted_log_det(&arm, &d.plan, &noise),
+        armcal::estimate::gls::weighted_log_det(&arm, &fourier, &noise),
     );
     assert!(lw > lf + 0.1, "weighted plan log det {lw} vs Fourier {lf}");
     // And the optimiser moved to shorter reaches, where J_q is smaller.
     let radius = |p: &armcal::Plan| -> f64 {
         p.poses()
             .map(|q| {
-                let x = armcal::kinematics::position(&plain, q, None);
+                let x = armcal::model::kinematics::position(&plain, q, None);
                 x[0].hypot(x[1])
             })
             .sum::<f64>()
@@ -185,10 +185,13 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
     let fourier = armcal::design::fourier(&plain, 12, 1).unwrap();
     let info = |p: &armcal::Plan| {
         p.poses()
-            .map(|q| armcal::gls::pose_information(&arm, q, &noise))
+            .map(|q| armcal::estimate::gls::pose_information(&arm, q, &noise))
             .fold(nalgebra::DMatrix::zeros(6, 6), |a, b| a + b)
     };
-    for crit in [armcal::criteria::Criterion::A, armcal::criteria::Criterion::E] {
+    for crit in [
+        armcal::information::criteria::Criterion::A,
+        armcal::information::criteria::Criterion::E,
+    ] {
         let opts = armcal::design::DesignOptions {
             criterion: crit,
             seed: 5,
@@ -197,13 +200,13 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
         };
         let d = armcal::design::design(&arm, 12, &opts).unwrap();
         let (vd, vf) = (
-            armcal::gls::weighted_value(&info(&d.plan), crit),
-            armcal::gls::weighted_value(&info(&fourier), crit),
+            armcal::estimate::gls::weighted_value(&info(&d.plan), crit),
+            armcal::estimate::gls::weighted_value(&info(&fourier), crit),
         );
         assert!(vd > vf, "{crit:?}: {vd} vs Fourier {vf}");
     }
     let g = armcal::design::DesignOptions {
-        criterion: armcal::criteria::Criterion::G,
+        criterion: armcal::information::criteria::Criterion::G,
         ..Default::default()
     };
     assert!(
@@ -218,10 +221,11 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
     };
     let data = armcal::simulation::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noisier, 2).unwrap();
     let r = identify_exact(&arm, &data).unwrap();
-    let w = armcal::warnings::calibration_warnings(&arm, Some(&data), &r, None);
+    let w = armcal::estimate::warnings::calibration_warnings(&arm, Some(&data), &r, None);
     assert!(
-        w.iter()
-            .any(|x| matches!(x, armcal::warnings::Warning::NoiseModelMismatch { scale, .. } if *scale > 1.0)),
+        w.iter().any(
+            |x| matches!(x, armcal::estimate::warnings::Warning::NoiseModelMismatch { scale, .. } if *scale > 1.0)
+        ),
         "{w:?}"
     );
     assert!(
@@ -230,7 +234,9 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
     );
     let clean = armcal::simulation::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noise, 2).unwrap();
     let r = identify_exact(&arm, &clean).unwrap();
-    assert!(!armcal::warnings::calibration_warnings(&arm, Some(&clean), &r, None)
-        .iter()
-        .any(|x| matches!(x, armcal::warnings::Warning::NoiseModelMismatch { .. })));
+    assert!(
+        !armcal::estimate::warnings::calibration_warnings(&arm, Some(&clean), &r, None)
+            .iter()
+            .any(|x| matches!(x, armcal::estimate::warnings::Warning::NoiseModelMismatch { .. }))
+    );
 }

@@ -3,10 +3,11 @@
 mod common;
 
 use armcal::compensation::{compensate, Command, CompensationOptions, Unreachable};
-use armcal::identification::identify_exact;
-use armcal::kinematics::position;
+use armcal::estimate::identify_exact;
+use armcal::estimate::robust::{identify_robust, RobustLoss};
+use armcal::estimate::validation::validate;
+use armcal::model::kinematics::position;
 use armcal::simulation::synthesize;
-use armcal::validation::{identify_robust, validate, RobustLoss};
 use rand::{Rng, SeedableRng};
 
 /// Largest |estimate − truth| in units of the predicted standard deviation.

@@ -5,7 +5,7 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use armcal::identification::{identify_exact, identify_iterative, IterativeOptions, Method};
+use armcal::estimate::{identify_exact, identify_iterative, IterativeOptions, Method};
 use armcal::simulation::{simulate, synthesize, trial_positions, PlanSolver, SimulationOptions};
 use armcal::{Arm, ArmSpec, GeometricErrors};
 use num_complex::Complex64;

@@ -64,8 +64,8 @@ fn study_tables_errata_and_report() {
 /// The figures and the report of the study are well-formed, self-contained XML.
 #[cfg(feature = "render")]
 fn pictures_and_report(s: &armcal::study::Study) {
-    let f1 = armcal::plot::fig1_svg(&s.fig1).unwrap();
-    let f2 = armcal::plot::fig2_svg(&s.fig2).unwrap();
+    let f1 = armcal::render::plot::fig1_svg(&s.fig1).unwrap();
+    let f2 = armcal::render::plot::fig2_svg(&s.fig2).unwrap();
     for svg in [&f1, &f2] {
         let doc = roxmltree::Document::parse(svg).unwrap();
         assert_eq!(doc.root_element().tag_name().name(), "svg");
@@ -74,7 +74,7 @@ fn pictures_and_report(s: &armcal::study::Study) {
             "axis labels and titles"
         );
     }
-    let html = armcal::report::reproduce_html(s, &f1, &f2);
+    let html = armcal::render::report::reproduce_html(s, &f1, &f2);
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()

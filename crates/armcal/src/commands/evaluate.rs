@@ -4,10 +4,10 @@ use serde_json::{json, Value};
 
 use super::json::{deg, num};
 use super::noise::{noise_json, optional_sigma};
-use crate::accuracy::Accuracy;
-use crate::criteria::test_pose_accuracy;
 use crate::error::{DataError, Error, Result};
-use crate::identification::check_identifiable;
+use crate::estimate::check_identifiable;
+use crate::information::accuracy::Accuracy;
+use crate::information::criteria::test_pose_accuracy;
 use crate::information::Information;
 use crate::{Arm, Plan};
 
@@ -85,22 +85,24 @@ impl EvaluateOutcome {
 
     /// The plan drawn as SVG (`evaluate --svg`), titled with its D-efficiency.
     #[cfg(feature = "render")]
-    pub fn svg(&self) -> Result<String, crate::plot::PlotError> {
+    pub fn svg(&self) -> Result<String, crate::render::plot::PlotError> {
         let title = format!(
             "{}: {} poses, D-efficiency {:.4}",
             self.arm.name().unwrap_or("robot"),
             self.plan.m(),
             self.information.d_efficiency()
         );
-        crate::plot::plan_svg(&self.arm, &self.plan, &title)
+        crate::render::plot::plan_svg(&self.arm, &self.plan, &title)
     }
 
     /// The predicted end-effector error over the workspace as an SVG heat map
     /// (`evaluate --map`); `None` without a sigma, which the map needs.
     #[cfg(feature = "render")]
-    pub fn accuracy_map(&self) -> Option<Result<String, crate::plot::PlotError>> {
+    pub fn accuracy_map(&self) -> Option<Result<String, crate::render::plot::PlotError>> {
         let s = self.sigma?;
-        Some(crate::plot::accuracy_map_svg(&self.arm, &self.plan, s, 1_500_000, 1))
+        Some(crate::render::plot::accuracy_map_svg(
+            &self.arm, &self.plan, s, 1_500_000, 1,
+        ))
     }
 
     /// The document of `evaluate --json` (docs/formats.md).

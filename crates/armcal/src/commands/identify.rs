@@ -4,8 +4,9 @@ use serde_json::{json, Value};
 
 use super::json::{deg, num};
 use crate::error::Result;
-use crate::identification::{IterativeOptions, Method};
-use crate::validation::{identify_robust, validate, ErrorStats, RobustIdentification, RobustLoss, Validation};
+use crate::estimate::robust::{identify_robust, RobustIdentification, RobustLoss};
+use crate::estimate::validation::{validate, ErrorStats, Validation};
+use crate::estimate::{IterativeOptions, Method};
 use crate::{Arm, Identification, Measurements};
 
 /// How to identify, and what to check the result against.
@@ -31,8 +32,8 @@ pub struct IdentifyOutcome {
     pub robust: Option<RobustIdentification>,
     /// The validation on held-out poses, when asked for.
     pub validation: Option<Validation>,
-    /// What a calibration engineer should check ([`crate::warnings::calibration_warnings`]).
-    pub warnings: Vec<crate::warnings::Warning>,
+    /// What a calibration engineer should check ([`crate::estimate::warnings::calibration_warnings`]).
+    pub warnings: Vec<crate::estimate::warnings::Warning>,
 }
 
 /// Identifies the geometric errors from `data` ([`crate::identify`] or
@@ -52,7 +53,7 @@ pub fn identify(arm: &Arm, data: &Measurements, request: &IdentifyRequest) -> Re
         Some(held) => Some(validate(arm, &result.errors, held)?),
         None => None,
     };
-    let warnings = crate::warnings::calibration_warnings(arm, Some(data), &result, arm.sigma());
+    let warnings = crate::estimate::warnings::calibration_warnings(arm, Some(data), &result, arm.sigma());
     Ok(IdentifyOutcome {
         result,
         robust,

@@ -4,12 +4,12 @@ use serde_json::{json, Value};
 
 use super::json::{deg, num};
 use super::noise::{noise_json, optional_sigma};
-use crate::accuracy::Accuracy;
-use crate::criteria::Criterion;
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, DesignHooks, DesignOptions, DesignedPlan,
 };
 use crate::error::{DataError, Error, OptionsError, Result};
+use crate::information::accuracy::Accuracy;
+use crate::information::criteria::Criterion;
 use crate::information::Information;
 use crate::{Arm, Plan};
 
@@ -140,7 +140,7 @@ impl PlanOutcome {
         if let Some(c) = d.certificate.as_ref().filter(|c| c.best_possible < 1.0 - 1e-9) {
             v.push(format!(
                 "under the joint limits and the region no plan can exceed D-efficiency {} against the Hadamard bound (proven by the certificate)",
-                crate::diagnostics::significant(c.best_possible, 4)
+                crate::estimate::diagnostics::significant(c.best_possible, 4)
             ));
         }
         v
@@ -149,7 +149,7 @@ impl PlanOutcome {
     /// The plan drawn as SVG (`plan --svg`): postures, annulus, region and points,
     /// titled with the method and the D-efficiency.
     #[cfg(feature = "render")]
-    pub fn svg(&self) -> Result<String, crate::plot::PlotError> {
+    pub fn svg(&self) -> Result<String, crate::render::plot::PlotError> {
         let d = &self.designed;
         let title = format!(
             "{}: {} poses, {} plan, D-efficiency {:.4}",
@@ -158,7 +158,7 @@ impl PlanOutcome {
             d.method.name(),
             d.d_efficiency
         );
-        crate::plot::plan_svg(&self.arm, &d.plan, &title)
+        crate::render::plot::plan_svg(&self.arm, &d.plan, &title)
     }
 
     /// The document of `plan --json` (docs/formats.md).

@@ -77,7 +77,7 @@ impl SynthOutcome {
             "sigma": self.sigma,
             "seed": self.seed,
             "noise": noise_json(&self.arm, self.sigma),
-            "header": crate::io::header(self.arm.n(), true),
+            "header": crate::io::measurements_header(self.arm.n()),
             "measurements": self.rows(),
         })
     }

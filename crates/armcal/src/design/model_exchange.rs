@@ -1,0 +1,335 @@
+//! Coordinate exchange on a real information matrix, written once: for any
+//! [`CalibrationModel`] ([`exchange`]), and for the planar arm under a noise model (the
+//! weighted exchange calls [`exchange_core`] with its own pose information).
+//!
+//! A plan of m poses has information M = Σ_i A_i with A_i = S·J̃_iᵀJ̃_i·S the scaled,
+//! whitened information of pose i ([`crate::information::model_information`]). One
+//! sweep visits every pose i and joint j and moves q_ij to the best of a line search
+//! over candidates (a grid of the joint's range and small steps around the current
+//! value), keeping every pose allowed; sweeps repeat until the criterion stops
+//! improving. For the D criterion the candidates are ranked by the rank-d update
+//! log det(M₋ᵢ + J_cᵀJ_c) = log det M₋ᵢ + log det(I_d + J_c·M₋ᵢ⁻¹·J_cᵀ) (the matrix
+//! determinant lemma), O(d·p²) per candidate instead of a p×p factorisation; the
+//! other criteria, and a singular M₋ᵢ, recompute.
+
+use nalgebra::DMatrix;
+use rand::{Rng, RngCore, SeedableRng};
+use rayon::prelude::*;
+
+use crate::error::infeasibility::Infeasibility;
+use crate::error::{Error, OptionsError, Result};
+use crate::information::criteria::Criterion;
+use crate::information::model_information::{criterion_value, pose_rows};
+use crate::model::arm::JointRange;
+use crate::model::calibration_model::{CalibrationModel, JointKind};
+use crate::model::feasible::wrap_pi;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::Plan;
+
+/// Options of the coordinate exchange.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExchangeOptions {
+    /// D, A or E.
+    pub criterion: Criterion,
+    /// Random starting plans, run in parallel; the best is kept.
+    pub starts: usize,
+    /// Most sweeps per start.
+    pub sweeps: usize,
+    /// Seed of the starting plans and the grid's jitter.
+    pub seed: u64,
+}
+
+impl Default for ExchangeOptions {
+    fn default() -> Self {
+        ExchangeOptions {
+            criterion: Criterion::D,
+            starts: 8,
+            sweeps: 30,
+            seed: 2011,
+        }
+    }
+}
+
+impl ExchangeOptions {
+    /// D, A or E; at least one start and one sweep.
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        if matches!(self.criterion, Criterion::G | Criterion::Test) {
+            return Err(OptionsError::Conflict(
+                "the exchange of a generic model optimises the D, A or E criterion",
+            ));
+        }
+        OptionsError::at_least_one("starts", self.starts)?;
+        OptionsError::at_least_one("sweeps", self.sweeps)
+    }
+}
+
+/// Candidate values of one joint coordinate: 16 grid points of the range (jittered for
+/// a full turn) and steps of ±0.05, ±0.01 and ±0.002 of the current value.
+fn candidates(lim: &JointRange, turns: bool, cur: f64, rng: &mut dyn RngCore) -> Vec<f64> {
+    let full = turns && lim.is_full();
+    let mut c: Vec<f64> = (0..16)
+        .map(|t| {
+            if full {
+                -std::f64::consts::PI + std::f64::consts::TAU * (t as f64 + rng.random::<f64>()) / 16.0
+            } else {
+                lim.min + lim.width() * t as f64 / 15.0
+            }
+        })
+        .collect();
+    // Small steps: in radians for a revolute joint, in fractions of the range for a
+    // prismatic one.
+    let unit = if turns { 1.0 } else { lim.width() };
+    for h in [0.05, 0.01, 0.002] {
+        for s in [h * unit, -h * unit] {
+            c.push(if full {
+                wrap_pi(cur + s)
+            } else {
+                (cur + s).clamp(lim.min, lim.max)
+            });
+        }
+    }
+    c
+}
+
+/// The pieces of an exchange: how to sample an allowed pose, a pose's information and
+/// its factor, and the value (larger is better) of a total information.
+pub(crate) struct ExchangeProblem<'a> {
+    /// The joint ranges.
+    pub joints: &'a [JointRange],
+    /// Which joints turn (revolute); the others slide.
+    pub turns: Vec<bool>,
+    /// An allowed pose, or `None` when none is found.
+    pub sample: &'a (dyn Fn(&mut dyn RngCore) -> Option<Vec<f64>> + Sync),
+    /// Whether a pose may be measured.
+    pub allowed: &'a (dyn Fn(&[f64]) -> bool + Sync),
+    /// Pose information A = FᵀF and its factor F (k × p), or `None` for a pose whose
+    /// covariance is singular.
+    pub pose: &'a (dyn Fn(&[f64]) -> Option<DMatrix<f64>> + Sync),
+    /// The value to maximise.
+    pub value: &'a (dyn Fn(&DMatrix<f64>) -> f64 + Sync),
+    /// `Some(c)` when `value` is (log det)/c: the rank-k update applies.
+    pub log_det: Option<f64>,
+}
+
+/// log det(M + FᵀF) from log det M and M⁻¹ by the matrix determinant lemma:
+/// log det M + log det(I_k + F·M⁻¹·Fᵀ), for a k × p factor F (O(k·p²)).
+fn log_det_update(log_det: f64, inverse: &DMatrix<f64>, f: &DMatrix<f64>) -> f64 {
+    let k = f.nrows();
+    let small = DMatrix::identity(k, k) + f * inverse * f.transpose();
+    match small.cholesky() {
+        Some(c) => log_det + c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum::<f64>(),
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// Sweeps of one start from the poses `q`: the plan and its value.
+fn sweep(
+    pb: &ExchangeProblem,
+    mut q: Vec<Vec<f64>>,
+    sweeps: usize,
+    rng: &mut dyn RngCore,
+) -> Option<(f64, Vec<Vec<f64>>)> {
+    let m = q.len();
+    let mut f: Vec<DMatrix<f64>> = q.iter().map(|p| (pb.pose)(p)).collect::<Option<_>>()?;
+    let p = f[0].ncols();
+    let gram = |f: &DMatrix<f64>| f.transpose() * f;
+    let mut total = f.iter().fold(DMatrix::zeros(p, p), |a, b| a + gram(b));
+    let mut val = (pb.value)(&total);
+    for _ in 0..sweeps {
+        let before = val;
+        for i in 0..m {
+            for j in 0..pb.joints.len() {
+                let cur = q[i][j];
+                let rest = &total - gram(&f[i]);
+                // The rank-k update needs M₋ᵢ regular; its log det and inverse serve every
+                // candidate of this coordinate.
+                let lemma = pb.log_det.and_then(|div| {
+                    rest.clone().cholesky().map(|c| {
+                        let ld: f64 = c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
+                        (ld, c.inverse(), div)
+                    })
+                });
+                let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
+                for v in candidates(&pb.joints[j], pb.turns[j], cur, rng) {
+                    let mut qq = q[i].clone();
+                    qq[j] = v;
+                    if !(pb.allowed)(&qq) {
+                        continue;
+                    }
+                    let Some(fc) = (pb.pose)(&qq) else { continue };
+                    let lv = match &lemma {
+                        Some((ld, inv, div)) => log_det_update(*ld, inv, &fc) / div,
+                        None => (pb.value)(&(&rest + gram(&fc))),
+                    };
+                    if lv > best.0 + 1e-13 * best.0.abs().max(1.0) {
+                        best = (lv, v, Some(fc));
+                    }
+                }
+                if let (_, newq, Some(fc)) = best {
+                    q[i][j] = newq;
+                    total = rest + gram(&fc);
+                    f[i] = fc;
+                    // The value of the new total, so that rounding in the updates does
+                    // not accumulate.
+                    val = (pb.value)(&total);
+                }
+            }
+        }
+        if (val - before).abs() <= 1e-10 * before.abs().max(1.0) {
+            break;
+        }
+    }
+    Some((val, q))
+}
+
+/// Runs `starts` starts in parallel, start s on ChaCha8 stream `stream0 + s` of `seed`,
+/// and keeps the best (the earliest on ties, so the result does not depend on the
+/// thread count). With `warm`, each start first runs the exchange of `warm` (the D
+/// criterion, whose smooth surface leads a local search well) and then that of `pb`
+/// from its result: the A and E criteria are flat where eigenvalues coincide, and
+/// this way the result is never worse on them than the D design of the same seed.
+pub(crate) fn exchange_core(
+    pb: &ExchangeProblem,
+    warm: Option<&ExchangeProblem>,
+    m: usize,
+    starts: usize,
+    sweeps: usize,
+    seed: u64,
+    stream0: u64,
+) -> Option<(f64, Vec<Vec<f64>>)> {
+    let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..starts)
+        .into_par_iter()
+        .map(|s| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(stream0 + s as u64);
+            let q: Vec<Vec<f64>> = (0..m).map(|_| (pb.sample)(&mut rng)).collect::<Option<_>>()?;
+            let q = match warm {
+                Some(w) => sweep(w, q, sweeps, &mut rng)?.1,
+                None => q,
+            };
+            sweep(pb, q, sweeps, &mut rng)
+        })
+        .collect();
+    best_start(results)
+}
+
+/// The best of several starts: the highest value, the earliest start on ties (so the
+/// result does not depend on how the starts were scheduled).
+pub(crate) fn best_start<T>(results: Vec<Option<(f64, T)>>) -> Option<(f64, T)> {
+    results
+        .into_iter()
+        .flatten()
+        .fold(None, |acc: Option<(f64, T)>, r| match acc {
+            Some(a) if a.0 >= r.0 => Some(a),
+            _ => Some(r),
+        })
+}
+
+/// A plan designed for a generic model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDesign {
+    /// The plan.
+    pub plan: Plan,
+    /// The criterion's value on the scaled information M_s (D: (1/p) log det, A:
+    /// (1/p) tr M_s⁻¹, E: λ_min).
+    pub value: f64,
+}
+
+/// An allowed pose drawn uniformly from the joint ranges (rejection, 10⁵ tries).
+pub fn sample_allowed<M: CalibrationModel + ?Sized>(model: &M, rng: &mut dyn RngCore) -> Option<Vec<f64>> {
+    (0..100_000).find_map(|_| {
+        let q: Vec<f64> = model
+            .joints()
+            .iter()
+            .map(|r| r.min + (r.max - r.min) * rng.random::<f64>())
+            .collect();
+        model.pose_allowed(&q).then_some(q)
+    })
+}
+
+/// Designs m poses for any [`CalibrationModel`] by coordinate exchange (module docs)
+/// on the scaled information at the nominal parameters, whitened by `noise` when given.
+pub fn exchange<M: CalibrationModel + ?Sized>(
+    model: &M,
+    m: usize,
+    noise: Option<&ObservationNoise>,
+    options: &ExchangeOptions,
+) -> Result<ModelDesign> {
+    options.validate()?;
+    let scales = model.layout().scales();
+    let zero = vec![0.0; scales.len()];
+    let criterion = options.criterion;
+    let pose = |q: &[f64]| {
+        let mut r = pose_rows(model, q, &zero, None, noise)?.jacobian;
+        for (j, s) in scales.iter().enumerate() {
+            r.column_mut(j).scale_mut(*s);
+        }
+        Some(r)
+    };
+    let value_of = |c: Criterion, mat: &DMatrix<f64>| {
+        let v = criterion_value(c, mat);
+        match c {
+            Criterion::A => v.map_or(f64::NEG_INFINITY, |a| -a),
+            _ => v.unwrap_or(f64::NEG_INFINITY),
+        }
+    };
+    let value = |mat: &DMatrix<f64>| value_of(criterion, mat);
+    let d_value = |mat: &DMatrix<f64>| value_of(Criterion::D, mat);
+    let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
+    let allowed = |q: &[f64]| model.pose_allowed(q);
+    let turns: Vec<bool> = (0..model.dof())
+        .map(|j| model.joint_kind(j) == JointKind::Revolute)
+        .collect();
+    let pb = ExchangeProblem {
+        joints: model.joints(),
+        turns: turns.clone(),
+        sample: &sample,
+        allowed: &allowed,
+        pose: &pose,
+        value: &value,
+        log_det: (criterion == Criterion::D).then_some(scales.len() as f64),
+    };
+    let warm = ExchangeProblem {
+        joints: model.joints(),
+        turns,
+        sample: &sample,
+        allowed: &allowed,
+        pose: &pose,
+        value: &d_value,
+        log_det: Some(scales.len() as f64),
+    };
+    let warm = (criterion != Criterion::D).then_some(&warm);
+    let (value, rows) = exchange_core(&pb, warm, m, options.starts, options.sweeps, options.seed, 7000)
+        .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
+    let value = if criterion == Criterion::A { -value } else { value };
+    Ok(ModelDesign {
+        plan: Plan::from_rows(model.dof(), &rows)?,
+        value,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// The rank-k update of the log-determinant equals a factorisation of M + FᵀF, for
+    /// k = 1, 2 and 3 (planar points, spatial points) on random positive definite M.
+    #[test]
+    fn rank_k_log_det_update_matches_recomputation() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (p, k) in [(6, 1), (8, 2), (12, 3), (30, 6)] {
+            let a = DMatrix::from_fn(p + 3, p, |_, _| rng.random_range(-1.0f64..1.0));
+            let m = a.transpose() * &a;
+            let f = DMatrix::from_fn(k, p, |_, _| rng.random_range(-2.0f64..2.0));
+            let c = m.clone().cholesky().unwrap();
+            let ld: f64 = c.l_dirty().diagonal().iter().map(|v: &f64| 2.0 * v.ln()).sum();
+            let updated = log_det_update(ld, &c.inverse(), &f);
+            let direct = criterion_value(Criterion::D, &(&m + f.transpose() * &f)).unwrap() * p as f64;
+            assert!(
+                (updated - direct).abs() < 1e-10 * direct.abs().max(1.0),
+                "p={p} k={k}: {updated} vs {direct}"
+            );
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! The least number of poses m that reaches a target accuracy of Δl or Δθ.
+
+use crate::design::designer::*;
+use crate::design::options::*;
+use crate::error::infeasibility::Infeasibility;
+use crate::error::{Error, OptionsError, Result};
+use crate::information::Information;
+use crate::model::arm::Arm;
+
+/// The smallest m whose optimal plan reaches the target standard deviations at
+/// measurement sigma σ: σ(Δl_k) ≤ `dl_std` and σ(Δθ_k) ≤ `dtheta_std` (rad) for all k.
+/// Under an optimal plan (25) gives m = ⌈(σ/X)²⌉ and ⌈(σ/(Y·l_min))²⌉; when limits
+/// prevent efficiency 1 the designed plan is evaluated and m is increased until the
+/// prediction meets the targets.
+pub fn poses_for_target(
+    arm: &Arm,
+    sigma: f64,
+    dl_std: Option<f64>,
+    dtheta_std: Option<f64>,
+    opts: &DesignOptions,
+) -> Result<(usize, DesignedPlan)> {
+    poses_for_target_with(arm, sigma, dl_std, dtheta_std, opts, &DesignHooks::default())
+}
+
+/// [`poses_for_target`] with the cancel flag and progress of [`design_with`] for each
+/// design it tries.
+pub fn poses_for_target_with(
+    arm: &Arm,
+    sigma: f64,
+    dl_std: Option<f64>,
+    dtheta_std: Option<f64>,
+    opts: &DesignOptions,
+    hooks: &DesignHooks,
+) -> Result<(usize, DesignedPlan)> {
+    let lmin = arm.lengths().iter().copied().fold(f64::INFINITY, f64::min);
+    let need = |ratio: f64| -> usize {
+        let x = ratio * ratio;
+        (x * (1.0 - 1e-12)).ceil() as usize
+    };
+    let mut m = arm.complex_params();
+    for (t, name) in [(dl_std, "target_dl_std"), (dtheta_std, "target_dtheta_std")] {
+        if let Some(t) = t {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(OptionsError::OutOfRange {
+                    name,
+                    value: t,
+                    requirement: "a finite positive number",
+                }
+                .into());
+            }
+        }
+    }
+    if let Some(x) = dl_std {
+        m = m.max(need(sigma / x));
+    }
+    if let Some(y) = dtheta_std {
+        m = m.max(need(sigma / (y * lmin)));
+    }
+    for _ in 0..20 {
+        let d = design_with(arm, m, opts, hooks)?;
+        let info = Information::new(arm, &d.plan);
+        let cov = info.covariance(sigma).map_err(Error::NotIdentifiable)?;
+        let worst_l = cov.dl_std().iter().copied().fold(0.0, f64::max);
+        let worst_t = cov.dtheta_std().iter().copied().fold(0.0, f64::max);
+        let mut ratio: f64 = 1.0;
+        if let Some(x) = dl_std {
+            ratio = ratio.max(worst_l / x);
+        }
+        if let Some(y) = dtheta_std {
+            ratio = ratio.max(worst_t / y);
+        }
+        if ratio <= 1.0 + 1e-9 {
+            return Ok((m, d));
+        }
+        m = ((m as f64) * ratio * ratio).ceil() as usize + 1;
+    }
+    Err(Error::Infeasible(Infeasibility::NoFeasiblePose))
+}

@@ -1,0 +1,320 @@
+//! Typed errors of the armcal library.
+//!
+//! The library never prints and never decides exit codes: it returns these values and
+//! the binary turns them into messages. [`Error::is_input_error`] separates bad input
+//! (the user's file or arguments are wrong) from results that are not usable
+//! (a plan that does not identify every parameter, an iteration that did not converge).
+
+pub mod identifiability;
+pub mod infeasibility;
+pub mod termination;
+
+use std::path::PathBuf;
+
+use crate::error::identifiability::{Combination, Identifiability, RankDeficiency};
+use crate::error::infeasibility::Infeasibility;
+use crate::error::termination::TerminationReport;
+
+/// A problem with the arm description itself.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArmError {
+    /// `lengths` is empty.
+    #[error("the arm has no links: `lengths` must hold at least one length")]
+    NoLinks,
+    /// More links than armcal supports.
+    #[error("the arm has {found} links; armcal supports at most {max}")]
+    TooManyLinks { found: usize, max: usize },
+    /// A link length is zero, negative or not finite.
+    #[error("link {link}: length {value} is not a finite positive number")]
+    BadLength { link: usize, value: f64 },
+    /// `joint_min` or `joint_max` has the wrong number of entries.
+    #[error("`{field}` has {found} entries but the arm has {expected} joints")]
+    LimitCount {
+        field: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A joint limit is not finite.
+    #[error("joint {joint}: `{field}` = {value} is not finite")]
+    BadLimit {
+        joint: usize,
+        field: &'static str,
+        value: f64,
+    },
+    /// `joint_min` exceeds `joint_max`.
+    #[error("joint {joint}: joint_min ({}°) is greater than joint_max ({}°)", tidy(*min_deg), tidy(*max_deg))]
+    LimitOrder { joint: usize, min_deg: f64, max_deg: f64 },
+    /// The sigma is not a finite positive number.
+    #[error("`sigma` = {value} is not a finite positive number")]
+    BadSigma { value: f64 },
+    /// The `[noise]` table is not a valid noise model.
+    #[error("[noise]: {what}")]
+    BadNoise { what: &'static str },
+    /// A region bound is not finite or is empty.
+    #[error("region `{axis}` = [{lo}, {hi}] is not a finite interval with lo < hi")]
+    BadRegion { axis: &'static str, lo: f64, hi: f64 },
+}
+
+/// Rounds a value converted from degrees to radians and back to 9 decimals, so that
+/// messages print 120°, not 119.99999999999999°.
+fn tidy(v: f64) -> f64 {
+    (v * 1e9).round() / 1e9
+}
+
+/// A problem with a plan, measurements or an errors vector in relation to an arm.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DataError {
+    /// A pose has the wrong number of joint angles.
+    #[error("pose {pose}: {found} joint angles, but the arm has {expected} joints")]
+    PoseWidth { pose: usize, expected: usize, found: usize },
+    /// A value is NaN or infinite.
+    #[error("pose {pose}: `{field}` is not finite ({value})")]
+    NotFinite { pose: usize, field: String, value: f64 },
+    /// The plan or data set is empty.
+    #[error("the plan has no poses")]
+    Empty,
+    /// A vector handed to a generic algorithm has the wrong length.
+    #[error("`{field}` has {found} entries where {expected} are needed")]
+    Length {
+        /// Which vector.
+        field: &'static str,
+        /// The length needed.
+        expected: usize,
+        /// Its length.
+        found: usize,
+    },
+    /// The observation covariance of a pose is not positive definite.
+    #[error("pose {pose}: the observation covariance is not positive definite")]
+    BadCovariance {
+        /// 1-based pose.
+        pose: usize,
+    },
+    /// An errors vector does not have one entry per link.
+    #[error("`{field}` has {found} entries but the arm has {expected} links")]
+    ErrorsCount {
+        field: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A pose violates a joint limit.
+    #[error("pose {pose}: q{joint} = {}° is outside the joint limits [{}°, {}°]", tidy(*value_deg), tidy(*min_deg), tidy(*max_deg))]
+    OutsideLimits {
+        pose: usize,
+        joint: usize,
+        value_deg: f64,
+        min_deg: f64,
+        max_deg: f64,
+    },
+    /// A pose puts the end-effector outside the region the measuring device sees.
+    #[error("pose {pose}: the end-effector ({}, {}) is outside the [region] x ∈ [{}, {}], y ∈ [{}, {}] that the measuring device sees", tidy(point[0]), tidy(point[1]), x[0], x[1], y[0], y[1])]
+    OutsideRegion {
+        pose: usize,
+        point: [f64; 2],
+        /// The region's `[x_min, x_max]`.
+        x: [f64; 2],
+        /// The region's `[y_min, y_max]`.
+        y: [f64; 2],
+    },
+    /// An errors value is physically impossible for the arm.
+    #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
+    ImplausibleErrors {
+        field: String,
+        value: f64,
+        requirement: String,
+    },
+    /// A sigma given on the command line or in code is not a finite positive number.
+    #[error("sigma = {value} is not a finite positive number")]
+    BadSigma { value: f64 },
+    /// No sigma is known: neither the robot file nor the command gives one.
+    #[error("no measurement sigma: give `sigma` in the robot file or --sigma on the command line")]
+    NoSigma,
+}
+
+/// A problem reading or writing a file. Every variant names the file; parse errors also
+/// name the line and the field.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The operating system refused (missing file, directory, permissions).
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not valid UTF-8.
+    #[error("{path}:{line}: the file is not valid UTF-8 text")]
+    NotUtf8 { path: PathBuf, line: usize },
+    /// A TOML syntax or schema error.
+    #[error("{path}:{line}:{column}: {message}")]
+    Toml {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// The TOML parsed but a value is not acceptable.
+    #[error("{path}: {source}")]
+    Arm {
+        path: PathBuf,
+        #[source]
+        source: ArmError,
+    },
+    /// The CSV has no header row.
+    #[error("{path}: the file is empty; expected a header row `{expected}`")]
+    MissingHeader { path: PathBuf, expected: String },
+    /// The CSV header is not the one expected.
+    #[error("{path}:{line}: header `{found}` does not match the expected `{expected}`")]
+    BadHeader {
+        path: PathBuf,
+        line: usize,
+        found: String,
+        expected: String,
+    },
+    /// A CSV row has the wrong number of fields.
+    #[error("{path}:{line}: {found} fields, expected {expected} ({header})")]
+    RowWidth {
+        path: PathBuf,
+        line: usize,
+        found: usize,
+        expected: usize,
+        header: String,
+    },
+    /// A CSV field is not a finite number.
+    #[error("{path}:{line}: column {column} (`{field}`): {problem}")]
+    BadField {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        field: String,
+        problem: String,
+    },
+    /// The data rows are fine but the content does not fit the arm.
+    #[error("{path}: {source}")]
+    Data {
+        path: PathBuf,
+        #[source]
+        source: DataError,
+    },
+    /// The CSV library reported a structural error.
+    #[error("{path}:{line}: {message}")]
+    Csv {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+}
+
+/// Options given to an algorithm are invalid (see the `validate()` methods).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptionsError {
+    /// A numeric option is out of its range.
+    #[error("option `{name}` = {value} is out of range: {requirement}")]
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        requirement: &'static str,
+    },
+    /// Options that do not go together.
+    #[error("{0}")]
+    Conflict(&'static str),
+}
+
+impl OptionsError {
+    /// Checks a count that must be at least 1 (iterations, starts, sweeps).
+    pub fn at_least_one(name: &'static str, value: usize) -> Result<(), OptionsError> {
+        if value == 0 {
+            return Err(OptionsError::OutOfRange {
+                name,
+                value: 0.0,
+                requirement: "at least 1",
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks a relative tolerance: in [ε, 1), the argmin convention of defaults from
+    /// machine epsilon.
+    pub fn relative_tolerance(name: &'static str, value: f64) -> Result<(), OptionsError> {
+        if !(f64::EPSILON..1.0).contains(&value) {
+            return Err(OptionsError::OutOfRange {
+                name,
+                value,
+                requirement: "in [machine epsilon, 1)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Every error of the armcal library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Arm(#[from] ArmError),
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error(transparent)]
+    File(#[from] FileError),
+    #[error(transparent)]
+    Options(#[from] OptionsError),
+    /// The plan or data do not determine every parameter.
+    #[error("{0}")]
+    NotIdentifiable(Box<Identifiability>),
+    /// The iterative estimator stopped without converging.
+    #[error("the iterative identification did not converge: {0}")]
+    NotConverged(Box<TerminationReport>),
+    /// The plan is so nearly singular that the estimates would be noise: cond(G) above
+    /// [`crate::information::MAX_CONDITION`].
+    #[error("the poses are nearly degenerate: the condition number of G is {condition:.3e} (above {limit:.0e}), so the estimates would be dominated by noise; the weakest direction is [{weakest}]; choose poses whose link orientations differ (see `armcal plan`)")]
+    IllConditioned {
+        /// cond(G) = λ_max/λ_min.
+        condition: f64,
+        /// The limit.
+        limit: f64,
+        /// The least identified combination of normalised parameters.
+        weakest: Combination,
+    },
+    /// The estimate cannot describe this arm (for example |Δl_k| ≥ l_k): the data are not
+    /// measurements of it, or are in another unit or frame.
+    #[error("the identified errors are implausible for this arm: {parameter} = {value:.6e} for a link of nominal length {nominal}; check that the measurements are of this arm, in the robot file's unit and in its base frame (use base_offset = true for a device in its own frame)")]
+    Implausible {
+        /// The parameter's name, e.g. "Δl2".
+        parameter: String,
+        /// Its estimate.
+        value: f64,
+        /// The nominal length it deviates from (|value| must stay below half of it).
+        nominal: f64,
+    },
+    /// The poses do not determine every parameter of a [`CalibrationModel`]
+    /// (crate::model::CalibrationModel): the rank of the whitened Jacobian stack is
+    /// below p, and these combinations cannot be seen.
+    #[error("{0}")]
+    RankDeficient(Box<RankDeficiency>),
+    /// The iterative estimator failed where the exact estimator succeeds on the same
+    /// data (large errors put Gauss–Newton's nominal starting point too far away).
+    #[error("the iterative estimator failed ({cause}), but the exact estimator succeeds on the same data: use it (`--method exact`); it needs no starting point and gives the global least-squares optimum")]
+    IterativeFailed {
+        /// What the iterative estimator reported.
+        cause: Box<Error>,
+    },
+    /// No plan of the requested kind satisfies the constraints.
+    #[error("{0}")]
+    Infeasible(Infeasibility),
+    /// The run was cancelled (for example by Ctrl-C) before it finished.
+    #[error("cancelled before completion")]
+    Cancelled,
+}
+
+impl Error {
+    /// True when the error is the user's input (exit code 2 in the CLI); false when the
+    /// input was valid but the result is not usable (exit code 1).
+    pub fn is_input_error(&self) -> bool {
+        matches!(
+            self,
+            Error::Arm(_) | Error::Data(_) | Error::File(_) | Error::Options(_)
+        )
+    }
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,219 @@
+//! The iterative estimator: the paper's Steps 1–5 (§III, eqs. (6)–(11)), Gauss–Newton
+//! from the nominal model, written once for every [`CalibrationModel`]. It whitens each
+//! pose's rows under a noise model (generalised least squares) and weights them for
+//! the robust estimator; the planar arm's `identify_iterative` is this estimator with
+//! the planar diagnostics around it.
+
+use nalgebra::DMatrix;
+
+use crate::error::{DataError, Error, Result};
+use crate::estimate::identification::{
+    check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
+};
+use crate::information::model_information::{pose_rows, rank_deficiency};
+use crate::information::Covariance;
+use crate::linalg::LsAccumulator;
+use crate::model::arm::Arm;
+use crate::model::calibration_model::CalibrationModel;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::{Measurements, Plan};
+
+/// The generic least-squares fit of a [`CalibrationModel`] to observations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// The estimate π̂, in the layout's order.
+    pub params: Vec<f64>,
+    /// The residuals y_i − f(q_i, π̂), m·d values pose by pose (not whitened).
+    pub residuals: Vec<f64>,
+    /// Σ‖y_i − f(q_i, π̂)‖².
+    pub rss: f64,
+    /// The whitened (and weighted) residual sum of squares of the last linear solve.
+    pub weighted_rss: f64,
+    /// The scale s = √(RSS_w/(m·d − p)) (σ̂ without a noise model; ≈ 1 with a right
+    /// one); `None` without redundancy.
+    pub sigma_hat: Option<f64>,
+    /// M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ at π̂, from the QR factor of the stacked rows.
+    pub inverse_information: Option<DMatrix<f64>>,
+    /// The covariance of π̂: s²·M⁻¹ (16).
+    pub covariance: Option<DMatrix<f64>>,
+    /// How the iteration ended.
+    pub report: TerminationReport,
+}
+
+/// Stacks the whitened rows of every pose at `params`, each pose's rows weighted by
+/// √w_i, with its whitened residual when `observations` are given.
+fn stacked<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    params: &[f64],
+    observations: Option<&[f64]>,
+    noise: Option<&ObservationNoise>,
+    weights: Option<&[f64]>,
+) -> Result<crate::linalg::LsFactor<f64>> {
+    let d = model.obs_dim();
+    let p = params.len();
+    let mut acc = LsAccumulator::<f64>::with_rows_hint(p, d * plan.m());
+    let mut row = vec![0.0; p];
+    for (i, q) in plan.poses().enumerate() {
+        let y = observations.map(|o| &o[i * d..(i + 1) * d]);
+        let rows = pose_rows(model, q, params, y, noise).ok_or(DataError::BadCovariance { pose: i + 1 })?;
+        let s = weights.map_or(1.0, |w| w[i].sqrt());
+        for k in 0..d {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = s * rows.jacobian[(k, j)];
+            }
+            acc.push_row(&row, s * rows.residual[k]);
+        }
+    }
+    Ok(acc.finish())
+}
+
+/// Checks the shapes handed to a generic algorithm: n angles per pose, m·d
+/// observations, m weights.
+pub(crate) fn check_lengths<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    weights: Option<&[f64]>,
+) -> Result<(), DataError> {
+    let m = plan.m();
+    if m == 0 {
+        return Err(DataError::Empty);
+    }
+    if plan.n() != model.dof() {
+        return Err(DataError::PoseWidth {
+            pose: 1,
+            expected: model.dof(),
+            found: plan.n(),
+        });
+    }
+    let need = |field, expected: usize, found: usize| {
+        if expected == found {
+            Ok(())
+        } else {
+            Err(DataError::Length { field, expected, found })
+        }
+    };
+    need("observations", m * model.obs_dim(), observations.len())?;
+    if let Some(w) = weights {
+        need("weights", m, w.len())?;
+    }
+    Ok(())
+}
+
+/// Gauss–Newton (Steps 1–5) for any model: start from π = 0 (the nominal robot); at
+/// the current estimate form the whitened rows J̃ᵢ and residuals r̃ᵢ = L⁻¹(yᵢ − f(qᵢ, π))
+/// of every pose, weighted by √wᵢ; solve min ‖J̃δ − r̃‖ by QR (11); π ← π + δ; stop when
+/// max_j s_j·|δ_j| ≤ `step_tolerance`·[`CalibrationModel::length_scale`]. The plan must
+/// identify every parameter: a rank-deficient stack is refused with the combinations it
+/// cannot see ([`Error::RankDeficient`]). `observations` holds m·d values, pose by pose.
+pub fn fit<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    weights: Option<&[f64]>,
+    options: &IterativeOptions,
+) -> Result<Fit> {
+    options.validate()?;
+    let d = model.obs_dim();
+    let layout = model.layout();
+    let p = layout.len();
+    let m = plan.m();
+    check_lengths(model, plan, observations, weights)?;
+    let scales = layout.scales();
+    let mut params = vec![0.0; p];
+    if let Some(verdict) = rank_deficiency(model, plan, &params, noise) {
+        return Err(Error::RankDeficient(Box::new(verdict)));
+    }
+    let tolerance = options.step_tolerance * model.length_scale();
+    let mut report = TerminationReport {
+        termination: Termination::MaxIterations,
+        iterations: 0,
+        final_step: f64::INFINITY,
+        rss: f64::INFINITY,
+    };
+    for it in 1..=options.max_iterations {
+        let factor = stacked(model, plan, &params, Some(observations), noise, weights)?;
+        report.iterations = it;
+        report.rss = factor.rss;
+        let Some(step) = factor.solve().filter(|s| s.iter().all(|v| v.is_finite())) else {
+            report.termination = Termination::Diverged;
+            break;
+        };
+        let size = step.iter().zip(&scales).map(|(v, s)| (v * s).abs()).fold(0.0, f64::max);
+        for (a, dv) in params.iter_mut().zip(step.iter()) {
+            *a += dv;
+        }
+        report.final_step = size;
+        if size <= tolerance {
+            report.termination = Termination::Converged;
+            break;
+        }
+    }
+    if !report.was_successful() {
+        return Err(Error::NotConverged(Box::new(report)));
+    }
+    let inverse_information = stacked(model, plan, &params, None, noise, weights)?.inverse_gram();
+    let mut residuals = vec![0.0; m * d];
+    let mut f = vec![0.0; d];
+    for (i, q) in plan.poses().enumerate() {
+        model.predict(q, &params, &mut f);
+        for k in 0..d {
+            residuals[i * d + k] = observations[i * d + k] - f[k];
+        }
+    }
+    let rss = residuals.iter().map(|r| r * r).sum();
+    let dof = (m * d).checked_sub(p).filter(|&v| v > 0);
+    let sigma_hat = dof.map(|v| (report.rss / v as f64).sqrt());
+    let covariance = sigma_hat.and_then(|s| inverse_information.as_ref().map(|mi| mi * (s * s)));
+    Ok(Fit {
+        params,
+        residuals,
+        rss,
+        weighted_rss: report.rss,
+        sigma_hat,
+        inverse_information,
+        covariance,
+        report,
+    })
+}
+
+/// The paper's iterative identification (Steps 1–5) of the planar arm: [`fit`] with the
+/// arm as its model (J of (8) evaluated at the corrected model, rows whitened under
+/// the robot file's noise model), then the planar diagnostics: plausibility, the
+/// residual vectors, σ̂ and the covariance σ̂²(JᵀJ)⁻¹ at the estimate.
+pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOptions) -> Result<Identification> {
+    options.validate()?;
+    let info = check_inputs(arm, data)?;
+    let n = arm.n();
+    let noise = arm.weighted_noise().map(ObservationNoise::from);
+    let observations: Vec<f64> = data.xy.iter().flatten().copied().collect();
+    let fit = fit(arm, &data.plan, &observations, noise.as_ref(), None, options)?;
+    let errors = arm.errors_from_params(&fit.params);
+    check_plausible(arm, errors.dl.iter().copied())?;
+    let dtheta = fit.params[..n].to_vec();
+    // Under a noise model the scale is that of the whitened residuals (≈ 1 when the
+    // model is right): s² = RSS_w/(2m − p), RSS_w from the last linear solve.
+    let weighted = noise.is_some();
+    let dof = (2 * data.m()).saturating_sub(arm.params()).max(1) as f64;
+    let s_w2 = fit.weighted_rss / dof;
+    let inv = fit.inverse_information;
+    let mut result = finish(
+        arm,
+        data,
+        Method::Iterative,
+        errors,
+        dtheta,
+        Some(fit.report),
+        info.condition_number(),
+        |s2| {
+            inv.as_ref()
+                .map(|m| Covariance::from_real(n, m * if weighted { s_w2 } else { s2 }))
+        },
+    )?;
+    if let Some(r) = result.report.as_mut() {
+        r.rss = result.rss;
+    }
+    Ok(result)
+}

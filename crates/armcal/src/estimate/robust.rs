@@ -1,0 +1,244 @@
+//! Robust identification by iteratively reweighted least squares (IRLS), the loop
+//! written once: with residual vector lengths d_i and a scale s from the median,
+//! s = median(d_i)/χ_d,½ (the median of ‖r‖/σ for r ~ N(0, σ²I_d): √(2 ln 2) for the
+//! planar d = 2), the weights are Huber's w = min(1, k/u) with k = 1.345, or Tukey's
+//! biweight w = (1 − (u/c)²)² for u < c = 4.685 (0 beyond), with u = d_i/s. Tukey starts
+//! from the Huber solution. The weighted solve is the planar exact estimator
+//! ([`identify_robust`]) or the generic Gauss–Newton ([`fit_robust`]).
+
+use num_complex::Complex64;
+
+use crate::error::{Error, Result};
+use crate::estimate::exact::identify_exact;
+use crate::estimate::identification::{Identification, IterativeOptions};
+use crate::estimate::iterative::{fit, Fit};
+use crate::information::{design_row, Covariance, Information};
+use crate::linalg::LsAccumulator;
+use crate::model::arm::{Arm, GeometricErrors};
+use crate::model::calibration_model::CalibrationModel;
+use crate::model::kinematics::position;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::{Measurements, Plan};
+
+/// The robust loss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobustLoss {
+    /// Huber, k = 1.345.
+    Huber,
+    /// Tukey's biweight, c = 4.685 (started from Huber).
+    Tukey,
+}
+
+/// A robust identification: the estimate, the final weights and the down-weighted poses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustIdentification {
+    /// The identification at the final weights (residuals of every pose; covariance
+    /// from the weighted normal matrix, σ̂ from the robust scale).
+    pub result: Identification,
+    /// Weight of each pose in [0, 1].
+    pub weights: Vec<f64>,
+    /// The robust scale s.
+    pub scale: f64,
+    /// Poses with weight below 0.5: (0-based pose, |r_i|, weight).
+    pub downweighted: Vec<(usize, f64, f64)>,
+    /// IRLS iterations.
+    pub iterations: usize,
+}
+
+fn weighted_exact(arm: &Arm, data: &Measurements, w: &[f64]) -> Result<(Vec<Complex64>, nalgebra::DMatrix<Complex64>)> {
+    let p = arm.complex_params();
+    let mut acc = LsAccumulator::<Complex64>::with_rows_hint(p, data.m());
+    let mut row = vec![Complex64::new(0.0, 0.0); p];
+    for ((q, xy), &wi) in data.plan.poses().zip(&data.xy).zip(w) {
+        design_row(arm, q, &mut row);
+        let s = wi.sqrt();
+        for v in row.iter_mut() {
+            *v *= s;
+        }
+        acc.push_row(&row, Complex64::new(xy[0], xy[1]) * s);
+    }
+    let f = acc.finish();
+    let (rinv, _) = f
+        .inverse_r()
+        .ok_or_else(|| Error::NotIdentifiable(Box::new(Information::new(arm, &data.plan).identifiability())))?;
+    let z = &rinv * &f.c;
+    Ok((z.iter().copied().collect(), &rinv * rinv.adjoint()))
+}
+
+/// The median of ‖r‖/σ for r ~ N(0, σ²·I_d) (the χ_d distribution): exact for d ≤ 3,
+/// Wilson–Hilferty beyond (relative error below 1e-3 for d ≥ 4).
+pub fn chi_median(d: usize) -> f64 {
+    match d {
+        1 => 0.674_489_750_196_081_7,
+        2 => 1.177_410_022_515_474_6, // √(2 ln 2)
+        3 => 1.538_172_254_737_17,
+        _ => {
+            let k = d as f64;
+            (k * (1.0 - 2.0 / (9.0 * k)).powi(3)).sqrt()
+        }
+    }
+}
+
+/// One IRLS weight step: the scale s = median(d_i)/χ_d,½ (at least `floor`) and the
+/// weights of the loss at u_i = d_i/s. Returns (weights, s).
+pub fn irls_weights(phase: RobustLoss, norms: &[f64], obs_dim: usize, floor: f64) -> (Vec<f64>, f64) {
+    let mut sorted = norms.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let med = sorted[norms.len() / 2];
+    let scale = (med / chi_median(obs_dim)).max(floor);
+    let w = norms
+        .iter()
+        .map(|&di| {
+            let u = di / scale;
+            match phase {
+                RobustLoss::Huber => (1.345 / u.max(1e-300)).min(1.0),
+                RobustLoss::Tukey => {
+                    if u < 4.685 {
+                        (1.0 - (u / 4.685).powi(2)).powi(2)
+                    } else {
+                        0.0
+                    }
+                }
+            }
+        })
+        .collect();
+    (w, scale)
+}
+
+impl RobustLoss {
+    /// The phases of IRLS: Huber alone, or Huber then Tukey.
+    fn phases(self) -> &'static [RobustLoss] {
+        match self {
+            RobustLoss::Huber => &[RobustLoss::Huber],
+            RobustLoss::Tukey => &[RobustLoss::Huber, RobustLoss::Tukey],
+        }
+    }
+}
+
+/// IRLS stops when no weight changes by more than this.
+const WEIGHT_TOLERANCE: f64 = 1e-10;
+/// And after this many reweightings per phase.
+const MAX_REWEIGHTS: usize = 100;
+
+/// Robust identification by IRLS (module documentation).
+pub fn identify_robust(arm: &Arm, data: &Measurements, loss: RobustLoss) -> Result<RobustIdentification> {
+    let mut result = identify_exact(arm, data)?;
+    let m = data.m();
+    let n = arm.n();
+    let mut w = vec![1.0; m];
+    let mut scale = 0.0;
+    let mut iterations = 0;
+    let mut h = None;
+    let mut z = Vec::new();
+    for &phase in loss.phases() {
+        for _ in 0..MAX_REWEIGHTS {
+            iterations += 1;
+            let d: Vec<f64> = result.residuals.iter().map(|r| r[0].hypot(r[1])).collect();
+            let (new_w, s) = irls_weights(phase, &d, 2, 1e-12 * arm.reach());
+            scale = s;
+            let change = new_w.iter().zip(&w).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            w = new_w;
+            let (zz, hh) = weighted_exact(arm, data, &w)?;
+            let dl: Vec<f64> = (0..n).map(|k| zz[k].norm() - arm.lengths()[k]).collect();
+            let dtheta: Vec<f64> = (0..n).map(|k| zz[k].arg()).collect();
+            let base = arm.base_offset().then(|| [zz[n].re, zz[n].im]);
+            result.errors = GeometricErrors::from_dtheta(dl, &dtheta, base);
+            result.dtheta = dtheta;
+            result.residuals = data
+                .plan
+                .poses()
+                .zip(&data.xy)
+                .map(|(q, xy)| {
+                    let p = position(arm, q, Some(&result.errors));
+                    [xy[0] - p[0], xy[1] - p[1]]
+                })
+                .collect();
+            z = zz;
+            h = Some(hh);
+            if change < WEIGHT_TOLERANCE {
+                break;
+            }
+        }
+    }
+    // Summary statistics over the poses, σ̂ from the robust scale, covariance from the
+    // weighted information matrix.
+    result.rss = result.residuals.iter().map(|r| r[0] * r[0] + r[1] * r[1]).sum();
+    result.rms_residual = (result.rss / m as f64).sqrt();
+    result.max_residual = result.residuals.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);
+    result.sigma_hat = Some(scale);
+    if let Some(h) = &h {
+        result.covariance = Some(Covariance::from_complex(h, &z[..n], scale * scale));
+    }
+    let downweighted = w
+        .iter()
+        .enumerate()
+        .filter(|(_, &wi)| wi < 0.5)
+        .map(|(i, &wi)| (i, result.residuals[i][0].hypot(result.residuals[i][1]), wi))
+        .collect();
+    Ok(RobustIdentification {
+        result,
+        weights: w,
+        scale,
+        downweighted,
+        iterations,
+    })
+}
+
+/// A robust fit of a generic model: the Gauss–Newton fit at the final weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustFit {
+    /// The fit at the final weights; its covariance is s²·(Σ wᵢJ̃ᵢᵀJ̃ᵢ)⁻¹ with the robust
+    /// scale s.
+    pub fit: Fit,
+    /// Weight of each pose in [0, 1].
+    pub weights: Vec<f64>,
+    /// The robust scale s.
+    pub scale: f64,
+    /// Reweightings.
+    pub iterations: usize,
+}
+
+/// Robust identification of any [`CalibrationModel`] by IRLS (module documentation) on
+/// the generic Gauss–Newton [`fit`], with the residual norm of each pose's whitened
+/// observation.
+pub fn fit_robust<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    loss: RobustLoss,
+    options: &IterativeOptions,
+) -> Result<RobustFit> {
+    let d = model.obs_dim();
+    let m = plan.m();
+    let mut w = vec![1.0; m];
+    let mut current = fit(model, plan, observations, noise, None, options)?;
+    let mut scale = 0.0;
+    let mut iterations = 0;
+    for &phase in loss.phases() {
+        for _ in 0..MAX_REWEIGHTS {
+            iterations += 1;
+            let norms: Vec<f64> = current
+                .residuals
+                .chunks_exact(d)
+                .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
+                .collect();
+            let (new_w, s) = irls_weights(phase, &norms, d, 1e-12 * model.length_scale());
+            scale = s;
+            let change = new_w.iter().zip(&w).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            w = new_w;
+            current = fit(model, plan, observations, noise, Some(&w), options)?;
+            if change < WEIGHT_TOLERANCE {
+                break;
+            }
+        }
+    }
+    current.sigma_hat = Some(scale);
+    current.covariance = current.inverse_information.as_ref().map(|mi| mi * (scale * scale));
+    Ok(RobustFit {
+        fit: current,
+        weights: w,
+        scale,
+        iterations,
+    })
+}

@@ -1,0 +1,543 @@
+//! The planar n-link arm of the paper, model (1), and its geometric errors.
+//!
+//! The end-effector of an n-link planar arm with nominal link lengths l_k and joint
+//! angles q_j is
+//!
+//! ```text
+//! x = Σ_k (l_k + Δl_k) cos θ_k,   y = Σ_k (l_k + Δl_k) sin θ_k,
+//! θ_k = Σ_{j≤k} (q_j + Δq_j)                                  (paper, eq. 1)
+//! ```
+//!
+//! plus, when the arm's base is not at the measuring device's origin, a base offset
+//! (x₀, y₀) (docs/theory.md §2). The 2n geometric errors are Δl_k and the joint zero offsets
+//! Δq_k; the identifiable absolute link orientation offsets are Δθ_k = Σ_{j≤k} Δq_j
+//! (docs/theory.md §1). Angles are radians everywhere in the library.
+
+pub use crate::model::region::Region;
+
+use std::f64::consts::PI;
+
+use crate::error::{ArmError, DataError};
+
+/// The largest number of links armcal accepts. Larger arms are certainly typing
+/// mistakes (and would make the n×n algebra meaningless for a planar arm).
+pub const MAX_LINKS: usize = 1000;
+
+/// The range of one joint, in radians. An unrestricted joint has `min = -π, max = π`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointRange {
+    /// Lowest admissible angle (rad).
+    pub min: f64,
+    /// Highest admissible angle (rad).
+    pub max: f64,
+}
+
+impl JointRange {
+    /// The unrestricted range (−π, π].
+    pub const FULL: JointRange = JointRange { min: -PI, max: PI };
+
+    /// Width max − min, in radians.
+    pub fn width(&self) -> f64 {
+        self.max - self.min
+    }
+
+    /// True when the range covers a whole turn, so that every direction is reachable.
+    pub fn is_full(&self) -> bool {
+        self.width() >= 2.0 * PI - 1e-12
+    }
+
+    /// True when `q` lies in the range (with a tolerance of a few ulps of π).
+    pub fn contains(&self, q: f64) -> bool {
+        let tol = 8.0 * f64::EPSILON * PI;
+        q >= self.min - tol && q <= self.max + tol
+    }
+
+    /// The middle of the range.
+    pub fn middle(&self) -> f64 {
+        0.5 * (self.min + self.max)
+    }
+
+    /// Brings the angle `q` into the range by adding multiples of 2π, if some shift fits.
+    pub fn wrap_into(&self, q: f64) -> Option<f64> {
+        let k = ((self.min - q) / (2.0 * PI)).ceil();
+        let shifted = q + k * 2.0 * PI;
+        if self.contains(shifted) {
+            Some(shifted.min(self.max).max(self.min))
+        } else {
+            None
+        }
+    }
+}
+
+/// The measurement noise model of the robot file's `[noise]` table: a 2×2 covariance of
+/// the measured (x, y) and encoder noise σ_q per joint. The position noise of pose p is
+/// Σ_p = Σ_meas + J_q·diag(σ_q²)·J_qᵀ, with J_q the joint Jacobian at p.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoiseModel {
+    /// Covariance of the measured (x, y), length² (symmetric positive definite).
+    pub covariance: [[f64; 2]; 2],
+    /// Encoder noise per joint (rad); zeros for perfect encoders.
+    pub joint_sigma: Vec<f64>,
+}
+
+impl NoiseModel {
+    /// Isotropic iid noise σ on x and y and perfect encoders (the paper's model).
+    pub fn isotropic(sigma: f64, n: usize) -> NoiseModel {
+        NoiseModel {
+            covariance: [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
+            joint_sigma: vec![0.0; n],
+        }
+    }
+
+    /// True for σ²·I and perfect encoders, where the complex estimator is the GLS one.
+    pub fn is_isotropic(&self) -> bool {
+        let c = self.covariance;
+        c[0][1] == 0.0 && c[1][0] == 0.0 && c[0][0] == c[1][1] && self.joint_sigma.iter().all(|&s| s == 0.0)
+    }
+
+    /// The device's per-coordinate RMS σ = √(tr(Σ_meas)/2): what `--sigma` sets under a
+    /// noise model, and what outputs report as `sigma` (`docs/formats.md`).
+    pub fn device_sigma(&self) -> f64 {
+        (0.5 * (self.covariance[0][0] + self.covariance[1][1])).sqrt()
+    }
+
+    /// The same model with the device covariance scaled so that
+    /// [`NoiseModel::device_sigma`] is `sigma` (its shape and the encoder noise kept).
+    pub fn with_device_sigma(&self, sigma: f64) -> NoiseModel {
+        let f = (sigma / self.device_sigma()).powi(2);
+        NoiseModel {
+            covariance: self.covariance.map(|r| r.map(|v| v * f)),
+            joint_sigma: self.joint_sigma.clone(),
+        }
+    }
+
+    /// True when some encoder has noise.
+    pub fn has_joint_noise(&self) -> bool {
+        self.joint_sigma.iter().any(|&s| s > 0.0)
+    }
+
+    /// The whitening matrix W = L⁻¹ for Σ = L·Lᵀ (lower triangular), so that W·r has
+    /// identity covariance.
+    pub fn whitener(s: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+        let l00 = s[0][0].sqrt();
+        let l10 = s[1][0] / l00;
+        let l11 = (s[1][1] - l10 * l10).max(0.0).sqrt();
+        [[1.0 / l00, 0.0], [-l10 / (l00 * l11), 1.0 / l11]]
+    }
+}
+
+/// The fields of an arm description before validation, in library units (radians).
+/// Named fields, all public: build it with struct syntax and `..Default::default()`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ArmSpec {
+    /// Optional display name.
+    pub name: Option<String>,
+    /// Nominal link lengths l_1..l_n, each finite and > 0.
+    pub lengths: Vec<f64>,
+    /// Optional lower joint limits, one per joint (rad).
+    pub joint_min: Option<Vec<f64>>,
+    /// Optional upper joint limits, one per joint (rad).
+    pub joint_max: Option<Vec<f64>>,
+    /// Also identify the base position (x₀, y₀).
+    pub base_offset: bool,
+    /// Default measurement standard deviation of x and y (length unit).
+    pub sigma: Option<f64>,
+    /// Where the measuring device sees the end-effector.
+    pub region: Option<Region>,
+    /// The noise model (`[noise]`); `None`: iid σ on x and y, perfect encoders.
+    pub noise: Option<NoiseModel>,
+}
+
+/// A validated planar n-link arm: the nominal geometry and the experiment's constraints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arm {
+    name: Option<String>,
+    lengths: Vec<f64>,
+    limits: Vec<JointRange>,
+    restricted: bool,
+    base_offset: bool,
+    sigma: Option<f64>,
+    region: Option<Region>,
+    noise: Option<NoiseModel>,
+}
+
+impl Arm {
+    /// Validates a specification: at least one link, every length finite and positive,
+    /// limit arrays of length n with finite entries and min ≤ max, sigma > 0, and a
+    /// non-empty finite region.
+    pub fn new(spec: ArmSpec) -> Result<Arm, ArmError> {
+        let n = spec.lengths.len();
+        if n == 0 {
+            return Err(ArmError::NoLinks);
+        }
+        if n > MAX_LINKS {
+            return Err(ArmError::TooManyLinks {
+                found: n,
+                max: MAX_LINKS,
+            });
+        }
+        for (k, &l) in spec.lengths.iter().enumerate() {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(ArmError::BadLength { link: k + 1, value: l });
+            }
+        }
+        let check = |v: &Option<Vec<f64>>, field: &'static str| -> Result<(), ArmError> {
+            if let Some(v) = v {
+                if v.len() != n {
+                    return Err(ArmError::LimitCount {
+                        field,
+                        expected: n,
+                        found: v.len(),
+                    });
+                }
+                for (j, &x) in v.iter().enumerate() {
+                    if !x.is_finite() {
+                        return Err(ArmError::BadLimit {
+                            joint: j + 1,
+                            field,
+                            value: x,
+                        });
+                    }
+                }
+            }
+            Ok(())
+        };
+        check(&spec.joint_min, "joint_min")?;
+        check(&spec.joint_max, "joint_max")?;
+        let mut limits = vec![JointRange::FULL; n];
+        let mut restricted = false;
+        for (j, lim) in limits.iter_mut().enumerate() {
+            if let Some(v) = &spec.joint_min {
+                lim.min = v[j];
+                restricted = true;
+            }
+            if let Some(v) = &spec.joint_max {
+                lim.max = v[j];
+                restricted = true;
+            }
+            if lim.min > lim.max {
+                return Err(ArmError::LimitOrder {
+                    joint: j + 1,
+                    min_deg: lim.min.to_degrees(),
+                    max_deg: lim.max.to_degrees(),
+                });
+            }
+        }
+        if let Some(s) = spec.sigma {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(ArmError::BadSigma { value: s });
+            }
+        }
+        if let Some(r) = &spec.region {
+            for (axis, [lo, hi]) in [("x", r.x), ("y", r.y)] {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                    return Err(ArmError::BadRegion { axis, lo, hi });
+                }
+            }
+        }
+        if let Some(nm) = &spec.noise {
+            let c = nm.covariance;
+            let ok = c.iter().flatten().all(|v| v.is_finite())
+                && c[0][0] > 0.0
+                && c[1][1] > 0.0
+                && (c[0][1] - c[1][0]).abs() <= 1e-12 * (c[0][0] + c[1][1])
+                && c[0][0] * c[1][1] - c[0][1] * c[1][0] > 0.0;
+            if !ok {
+                return Err(ArmError::BadNoise {
+                    what: "`covariance` must be a symmetric positive definite 2×2 matrix",
+                });
+            }
+            if nm.joint_sigma.len() != n {
+                return Err(ArmError::LimitCount {
+                    field: "joint_sigma",
+                    expected: n,
+                    found: nm.joint_sigma.len(),
+                });
+            }
+            if nm.joint_sigma.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
+                return Err(ArmError::BadNoise {
+                    what: "`joint_sigma` entries must be finite and ≥ 0",
+                });
+            }
+        }
+        Ok(Arm {
+            noise: spec.noise,
+            name: spec.name,
+            lengths: spec.lengths,
+            limits,
+            restricted,
+            base_offset: spec.base_offset,
+            sigma: spec.sigma,
+            region: spec.region,
+        })
+    }
+
+    /// An unrestricted arm with the given link lengths, no base offset, no region.
+    pub fn with_lengths(lengths: &[f64]) -> Result<Arm, ArmError> {
+        Arm::new(ArmSpec {
+            lengths: lengths.to_vec(),
+            ..ArmSpec::default()
+        })
+    }
+
+    /// The arm's specification (to derive a modified arm).
+    pub fn spec(&self) -> ArmSpec {
+        ArmSpec {
+            name: self.name.clone(),
+            lengths: self.lengths.clone(),
+            joint_min: self.restricted.then(|| self.limits.iter().map(|l| l.min).collect()),
+            joint_max: self.restricted.then(|| self.limits.iter().map(|l| l.max).collect()),
+            base_offset: self.base_offset,
+            sigma: self.sigma,
+            region: self.region,
+            noise: self.noise.clone(),
+        }
+    }
+
+    /// Number of links n.
+    pub fn n(&self) -> usize {
+        self.lengths.len()
+    }
+    /// Optional display name.
+    pub fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+    /// Nominal link lengths l_k.
+    pub fn lengths(&self) -> &[f64] {
+        &self.lengths
+    }
+    /// Joint ranges (rad), unrestricted joints as [`JointRange::FULL`].
+    pub fn limits(&self) -> &[JointRange] {
+        &self.limits
+    }
+    /// True when the robot file gave joint limits.
+    pub fn has_limits(&self) -> bool {
+        self.restricted
+    }
+    /// True when the base position (x₀, y₀) is identified too.
+    pub fn base_offset(&self) -> bool {
+        self.base_offset
+    }
+    /// Default measurement sigma.
+    pub fn sigma(&self) -> Option<f64> {
+        self.sigma
+    }
+    /// The measuring device's field of view.
+    pub fn region(&self) -> Option<&Region> {
+        self.region.as_ref()
+    }
+    /// The noise model of the robot file, if any.
+    pub fn noise(&self) -> Option<&NoiseModel> {
+        self.noise.as_ref()
+    }
+    /// The noise model in force: the robot file's, or iid σ (the given one, else the
+    /// robot's sigma) with perfect encoders. `None` without any sigma.
+    pub fn noise_model(&self, sigma: Option<f64>) -> Option<NoiseModel> {
+        match (&self.noise, sigma.or(self.sigma)) {
+            (Some(nm), _) => Some(nm.clone()),
+            (None, Some(s)) => Some(NoiseModel::isotropic(s, self.n())),
+            (None, None) => None,
+        }
+    }
+    /// The arm with measurement sigma `sigma` (finite, > 0): the default σ, and under a
+    /// `[noise]` table the device covariance scaled to that per-coordinate RMS σ
+    /// ([`NoiseModel::with_device_sigma`]), the encoder noise unchanged.
+    pub fn with_sigma(&self, sigma: f64) -> Result<Arm, ArmError> {
+        let mut spec = self.spec();
+        spec.sigma = Some(sigma);
+        spec.noise = self.noise.as_ref().map(|nm| nm.with_device_sigma(sigma));
+        Arm::new(spec)
+    }
+
+    /// The measurement sigma in force: the device σ of the `[noise]` table
+    /// ([`NoiseModel::device_sigma`]) when there is one, else the robot's `sigma`.
+    pub fn effective_sigma(&self) -> Option<f64> {
+        self.noise.as_ref().map(NoiseModel::device_sigma).or(self.sigma)
+    }
+
+    /// True when a `[noise]` table makes the noise other than iid σ on x and y with
+    /// perfect encoders: the estimators weight, and predictions use (Σ AᵀΣ_p⁻¹A)⁻¹.
+    pub fn weighted_noise(&self) -> Option<&NoiseModel> {
+        self.noise.as_ref().filter(|nm| !nm.is_isotropic())
+    }
+
+    /// Reach Σ l_k, the outer radius of the workspace annulus.
+    pub fn reach(&self) -> f64 {
+        self.lengths.iter().sum()
+    }
+    /// Number of complex unknowns of the linear model (docs/theory.md §2): n, or n+1 with a
+    /// base offset.
+    pub fn complex_params(&self) -> usize {
+        self.n() + usize::from(self.base_offset)
+    }
+    /// Number of real parameters p: 2n, or 2n+2 with a base offset.
+    pub fn params(&self) -> usize {
+        2 * self.complex_params()
+    }
+    /// Names of the real parameters in the library's order
+    /// (Δθ_1..Δθ_n, Δl_1..Δl_n, then x₀, y₀ with a base offset).
+    pub fn param_names(&self) -> Vec<String> {
+        let n = self.n();
+        let mut v: Vec<String> = (1..=n).map(|k| format!("Δθ{k}")).collect();
+        v.extend((1..=n).map(|k| format!("Δl{k}")));
+        if self.base_offset {
+            v.push("x0".into());
+            v.push("y0".into());
+        }
+        v
+    }
+    /// Checks that a pose has n finite angles inside the joint limits.
+    pub fn check_pose(&self, pose: usize, q: &[f64]) -> Result<(), DataError> {
+        if q.len() != self.n() {
+            return Err(DataError::PoseWidth {
+                pose,
+                expected: self.n(),
+                found: q.len(),
+            });
+        }
+        for (j, (&a, lim)) in q.iter().zip(&self.limits).enumerate() {
+            if !a.is_finite() {
+                return Err(DataError::NotFinite {
+                    pose,
+                    field: format!("q{}", j + 1),
+                    value: a,
+                });
+            }
+            if self.restricted && !lim.contains(a) {
+                return Err(DataError::OutsideLimits {
+                    pose,
+                    joint: j + 1,
+                    value_deg: a.to_degrees(),
+                    min_deg: lim.min.to_degrees(),
+                    max_deg: lim.max.to_degrees(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The geometric errors of an arm: the deviations of the real arm from its nominal model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeometricErrors {
+    /// Link length deviations Δl_k (length unit).
+    pub dl: Vec<f64>,
+    /// Joint zero offsets Δq_k (rad).
+    pub dq: Vec<f64>,
+    /// Base position (x₀, y₀) in the measuring device's frame, if any.
+    pub base: Option<[f64; 2]>,
+}
+
+impl GeometricErrors {
+    /// No errors: the nominal arm.
+    pub fn zero(n: usize) -> GeometricErrors {
+        GeometricErrors {
+            dl: vec![0.0; n],
+            dq: vec![0.0; n],
+            base: None,
+        }
+    }
+
+    /// Builds the errors from link orientation offsets: Δq_1 = Δθ_1 and
+    /// Δq_k = Δθ_k − Δθ_(k−1) (docs/theory.md §1).
+    pub fn from_dtheta(dl: Vec<f64>, dtheta: &[f64], base: Option<[f64; 2]>) -> GeometricErrors {
+        let dq = dtheta
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| if k == 0 { t } else { t - dtheta[k - 1] })
+            .collect();
+        GeometricErrors { dl, dq, base }
+    }
+
+    /// Number of links.
+    pub fn n(&self) -> usize {
+        self.dl.len()
+    }
+
+    /// Absolute link orientation offsets Δθ_k = Σ_{j≤k} Δq_j (docs/theory.md §1).
+    pub fn dtheta(&self) -> Vec<f64> {
+        self.dq
+            .iter()
+            .scan(0.0, |acc, &d| {
+                *acc += d;
+                Some(*acc)
+            })
+            .collect()
+    }
+
+    /// Checks that errors given by a user are physically possible for `arm`: geometric
+    /// errors are small deviations, so |Δl_k| ≥ l_k/2 or |Δq_k| > 180° is a typing or
+    /// unit mistake (the rule of identification's plausibility check). Counts and
+    /// finiteness are [`GeometricErrors::check`]'s.
+    pub fn check_plausible(&self, arm: &Arm) -> Result<(), DataError> {
+        self.check(arm)?;
+        for (k, (&d, &l)) in self.dl.iter().zip(arm.lengths()).enumerate() {
+            if d.abs() >= 0.5 * l {
+                return Err(DataError::ImplausibleErrors {
+                    field: format!("dl[{}]", k + 1),
+                    value: d,
+                    requirement: format!("|Δl{}| must be below half the nominal length {l}", k + 1),
+                });
+            }
+        }
+        for (k, &d) in self.dq.iter().enumerate() {
+            if d.to_degrees().abs() > 180.0 {
+                return Err(DataError::ImplausibleErrors {
+                    field: format!("dq[{}]", k + 1),
+                    value: d.to_degrees(),
+                    requirement: format!("|Δq{}| must be at most 180°", k + 1),
+                });
+            }
+        }
+        if let Some(b) = self.base.filter(|b| b.iter().any(|x| !x.is_finite())) {
+            return Err(DataError::NotFinite {
+                pose: 0,
+                field: "base".into(),
+                value: if b[0].is_finite() { b[1] } else { b[0] },
+            });
+        }
+        Ok(())
+    }
+
+    /// Checks that the errors have one entry per link of `arm` and are finite.
+    pub fn check(&self, arm: &Arm) -> Result<(), DataError> {
+        for (field, v) in [("dl", &self.dl), ("dq", &self.dq)] {
+            if v.len() != arm.n() {
+                return Err(DataError::ErrorsCount {
+                    field,
+                    expected: arm.n(),
+                    found: v.len(),
+                });
+            }
+            for (k, &x) in v.iter().enumerate() {
+                if !x.is_finite() {
+                    return Err(DataError::NotFinite {
+                        pose: 0,
+                        field: format!("{field}[{}]", k + 1),
+                        value: x,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The real parameter vector π of `arm`'s model, in the library's order
+    /// (Δθ_1..Δθ_n, Δl_1..Δl_n, then x₀, y₀ when the arm identifies a base offset).
+    pub fn to_params(&self, arm: &Arm) -> Vec<f64> {
+        let mut v = self.dtheta();
+        v.extend_from_slice(&self.dl);
+        if arm.base_offset() {
+            let b = self.base.unwrap_or([0.0, 0.0]);
+            v.extend_from_slice(&b);
+        }
+        v
+    }
+
+    /// The inverse of [`GeometricErrors::to_params`]: Δq from Δθ (docs/theory.md §1).
+    pub fn from_params(arm: &Arm, p: &[f64]) -> GeometricErrors {
+        let n = arm.n();
+        let base = arm.base_offset().then(|| [p[2 * n], p[2 * n + 1]]);
+        GeometricErrors::from_dtheta(p[n..2 * n].to_vec(), &p[..n], base)
+    }
+}

@@ -1,0 +1,140 @@
+//! The calibration model: what every generic algorithm of the library needs to know
+//! about a robot, and nothing else.
+//!
+//! A model maps joint coordinates q (one per joint) and a parameter vector π (the
+//! geometric errors, π = 0 the nominal robot) to an observation y = f(q, π) ∈ ℝ^d: the
+//! end-effector's (x, y) for a planar arm (d = 2), a point (d = 3) or a pose (d = 6) for
+//! a spatial one. The identification Jacobian ∂f/∂π is the J_i of eqs. (7)–(8) and the
+//! joint Jacobian ∂f/∂q carries encoder noise into the observation. Written once against
+//! this trait: the iterative, weighted and robust estimators, the real information
+//! matrix and its D, A and E criteria, coordinate exchange, Monte Carlo and inverse
+//! kinematics. The planar [`Arm`](crate::model::arm::Arm) implements it (in
+//! `planar.rs`) beside its own fast paths.
+
+use nalgebra::DMatrixViewMut;
+
+use crate::model::arm::JointRange;
+
+/// How a joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JointKind {
+    /// It turns; its coordinate is an angle (rad), and a range of 2π is a full turn.
+    #[default]
+    Revolute,
+    /// It slides; its coordinate is a length.
+    Prismatic,
+}
+
+/// What a parameter measures, for units and scaling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamKind {
+    /// A length (the model's length unit).
+    Length,
+    /// An angle (rad).
+    Angle,
+    /// A dimensionless factor (a gear ratio or scale error).
+    Ratio,
+}
+
+impl ParamKind {
+    /// The unit, as outputs print it.
+    pub fn unit(self) -> &'static str {
+        match self {
+            ParamKind::Length => "length",
+            ParamKind::Angle => "rad",
+            ParamKind::Ratio => "1",
+        }
+    }
+}
+
+/// One parameter of a model: its name, what it measures, and its scale.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    /// The name outputs use, e.g. "Δl2" or "Δθ1".
+    pub name: String,
+    /// What it measures.
+    pub kind: ParamKind,
+    /// The length that turns one unit of the parameter into a displacement of the
+    /// observation: 1 for a length, the lever arm for an angle, the joint travel for a
+    /// ratio. Scaled parameters s_j·π_j are commensurate, so the criteria and the
+    /// step tolerance do not depend on units (the normalisation l_k·Δθ_k of §V).
+    pub scale: f64,
+}
+
+/// The parameter vector's layout: names, kinds and scales, in the model's order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ParamLayout {
+    /// The parameters, in order.
+    pub params: Vec<Param>,
+}
+
+impl ParamLayout {
+    /// Number of parameters p.
+    pub fn len(&self) -> usize {
+        self.params.len()
+    }
+    /// True when the model has no parameter.
+    pub fn is_empty(&self) -> bool {
+        self.params.is_empty()
+    }
+    /// The names, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.params.iter().map(|p| p.name.clone()).collect()
+    }
+    /// The scales s_j, in order.
+    pub fn scales(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.scale).collect()
+    }
+}
+
+/// A robot as the generic algorithms see it (module documentation).
+///
+/// Every method is pure: no I/O, no interior state. `params` always has
+/// [`CalibrationModel::layout`]`().len()` entries and `q` has one entry per joint.
+pub trait CalibrationModel: Sync {
+    /// The joints' ranges (rad for revolute joints, length units for prismatic ones).
+    fn joints(&self) -> &[JointRange];
+
+    /// The size d of one observation.
+    fn obs_dim(&self) -> usize;
+
+    /// The parameter layout.
+    fn layout(&self) -> ParamLayout;
+
+    /// A characteristic length of the robot (the planar arm's reach Σl_k), which scales
+    /// the tolerances of the generic algorithms (faer's habit: tolerances scaled to
+    /// the problem).
+    fn length_scale(&self) -> f64;
+
+    /// The observation f(q, π) into `out` (d entries).
+    fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]);
+
+    /// The identification Jacobian ∂f/∂π (d × p) at (q, π) into `out`; eqs. (7)–(8) for
+    /// the planar arm.
+    fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
+
+    /// The joint Jacobian ∂f/∂q (d × n) at (q, π) into `out`.
+    fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
+
+    /// How joint `j` (0-based) moves: revolute unless the model says otherwise.
+    fn joint_kind(&self, j: usize) -> JointKind {
+        let _ = j;
+        JointKind::Revolute
+    }
+
+    /// Whether the pose may be measured: inside the joint ranges by default; a model
+    /// with a field of view narrows it.
+    fn pose_allowed(&self, q: &[f64]) -> bool {
+        q.len() == self.joints().len() && q.iter().zip(self.joints()).all(|(&a, r)| r.contains(a))
+    }
+
+    /// Number of joints n.
+    fn dof(&self) -> usize {
+        self.joints().len()
+    }
+
+    /// Number of parameters p.
+    fn param_count(&self) -> usize {
+        self.layout().len()
+    }
+}

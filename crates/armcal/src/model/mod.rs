@@ -1,0 +1,17 @@
+//! The model layer: the arm of the paper (1), its joints, field of view and noise,
+//! its kinematics and Jacobians (7)–(8), plans and measurements, and the feasible set.
+
+pub mod arm;
+pub mod calibration_model;
+pub mod feasible;
+pub mod jacobian_check;
+pub mod kinematics;
+pub mod observation_noise;
+pub mod plan;
+pub mod planar;
+pub mod reach;
+pub mod region;
+pub(crate) mod trig_bound;
+
+pub use calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
+pub use observation_noise::ObservationNoise;

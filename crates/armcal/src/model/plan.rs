@@ -1,0 +1,145 @@
+//! Calibration plans (the m poses Q_i of the paper, §II) and measurements (Q_i, P_i).
+
+use crate::error::DataError;
+use crate::model::arm::Arm;
+
+/// A calibration plan: m poses of n joint angles (rad), stored row by row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    n: usize,
+    q: Vec<f64>,
+}
+
+impl Plan {
+    /// A plan from rows of n joint angles each (rad).
+    pub fn from_rows<R: AsRef<[f64]>>(n: usize, rows: &[R]) -> Result<Plan, DataError> {
+        let mut q = Vec::with_capacity(n * rows.len());
+        for (i, r) in rows.iter().enumerate() {
+            let r = r.as_ref();
+            if r.len() != n {
+                return Err(DataError::PoseWidth {
+                    pose: i + 1,
+                    expected: n,
+                    found: r.len(),
+                });
+            }
+            q.extend_from_slice(r);
+        }
+        Ok(Plan { n, q })
+    }
+
+    /// A plan from a flat row-major buffer of m·n angles (rad).
+    pub fn from_flat(n: usize, q: Vec<f64>) -> Result<Plan, DataError> {
+        if n == 0 || !q.len().is_multiple_of(n) {
+            return Err(DataError::PoseWidth {
+                pose: q.len() / n.max(1) + 1,
+                expected: n,
+                found: q.len() % n.max(1),
+            });
+        }
+        Ok(Plan { n, q })
+    }
+
+    /// Number of joints n.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Number of poses m.
+    pub fn m(&self) -> usize {
+        self.q.len() / self.n
+    }
+    /// The joint angles of pose i (0-based).
+    pub fn pose(&self, i: usize) -> &[f64] {
+        &self.q[i * self.n..(i + 1) * self.n]
+    }
+    /// Mutable joint angles of pose i.
+    pub fn pose_mut(&mut self, i: usize) -> &mut [f64] {
+        &mut self.q[i * self.n..(i + 1) * self.n]
+    }
+    /// Iterator over poses.
+    pub fn poses(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        self.q.chunks_exact(self.n)
+    }
+    /// The flat row-major buffer.
+    pub fn as_flat(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Checks the plan against the arm: n angles per pose, finite, within the limits,
+    /// and at least one pose.
+    pub fn check(&self, arm: &Arm) -> Result<(), DataError> {
+        if self.m() == 0 {
+            return Err(DataError::Empty);
+        }
+        for (i, p) in self.poses().enumerate() {
+            arm.check_pose(i + 1, p)?;
+        }
+        Ok(())
+    }
+
+    /// Checks a plan that is to be measured: [`Plan::check`], and every pose's nominal
+    /// end-effector inside the arm's region (the field of view), when it has one.
+    pub fn check_measurable(&self, arm: &Arm) -> Result<(), DataError> {
+        self.check(arm)?;
+        if let Some(region) = arm.region() {
+            for (i, q) in self.poses().enumerate() {
+                let point = crate::model::kinematics::position(arm, q, None);
+                if !region.contains(point) {
+                    return Err(DataError::OutsideRegion {
+                        pose: i + 1,
+                        point,
+                        x: region.x,
+                        y: region.y,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest |q_j| over the plan for joints j ≥ 2 (rad); 0 for n = 1.
+    pub fn max_relative_angle(&self) -> f64 {
+        self.poses()
+            .flat_map(|p| p.iter().skip(1).map(|a| a.abs()))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Measurements: the plan's poses (commanded or encoder joint angles) and the measured
+/// end-effector positions P_i = (x_i, y_i).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurements {
+    /// The poses at which the arm was measured.
+    pub plan: Plan,
+    /// Measured positions, one per pose.
+    pub xy: Vec<[f64; 2]>,
+}
+
+impl Measurements {
+    /// Pairs a plan with its measured positions.
+    pub fn new(plan: Plan, xy: Vec<[f64; 2]>) -> Result<Measurements, DataError> {
+        if plan.m() != xy.len() {
+            return Err(DataError::PoseWidth {
+                pose: xy.len().min(plan.m()) + 1,
+                expected: plan.m(),
+                found: xy.len(),
+            });
+        }
+        for (i, p) in xy.iter().enumerate() {
+            for (c, name) in p.iter().zip(["x", "y"]) {
+                if !c.is_finite() {
+                    return Err(DataError::NotFinite {
+                        pose: i + 1,
+                        field: name.into(),
+                        value: *c,
+                    });
+                }
+            }
+        }
+        Ok(Measurements { plan, xy })
+    }
+    /// Number of poses m.
+    pub fn m(&self) -> usize {
+        self.xy.len()
+    }
+}
