@@ -73,10 +73,6 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<()> {
         .with_context(|| format!("writing {}", p.display()))
 }
 
-fn csv_list(v: &[f64]) -> String {
-    v.iter().map(|x| format!("{x:.8}")).collect::<Vec<_>>().join(",")
-}
-
 fn write_dir(dir: &Path, s: &study::Study, json: &serde_json::Value) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|source| {
         Error::from(armcal::error::FileError::Io {
@@ -88,127 +84,9 @@ fn write_dir(dir: &Path, s: &study::Study, json: &serde_json::Value) -> Result<(
     let fig1 = armcal::render::plot::fig1_svg(&s.fig1)?;
     let fig2 = armcal::render::plot::fig2_svg(&s.fig2)?;
     let html = armcal::render::report::reproduce_html(s, &fig1, &fig2);
-    let mut t2 = String::from("n,m,parameter,diag_over_m,computed_std,formula_25_std,unit\n");
-    for e in &s.table2 {
-        for k in 0..e.n {
-            t2.push_str(&format!(
-                "{},{},dtheta{},{:.6},{:.8},{:.8},deg\n",
-                e.n,
-                e.m,
-                k + 1,
-                e.diagonal_over_m[k],
-                e.computed.dtheta_std[k],
-                e.formula_25.dtheta_std[k]
-            ));
-        }
-        for k in 0..e.n {
-            t2.push_str(&format!(
-                "{},{},dl{},{:.6},{:.8},{:.8},mm\n",
-                e.n,
-                e.m,
-                k + 1,
-                e.diagonal_over_m[e.n + k],
-                e.computed.dl_std[k],
-                e.formula_25.dl_std[k]
-            ));
-        }
+    for csv in armcal::study::export::csv_exports(s)? {
+        write(dir, csv.name, &csv.text)?;
     }
-    let mut t3 = String::from(
-        "n,m,link,identifiable,dl_std_exact,dl_std_iterative,dl_std_predicted,dl_std_paper,dtheta_std_exact,dtheta_std_iterative,dtheta_std_predicted,dq_std_paper,dq_std_exact,dq_std_predicted\n",
-    );
-    for e in &s.table3 {
-        for k in 0..e.n {
-            match (&e.simulated, &e.predicted) {
-                (Some(sim), Some(p)) => t3.push_str(&format!(
-                    "{},{},{},true,{:.6},{:.6},{:.6},{},{:.6},{:.6},{:.6},{},{:.6},{:.6}\n",
-                    e.n,
-                    e.m,
-                    k + 1,
-                    sim.exact.dl_std[k],
-                    sim.iterative.dl_std[k],
-                    p.dl_std[k],
-                    e.paper.dl_std[k],
-                    sim.exact.dtheta_std[k],
-                    sim.iterative.dtheta_std[k],
-                    p.dtheta_std[k],
-                    e.paper.dq_std[k],
-                    sim.exact.dq_std[k],
-                    p.dq_std[k]
-                )),
-                _ => t3.push_str(&format!(
-                    "{},{},{},false,,,,{},,,,{},,\n",
-                    e.n,
-                    e.m,
-                    k + 1,
-                    e.paper.dl_std[k],
-                    e.paper.dq_std[k]
-                )),
-            }
-        }
-    }
-    let mut f1 = String::from("series,bin_lo,bin_hi,count\n");
-    for ser in &s.fig1.series {
-        for i in 0..ser.histogram.counts.len() {
-            f1.push_str(&format!(
-                "{},{:.6},{:.6},{}\n",
-                ser.name,
-                ser.histogram.edges[i],
-                ser.histogram.edges[i + 1],
-                ser.histogram.counts[i]
-            ));
-        }
-    }
-    let mut f1s = String::from("plan,det_c,det_s,det_d\n");
-    for (i, v) in s.fig1.samples.iter().enumerate() {
-        f1s.push_str(&format!("{},{:.8},{:.8},{:.8}\n", i + 1, v[0], v[1], v[2]));
-    }
-    let mut f2 = String::from("m,curve,dl_std_mm(1..n),dtheta_std_deg(1..n)\n");
-    let mut f2 = {
-        f2.clear();
-        let n = s.fig2.points.first().map_or(0, |p| p.optimal_analytic.dl_std.len());
-        let mut h = String::from("m,curve");
-        for k in 1..=n {
-            h.push_str(&format!(",dl{k}_std_mm"));
-        }
-        for k in 1..=n {
-            h.push_str(&format!(",dtheta{k}_std_deg"));
-        }
-        h.push('\n');
-        h
-    };
-    for p in &s.fig2.points {
-        for (name, st) in [
-            ("optimal_analytic", &p.optimal_analytic),
-            ("optimal_simulated", &p.optimal_simulated),
-            ("random_mean", &p.random_mean),
-            ("random_median", &p.random_median),
-        ] {
-            f2.push_str(&format!(
-                "{},{},{},{}\n",
-                p.m,
-                name,
-                csv_list(&st.dl_std),
-                csv_list(&st.dtheta_std)
-            ));
-        }
-    }
-    let mut er = String::from("where,paper,computed,explanation\n");
-    let q = |t: &str| format!("\"{}\"", t.replace('"', "\"\""));
-    for e in &s.errata {
-        er.push_str(&format!(
-            "{},{},{},{}\n",
-            q(&e.location),
-            q(&e.paper),
-            q(&e.computed),
-            q(&e.explanation)
-        ));
-    }
-    write(dir, "table2.csv", &t2)?;
-    write(dir, "table3.csv", &t3)?;
-    write(dir, "fig1.csv", &f1)?;
-    write(dir, "fig1_samples.csv", &f1s)?;
-    write(dir, "fig2.csv", &f2)?;
-    write(dir, "errata.csv", &er)?;
     write(dir, "fig1.svg", &fig1)?;
     write(dir, "fig2.svg", &fig2)?;
     write(dir, "reproduce.json", &serde_json::to_string_pretty(json)?)?;

@@ -1,31 +1,32 @@
 //! # armcal
 //!
-//! Design of experiments for the calibration of planar n-link manipulators, and their
-//! calibration, after Klimchik, Wu, Caro and Pashkevich, "Design of Experiments for
-//! Calibration of Planar Anthropomorphic Manipulators" (AIM 2011), with the corrections
-//! of `docs/theory.md`.
+//! Design of experiments for the calibration of robot arms, and their calibration,
+//! after Klimchik, Wu, Caro and Pashkevich, "Design of Experiments for Calibration of
+//! Planar Anthropomorphic Manipulators" (AIM 2011), with the corrections of
+//! `docs/theory.md`.
 //!
-//! | concept | module |
+//! The library is a stack of layers, one folder each, every file one idea; a layer
+//! imports only the layers below it (`docs/architecture.md`, checked by
+//! `tests/layers.rs`):
+//!
+//! | layer | what it holds |
 //! |---|---|
-//! | the arm model (1) and its errors | [`arm`] |
-//! | forward kinematics and the Jacobians (7)–(8) | [`kinematics`] |
-//! | plans and measurements | [`plan`] |
-//! | identification: exact and Steps 1–5 | [`identification`] |
-//! | information matrix (17)–(19), covariance (16) | [`information`] |
-//! | predicted accuracy (24)–(25) | [`accuracy`] |
-//! | identifiability verdicts | [`identifiability`] |
-//! | weighted information and GLS under a noise model | [`weighted`], [`gls`] |
-//! | D, A, E, G and D* criteria (20)–(21), Table I | [`criteria`] |
-//! | optimal plan design | [`design`] |
-//! | Monte Carlo simulation | [`simulation`] |
-//! | the paper's study (Tables II–III, Figs. 1–2) | [`study`] |
-//! | files | [`io`] |
-//! | calibration warnings | [`warnings`] |
-//! | plots and reports (feature `render`) | `plot`, `report` |
-//! | the commands, as requests, outcomes and JSON documents | [`commands`] |
+//! | [`error`] | every typed error and its payloads (identifiability, infeasibility, termination) |
+//! | [`model`] | the [`CalibrationModel`](model::CalibrationModel) trait; the planar arm of the paper (1), its Jacobians (7)–(8), plans, noise, the feasible set |
+//! | [`information`] | the information matrix (17)–(19), the covariance (16), the D, A, E, G and D* criteria (20)–(21), accuracy (24)–(25) |
+//! | [`estimate`] | identification: exact (complex-linear), iterative (Steps 1–5, generic), GLS, robust, validation, diagnostics |
+//! | [`design`] | optimal plans: closed forms, the exchange (planar and generic), the certificate, the least m for a target |
+//! | [`compensation`] | joint commands for targets on the calibrated arm; generic inverse kinematics |
+//! | [`simulation`] | virtual experiments and the one Monte Carlo loop |
+//! | [`study`] | the paper's study: Tables II–III, Figures 1–2, the errata |
+//! | [`io`] | robot, plan, measurement and errors files |
+//! | `render` | SVG plots and the HTML report (cargo feature `render`) |
+//! | [`commands`] | each command as request → outcome → JSON document |
 //!
-//! The math modules do no I/O; only [`io`] touches files. Modules import only
-//! downwards (docs/architecture.md; checked by `tests/layers.rs`).
+//! The math layers do no I/O; only [`io`] touches files. The items below are the front
+//! door: a model, data, an identification, a design, a simulation, a compensation.
+
+#![deny(missing_docs)]
 
 pub mod commands;
 pub mod compensation;

@@ -1,6 +1,6 @@
 //! Coordinate exchange on a real information matrix, written once: for any
 //! [`CalibrationModel`] ([`exchange`]), and for the planar arm under a noise model (the
-//! weighted exchange calls [`exchange_core`] with its own pose information).
+//! weighted exchange calls `exchange_core` with its own pose information).
 //!
 //! A plan of m poses has information M = Σ_i A_i with A_i = S·J̃_iᵀJ̃_i·S the scaled,
 //! whitened information of pose i ([`crate::information::model_information`]). One

@@ -179,7 +179,7 @@ pub struct DesignedPlan {
 /// Interruption and progress of a long design (the certificate dominates).
 #[derive(Clone, Copy, Default)]
 pub struct DesignHooks<'a> {
-    /// Polled by the certificate; when set, the design returns [`Error::Cancelled`].
+    /// Polled by the certificate; when set, the design returns [`Error::Cancelled`](crate::error::Error::Cancelled).
     pub cancel: Option<&'a AtomicBool>,
     /// Called with the fraction of the certificate's budget used (0..=1).
     pub progress: Option<&'a (dyn Fn(f64) + Sync)>,

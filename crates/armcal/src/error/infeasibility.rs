@@ -7,19 +7,48 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 pub enum Infeasibility {
     /// Fewer poses than complex unknowns.
-    TooFewPoses { m: usize, min: usize },
+    TooFewPoses {
+        /// The number of poses.
+        m: usize,
+        /// The least number of poses that can work.
+        min: usize,
+    },
     /// A joint's range is too narrow for any Fourier frequency.
-    FourierJoint { joint: usize, width_deg: f64 },
+    FourierJoint {
+        /// The 1-based joint.
+        joint: usize,
+        /// The width of the joint range (deg).
+        width_deg: f64,
+    },
     /// No assignment of distinct frequencies fits every joint.
-    FourierFrequencies { m: usize },
+    FourierFrequencies {
+        /// The number of poses.
+        m: usize,
+    },
     /// A joint's range is narrower than the 180° a two-level plan needs.
-    TwoLevelJoint { joint: usize, width_deg: f64 },
+    TwoLevelJoint {
+        /// The 1-based joint.
+        joint: usize,
+        /// The width of the joint range (deg).
+        width_deg: f64,
+    },
     /// m is not a multiple of a two-level fraction's size.
-    TwoLevelSize { m: usize, fraction: usize },
+    TwoLevelSize {
+        /// The number of poses.
+        m: usize,
+        /// The size of the smallest balanced fraction.
+        fraction: usize,
+    },
     /// No balanced two-level fraction exists in the sizes searched.
-    TwoLevelFraction { columns: usize },
+    TwoLevelFraction {
+        /// The number of ±1 columns needed.
+        columns: usize,
+    },
     /// The closed form cannot keep every pose in the region.
-    Region { method: &'static str },
+    Region {
+        /// The closed form that failed.
+        method: &'static str,
+    },
     /// No feasible pose was found at all.
     NoFeasiblePose,
     /// The robot's noise model is not iid isotropic, so closed forms are not optimal.

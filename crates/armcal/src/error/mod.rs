@@ -23,36 +23,72 @@ pub enum ArmError {
     NoLinks,
     /// More links than armcal supports.
     #[error("the arm has {found} links; armcal supports at most {max}")]
-    TooManyLinks { found: usize, max: usize },
+    TooManyLinks {
+        /// What was found.
+        found: usize,
+        /// The most armcal accepts.
+        max: usize,
+    },
     /// A link length is zero, negative or not finite.
     #[error("link {link}: length {value} is not a finite positive number")]
-    BadLength { link: usize, value: f64 },
+    BadLength {
+        /// The 1-based link.
+        link: usize,
+        /// The value found.
+        value: f64,
+    },
     /// `joint_min` or `joint_max` has the wrong number of entries.
     #[error("`{field}` has {found} entries but the arm has {expected} joints")]
     LimitCount {
+        /// The field (file key, column or vector) at fault.
         field: &'static str,
+        /// What is expected.
         expected: usize,
+        /// What was found.
         found: usize,
     },
     /// A joint limit is not finite.
     #[error("joint {joint}: `{field}` = {value} is not finite")]
     BadLimit {
+        /// The 1-based joint.
         joint: usize,
+        /// The field (file key, column or vector) at fault.
         field: &'static str,
+        /// The value found.
         value: f64,
     },
     /// `joint_min` exceeds `joint_max`.
     #[error("joint {joint}: joint_min ({}°) is greater than joint_max ({}°)", tidy(*min_deg), tidy(*max_deg))]
-    LimitOrder { joint: usize, min_deg: f64, max_deg: f64 },
+    LimitOrder {
+        /// The 1-based joint.
+        joint: usize,
+        /// The lower limit (deg).
+        min_deg: f64,
+        /// The upper limit (deg).
+        max_deg: f64,
+    },
     /// The sigma is not a finite positive number.
     #[error("`sigma` = {value} is not a finite positive number")]
-    BadSigma { value: f64 },
+    BadSigma {
+        /// The value found.
+        value: f64,
+    },
     /// The `[noise]` table is not a valid noise model.
     #[error("[noise]: {what}")]
-    BadNoise { what: &'static str },
+    BadNoise {
+        /// What is wrong.
+        what: &'static str,
+    },
     /// A region bound is not finite or is empty.
     #[error("region `{axis}` = [{lo}, {hi}] is not a finite interval with lo < hi")]
-    BadRegion { axis: &'static str, lo: f64, hi: f64 },
+    BadRegion {
+        /// The axis, `x` or `y`.
+        axis: &'static str,
+        /// The lower bound.
+        lo: f64,
+        /// The upper bound.
+        hi: f64,
+    },
 }
 
 /// Rounds a value converted from degrees to radians and back to 9 decimals, so that
@@ -66,10 +102,24 @@ fn tidy(v: f64) -> f64 {
 pub enum DataError {
     /// A pose has the wrong number of joint angles.
     #[error("pose {pose}: {found} joint angles, but the arm has {expected} joints")]
-    PoseWidth { pose: usize, expected: usize, found: usize },
+    PoseWidth {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
+        pose: usize,
+        /// What is expected.
+        expected: usize,
+        /// What was found.
+        found: usize,
+    },
     /// A value is NaN or infinite.
     #[error("pose {pose}: `{field}` is not finite ({value})")]
-    NotFinite { pose: usize, field: String, value: f64 },
+    NotFinite {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
+        pose: usize,
+        /// The field (file key, column or vector) at fault.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
     /// The plan or data set is empty.
     #[error("the plan has no poses")]
     Empty,
@@ -92,23 +142,33 @@ pub enum DataError {
     /// An errors vector does not have one entry per link.
     #[error("`{field}` has {found} entries but the arm has {expected} links")]
     ErrorsCount {
+        /// The field (file key, column or vector) at fault.
         field: &'static str,
+        /// What is expected.
         expected: usize,
+        /// What was found.
         found: usize,
     },
     /// A pose violates a joint limit.
     #[error("pose {pose}: q{joint} = {}° is outside the joint limits [{}°, {}°]", tidy(*value_deg), tidy(*min_deg), tidy(*max_deg))]
     OutsideLimits {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
         pose: usize,
+        /// The 1-based joint.
         joint: usize,
+        /// The angle found (deg).
         value_deg: f64,
+        /// The lower limit (deg).
         min_deg: f64,
+        /// The upper limit (deg).
         max_deg: f64,
     },
     /// A pose puts the end-effector outside the region the measuring device sees.
     #[error("pose {pose}: the end-effector ({}, {}) is outside the [region] x ∈ [{}, {}], y ∈ [{}, {}] that the measuring device sees", tidy(point[0]), tidy(point[1]), x[0], x[1], y[0], y[1])]
     OutsideRegion {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
         pose: usize,
+        /// The nominal end-effector position.
         point: [f64; 2],
         /// The region's `[x_min, x_max]`.
         x: [f64; 2],
@@ -118,13 +178,19 @@ pub enum DataError {
     /// An errors value is physically impossible for the arm.
     #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
     ImplausibleErrors {
+        /// The field (file key, column or vector) at fault.
         field: String,
+        /// The value found.
         value: f64,
+        /// What the value must satisfy.
         requirement: String,
     },
     /// A sigma given on the command line or in code is not a finite positive number.
     #[error("sigma = {value} is not a finite positive number")]
-    BadSigma { value: f64 },
+    BadSigma {
+        /// The value found.
+        value: f64,
+    },
     /// No sigma is known: neither the robot file nor the command gives one.
     #[error("no measurement sigma: give `sigma` in the robot file or --sigma on the command line")]
     NoSigma,
@@ -137,69 +203,106 @@ pub enum FileError {
     /// The operating system refused (missing file, directory, permissions).
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The underlying error.
         #[source]
         source: std::io::Error,
     },
     /// The file is not valid UTF-8.
     #[error("{path}:{line}: the file is not valid UTF-8 text")]
-    NotUtf8 { path: PathBuf, line: usize },
+    NotUtf8 {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line of the file.
+        line: usize,
+    },
     /// A TOML syntax or schema error.
     #[error("{path}:{line}:{column}: {message}")]
     Toml {
+        /// The file.
         path: PathBuf,
+        /// The 1-based line of the file.
         line: usize,
+        /// The 1-based column.
         column: usize,
+        /// The parser's message.
         message: String,
     },
     /// The TOML parsed but a value is not acceptable.
     #[error("{path}: {source}")]
     Arm {
+        /// The file.
         path: PathBuf,
+        /// The underlying error.
         #[source]
         source: ArmError,
     },
     /// The CSV has no header row.
     #[error("{path}: the file is empty; expected a header row `{expected}`")]
-    MissingHeader { path: PathBuf, expected: String },
+    MissingHeader {
+        /// The file.
+        path: PathBuf,
+        /// What is expected.
+        expected: String,
+    },
     /// The CSV header is not the one expected.
     #[error("{path}:{line}: header `{found}` does not match the expected `{expected}`")]
     BadHeader {
+        /// The file.
         path: PathBuf,
+        /// The 1-based line of the file.
         line: usize,
+        /// What was found.
         found: String,
+        /// What is expected.
         expected: String,
     },
     /// A CSV row has the wrong number of fields.
     #[error("{path}:{line}: {found} fields, expected {expected} ({header})")]
     RowWidth {
+        /// The file.
         path: PathBuf,
+        /// The 1-based line of the file.
         line: usize,
+        /// What was found.
         found: usize,
+        /// What is expected.
         expected: usize,
+        /// The expected header.
         header: String,
     },
     /// A CSV field is not a finite number.
     #[error("{path}:{line}: column {column} (`{field}`): {problem}")]
     BadField {
+        /// The file.
         path: PathBuf,
+        /// The 1-based line of the file.
         line: usize,
+        /// The 1-based column.
         column: usize,
+        /// The field (file key, column or vector) at fault.
         field: String,
+        /// What is wrong with the field.
         problem: String,
     },
     /// The data rows are fine but the content does not fit the arm.
     #[error("{path}: {source}")]
     Data {
+        /// The file.
         path: PathBuf,
+        /// The underlying error.
         #[source]
         source: DataError,
     },
     /// The CSV library reported a structural error.
     #[error("{path}:{line}: {message}")]
     Csv {
+        /// The file.
         path: PathBuf,
+        /// The 1-based line of the file.
         line: usize,
+        /// The parser's message.
         message: String,
     },
 }
@@ -210,8 +313,11 @@ pub enum OptionsError {
     /// A numeric option is out of its range.
     #[error("option `{name}` = {value} is out of range: {requirement}")]
     OutOfRange {
+        /// The option's name.
         name: &'static str,
+        /// The value found.
         value: f64,
+        /// What the value must satisfy.
         requirement: &'static str,
     },
     /// Options that do not go together.
@@ -249,12 +355,16 @@ impl OptionsError {
 /// Every error of the armcal library.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// The arm description is invalid.
     #[error(transparent)]
     Arm(#[from] ArmError),
+    /// A plan, measurements or errors do not fit the arm.
     #[error(transparent)]
     Data(#[from] DataError),
+    /// A file could not be read or written, or its content is invalid.
     #[error(transparent)]
     File(#[from] FileError),
+    /// Options given to an algorithm are invalid.
     #[error(transparent)]
     Options(#[from] OptionsError),
     /// The plan or data do not determine every parameter.
@@ -285,8 +395,8 @@ pub enum Error {
         /// The nominal length it deviates from (|value| must stay below half of it).
         nominal: f64,
     },
-    /// The poses do not determine every parameter of a [`CalibrationModel`]
-    /// (crate::model::CalibrationModel): the rank of the whitened Jacobian stack is
+    /// The poses do not determine every parameter of a
+    /// [`CalibrationModel`](crate::model::CalibrationModel): the rank of the whitened Jacobian stack is
     /// below p, and these combinations cannot be seen.
     #[error("{0}")]
     RankDeficient(Box<RankDeficiency>),

@@ -111,12 +111,12 @@ impl Information {
         &self.g
     }
 
-    /// C = [c_jk] of eq. (18) over the links (n × n).
+    /// C = \[c_jk\] of eq. (18) over the links (n × n).
     pub fn c(&self) -> DMatrix<f64> {
         DMatrix::from_fn(self.n, self.n, |j, k| self.g[(j, k)].re)
     }
 
-    /// S = [s_jk] of eq. (18), s_jk = Σ sin(θ_j − θ_k) (n × n, skew-symmetric).
+    /// S = \[s_jk\] of eq. (18), s_jk = Σ sin(θ_j − θ_k) (n × n, skew-symmetric).
     pub fn s(&self) -> DMatrix<f64> {
         DMatrix::from_fn(self.n, self.n, |j, k| -self.g[(j, k)].im)
     }

@@ -319,7 +319,7 @@ pub fn read_errors(path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError>
 }
 
 /// Reads an errors file with its optional covariance (written by `identify --output`):
-/// the matrix is p×p in the order (Δθ_1..Δθ_n [deg], Δl_1..Δl_n, x₀, y₀).
+/// the matrix is p×p in the order (Δθ_1..Δθ_n in degrees, Δl_1..Δl_n, x₀, y₀).
 pub fn read_errors_with_covariance(
     path: &Path,
     arm: &Arm,

@@ -8,7 +8,7 @@
 //!
 //! - **Radii.** |u − b|² = Re(e·H·eᴴ) with H_cc' = z_c·z̄_c' is a trigonometric quadratic
 //!   form in q_2..q_n (q_1 only turns the arm), so its maximum and minimum over the
-//!   joint box are bounded rigorously by [`crate::model::trig_bound`]. Over a connected box the
+//!   joint box are bounded rigorously by `trig_bound`. Over a connected box the
 //!   distance takes every value between them, so the reachable set lies in the annulus
 //!   `inner ≤ |u − b| ≤ outer`, and is the whole annulus when q_1 turns freely. Without
 //!   limits, outer = Σ|z_k| and inner = max(0, 2·max|z_k| − Σ|z_k|).
