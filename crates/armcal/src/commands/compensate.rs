@@ -1,9 +1,10 @@
 //! `compensate`: joint commands that put the real arm on targets, and their JSON
 //! document.
 
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-use super::json::{deg, num};
+use super::json::{deg, to_value};
 use crate::compensation::{Command, CompensationOptions};
 use crate::error::Result;
 use crate::{Arm, Covariance, GeometricErrors, Plan};
@@ -77,7 +78,12 @@ impl CompensateOutcome {
     /// The document of `compensate --json` (docs/formats.md): per target its row, and
     /// `q`, the k × n commands (degrees; `null` for an unreachable target).
     pub fn to_json(&self) -> Value {
-        let rows: Vec<_> = self
+        to_value(&self.document())
+    }
+
+    /// The document of `compensate --json`.
+    pub fn document(&self) -> CompensateDocument {
+        let commands = self
             .commands
             .iter()
             .enumerate()
@@ -87,31 +93,62 @@ impl CompensateOutcome {
                     q,
                     residual,
                     predicted_std,
-                } => json!({
-                    "row": i + 1,
-                    "target": target,
-                    "q": deg(q),
-                    "residual": num(*residual),
-                    "predicted_std": predicted_std,
-                    "unreachable": null,
-                }),
-                Command::Unreachable { target, reason } => json!({
-                    "row": i + 1,
-                    "target": target,
-                    "q": null,
-                    "residual": null,
-                    "predicted_std": null,
-                    "unreachable": reason.to_string(),
-                }),
+                } => CommandDocument {
+                    row: i + 1,
+                    target: *target,
+                    q: Some(deg(q)),
+                    residual: Some(*residual),
+                    predicted_std: *predicted_std,
+                    unreachable: None,
+                },
+                Command::Unreachable { target, reason } => CommandDocument {
+                    row: i + 1,
+                    target: *target,
+                    q: None,
+                    residual: None,
+                    predicted_std: None,
+                    unreachable: Some(reason.to_string()),
+                },
             })
             .collect();
-        let q: Vec<Option<Vec<f64>>> = self.commands.iter().map(|c| c.q().map(deg)).collect();
-        json!({
-            "n": self.n,
-            "q": q,
-            "targets": self.commands.len(),
-            "unreachable": self.unreachable(),
-            "commands": rows,
-        })
+        CompensateDocument {
+            n: self.n,
+            q: self.commands.iter().map(|c| c.q().map(deg)).collect(),
+            targets: self.commands.len(),
+            unreachable: self.unreachable(),
+            commands,
+        }
     }
+}
+
+/// The document of `compensate --json` (docs/formats.md).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompensateDocument {
+    /// Joints n.
+    pub n: usize,
+    /// The k × n commands (deg); `null` for an unreachable target.
+    pub q: Vec<Option<Vec<f64>>>,
+    /// Targets k.
+    pub targets: usize,
+    /// Unreachable targets.
+    pub unreachable: usize,
+    /// One entry per target.
+    pub commands: Vec<CommandDocument>,
+}
+
+/// One target of `compensate --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CommandDocument {
+    /// 1-based row of the targets file.
+    pub row: usize,
+    /// The target (x, y).
+    pub target: [f64; 2],
+    /// The commands (deg), when reached.
+    pub q: Option<Vec<f64>>,
+    /// Distance from the calibrated model's position to the target.
+    pub residual: Option<f64>,
+    /// Predicted standard deviation of the reached position, with a covariance.
+    pub predicted_std: Option<f64>,
+    /// Why the target cannot be reached, when it cannot.
+    pub unreachable: Option<String>,
 }

@@ -1,9 +1,10 @@
 //! `evaluate`: score a plan, and its JSON document.
 
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-use super::json::{deg, num};
-use super::noise::{noise_json, optional_sigma};
+use super::json::{to_value, StdDocument};
+use super::noise::{noise_document, optional_sigma, NoiseDocument};
 use crate::error::{DataError, Error, Result};
 use crate::estimate::check_identifiable;
 use crate::information::accuracy::Accuracy;
@@ -107,33 +108,102 @@ impl EvaluateOutcome {
 
     /// The document of `evaluate --json` (docs/formats.md).
     pub fn to_json(&self) -> Value {
+        to_value(&self.document())
+    }
+
+    /// The document of `evaluate --json`.
+    pub fn document(&self) -> EvaluateDocument {
         let info = &self.information;
         let reason = self.reason();
-        let mut v = json!({
-            "n": info.n(),
-            "m": info.m(),
-            "identifiable": reason.is_none(),
-            "rank": info.rank(),
-            "reason": reason,
-            "det_c": num(info.det_c_prime()),
-            "det_s": num(info.det_s_prime()),
-            "det_d": num(info.det_d_prime()),
-            "d_efficiency": num(info.d_efficiency()),
-            "max_offdiag": num(info.max_offdiag()),
-            "condition_number": num(info.condition_number()),
-            "predicted": self.accuracy.as_ref().map(|a| json!({
-                "sigma": a.sigma,
-                "dl_std": a.covariance.dl_std(),
-                "dtheta_std": deg(&a.covariance.dtheta_std()),
-                "dq_std": deg(&a.covariance.dq_std()),
-                "base_std": a.covariance.base_std(),
-                "endeffector_rms": a.endeffector_rms,
-                "noise": noise_json(&self.arm, a.sigma),
-            })),
-        });
-        if let Some(r) = &self.test_pose_rho {
-            v["test_poses"] = json!({ "rho": r, "max": r.iter().copied().fold(0.0, f64::max) });
+        EvaluateDocument {
+            n: info.n(),
+            m: info.m(),
+            identifiable: reason.is_none(),
+            rank: info.rank(),
+            reason,
+            det_c: info.det_c_prime(),
+            det_s: info.det_s_prime(),
+            det_d: info.det_d_prime(),
+            d_efficiency: info.d_efficiency(),
+            max_offdiag: info.max_offdiag(),
+            condition_number: info.condition_number(),
+            predicted: self.accuracy.as_ref().map(|a| {
+                let s = StdDocument::of(&a.covariance);
+                PredictedDocument {
+                    sigma: a.sigma,
+                    dl_std: s.dl_std,
+                    dtheta_std: s.dtheta_std,
+                    dq_std: s.dq_std,
+                    base_std: s.base_std,
+                    endeffector_rms: a.endeffector_rms,
+                    noise: noise_document(&self.arm, a.sigma),
+                }
+            }),
+            test_poses: self.test_pose_rho.as_ref().map(|r| TestPosesDocument {
+                rho: r.clone(),
+                max: r.iter().copied().fold(0.0, f64::max),
+            }),
         }
-        v
     }
+}
+
+/// The document of `evaluate --json` (docs/formats.md): the plan's verdict, the D*
+/// determinants (20), its efficiency and the predicted accuracy (24)–(25).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvaluateDocument {
+    /// Joints n.
+    pub n: usize,
+    /// Poses m.
+    pub m: usize,
+    /// Whether the plan identifies every parameter.
+    pub identifiable: bool,
+    /// Rank of ΣJᵀJ.
+    pub rank: usize,
+    /// Why not, when it does not.
+    pub reason: Option<String>,
+    /// det C′ (20).
+    pub det_c: f64,
+    /// det S′ (20).
+    pub det_s: f64,
+    /// det D′.
+    pub det_d: f64,
+    /// D-efficiency (det G/mⁿ)^{1/n}.
+    pub d_efficiency: f64,
+    /// Largest |G_jk|/m off the diagonal.
+    pub max_offdiag: f64,
+    /// cond(G).
+    pub condition_number: f64,
+    /// The predicted accuracy, with a sigma.
+    pub predicted: Option<PredictedDocument>,
+    /// The test-pose accuracy, with `--test-poses`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub test_poses: Option<TestPosesDocument>,
+}
+
+/// The predicted accuracy of `evaluate --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PredictedDocument {
+    /// Sigma (length unit).
+    pub sigma: f64,
+    /// σ(Δl_k).
+    pub dl_std: Vec<f64>,
+    /// σ(Δθ_k) (deg).
+    pub dtheta_std: Vec<f64>,
+    /// σ(Δq_k) (deg).
+    pub dq_std: Vec<f64>,
+    /// σ(x₀), σ(y₀), when identified.
+    pub base_std: Option<[f64; 2]>,
+    /// RMS predicted end-effector error over the plan's poses (24).
+    pub endeffector_rms: f64,
+    /// The noise model.
+    pub noise: NoiseDocument,
+}
+
+/// The test-pose accuracy ρ₀ of `evaluate --json --test-poses`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TestPosesDocument {
+    /// ρ₀ per test pose.
+    pub rho: Vec<f64>,
+    /// The largest.
+    pub max: f64,
 }

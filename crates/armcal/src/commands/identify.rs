@@ -1,8 +1,9 @@
 //! `identify`: calibrate from measurements, and its JSON document.
 
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-use super::json::{deg, num};
+use super::json::{deg, to_value};
 use crate::error::Result;
 use crate::estimate::robust::{identify_robust, RobustIdentification, RobustLoss};
 use crate::estimate::validation::{validate, ErrorStats, Validation};
@@ -89,45 +90,153 @@ impl IdentifyOutcome {
 
     /// The document of `identify --json` (docs/formats.md).
     pub fn to_json(&self) -> Value {
+        to_value(&self.document())
+    }
+
+    /// The document of `identify --json`.
+    pub fn document(&self) -> IdentifyDocument {
         let r = &self.result;
         let cov = r.covariance.as_ref();
-        let mut v = json!({
-            "n": r.n,
-            "m": r.m,
-            "method": self.method_name(),
-            "iterations": r.iterations(),
-            "dl": r.errors.dl,
-            "dl_std": cov.map(|c| c.dl_std()),
-            "dtheta": deg(&r.dtheta),
-            "dtheta_std": cov.map(|c| deg(&c.dtheta_std())),
-            "dq": deg(&r.errors.dq),
-            "dq_std": cov.map(|c| deg(&c.dq_std())),
-            "base": r.errors.base,
-            "base_std": cov.and_then(|c| c.base_std()),
-            "sigma_hat": r.sigma_hat,
-            "rms_residual": num(r.rms_residual),
-            "max_residual": num(r.max_residual),
-            "condition_number": num(r.condition_number),
-            "converged": r.report.as_ref().is_none_or(|rep| rep.was_successful()),
-            "warnings": self.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-        });
-        if let Some(rb) = &self.robust {
-            v["robust"] = json!({
-                "scale": rb.scale,
-                "iterations": rb.iterations,
-                "weights": rb.weights,
-                "downweighted": rb.downweighted.iter().map(|(i, d, w)| json!({ "pose": i + 1, "residual": d, "weight": w })).collect::<Vec<_>>(),
-            });
+        let stats = |s: &ErrorStats| ErrorStatsDocument {
+            rms: s.rms,
+            max: s.max,
+            p95: s.p95,
+        };
+        IdentifyDocument {
+            n: r.n,
+            m: r.m,
+            method: self.method_name(),
+            iterations: r.iterations(),
+            dl: r.errors.dl.clone(),
+            dl_std: cov.map(|c| c.dl_std()),
+            dtheta: deg(&r.dtheta),
+            dtheta_std: cov.map(|c| deg(&c.dtheta_std())),
+            dq: deg(&r.errors.dq),
+            dq_std: cov.map(|c| deg(&c.dq_std())),
+            base: r.errors.base,
+            base_std: cov.and_then(|c| c.base_std()),
+            sigma_hat: r.sigma_hat,
+            rms_residual: r.rms_residual,
+            max_residual: r.max_residual,
+            condition_number: r.condition_number,
+            converged: r.report.as_ref().is_none_or(|rep| rep.was_successful()),
+            warnings: self.warnings.iter().map(|w| w.to_string()).collect(),
+            robust: self.robust.as_ref().map(|rb| RobustDocument {
+                scale: rb.scale,
+                iterations: rb.iterations,
+                weights: rb.weights.clone(),
+                downweighted: rb
+                    .downweighted
+                    .iter()
+                    .map(|&(i, residual, weight)| DownweightedDocument {
+                        pose: i + 1,
+                        residual,
+                        weight,
+                    })
+                    .collect(),
+            }),
+            validation: self.validation.as_ref().map(|val| ValidationDocument {
+                m: val.m,
+                nominal: stats(&val.nominal),
+                calibrated: stats(&val.calibrated),
+                improvement_percent: val.improvement_percent,
+            }),
         }
-        if let Some(val) = &self.validation {
-            let st = |s: &ErrorStats| json!({ "rms": s.rms, "max": s.max, "p95": s.p95 });
-            v["validation"] = json!({
-                "m": val.m,
-                "nominal": st(&val.nominal),
-                "calibrated": st(&val.calibrated),
-                "improvement_percent": val.improvement_percent,
-            });
-        }
-        v
     }
+}
+
+/// The document of `identify --json` (docs/formats.md): the identified errors with their
+/// standard errors from σ̂²(JᵀJ)⁻¹ (16), the fit, and the warnings. Angles in degrees.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IdentifyDocument {
+    /// Links n.
+    pub n: usize,
+    /// Poses m.
+    pub m: usize,
+    /// `"exact"` or `"iterative"`, with `-robust` appended for a robust fit.
+    pub method: String,
+    /// Iterations (0 for the exact estimator).
+    pub iterations: usize,
+    /// Δl_k.
+    pub dl: Vec<f64>,
+    /// σ(Δl_k), with redundancy.
+    pub dl_std: Option<Vec<f64>>,
+    /// Δθ_k (deg).
+    pub dtheta: Vec<f64>,
+    /// σ(Δθ_k) (deg).
+    pub dtheta_std: Option<Vec<f64>>,
+    /// Δq_k (deg).
+    pub dq: Vec<f64>,
+    /// σ(Δq_k) (deg).
+    pub dq_std: Option<Vec<f64>>,
+    /// (x₀, y₀), when identified.
+    pub base: Option<[f64; 2]>,
+    /// σ(x₀), σ(y₀).
+    pub base_std: Option<[f64; 2]>,
+    /// σ̂ = √(RSS/(2m − p)).
+    pub sigma_hat: Option<f64>,
+    /// RMS residual vector length.
+    pub rms_residual: f64,
+    /// Largest residual vector length.
+    pub max_residual: f64,
+    /// cond(G).
+    pub condition_number: f64,
+    /// Whether the estimator converged.
+    pub converged: bool,
+    /// The calibration warnings, as sentences.
+    pub warnings: Vec<String>,
+    /// The robust fit, with `--robust`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustDocument>,
+    /// The held-out validation, with `--validate`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<ValidationDocument>,
+}
+
+/// The robust part of `identify --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobustDocument {
+    /// The robust scale s.
+    pub scale: f64,
+    /// IRLS iterations.
+    pub iterations: usize,
+    /// Weight of each pose.
+    pub weights: Vec<f64>,
+    /// Poses with weight below 0.5.
+    pub downweighted: Vec<DownweightedDocument>,
+}
+
+/// A down-weighted pose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DownweightedDocument {
+    /// 1-based pose.
+    pub pose: usize,
+    /// Its residual vector length.
+    pub residual: f64,
+    /// Its weight.
+    pub weight: f64,
+}
+
+/// The validation part of `identify --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ValidationDocument {
+    /// Held-out poses.
+    pub m: usize,
+    /// Position errors of the nominal model.
+    pub nominal: ErrorStatsDocument,
+    /// Position errors of the calibrated model.
+    pub calibrated: ErrorStatsDocument,
+    /// 100·(1 − rms_calibrated/rms_nominal).
+    pub improvement_percent: f64,
+}
+
+/// Position error statistics.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ErrorStatsDocument {
+    /// RMS.
+    pub rms: f64,
+    /// Maximum.
+    pub max: f64,
+    /// 95th percentile.
+    pub p95: f64,
 }

@@ -26,10 +26,16 @@ mod plan;
 mod simulate;
 mod synth;
 
-pub use compensate::{compensate, CompensateOutcome, CompensateRequest};
-pub use evaluate::{evaluate, EvaluateOutcome, EvaluateRequest};
-pub use identify::{identify, IdentifyOutcome, IdentifyRequest};
-pub use noise::{noise_json, optional_sigma, resolve_sigma, SigmaUse};
-pub use plan::{plan, PlanOutcome, PlanRequest};
-pub use simulate::{simulate, SimulateOutcome, SimulateRequest};
-pub use synth::{synth, SynthOutcome, SynthRequest};
+pub use compensate::{compensate, CommandDocument, CompensateDocument, CompensateOutcome, CompensateRequest};
+pub use evaluate::{
+    evaluate, EvaluateDocument, EvaluateOutcome, EvaluateRequest, PredictedDocument, TestPosesDocument,
+};
+pub use identify::{
+    identify, DownweightedDocument, ErrorStatsDocument, IdentifyDocument, IdentifyOutcome, IdentifyRequest,
+    RobustDocument, ValidationDocument,
+};
+pub use json::StdDocument;
+pub use noise::{noise_document, optional_sigma, resolve_sigma, NoiseDocument, SigmaUse};
+pub use plan::{plan, CertificateDocument, PlanDocument, PlanOutcome, PlanPrediction, PlanRequest};
+pub use simulate::{simulate, SimulateDocument, SimulateOutcome, SimulateRequest};
+pub use synth::{synth, SynthDocument, SynthOutcome, SynthRequest};

@@ -1,7 +1,7 @@
 //! The one place that decides the measurement sigma in force and describes the noise
 //! model behind a prediction.
 
-use serde_json::{json, Value};
+use serde::Serialize;
 
 use super::json::deg;
 use crate::error::{DataError, Error, Result};
@@ -47,19 +47,29 @@ pub fn optional_sigma(sigma: Option<f64>, arm: &Arm) -> Result<(Arm, Option<f64>
     }
 }
 
-/// The noise model as JSON: `{ "kind": "iid" | "noise-table", "covariance" (length
-/// unit²), "joint_sigma" (degrees) }`.
-pub fn noise_json(arm: &Arm, sigma: f64) -> Value {
+/// The noise model behind a prediction, as the JSON documents report it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NoiseDocument {
+    /// `"iid"` (σ²·I and perfect encoders) or `"noise-table"` (the robot's `[noise]`).
+    pub kind: &'static str,
+    /// The device covariance of (x, y), length unit².
+    pub covariance: [[f64; 2]; 2],
+    /// Encoder noise per joint (degrees).
+    pub joint_sigma: Vec<f64>,
+}
+
+/// The noise model in force for `arm` at `sigma` (docs/formats.md).
+pub fn noise_document(arm: &Arm, sigma: f64) -> NoiseDocument {
     match arm.weighted_noise() {
-        Some(nm) => json!({
-            "kind": "noise-table",
-            "covariance": nm.covariance,
-            "joint_sigma": deg(&nm.joint_sigma),
-        }),
-        None => json!({
-            "kind": "iid",
-            "covariance": [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
-            "joint_sigma": vec![0.0; arm.n()],
-        }),
+        Some(nm) => NoiseDocument {
+            kind: "noise-table",
+            covariance: nm.covariance,
+            joint_sigma: deg(&nm.joint_sigma),
+        },
+        None => NoiseDocument {
+            kind: "iid",
+            covariance: [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
+            joint_sigma: vec![0.0; arm.n()],
+        },
     }
 }

@@ -1,9 +1,10 @@
 //! `plan`: design a calibration plan, and its JSON document.
 
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-use super::json::{deg, num};
-use super::noise::{noise_json, optional_sigma};
+use super::json::{deg, to_value, StdDocument};
+use super::noise::{noise_document, optional_sigma, NoiseDocument};
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, DesignHooks, DesignOptions, DesignedPlan,
 };
@@ -163,39 +164,117 @@ impl PlanOutcome {
 
     /// The document of `plan --json` (docs/formats.md).
     pub fn to_json(&self) -> Value {
+        to_value(&self.document())
+    }
+
+    /// The document of `plan --json`.
+    pub fn document(&self) -> PlanDocument {
         let (arm, d, sigma) = (&self.arm, &self.designed, self.sigma);
         let cov = self.accuracy().map(|a| a.covariance);
         let cert = d.certificate.as_ref();
-        json!({
-            "n": arm.n(),
-            "m": d.plan.m(),
-            "method": d.method.name(),
-            "criterion": d.criterion.name(),
-            "d_efficiency": num(d.d_efficiency),
-            "certified_lower_bound": cert.map(|c| num(c.lower_bound)),
-            "poses": d.plan.poses().map(deg).collect::<Vec<_>>(),
-            "max_abs_q_deg": d.plan.max_relative_angle().to_degrees(),
-            "inside_region": d.inside_region,
-            "efficiency_one_possible": d.limitations.is_empty() && cert.is_none_or(|c| c.best_possible >= 1.0 - 1e-9),
-            "limitations": self.limitations(),
-            "fallbacks": d.fallbacks.iter().map(|f| f.to_string()).collect::<Vec<_>>(),
-            "certificate": cert.map(|c| json!({
-                "lower_bound": num(c.lower_bound),
-                "max_variance_bound": num(c.max_variance_bound),
-                "approximate_efficiency": num(c.approximate_efficiency),
-                "support": c.support,
-                "cells": c.cells,
-                "complete": c.complete,
-                "best_possible": num(c.best_possible),
-            })),
-            "predicted": cov.map(|c| json!({
-                "sigma": sigma,
-                "dl_std": c.dl_std(),
-                "dtheta_std": deg(&c.dtheta_std()),
-                "dq_std": deg(&c.dq_std()),
-                "base_std": c.base_std(),
-                "noise": sigma.map(|s| noise_json(arm, s)),
-            })),
-        })
+        PlanDocument {
+            n: arm.n(),
+            m: d.plan.m(),
+            method: d.method.name(),
+            criterion: d.criterion.name(),
+            d_efficiency: d.d_efficiency,
+            certified_lower_bound: cert.map(|c| c.lower_bound),
+            poses: d.plan.poses().map(deg).collect(),
+            max_abs_q_deg: d.plan.max_relative_angle().to_degrees(),
+            inside_region: d.inside_region,
+            efficiency_one_possible: d.limitations.is_empty() && cert.is_none_or(|c| c.best_possible >= 1.0 - 1e-9),
+            limitations: self.limitations(),
+            fallbacks: d.fallbacks.iter().map(|f| f.to_string()).collect(),
+            certificate: cert.map(|c| CertificateDocument {
+                lower_bound: c.lower_bound,
+                max_variance_bound: c.max_variance_bound,
+                approximate_efficiency: c.approximate_efficiency,
+                support: c.support,
+                cells: c.cells,
+                complete: c.complete,
+                best_possible: c.best_possible,
+            }),
+            predicted: cov.map(|c| {
+                let s = StdDocument::of(&c);
+                PlanPrediction {
+                    sigma,
+                    dl_std: s.dl_std,
+                    dtheta_std: s.dtheta_std,
+                    dq_std: s.dq_std,
+                    base_std: s.base_std,
+                    noise: sigma.map(|s| noise_document(arm, s)),
+                }
+            }),
+        }
     }
+}
+
+/// The document of `plan --json` (docs/formats.md): the poses (deg), the plan's
+/// efficiency and its certificate, and the predicted accuracy.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanDocument {
+    /// Joints n.
+    pub n: usize,
+    /// Poses m.
+    pub m: usize,
+    /// The method that made the plan.
+    pub method: &'static str,
+    /// The criterion it was optimised for.
+    pub criterion: &'static str,
+    /// D-efficiency (det G/mⁿ)^{1/n}.
+    pub d_efficiency: f64,
+    /// The certified lower bound on the efficiency against the best exact plan.
+    pub certified_lower_bound: Option<f64>,
+    /// The poses (deg).
+    pub poses: Vec<Vec<f64>>,
+    /// Largest |q_j| over the plan for joints j ≥ 2 (deg).
+    pub max_abs_q_deg: f64,
+    /// Whether every pose's nominal end-effector is in the region.
+    pub inside_region: bool,
+    /// Whether the joint ranges admit efficiency 1.
+    pub efficiency_one_possible: bool,
+    /// Why they do not.
+    pub limitations: Vec<String>,
+    /// Methods tried and abandoned, with why.
+    pub fallbacks: Vec<String>,
+    /// The certificate, when computed.
+    pub certificate: Option<CertificateDocument>,
+    /// The predicted accuracy, with a sigma.
+    pub predicted: Option<PlanPrediction>,
+}
+
+/// The certificate of `plan --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CertificateDocument {
+    /// The certified lower bound on the efficiency.
+    pub lower_bound: f64,
+    /// The bound on max_x d(x, ξ_a).
+    pub max_variance_bound: f64,
+    /// The plan's efficiency against the approximate design.
+    pub approximate_efficiency: f64,
+    /// Support points of the approximate design.
+    pub support: usize,
+    /// Branch-and-bound cells.
+    pub cells: usize,
+    /// Whether the search finished within its budget.
+    pub complete: bool,
+    /// The best efficiency any plan can have.
+    pub best_possible: f64,
+}
+
+/// The predicted accuracy of `plan --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanPrediction {
+    /// Sigma (length unit).
+    pub sigma: Option<f64>,
+    /// σ(Δl_k).
+    pub dl_std: Vec<f64>,
+    /// σ(Δθ_k) (deg).
+    pub dtheta_std: Vec<f64>,
+    /// σ(Δq_k) (deg).
+    pub dq_std: Vec<f64>,
+    /// σ(x₀), σ(y₀), when identified.
+    pub base_std: Option<[f64; 2]>,
+    /// The noise model, with a sigma.
+    pub noise: Option<NoiseDocument>,
 }

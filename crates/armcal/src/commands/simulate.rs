@@ -2,10 +2,11 @@
 
 use std::sync::atomic::AtomicBool;
 
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-use super::json::deg;
-use super::noise::{noise_json, resolve_sigma, SigmaUse};
+use super::json::{deg, to_value, StdDocument};
+use super::noise::{noise_document, resolve_sigma, NoiseDocument, SigmaUse};
 use crate::error::Result;
 use crate::simulation::{SimulationOptions, SimulationResult};
 use crate::{Arm, GeometricErrors, Plan};
@@ -17,6 +18,42 @@ pub struct SimulateRequest {
     pub sigma: Option<f64>,
     /// Trials, seed and estimator.
     pub options: SimulationOptions,
+}
+
+/// The document of `simulate --json` (docs/formats.md): the spread of the identified
+/// errors over the trials beside the prediction σ²(ΣJᵀJ)⁻¹ (16). Angles in degrees.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulateDocument {
+    /// Trials N.
+    pub trials: usize,
+    /// Seed of the noise streams.
+    pub seed: u64,
+    /// Noise sigma (length unit).
+    pub sigma: f64,
+    /// `"exact"` or `"iterative"`.
+    pub method: &'static str,
+    /// Standard deviation of Δl_k over the trials.
+    pub dl_std: Vec<f64>,
+    /// Standard deviation of Δθ_k (deg).
+    pub dtheta_std: Vec<f64>,
+    /// Standard deviation of Δq_k (deg).
+    pub dq_std: Vec<f64>,
+    /// Mean of Δl̂_k − Δl_k.
+    pub dl_bias: Vec<f64>,
+    /// Mean of Δθ̂_k − Δθ_k (deg).
+    pub dtheta_bias: Vec<f64>,
+    /// Mean of Δq̂_k − Δq_k (deg).
+    pub dq_bias: Vec<f64>,
+    /// Standard deviation of (x₀, y₀), when identified.
+    pub base_std: Option<[f64; 2]>,
+    /// Trials in which the estimator did not converge.
+    pub not_converged: usize,
+    /// Mean iterations per trial.
+    pub mean_iterations: f64,
+    /// The noise model.
+    pub noise: NoiseDocument,
+    /// The predicted standard deviations.
+    pub predicted: StdDocument,
 }
 
 /// A Monte Carlo run, with the arm and sigma it used.
@@ -47,31 +84,31 @@ pub fn simulate(
 }
 
 impl SimulateOutcome {
-    /// The document of `simulate --json` (docs/formats.md).
-    pub fn to_json(&self) -> Value {
+    /// The document of `simulate --json`.
+    pub fn document(&self) -> SimulateDocument {
         let r = &self.result;
         let c = &r.predicted.covariance;
-        json!({
-            "trials": r.options.trials,
-            "seed": r.options.seed,
-            "sigma": r.sigma,
-            "method": r.options.method.name(),
-            "dl_std": r.dl_std,
-            "dtheta_std": deg(&r.dtheta_std),
-            "dq_std": deg(&r.dq_std),
-            "dl_bias": r.dl_bias,
-            "dtheta_bias": deg(&r.dtheta_bias),
-            "dq_bias": deg(&r.dq_bias),
-            "base_std": r.base_std,
-            "not_converged": r.not_converged,
-            "mean_iterations": r.mean_iterations,
-            "noise": noise_json(&self.arm, self.sigma),
-            "predicted": {
-                "dl_std": c.dl_std(),
-                "dtheta_std": deg(&c.dtheta_std()),
-                "dq_std": deg(&c.dq_std()),
-                "base_std": c.base_std(),
-            },
-        })
+        SimulateDocument {
+            trials: r.options.trials,
+            seed: r.options.seed,
+            sigma: r.sigma,
+            method: r.options.method.name(),
+            dl_std: r.dl_std.clone(),
+            dtheta_std: deg(&r.dtheta_std),
+            dq_std: deg(&r.dq_std),
+            dl_bias: r.dl_bias.clone(),
+            dtheta_bias: deg(&r.dtheta_bias),
+            dq_bias: deg(&r.dq_bias),
+            base_std: r.base_std,
+            not_converged: r.not_converged,
+            mean_iterations: r.mean_iterations,
+            noise: noise_document(&self.arm, self.sigma),
+            predicted: StdDocument::of(c),
+        }
+    }
+
+    /// [`SimulateOutcome::document`] as JSON (docs/formats.md).
+    pub fn to_json(&self) -> Value {
+        to_value(&self.document())
     }
 }

@@ -1,9 +1,10 @@
 //! `synth`: a virtual robot that measures a plan, and its JSON document.
 
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
-use super::json::deg;
-use super::noise::{noise_json, resolve_sigma, SigmaUse};
+use super::json::{deg, to_value};
+use super::noise::{noise_document, resolve_sigma, NoiseDocument, SigmaUse};
 use crate::error::Result;
 use crate::{Arm, GeometricErrors, Measurements, Plan};
 
@@ -69,16 +70,40 @@ impl SynthOutcome {
             .collect()
     }
 
-    /// The document of `synth --json` (docs/formats.md).
-    pub fn to_json(&self) -> Value {
-        json!({
-            "n": self.arm.n(),
-            "m": self.data.plan.m(),
-            "sigma": self.sigma,
-            "seed": self.seed,
-            "noise": noise_json(&self.arm, self.sigma),
-            "header": crate::io::measurements_header(self.arm.n()),
-            "measurements": self.rows(),
-        })
+    /// The document of `synth --json`.
+    pub fn document(&self) -> SynthDocument {
+        SynthDocument {
+            n: self.arm.n(),
+            m: self.data.plan.m(),
+            sigma: self.sigma,
+            seed: self.seed,
+            noise: noise_document(&self.arm, self.sigma),
+            header: crate::io::measurements_header(self.arm.n()),
+            measurements: self.rows(),
+        }
     }
+
+    /// [`SynthOutcome::document`] as JSON (docs/formats.md).
+    pub fn to_json(&self) -> Value {
+        to_value(&self.document())
+    }
+}
+
+/// The document of `synth --json` (docs/formats.md): the virtual measurements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SynthDocument {
+    /// Joints n.
+    pub n: usize,
+    /// Poses m.
+    pub m: usize,
+    /// Noise sigma (length unit).
+    pub sigma: f64,
+    /// Seed.
+    pub seed: u64,
+    /// The noise model.
+    pub noise: NoiseDocument,
+    /// `q1..qn,x,y`.
+    pub header: Vec<String>,
+    /// One row per pose: q (deg), then x, y.
+    pub measurements: Vec<Vec<f64>>,
 }
