@@ -29,8 +29,10 @@ use rand::SeedableRng;
 
 use crate::error::OptionsError;
 use crate::information::Covariance;
-use crate::model::arm::{Arm, GeometricErrors, JointRange};
+use crate::model::arm::Arm;
 use crate::model::feasible::wrap_pi;
+use crate::model::geometric_errors::GeometricErrors;
+use crate::model::joint::JointRange;
 use crate::model::kinematics::identification_jacobian;
 use crate::model::reach::{radii_within, LinkVectors, Radii};
 

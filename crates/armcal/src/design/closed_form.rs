@@ -11,8 +11,9 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::error::infeasibility::Infeasibility;
 use crate::error::Result;
-use crate::model::arm::{Arm, JointRange};
+use crate::model::arm::Arm;
 use crate::model::feasible::{wrap_pi, Feasible};
+use crate::model::joint::JointRange;
 use crate::model::plan::Plan;
 
 /// Places `values` (given as fractions j/s of a turn) in a joint range: for a full

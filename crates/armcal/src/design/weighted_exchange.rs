@@ -13,8 +13,9 @@ use crate::information::criteria::Criterion;
 use crate::information::design_row;
 use crate::information::weighted::weighted_value;
 use crate::information::weighted::whitened_rows;
-use crate::model::arm::{Arm, NoiseModel};
+use crate::model::arm::Arm;
 use crate::model::kinematics::position_covariance;
+use crate::model::noise::NoiseModel;
 use crate::model::plan::Plan;
 
 /// Exact design under a noise model for the D, A or E criterion on the weighted

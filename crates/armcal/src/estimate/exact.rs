@@ -11,7 +11,8 @@ use crate::estimate::identification::{
 };
 use crate::information::{design_row, Covariance, Information};
 use crate::linalg::LsAccumulator;
-use crate::model::arm::{Arm, GeometricErrors};
+use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
 use crate::model::plan::Measurements;
 
 /// The least-squares estimate alone: what the exact estimator computes in one pass over

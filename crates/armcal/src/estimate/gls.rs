@@ -20,7 +20,9 @@ pub use crate::information::weighted::{
 };
 use crate::information::{design_row, Covariance, Information};
 use crate::linalg::LsAccumulator;
-use crate::model::arm::{Arm, GeometricErrors, NoiseModel};
+use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
+use crate::model::noise::NoiseModel;
 use crate::model::plan::Measurements;
 
 /// The GLS estimate under `noise`: the errors, z, the residual sum of squares of the

@@ -7,7 +7,8 @@ pub use crate::information::MAX_CONDITION;
 
 use crate::error::{Error, OptionsError, Result};
 use crate::information::{Covariance, Information};
-use crate::model::arm::{Arm, GeometricErrors};
+use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
 use crate::model::kinematics::position;
 use crate::model::plan::Measurements;
 

@@ -3,7 +3,8 @@
 //! max, 95th percentile), and the improvement in %.
 
 use crate::error::Result;
-use crate::model::arm::{Arm, GeometricErrors};
+use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
 use crate::model::kinematics::position;
 use crate::model::plan::Measurements;
 

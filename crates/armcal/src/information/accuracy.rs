@@ -28,7 +28,7 @@ impl Accuracy {
                 .ok_or_else(|| Box::new(info.identifiability()))?,
             None => info.covariance(sigma)?,
         };
-        let zero = crate::model::arm::GeometricErrors::zero(arm.n());
+        let zero = crate::model::geometric_errors::GeometricErrors::zero(arm.n());
         let mean_sq = plan
             .poses()
             .map(|q| covariance.endeffector_variance(&crate::model::kinematics::identification_jacobian(arm, q, &zero)))

@@ -9,7 +9,8 @@ use num_complex::Complex64;
 
 use crate::information::{design_row, Covariance};
 use crate::linalg::LsAccumulator;
-use crate::model::arm::{Arm, NoiseModel};
+use crate::model::arm::Arm;
+use crate::model::noise::NoiseModel;
 use crate::model::plan::Plan;
 
 /// The two whitened real rows and observations of pose p: W·A_p and W·P_p.

@@ -13,7 +13,7 @@
 
 use nalgebra::DMatrixViewMut;
 
-use crate::model::arm::JointRange;
+use crate::model::joint::JointRange;
 
 /// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

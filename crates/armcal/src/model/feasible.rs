@@ -11,7 +11,9 @@ use std::f64::consts::PI;
 use num_complex::Complex64;
 use rand::Rng;
 
-use crate::model::arm::{Arm, JointRange};
+use crate::model::arm::Arm;
+
+use crate::model::joint::JointRange;
 use crate::model::kinematics::position;
 
 /// The feasible poses of an arm.

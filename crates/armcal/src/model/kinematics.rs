@@ -8,7 +8,11 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::model::arm::{Arm, GeometricErrors, NoiseModel};
+use crate::model::arm::Arm;
+
+use crate::model::geometric_errors::GeometricErrors;
+
+use crate::model::noise::NoiseModel;
 
 /// Link orientations θ_k = q_1 + … + q_k (rad).
 pub fn link_angles(q: &[f64]) -> Vec<f64> {

@@ -4,8 +4,11 @@
 pub mod arm;
 pub mod calibration_model;
 pub mod feasible;
+pub mod geometric_errors;
 pub mod jacobian_check;
+pub mod joint;
 pub mod kinematics;
+pub mod noise;
 pub mod observation_noise;
 pub mod plan;
 pub mod planar;

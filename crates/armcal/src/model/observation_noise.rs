@@ -9,8 +9,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::model::arm::NoiseModel;
 use crate::model::calibration_model::CalibrationModel;
+use crate::model::noise::NoiseModel;
 
 /// Per-observation noise: the device covariance and the encoder noise (module docs).
 #[derive(Debug, Clone, PartialEq)]

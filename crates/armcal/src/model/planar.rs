@@ -6,9 +6,13 @@
 
 use nalgebra::DMatrixViewMut;
 
-use crate::model::arm::{Arm, GeometricErrors, JointRange};
+use crate::model::arm::Arm;
+
+use crate::model::geometric_errors::GeometricErrors;
+
 use crate::model::calibration_model::{CalibrationModel, Param, ParamKind, ParamLayout};
 use crate::model::feasible::Feasible;
+use crate::model::joint::JointRange;
 use crate::model::kinematics::{identification_jacobian, joint_jacobian, position};
 
 impl Arm {

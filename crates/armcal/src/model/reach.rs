@@ -22,7 +22,11 @@ use std::f64::consts::PI;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::model::arm::{Arm, GeometricErrors, JointRange};
+use crate::model::arm::Arm;
+
+use crate::model::geometric_errors::GeometricErrors;
+
+use crate::model::joint::JointRange;
 use crate::model::trig_bound::{self, Budget, TrigForm};
 
 /// The link vectors of an arm: z_k = (l_k + Δl_k)·e^{iΔθ_k} and the base b.

@@ -32,7 +32,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::model::arm::JointRange;
+use crate::model::joint::JointRange;
 
 /// The form f(x) = Re(e·H·eᴴ) as a function of the joints that change it.
 pub(crate) struct TrigForm<'a> {

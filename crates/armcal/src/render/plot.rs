@@ -336,7 +336,9 @@ fn bounds(v: &[f64]) -> (f64, f64) {
 // Drawings of the arm: plans, accuracy maps, calibration results.
 // ---------------------------------------------------------------------------------
 
-use crate::model::arm::{Arm, GeometricErrors};
+use crate::model::arm::Arm;
+
+use crate::model::geometric_errors::GeometricErrors;
 use crate::model::kinematics::link_points;
 use crate::model::plan::Plan;
 

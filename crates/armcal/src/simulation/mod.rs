@@ -30,8 +30,10 @@ use crate::error::{DataError, Error, Result};
 use crate::estimate::{IterativeOptions, Method};
 use crate::information::accuracy::Accuracy;
 use crate::information::{design_matrix, Information};
-use crate::model::arm::{Arm, GeometricErrors, NoiseModel};
+use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
 use crate::model::kinematics::position;
+use crate::model::noise::NoiseModel;
 use crate::model::plan::{Measurements, Plan};
 
 /// A virtual robot: the positions of the arm with errors `truth` at the plan's poses,
@@ -519,7 +521,7 @@ fn simulate_noise_model(
     arm: &Arm,
     plan: &Plan,
     truth: &GeometricErrors,
-    noise: &crate::model::arm::NoiseModel,
+    noise: &crate::model::noise::NoiseModel,
     options: &SimulationOptions,
     predicted: Accuracy,
     progress: &(dyn Fn(usize) + Sync),

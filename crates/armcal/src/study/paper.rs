@@ -1,7 +1,9 @@
 //! The paper's arms, errors and noise, and its printed figures kept as data beside the
 //! code that checks them (Table III, §VI).
 
-use crate::model::arm::{Arm, ArmSpec, GeometricErrors};
+use crate::model::arm::{Arm, ArmSpec};
+
+use crate::model::geometric_errors::GeometricErrors;
 
 /// The paper's link lengths (mm), §V and §VI.
 pub const PAPER_LENGTHS: [f64; 4] = [260.0, 180.0, 120.0, 100.0];
