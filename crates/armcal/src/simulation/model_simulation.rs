@@ -20,7 +20,7 @@ use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
 use crate::simulation::monte_carlo::run_trials;
-use crate::simulation::trial_rng;
+use crate::simulation::streams::trial_rng;
 
 /// Options of a generic Monte Carlo run.
 #[derive(Debug, Clone, Copy, PartialEq)]
