@@ -36,6 +36,29 @@ fn bench(c: &mut Criterion) {
     c.bench_function("identify_iterative n=4 m=20", |b| {
         b.iter(|| identify_iterative(black_box(&arm), black_box(&meas), &IterativeOptions::default()).unwrap())
     });
+    // The generic Gauss–Newton through the model trait, with its rank verdict (the
+    // path a spatial model takes), and the generic D exchange for the same arm.
+    let y: Vec<f64> = meas.xy.iter().flatten().copied().collect();
+    c.bench_function("generic fit (trait) n=4 m=20", |b| {
+        b.iter(|| {
+            armcal::estimate::fit(
+                black_box(&arm),
+                &meas.plan,
+                &y,
+                None,
+                None,
+                &IterativeOptions::default(),
+            )
+            .unwrap()
+        })
+    });
+    let exchange = armcal::design::model_exchange::ExchangeOptions {
+        starts: 1,
+        ..Default::default()
+    };
+    c.bench_function("generic exchange (trait) n=4 m=20, one start", |b| {
+        b.iter(|| armcal::design::model_exchange::exchange(black_box(&arm), 20, None, &exchange).unwrap())
+    });
     // The work of one `armcal.identify(arm, meas)` call from Python (and of
     // `armcal identify --json` after reading its files): the command and its JSON
     // document, on the inputs of crates/armcal-py/bench/bench.py.

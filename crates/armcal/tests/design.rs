@@ -206,10 +206,15 @@ fn target_accuracy_gives_10000_poses_for_the_paper() {
         certify: false,
         ..Default::default()
     };
-    let (m, d) = design::poses_for_target(&arm, 0.1, Some(0.001), None, &opts).unwrap();
-    assert_eq!(m, 10_000);
-    assert_eq!(d.plan.m(), 10_000);
-    assert!((d.d_efficiency - 1.0).abs() < 1e-12);
+    let target = design::AccuracyTarget {
+        sigma: 0.1,
+        dl_std: Some(0.001),
+        dtheta_std_rad: None,
+    };
+    let t = design::poses_for_target(&arm, &target, &opts).unwrap();
+    assert_eq!(t.m, 10_000);
+    assert_eq!(t.designed.plan.m(), 10_000);
+    assert!((t.designed.d_efficiency - 1.0).abs() < 1e-12);
 }
 
 fn region_arm(seed: u64) -> (Arm, u64) {

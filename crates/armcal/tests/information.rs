@@ -53,6 +53,29 @@ fn table_2_information_matrices_are_diagonal() {
             assert!((info.det_d_prime() - 1.0).abs() < 1e-10);
             assert!((info.det_c_prime() - 1.0).abs() < 1e-10);
             assert!(info.det_s_prime().abs() < 1e-10);
+            // The D* criterion (20) at its optimum (1, 0).
+            let d = armcal::information::criteria::d_star(&info);
+            assert!((d.det_c - 1.0).abs() < 1e-10 && d.det_s < 1e-10);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Over random plans the D* criterion (20) stays in its bounds: C′ = C/m is positive
+    /// semi-definite with unit diagonal, so 0 ≤ |det C′| ≤ 1 (Hadamard), and S′ is
+    /// skew-symmetric, so |det S′| = 0 whenever n is odd.
+    #[test]
+    fn d_star_stays_in_its_bounds(seed in any::<u64>(), n in 1usize..=6, m in 1usize..=30) {
+        let mut r = common::rng(seed);
+        let arm = common::random_arm(&mut r, n, false);
+        let plan = common::random_plan(&mut r, n, m);
+        let d = armcal::information::criteria::d_star(&Information::new(&arm, &plan));
+        let (dc, ds) = (d.det_c, d.det_s);
+        prop_assert!((0.0..=1.0 + 1e-9).contains(&dc), "|det C′| = {dc}");
+        if n % 2 == 1 {
+            prop_assert!(ds < 1e-9, "n = {n}: |det S′| = {ds}");
         }
     }
 }

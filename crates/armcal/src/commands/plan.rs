@@ -6,7 +6,7 @@ use serde_json::Value;
 use super::json::{deg, to_value, StdDocument};
 use super::noise::{noise_document, optional_sigma, NoiseDocument};
 use crate::design::{
-    design_for_test_poses, design_with, poses_for_target_with, DesignHooks, DesignOptions, DesignedPlan,
+    design_for_test_poses, design_with, poses_for_target_with, AccuracyTarget, DesignHooks, DesignOptions, DesignedPlan,
 };
 use crate::error::{DataError, Error, OptionsError, Result};
 use crate::information::accuracy::Accuracy;
@@ -95,15 +95,13 @@ pub fn plan(arm: &Arm, request: &PlanRequest, hooks: &DesignHooks) -> Result<Pla
     let opts = &request.options;
     let (designed, chosen_m) = if request.targeted() {
         let s = sigma.ok_or(Error::Data(DataError::NoSigma))?;
-        let (m, d) = poses_for_target_with(
-            &arm,
-            s,
-            request.target_dl_std,
-            request.target_dtheta_std_deg.map(f64::to_radians),
-            opts,
-            hooks,
-        )?;
-        (d, Some(m))
+        let target = AccuracyTarget {
+            sigma: s,
+            dl_std: request.target_dl_std,
+            dtheta_std_rad: request.target_dtheta_std_deg.map(f64::to_radians),
+        };
+        let t = poses_for_target_with(&arm, &target, opts, hooks)?;
+        (t.designed, Some(t.m))
     } else {
         // `validate` has checked that a count is given.
         let m = request.points.unwrap_or(0);

@@ -7,31 +7,48 @@ use crate::error::{Error, OptionsError, Result};
 use crate::information::Information;
 use crate::model::arm::Arm;
 
+/// A target accuracy: the largest standard deviations of Δl_k (length unit) and Δθ_k
+/// (rad) to reach at measurement sigma σ. At least one target must be given.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AccuracyTarget {
+    /// Measurement sigma σ on x and y (length unit).
+    pub sigma: f64,
+    /// Largest σ(Δl_k) (length unit).
+    pub dl_std: Option<f64>,
+    /// Largest σ(Δθ_k), in radians.
+    pub dtheta_std_rad: Option<f64>,
+}
+
+/// The plan that reaches a target: its number of poses m and the designed plan.
+#[derive(Debug, Clone)]
+pub struct TargetPlan {
+    /// The least m found.
+    pub m: usize,
+    /// The plan of m poses.
+    pub designed: DesignedPlan,
+}
+
 /// The smallest m whose optimal plan reaches the target standard deviations at
-/// measurement sigma σ: σ(Δl_k) ≤ `dl_std` and σ(Δθ_k) ≤ `dtheta_std` (rad) for all k.
+/// measurement sigma σ: σ(Δl_k) ≤ `dl_std` and σ(Δθ_k) ≤ `dtheta_std_rad` for all k.
 /// Under an optimal plan (25) gives m = ⌈(σ/X)²⌉ and ⌈(σ/(Y·l_min))²⌉; when limits
 /// prevent efficiency 1 the designed plan is evaluated and m is increased until the
 /// prediction meets the targets.
-pub fn poses_for_target(
-    arm: &Arm,
-    sigma: f64,
-    dl_std: Option<f64>,
-    dtheta_std: Option<f64>,
-    opts: &DesignOptions,
-) -> Result<(usize, DesignedPlan)> {
-    poses_for_target_with(arm, sigma, dl_std, dtheta_std, opts, &DesignHooks::default())
+pub fn poses_for_target(arm: &Arm, target: &AccuracyTarget, opts: &DesignOptions) -> Result<TargetPlan> {
+    poses_for_target_with(arm, target, opts, &DesignHooks::default())
 }
 
-/// [`poses_for_target`] with the cancel flag and progress of [`design_with`] for each
-/// design it tries.
+/// [`poses_for_target`] with progress and cancellation hooks.
 pub fn poses_for_target_with(
     arm: &Arm,
-    sigma: f64,
-    dl_std: Option<f64>,
-    dtheta_std: Option<f64>,
+    target: &AccuracyTarget,
     opts: &DesignOptions,
     hooks: &DesignHooks,
-) -> Result<(usize, DesignedPlan)> {
+) -> Result<TargetPlan> {
+    let AccuracyTarget {
+        sigma,
+        dl_std,
+        dtheta_std_rad: dtheta_std,
+    } = *target;
     let lmin = arm.lengths().iter().copied().fold(f64::INFINITY, f64::min);
     let need = |ratio: f64| -> usize {
         let x = ratio * ratio;
@@ -70,7 +87,7 @@ pub fn poses_for_target_with(
             ratio = ratio.max(worst_t / y);
         }
         if ratio <= 1.0 + 1e-9 {
-            return Ok((m, d));
+            return Ok(TargetPlan { m, designed: d });
         }
         m = ((m as f64) * ratio * ratio).ceil() as usize + 1;
     }

@@ -10,7 +10,7 @@ use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
-use crate::information::model_information::{pose_rows, rank_deficiency};
+use crate::information::model_information::{pose_rows_into, rank_deficiency, PoseRows};
 use crate::information::Covariance;
 use crate::linalg::LsAccumulator;
 use crate::model::arm::Arm;
@@ -54,9 +54,16 @@ fn stacked<M: CalibrationModel + ?Sized>(
     let p = params.len();
     let mut acc = LsAccumulator::<f64>::with_rows_hint(p, d * plan.m());
     let mut row = vec![0.0; p];
+    let mut rows = PoseRows {
+        jacobian: DMatrix::zeros(d, p),
+        residual: nalgebra::DVector::zeros(d),
+    };
+    let mut f = vec![0.0; d];
     for (i, q) in plan.poses().enumerate() {
         let y = observations.map(|o| &o[i * d..(i + 1) * d]);
-        let rows = pose_rows(model, q, params, y, noise).ok_or(DataError::BadCovariance { pose: i + 1 })?;
+        if !pose_rows_into(model, q, params, y, noise, &mut rows, &mut f) {
+            return Err(DataError::BadCovariance { pose: i + 1 }.into());
+        }
         let s = weights.map_or(1.0, |w| w[i].sqrt());
         for k in 0..d {
             for (j, v) in row.iter_mut().enumerate() {
@@ -116,16 +123,28 @@ pub fn fit<M: CalibrationModel + ?Sized>(
     options: &IterativeOptions,
 ) -> Result<Fit> {
     options.validate()?;
-    let d = model.obs_dim();
-    let layout = model.layout();
-    let p = layout.len();
-    let m = plan.m();
     check_lengths(model, plan, observations, weights)?;
-    let scales = layout.scales();
-    let mut params = vec![0.0; p];
-    if let Some(verdict) = rank_deficiency(model, plan, &params, noise) {
+    if let Some(verdict) = rank_deficiency(model, plan, &vec![0.0; model.layout().len()], noise) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
+    gauss_newton(model, plan, observations, noise, weights, options)
+}
+
+/// The iteration of [`fit`], for callers that have checked the shapes, the options and
+/// the rank already (the planar arm's verdict is its own).
+fn gauss_newton<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    weights: Option<&[f64]>,
+    options: &IterativeOptions,
+) -> Result<Fit> {
+    let d = model.obs_dim();
+    let scales = model.scales();
+    let p = scales.len();
+    let m = plan.m();
+    let mut params = vec![0.0; p];
     let tolerance = options.step_tolerance * model.length_scale();
     let mut report = TerminationReport {
         termination: Termination::MaxIterations,
@@ -189,7 +208,8 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
     let n = arm.n();
     let noise = arm.weighted_noise().map(ObservationNoise::from);
     let observations: Vec<f64> = data.xy.iter().flatten().copied().collect();
-    let fit = fit(arm, &data.plan, &observations, noise.as_ref(), None, options)?;
+    // The rank verdict is the planar one of check_inputs, with its own message.
+    let fit = gauss_newton(arm, &data.plan, &observations, noise.as_ref(), None, options)?;
     let errors = arm.errors_from_params(&fit.params);
     check_plausible(arm, errors.dl.iter().copied())?;
     let dtheta = fit.params[..n].to_vec();

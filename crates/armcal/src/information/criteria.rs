@@ -120,9 +120,22 @@ pub fn test_pose_accuracy(
     )
 }
 
-/// The paper's D* criterion (20): (|det C′|, |det S′|); the optimum is (1, 0).
-pub fn d_star(info: &Information) -> (f64, f64) {
-    (info.det_c_prime().abs(), info.det_s_prime().abs())
+/// The two determinants of the paper's D* criterion (20).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DStar {
+    /// |det C′|, C′ = C/m: maximise; at most 1 (Hadamard), 1 at the optimum.
+    pub det_c: f64,
+    /// |det S′|, S′ = S/m: minimise; 0 at the optimum, and for every plan when n is odd.
+    pub det_s: f64,
+}
+
+/// The paper's D* criterion (20): |det C′| → max and |det S′| → min; the optimum is
+/// (1, 0), condition (21).
+pub fn d_star(info: &Information) -> DStar {
+    DStar {
+        det_c: info.det_c_prime().abs(),
+        det_s: info.det_s_prime().abs(),
+    }
 }
 
 /// One Table I condition: Σ_i cos(q_{j+1,i} + … + q_{k,i}) and Σ_i sin(…) for links

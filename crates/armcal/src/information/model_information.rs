@@ -39,22 +39,39 @@ pub fn pose_rows<M: CalibrationModel + ?Sized>(
     noise: Option<&ObservationNoise>,
 ) -> Option<PoseRows> {
     let d = model.obs_dim();
-    let mut jacobian = DMatrix::zeros(d, params.len());
-    model.param_jacobian(q, params, jacobian.as_view_mut());
-    let mut residual = DVector::zeros(d);
-    if let Some(y) = observed {
-        let mut f = vec![0.0; d];
-        model.predict(q, params, &mut f);
-        for k in 0..d {
-            residual[k] = y[k] - f[k];
+    let mut rows = PoseRows {
+        jacobian: DMatrix::zeros(d, params.len()),
+        residual: DVector::zeros(d),
+    };
+    let mut f = vec![0.0; d];
+    pose_rows_into(model, q, params, observed, noise, &mut rows, &mut f).then_some(rows)
+}
+
+/// [`pose_rows`] into reused buffers (`rows` d × p and d, `f` d), for the loops over
+/// poses; false when the observation covariance is not positive definite.
+pub fn pose_rows_into<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    params: &[f64],
+    observed: Option<&[f64]>,
+    noise: Option<&ObservationNoise>,
+    rows: &mut PoseRows,
+    f: &mut [f64],
+) -> bool {
+    model.param_jacobian(q, params, rows.jacobian.as_view_mut());
+    match observed {
+        Some(y) => {
+            model.predict(q, params, f);
+            for (k, r) in rows.residual.iter_mut().enumerate() {
+                *r = y[k] - f[k];
+            }
         }
+        None => rows.residual.fill(0.0),
     }
-    if let Some(nm) = noise {
-        if !nm.whiten(model, q, params, &mut jacobian, &mut residual) {
-            return None;
-        }
+    match noise {
+        Some(nm) => nm.whiten(model, q, params, &mut rows.jacobian, &mut rows.residual),
+        None => true,
     }
-    Some(PoseRows { jacobian, residual })
 }
 
 /// M = Σ_i J̃_iᵀJ̃_i over the plan's poses at `params` (the real information matrix of

@@ -227,15 +227,6 @@ impl Arm {
     pub fn noise(&self) -> Option<&NoiseModel> {
         self.noise.as_ref()
     }
-    /// The noise model in force: the robot file's, or iid σ (the given one, else the
-    /// robot's sigma) with perfect encoders. `None` without any sigma.
-    pub fn noise_model(&self, sigma: Option<f64>) -> Option<NoiseModel> {
-        match (&self.noise, sigma.or(self.sigma)) {
-            (Some(nm), _) => Some(nm.clone()),
-            (None, Some(s)) => Some(NoiseModel::isotropic(s, self.n())),
-            (None, None) => None,
-        }
-    }
     /// The arm with measurement sigma `sigma` (finite, > 0): the default σ, and under a
     /// `[noise]` table the device covariance scaled to that per-coordinate RMS σ
     /// ([`NoiseModel::with_device_sigma`]), the encoder noise unchanged.

@@ -137,4 +137,9 @@ pub trait CalibrationModel: Sync {
     fn param_count(&self) -> usize {
         self.layout().len()
     }
+
+    /// The layout's scales s_j alone (a model may skip building the names).
+    fn scales(&self) -> Vec<f64> {
+        self.layout().scales()
+    }
 }

@@ -36,15 +36,4 @@ impl JointRange {
     pub fn middle(&self) -> f64 {
         0.5 * (self.min + self.max)
     }
-
-    /// Brings the angle `q` into the range by adding multiples of 2π, if some shift fits.
-    pub fn wrap_into(&self, q: f64) -> Option<f64> {
-        let k = ((self.min - q) / (2.0 * PI)).ceil();
-        let shifted = q + k * 2.0 * PI;
-        if self.contains(shifted) {
-            Some(shifted.min(self.max).max(self.min))
-        } else {
-            None
-        }
-    }
 }

@@ -14,16 +14,6 @@ use crate::model::geometric_errors::GeometricErrors;
 
 use crate::model::noise::NoiseModel;
 
-/// Link orientations θ_k = q_1 + … + q_k (rad).
-pub fn link_angles(q: &[f64]) -> Vec<f64> {
-    q.iter()
-        .scan(0.0, |acc, &a| {
-            *acc += a;
-            Some(*acc)
-        })
-        .collect()
-}
-
 /// Writes the unit phasors e^{iθ_k} of the link orientations of pose `q` into `out`:
 /// e^{iθ_k} = e^{iθ_(k−1)}·e^{iq_k}, one sin/cos per joint of the joint angle itself
 /// (small arguments are the fast path of sin/cos); the products add at most n·ε of
@@ -35,13 +25,6 @@ pub fn link_phasors_into(q: &[f64], out: &mut [Complex64]) {
         acc *= Complex64::new(c, s);
         *o = acc;
     }
-}
-
-/// The unit phasors e^{iθ_k} of pose `q`.
-pub fn link_phasors(q: &[f64]) -> Vec<Complex64> {
-    let mut v = vec![Complex64::new(0.0, 0.0); q.len()];
-    link_phasors_into(q, &mut v);
-    v
 }
 
 /// End-effector position of the arm at joint angles `q`, model (1). With `errors`

@@ -52,10 +52,6 @@ impl Plan {
     pub fn pose(&self, i: usize) -> &[f64] {
         &self.q[i * self.n..(i + 1) * self.n]
     }
-    /// Mutable joint angles of pose i.
-    pub fn pose_mut(&mut self, i: usize) -> &mut [f64] {
-        &mut self.q[i * self.n..(i + 1) * self.n]
-    }
     /// Iterator over poses.
     pub fn poses(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
         self.q.chunks_exact(self.n)

@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use nalgebra::DMatrix;
 
-use crate::design::{fourier, poses_for_target, DesignOptions};
+use crate::design::{fourier, poses_for_target, AccuracyTarget, DesignOptions};
 use crate::error::{Error, Result};
 use crate::estimate::{IterativeOptions, Method};
 use crate::information::Information;
@@ -173,7 +173,12 @@ pub fn minimum_experiments() -> Result<MinimumExperiments> {
         certify: false,
         ..DesignOptions::default()
     };
-    let (m, _) = poses_for_target(&arm, PAPER_SIGMA, Some(SEC6_TARGET_MM), None, &dopts)?;
+    let target = AccuracyTarget {
+        sigma: PAPER_SIGMA,
+        dl_std: Some(SEC6_TARGET_MM),
+        dtheta_std_rad: None,
+    };
+    let m = poses_for_target(&arm, &target, &dopts)?.m;
     let at = |mm: usize| formula_25(&arm, mm, PAPER_SIGMA);
     let paper_m = SEC6_PRINTED_EXPERIMENTS;
     Ok(MinimumExperiments {
