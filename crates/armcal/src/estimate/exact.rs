@@ -12,7 +12,7 @@ use crate::estimate::identification::{
 use crate::information::{design_row, Covariance, Information};
 use crate::linalg::LsAccumulator;
 use crate::model::arm::Arm;
-use crate::model::geometric_errors::GeometricErrors;
+use crate::model::geometric_errors::{link_orientations, GeometricErrors};
 use crate::model::plan::Measurements;
 
 /// The least-squares estimate alone: what the exact estimator computes in one pass over
@@ -59,11 +59,9 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
     }
     let z = &rinv * &factor.c;
     let n = arm.n();
-    check_plausible(arm, (0..n).map(|k| z[k].norm() - arm.lengths()[k]))?;
-    let dl: Vec<f64> = (0..n).map(|k| z[k].norm() - arm.lengths()[k]).collect();
-    let dtheta: Vec<f64> = (0..n).map(|k| z[k].arg()).collect();
-    let base = arm.base_offset().then(|| [z[n].re, z[n].im]);
-    let errors = GeometricErrors::from_dtheta(dl, &dtheta, base);
+    let errors = GeometricErrors::from_link_vectors(arm, z.as_slice());
+    check_plausible(arm, errors.dl.iter().copied())?;
+    let dtheta = link_orientations(z.as_slice(), n);
     let dof = 2 * m as i64 - arm.params() as i64;
     let sigma_hat = (dof > 0).then(|| (factor.rss / dof as f64).sqrt());
     let covariance = sigma_hat.map(|s| {

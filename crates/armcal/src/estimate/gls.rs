@@ -64,10 +64,7 @@ pub fn estimate_gls(
         }
         let ab = &rinv * &f.c;
         let z: Vec<Complex64> = (0..pc).map(|u| Complex64::new(ab[2 * u], ab[2 * u + 1])).collect();
-        let dl: Vec<f64> = (0..n).map(|k| z[k].norm() - arm.lengths()[k]).collect();
-        let dtheta: Vec<f64> = (0..n).map(|k| z[k].arg()).collect();
-        let base = arm.base_offset().then(|| [z[n].re, z[n].im]);
-        let e = GeometricErrors::from_dtheta(dl, &dtheta, base);
+        let e = GeometricErrors::from_link_vectors(arm, &z);
         let change = current.as_ref().map_or(f64::INFINITY, |c| {
             c.dl.iter().zip(&e.dl).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
         });

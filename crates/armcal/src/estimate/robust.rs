@@ -16,7 +16,7 @@ use crate::information::{design_row, Covariance, Information};
 use crate::linalg::LsAccumulator;
 use crate::model::arm::Arm;
 use crate::model::calibration_model::CalibrationModel;
-use crate::model::geometric_errors::GeometricErrors;
+use crate::model::geometric_errors::{link_orientations, GeometricErrors};
 use crate::model::kinematics::position;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
@@ -140,11 +140,8 @@ pub fn identify_robust(arm: &Arm, data: &Measurements, loss: RobustLoss) -> Resu
             let change = new_w.iter().zip(&w).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             w = new_w;
             let (zz, hh) = weighted_exact(arm, data, &w)?;
-            let dl: Vec<f64> = (0..n).map(|k| zz[k].norm() - arm.lengths()[k]).collect();
-            let dtheta: Vec<f64> = (0..n).map(|k| zz[k].arg()).collect();
-            let base = arm.base_offset().then(|| [zz[n].re, zz[n].im]);
-            result.errors = GeometricErrors::from_dtheta(dl, &dtheta, base);
-            result.dtheta = dtheta;
+            result.errors = GeometricErrors::from_link_vectors(arm, &zz);
+            result.dtheta = link_orientations(&zz, n);
             result.residuals = data
                 .plan
                 .poses()

@@ -2,8 +2,16 @@
 //! Δq_k and the base position, their plausibility, and the parameter vector π of the
 //! model (Δθ, Δl, base).
 
+use num_complex::Complex64;
+
 use crate::error::DataError;
 use crate::model::arm::Arm;
+
+/// The link orientation offsets of the complex link vectors z_k = (l_k+Δl_k)e^{iΔθ_k}:
+/// Δθ_k = arg z_k for the first `n` entries (docs/theory.md §2).
+pub fn link_orientations(z: &[Complex64], n: usize) -> Vec<f64> {
+    z[..n].iter().map(|c| c.arg()).collect()
+}
 
 /// The geometric errors of an arm: the deviations of the real arm from its nominal model.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +43,17 @@ impl GeometricErrors {
             .map(|(k, &t)| if k == 0 { t } else { t - dtheta[k - 1] })
             .collect();
         GeometricErrors { dl, dq, base }
+    }
+
+    /// The errors of the link vectors z of the linear model (docs/theory.md §2):
+    /// Δl_k = |z_k| − l_k, Δθ_k = arg z_k (so Δq from [`link_orientations`]), and the
+    /// base (x₀, y₀) = z_n when the arm identifies one. The one conversion of every
+    /// complex-linear estimator.
+    pub fn from_link_vectors(arm: &Arm, z: &[Complex64]) -> GeometricErrors {
+        let n = arm.n();
+        let dl: Vec<f64> = (0..n).map(|k| z[k].norm() - arm.lengths()[k]).collect();
+        let base = arm.base_offset().then(|| [z[n].re, z[n].im]);
+        GeometricErrors::from_dtheta(dl, &link_orientations(z, n), base)
     }
 
     /// Number of links.

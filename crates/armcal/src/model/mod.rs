@@ -1,5 +1,7 @@
-//! The model layer: the arm of the paper (1), its joints, field of view and noise,
-//! its kinematics and Jacobians (7)–(8), plans and measurements, and the feasible set.
+//! The model layer: the [`CalibrationModel`] trait that the generic algorithms see,
+//! and the planar arm of the paper (1) that implements it, with its joints, field of
+//! view and noise, its kinematics and Jacobians (7)–(8), plans and measurements, and
+//! the feasible set.
 
 pub mod arm;
 pub mod calibration_model;

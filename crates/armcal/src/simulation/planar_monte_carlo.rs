@@ -11,6 +11,7 @@ use crate::estimate::{IterativeOptions, Method};
 use crate::information::accuracy::Accuracy;
 use crate::information::Information;
 use crate::model::arm::Arm;
+use crate::model::feasible::wrap_pi;
 use crate::model::geometric_errors::GeometricErrors;
 use crate::model::kinematics::position;
 use crate::model::plan::Plan;
@@ -123,9 +124,9 @@ impl Sums {
         };
         for j in 0..n {
             add(j, dl[j] - truth.dl[j]);
-            add(n + j, wrap(dtheta[j] - dtheta_true[j]));
+            add(n + j, wrap_pi(dtheta[j] - dtheta_true[j]));
             let dq = if j == 0 { dtheta[0] } else { dtheta[j] - dtheta[j - 1] };
-            add(2 * n + j, wrap(dq - truth.dq[j]));
+            add(2 * n + j, wrap_pi(dq - truth.dq[j]));
         }
         add(3 * n, b[0] - bt[0]);
         add(3 * n + 1, b[1] - bt[1]);
@@ -278,16 +279,4 @@ pub(crate) fn simulate_noise_model(
     )?;
     let ok = (options.trials - total.not_converged).max(2) as f64;
     Ok(total.into_result(ok, options, noise.covariance[0][0].sqrt(), arm.base_offset(), predicted))
-}
-
-/// Wraps an angle difference into (−π, π].
-pub(crate) fn wrap(a: f64) -> f64 {
-    use std::f64::consts::PI;
-    let mut x = a % (2.0 * PI);
-    if x > PI {
-        x -= 2.0 * PI;
-    } else if x <= -PI {
-        x += 2.0 * PI;
-    }
-    x
 }
