@@ -66,13 +66,21 @@ fn weighted_exact(arm: &Arm, data: &Measurements, w: &[f64]) -> Result<(Vec<Comp
     Ok((z.iter().copied().collect(), &rinv * rinv.adjoint()))
 }
 
-/// The median of ‖r‖/σ for r ~ N(0, σ²·I_d) (the χ_d distribution): exact for d ≤ 3,
-/// Wilson–Hilferty beyond (relative error below 1e-3 for d ≥ 4).
+/// The median of ‖r‖/σ for r ~ N(0, σ²·I_d) (the χ_d distribution): exact for d ≤ 6
+/// (a point, a planar position, a spatial point or pose), Wilson–Hilferty beyond
+/// (P(χ_d ≤ median) within 1e-3 of ½ for d ≥ 7). The values are checked against
+/// the χ_d distribution by the unit test below.
 pub fn chi_median(d: usize) -> f64 {
+    const EXACT: [f64; 6] = [
+        0.674_489_750_196_081_7,
+        1.177_410_022_515_474_7, // √(2 ln 2)
+        1.538_172_254_455_052_2,
+        1.832_128_265_169_587_4,
+        2.086_015_386_111_888,
+        2.312_600_403_754_855_5,
+    ];
     match d {
-        1 => 0.674_489_750_196_081_7,
-        2 => 1.177_410_022_515_474_6, // √(2 ln 2)
-        3 => 1.538_172_254_737_17,
+        1..=6 => EXACT[d - 1],
         _ => {
             let k = d as f64;
             (k * (1.0 - 2.0 / (9.0 * k)).powi(3)).sqrt()
@@ -239,4 +247,47 @@ pub fn fit_robust<M: CalibrationModel + ?Sized>(
         scale,
         iterations,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// P(χ_d ≤ median) = 1/2, by Simpson's rule on the χ_d density
+    /// x^{d−1}·e^{−x²/2} / (2^{d/2−1}·Γ(d/2)); Γ(d/2) from its recurrence.
+    fn chi_cdf(d: usize, x: f64) -> f64 {
+        let gamma_half = |k: usize| -> f64 {
+            // Γ(k/2): Γ(1/2) = √π, Γ(1) = 1, Γ(s+1) = s·Γ(s).
+            let (mut g, mut s) = if k % 2 == 0 {
+                (1.0, 1.0)
+            } else {
+                (std::f64::consts::PI.sqrt(), 0.5)
+            };
+            while s < k as f64 / 2.0 - 1e-12 {
+                g *= s;
+                s += 1.0;
+            }
+            g
+        };
+        let c = 1.0 / (2f64.powf(d as f64 / 2.0 - 1.0) * gamma_half(d));
+        let f = |t: f64| c * t.powi(d as i32 - 1) * (-t * t / 2.0).exp();
+        let n = 20_000;
+        let h = x / n as f64;
+        let mut s = f(0.0) + f(x);
+        for i in 1..n {
+            s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
+        }
+        s * h / 3.0
+    }
+
+    #[test]
+    fn chi_medians_halve_the_distribution() {
+        for d in 1..=6 {
+            assert!((chi_cdf(d, chi_median(d)) - 0.5).abs() < 1e-9, "d = {d}");
+        }
+        // Wilson–Hilferty beyond: P within 1e-3 of ½.
+        for d in [7, 10, 20] {
+            assert!((chi_cdf(d, chi_median(d)) - 0.5).abs() < 1e-3, "d = {d}");
+        }
+    }
 }
