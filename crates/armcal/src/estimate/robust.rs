@@ -258,7 +258,7 @@ mod tests {
     fn chi_cdf(d: usize, x: f64) -> f64 {
         let gamma_half = |k: usize| -> f64 {
             // Γ(k/2): Γ(1/2) = √π, Γ(1) = 1, Γ(s+1) = s·Γ(s).
-            let (mut g, mut s) = if k % 2 == 0 {
+            let (mut g, mut s) = if k.is_multiple_of(2) {
                 (1.0, 1.0)
             } else {
                 (std::f64::consts::PI.sqrt(), 0.5)
