@@ -420,6 +420,15 @@ fn ik_reaches_what_the_model_predicts<M: CalibrationModel>(model: &M, seed: u64)
     let far = vec![10.0 * model.length_scale(); model.obs_dim()];
     let out = inverse_kinematics(model, &params, &far, &vec![0.0; model.dof()], &IkOptions::default()).unwrap();
     assert!(!out.was_successful());
+    // A target of the wrong size is an error naming the vector, not a panic.
+    let err = inverse_kinematics(
+        model,
+        &params,
+        &far[..1],
+        &vec![0.0; model.dof()],
+        &IkOptions::default(),
+    );
+    assert!(err.unwrap_err().to_string().contains("`target` has 1 entries"));
 }
 
 // ---- the planar arm, the RPR arm and the tool arm --------------------------------

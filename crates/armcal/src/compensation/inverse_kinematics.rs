@@ -9,7 +9,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::OptionsError;
+use crate::error::{DataError, OptionsError, Result};
 use crate::model::calibration_model::CalibrationModel;
 
 /// Options of the inverse kinematics.
@@ -74,16 +74,26 @@ fn residual<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64], 
     DVector::from_iterator(f.len(), target.iter().zip(&f).map(|(t, v)| t - v))
 }
 
-/// Solves f(q, π) = `target` from `start` (module docs).
+/// Solves f(q, π) = `target` from `start` (module docs). Errors: invalid options, or
+/// vectors of the wrong length (p parameters, d target coordinates, n joints).
 pub fn inverse_kinematics<M: CalibrationModel + ?Sized>(
     model: &M,
     params: &[f64],
     target: &[f64],
     start: &[f64],
     options: &IkOptions,
-) -> Result<IkOutcome, OptionsError> {
+) -> Result<IkOutcome> {
     options.validate()?;
     let (d, n) = (model.obs_dim(), model.dof());
+    for (field, expected, found) in [
+        ("params", model.param_count(), params.len()),
+        ("target", d, target.len()),
+        ("start", n, start.len()),
+    ] {
+        if expected != found {
+            return Err(DataError::Length { field, expected, found }.into());
+        }
+    }
     let clamp = |q: &mut [f64]| {
         for (a, r) in q.iter_mut().zip(model.joints()) {
             *a = a.clamp(r.min, r.max);
