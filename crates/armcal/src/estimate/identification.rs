@@ -9,7 +9,6 @@ use crate::error::{Error, OptionsError, Result};
 use crate::information::{Covariance, Information};
 use crate::model::arm::Arm;
 use crate::model::geometric_errors::GeometricErrors;
-use crate::model::kinematics::position;
 use crate::model::plan::Measurements;
 
 /// Which estimator to use.
@@ -150,15 +149,7 @@ pub(crate) fn finish(
     covariance: impl FnOnce(f64) -> Option<Covariance>,
 ) -> Result<Identification> {
     let m = data.m();
-    let residuals: Vec<[f64; 2]> = data
-        .plan
-        .poses()
-        .zip(&data.xy)
-        .map(|(q, xy)| {
-            let f = position(arm, q, Some(&errors));
-            [xy[0] - f[0], xy[1] - f[1]]
-        })
-        .collect();
+    let residuals = data.residuals(arm, Some(&errors));
     let rss: f64 = residuals.iter().map(|r| r[0] * r[0] + r[1] * r[1]).sum();
     let rms_residual = (rss / m as f64).sqrt();
     let max_residual = residuals.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);

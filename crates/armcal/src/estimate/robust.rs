@@ -17,7 +17,6 @@ use crate::linalg::LsAccumulator;
 use crate::model::arm::Arm;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::geometric_errors::{link_orientations, GeometricErrors};
-use crate::model::kinematics::position;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
 
@@ -150,15 +149,7 @@ pub fn identify_robust(arm: &Arm, data: &Measurements, loss: RobustLoss) -> Resu
             let (zz, hh) = weighted_exact(arm, data, &w)?;
             result.errors = GeometricErrors::from_link_vectors(arm, &zz);
             result.dtheta = link_orientations(&zz, n);
-            result.residuals = data
-                .plan
-                .poses()
-                .zip(&data.xy)
-                .map(|(q, xy)| {
-                    let p = position(arm, q, Some(&result.errors));
-                    [xy[0] - p[0], xy[1] - p[1]]
-                })
-                .collect();
+            result.residuals = data.residuals(arm, Some(&result.errors));
             z = zz;
             h = Some(hh);
             if change < WEIGHT_TOLERANCE {

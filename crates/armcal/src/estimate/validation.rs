@@ -5,7 +5,6 @@
 use crate::error::Result;
 use crate::model::arm::Arm;
 use crate::model::geometric_errors::GeometricErrors;
-use crate::model::kinematics::position;
 use crate::model::plan::Measurements;
 
 /// Position error statistics of one model on a set of poses.
@@ -48,15 +47,7 @@ fn stats(mut d: Vec<f64>) -> ErrorStats {
 pub fn validate(arm: &Arm, errors: &GeometricErrors, held_out: &Measurements) -> Result<Validation> {
     held_out.plan.check(arm)?;
     let err = |e: Option<&GeometricErrors>| -> Vec<f64> {
-        held_out
-            .plan
-            .poses()
-            .zip(&held_out.xy)
-            .map(|(q, xy)| {
-                let p = position(arm, q, e);
-                (xy[0] - p[0]).hypot(xy[1] - p[1])
-            })
-            .collect()
+        held_out.residuals(arm, e).iter().map(|r| r[0].hypot(r[1])).collect()
     };
     let nominal = stats(err(None));
     let calibrated = stats(err(Some(errors)));

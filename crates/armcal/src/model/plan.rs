@@ -2,6 +2,7 @@
 
 use crate::error::DataError;
 use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
 
 /// A calibration plan: m poses of n joint angles (rad), stored row by row.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,6 +113,19 @@ pub struct Measurements {
 }
 
 impl Measurements {
+    /// The residual vectors P_i − f(Q_i) of eq. (3): the measured positions minus model
+    /// (1) of `arm` with `errors` (the nominal arm with `None`). The one residual loop.
+    pub fn residuals(&self, arm: &Arm, errors: Option<&GeometricErrors>) -> Vec<[f64; 2]> {
+        self.plan
+            .poses()
+            .zip(&self.xy)
+            .map(|(q, xy)| {
+                let f = crate::model::kinematics::position(arm, q, errors);
+                [xy[0] - f[0], xy[1] - f[1]]
+            })
+            .collect()
+    }
+
     /// Pairs a plan with its measured positions.
     pub fn new(plan: Plan, xy: Vec<[f64; 2]>) -> Result<Measurements, DataError> {
         if plan.m() != xy.len() {

@@ -47,27 +47,16 @@ impl CalibrationModel for Arm {
     /// base with scale 1: the normalisation of §V.
     fn layout(&self) -> ParamLayout {
         let n = self.n();
-        let mut params: Vec<Param> = (0..n)
-            .map(|k| Param {
-                name: format!("Δθ{}", k + 1),
-                kind: ParamKind::Angle,
-                scale: self.lengths()[k],
+        let params = self
+            .param_names()
+            .into_iter()
+            .enumerate()
+            .map(|(j, name)| Param {
+                name,
+                kind: if j < n { ParamKind::Angle } else { ParamKind::Length },
+                scale: if j < n { self.lengths()[j] } else { 1.0 },
             })
             .collect();
-        params.extend((0..n).map(|k| Param {
-            name: format!("Δl{}", k + 1),
-            kind: ParamKind::Length,
-            scale: 1.0,
-        }));
-        if self.base_offset() {
-            for name in ["x0", "y0"] {
-                params.push(Param {
-                    name: name.into(),
-                    kind: ParamKind::Length,
-                    scale: 1.0,
-                });
-            }
-        }
         ParamLayout { params }
     }
 

@@ -200,7 +200,6 @@ pub fn reproduce_html(study: &Study, fig1_svg: &str, fig2_svg: &str) -> String {
 use crate::estimate::Identification;
 use crate::information::Information;
 use crate::model::arm::Arm;
-use crate::model::kinematics::position;
 use crate::model::plan::Measurements;
 use crate::render::plot::PlotError;
 
@@ -316,15 +315,7 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
         h.push_str(&crate::render::plot::residual_histogram_svg(&r.residuals, sh)?);
         h.push_str("</figure>");
     }
-    let nominal: Vec<f64> = data
-        .plan
-        .poses()
-        .zip(&data.xy)
-        .map(|(q, xy)| {
-            let p = position(arm, q, None);
-            (xy[0] - p[0]).hypot(xy[1] - p[1])
-        })
-        .collect();
+    let nominal: Vec<f64> = data.residuals(arm, None).iter().map(|v| v[0].hypot(v[1])).collect();
     let calibrated: Vec<f64> = r.residuals.iter().map(|v| v[0].hypot(v[1])).collect();
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
     h.push_str("<h2>Before and after calibration</h2><figure>");
