@@ -63,12 +63,30 @@ pub struct Args {
     /// Write a self-contained HTML calibration report (atomically).
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
+    /// Write the calibrated robot as URDF (atomically): the nominal URDF with every
+    /// identified error applied to the joint origins.
+    #[arg(long, value_name = "FILE")]
+    urdf_out: Option<PathBuf>,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
+    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
+        use crate::cmd_spatial::refuse;
+        refuse(a.robust.is_some(), "--robust is not available for spatial robots yet")?;
+        refuse(
+            a.validate.is_some(),
+            "--validate is not available for spatial robots yet",
+        )?;
+        refuse(a.report.is_some(), "--report is not drawn for spatial robots yet")?;
+        return crate::cmd_spatial::identify(&sr, &a.data, a.output.as_ref(), a.urdf_out.as_ref(), a.json);
+    }
+    crate::cmd_spatial::refuse(
+        a.urdf_out.is_some(),
+        "--urdf-out needs a spatial robot file (with `urdf`) in this version",
+    )?;
     let arm = robot(&a.robot)?;
     let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
     let validate = match &a.validate {

@@ -98,6 +98,10 @@ pub struct Args {
     /// Test poses (CSV q1..qn, degrees) for --criterion test.
     #[arg(long, value_name = "FILE")]
     test_poses: Option<PathBuf>,
+    /// Spatial robots: select the M poses from this pool (a plan CSV) instead of the
+    /// whole joint box; the bound is then certified by the equivalence theorem.
+    #[arg(long, value_name = "POOL.csv")]
+    candidates: Option<PathBuf>,
     /// Skip the efficiency certificate.
     #[arg(long)]
     no_certificate: bool,
@@ -113,6 +117,48 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
+    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
+        use crate::cmd_spatial::refuse;
+        refuse(a.svg.is_some(), "--svg is not drawn for spatial robots yet")?;
+        refuse(
+            a.test_poses.is_some(),
+            "--test-poses is not available for spatial robots yet",
+        )?;
+        refuse(
+            a.target_dl_std.is_some() || a.target_dtheta_std.is_some(),
+            "--target-dl-std and --target-dtheta-std apply to planar arms; give --points M",
+        )?;
+        refuse(
+            !matches!(a.criterion, CriterionArg::D | CriterionArg::A)
+                || (a.candidates.is_some() && !matches!(a.criterion, CriterionArg::D)),
+            "spatial robots take --criterion d or a (d with --candidates)",
+        )?;
+        refuse(
+            !matches!(a.method, MethodArg::Auto | MethodArg::Optimize | MethodArg::Random),
+            "spatial robots take --method auto, optimize or random (closed forms are planar)",
+        )?;
+        let Some(m) = a.points else {
+            bail!(Error::Options(armcal::error::OptionsError::Conflict("give --points M")));
+        };
+        return crate::cmd_spatial::plan(
+            &sr,
+            &crate::cmd_spatial::PlanFlags {
+                m,
+                random: matches!(a.method, MethodArg::Random),
+                criterion: a.criterion.into(),
+                seed: a.seed,
+                starts: a.starts,
+                candidates: a.candidates.as_deref(),
+                certificate: !a.no_certificate,
+                output: a.output.as_ref(),
+                json: a.json,
+            },
+        );
+    }
+    crate::cmd_spatial::refuse(
+        a.candidates.is_some(),
+        "--candidates is for spatial robots (a robot file with `urdf`)",
+    )?;
     let arm = robot(&a.robot)?;
     let to_stdout = a.output.as_ref().is_some_and(|p| p.as_os_str() == "-");
     if to_stdout && a.json {

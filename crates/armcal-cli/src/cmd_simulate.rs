@@ -43,6 +43,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
+    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
+        return crate::cmd_spatial::simulate(&sr, &a.plan, &a.errors, a.sigma, a.trials, a.seed, a.json);
+    }
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
     let truth = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;

@@ -15,6 +15,7 @@ mod cmd_identify;
 mod cmd_plan;
 mod cmd_reproduce;
 mod cmd_simulate;
+mod cmd_spatial;
 mod cmd_synth;
 mod common;
 mod progress;

@@ -158,3 +158,68 @@ pub(crate) fn rank_of(sv: &[f64], size: usize) -> usize {
     let tol = size as f64 * f64::EPSILON * smax;
     sv.iter().filter(|&&s| s > tol).count()
 }
+
+/// Householder QR with column pivoting (Businger–Golub, LAPACK's `geqp3`): at step i the
+/// remaining column of largest norm is moved to position i, so |R_11| ≥ |R_22| ≥ … and
+/// the leading r columns of A·P span its numerical range. nalgebra's `ColPivQR` pivots
+/// on the largest single entry of the trailing block instead, which does not reveal
+/// the rank in this sense; hence this routine.
+pub(crate) struct PivotedQr {
+    /// R (min(m, p) × p, upper triangular) of A·P = Q·R.
+    pub r: DMatrix<f64>,
+    /// perm[i]: the column of A at position i of A·P.
+    pub perm: Vec<usize>,
+}
+
+/// Factors `a` (module docs of [`PivotedQr`]).
+pub(crate) fn pivoted_qr(mut a: DMatrix<f64>) -> PivotedQr {
+    let (m, p) = a.shape();
+    let k = m.min(p);
+    let mut perm: Vec<usize> = (0..p).collect();
+    // Squared norms of the trailing columns, downdated after each step
+    // (‖a_j[i+1..]‖² = ‖a_j[i..]‖² − r_ij²) and recomputed where cancellation has eaten
+    // their accuracy (LAPACK's dlaqp2 safeguard).
+    let mut norms: Vec<f64> = (0..p).map(|j| a.column(j).norm_squared()).collect();
+    let mut fresh = norms.clone();
+    for i in 0..k {
+        let best = (i..p).max_by(|&x, &y| norms[x].total_cmp(&norms[y])).unwrap_or(i);
+        a.swap_columns(i, best);
+        perm.swap(i, best);
+        norms.swap(i, best);
+        fresh.swap(i, best);
+        let mut v: DVector<f64> = a.view((i, i), (m - i, 1)).column(0).clone_owned();
+        let alpha = -v[0].signum() * v.norm();
+        if alpha == 0.0 {
+            break;
+        }
+        v[0] -= alpha;
+        let vv = v.norm_squared();
+        for j in i..p {
+            let mut col = a.view_mut((i, j), (m - i, 1));
+            let s = 2.0 * v.dot(&col.column(0)) / vv;
+            col.column_mut(0).axpy(-s, &v, 1.0);
+        }
+        for j in i + 1..p {
+            norms[j] -= a[(i, j)] * a[(i, j)];
+            if norms[j] <= 1e-4 * fresh[j] {
+                norms[j] = if i + 1 < m {
+                    a.view((i + 1, j), (m - i - 1, 1)).norm_squared()
+                } else {
+                    0.0
+                };
+                fresh[j] = norms[j];
+            }
+        }
+    }
+    PivotedQr {
+        r: a.rows(0, k).upper_triangle(),
+        perm,
+    }
+}
+
+/// log det M of a symmetric positive definite M, from its Cholesky factor
+/// (2·Σ log L_ii); `None` when M is not positive definite.
+pub(crate) fn log_det_spd(m: &DMatrix<f64>) -> Option<f64> {
+    let c = m.clone().cholesky()?;
+    Some(c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum())
+}

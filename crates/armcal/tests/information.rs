@@ -143,9 +143,12 @@ proptest! {
         // Covariance against an inverse by SVD of the real matrix.
         if let Ok(cov) = info.covariance(0.2) {
             let svd = a.clone().svd(true, true);
+            let cond = svd.singular_values.max() / svd.singular_values.min();
             let inv = svd.pseudo_inverse(0.0).unwrap() * 0.04;
             for i in 0..a.nrows() {
-                let tol = 1e-7 * inv[(i, i)];
+                // Both inverses carry rounding errors of order cond·ε (relative): the
+                // tolerance grows with the condition number of the random plan.
+                let tol = inv[(i, i)] * (1e-7f64).max(1e3 * f64::EPSILON * cond);
                 prop_assert!((cov.matrix[(i, i)] - inv[(i, i)]).abs() < tol, "{} vs {}", cov.matrix[(i, i)], inv[(i, i)]);
             }
         }

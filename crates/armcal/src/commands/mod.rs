@@ -24,6 +24,7 @@ mod json;
 mod noise;
 mod plan;
 mod simulate;
+pub mod spatial;
 mod synth;
 
 pub use compensate::{compensate, CommandDocument, CompensateDocument, CompensateOutcome, CompensateRequest};

@@ -69,9 +69,11 @@ impl IkOutcome {
 }
 
 fn residual<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64], target: &[f64]) -> DVector<f64> {
-    let mut f = vec![0.0; model.obs_dim()];
+    let d = model.obs_dim();
+    let (mut f, mut r) = (vec![0.0; d], vec![0.0; d]);
     model.predict(q, params, &mut f);
-    DVector::from_iterator(f.len(), target.iter().zip(&f).map(|(t, v)| t - v))
+    model.residual(target, &f, &mut r);
+    DVector::from_vec(r)
 }
 
 /// Solves f(q, π) = `target` from `start` (module docs). Errors: invalid options, or

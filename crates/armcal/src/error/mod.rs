@@ -8,6 +8,7 @@
 pub mod identifiability;
 pub mod infeasibility;
 pub mod termination;
+pub mod urdf;
 
 use std::path::PathBuf;
 
@@ -295,6 +296,17 @@ pub enum FileError {
         #[source]
         source: DataError,
     },
+    /// The URDF does not describe a usable serial chain.
+    #[error("{path}:{line}: {source}")]
+    Urdf {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line of the element at fault (1 when none is known).
+        line: usize,
+        /// What is wrong.
+        #[source]
+        source: crate::error::urdf::UrdfError,
+    },
     /// The CSV library reported a structural error.
     #[error("{path}:{line}: {message}")]
     Csv {
@@ -367,6 +379,14 @@ pub enum Error {
     /// Options given to an algorithm are invalid.
     #[error(transparent)]
     Options(#[from] OptionsError),
+    /// Targets that inverse kinematics cannot reach within the joint limits.
+    #[error("{} target(s) cannot be reached within the joint limits: {}", .rows.len(), unreached_list(.rows, .residuals))]
+    Unreachable {
+        /// The targets' 1-based rows.
+        rows: Vec<usize>,
+        /// The closest distance found for each.
+        residuals: Vec<f64>,
+    },
     /// The plan or data do not determine every parameter.
     #[error("{0}")]
     NotIdentifiable(Box<Identifiability>),
@@ -424,6 +444,14 @@ impl Error {
             Error::Arm(_) | Error::Data(_) | Error::File(_) | Error::Options(_)
         )
     }
+}
+
+fn unreached_list(rows: &[usize], residuals: &[f64]) -> String {
+    rows.iter()
+        .zip(residuals)
+        .map(|(r, d)| format!("row {r} (closest {d:.3e})"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The library's result type.

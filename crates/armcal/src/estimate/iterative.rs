@@ -23,7 +23,7 @@ use crate::model::plan::{Measurements, Plan};
 pub struct Fit {
     /// The estimate π̂, in the layout's order.
     pub params: Vec<f64>,
-    /// The residuals y_i − f(q_i, π̂), m·d values pose by pose (not whitened).
+    /// The residuals y_i ⊖ f(q_i, π̂), m·d values pose by pose (not whitened).
     pub residuals: Vec<f64>,
     /// Σ‖y_i − f(q_i, π̂)‖².
     pub rss: f64,
@@ -130,20 +130,19 @@ pub fn fit<M: CalibrationModel + ?Sized>(
     gauss_newton(model, plan, observations, noise, weights, options)
 }
 
-/// The iteration of [`fit`], for callers that have checked the shapes, the options and
-/// the rank already (the planar arm's verdict is its own).
-fn gauss_newton<M: CalibrationModel + ?Sized>(
+/// The Gauss–Newton iteration alone (no rank verdict, no covariance): π̂ and how the
+/// iteration ended, for callers that have checked the shapes, the options and the
+/// rank already (a Monte Carlo trial, whose plan was checked once).
+pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
     observations: &[f64],
     noise: Option<&ObservationNoise>,
     weights: Option<&[f64]>,
     options: &IterativeOptions,
-) -> Result<Fit> {
-    let d = model.obs_dim();
+) -> Result<(Vec<f64>, TerminationReport)> {
     let scales = model.scales();
     let p = scales.len();
-    let m = plan.m();
     let mut params = vec![0.0; p];
     let tolerance = options.step_tolerance * model.length_scale();
     let mut report = TerminationReport {
@@ -173,14 +172,33 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     if !report.was_successful() {
         return Err(Error::NotConverged(Box::new(report)));
     }
+    Ok((params, report))
+}
+
+/// The iteration of [`fit`], for callers that have checked the shapes, the options and
+/// the rank already (the planar arm's verdict is its own).
+fn gauss_newton<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    weights: Option<&[f64]>,
+    options: &IterativeOptions,
+) -> Result<Fit> {
+    let d = model.obs_dim();
+    let m = plan.m();
+    let (params, report) = iterate(model, plan, observations, noise, weights, options)?;
+    let p = params.len();
     let inverse_information = stacked(model, plan, &params, None, noise, weights)?.inverse_gram();
     let mut residuals = vec![0.0; m * d];
     let mut f = vec![0.0; d];
     for (i, q) in plan.poses().enumerate() {
         model.predict(q, &params, &mut f);
-        for k in 0..d {
-            residuals[i * d + k] = observations[i * d + k] - f[k];
-        }
+        model.residual(
+            &observations[i * d..(i + 1) * d],
+            &f,
+            &mut residuals[i * d..(i + 1) * d],
+        );
     }
     let rss = residuals.iter().map(|r| r * r).sum();
     let dof = (m * d).checked_sub(p).filter(|&v| v > 0);

@@ -14,7 +14,9 @@
 
 pub mod accuracy;
 pub mod criteria;
+pub mod identifiable_set;
 pub mod model_information;
+pub mod observability;
 pub mod weighted;
 
 pub use crate::error::identifiability::{Combination, Identifiability};

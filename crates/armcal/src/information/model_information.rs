@@ -62,9 +62,7 @@ pub fn pose_rows_into<M: CalibrationModel + ?Sized>(
     match observed {
         Some(y) => {
             model.predict(q, params, f);
-            for (k, r) in rows.residual.iter_mut().enumerate() {
-                *r = y[k] - f[k];
-            }
+            model.residual(y, f, rows.residual.as_mut_slice());
         }
         None => rows.residual.fill(0.0),
     }
@@ -140,7 +138,10 @@ pub fn rank_deficiency<M: CalibrationModel + ?Sized>(
             }
         }
     }
-    let svd = stack.svd(false, true);
+    // A = Q·R: R (p × p) has A's singular values and right singular vectors, and its
+    // SVD is cheaper than that of the tall stack.
+    let r = if stack.nrows() > p { stack.qr().r() } else { stack };
+    let svd = r.svd(false, true);
     let v_t = svd.v_t.as_ref()?;
     let smax = svd.singular_values.max();
     let tol = (rows.max(p) as f64) * f64::EPSILON * smax;

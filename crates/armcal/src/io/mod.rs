@@ -7,8 +7,11 @@
 
 pub mod atomic;
 pub mod csv_table;
+pub mod spatial_robot;
 pub mod text;
 pub mod toml_file;
+pub mod urdf_file;
+pub mod urdf_out;
 
 pub use atomic::{write_all_atomic, write_atomic};
 pub use csv_table::*;

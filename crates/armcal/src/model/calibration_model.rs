@@ -116,6 +116,26 @@ pub trait CalibrationModel: Sync {
     /// The joint Jacobian ∂f/∂q (d × n) at (q, π) into `out`.
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
 
+    /// The residual y ⊖ f of an observation `observed` against a prediction
+    /// `predicted` into `out` (d entries): y − f for coordinates in a vector space,
+    /// the default. A model whose observation holds a rotation returns its log-map
+    /// error there, so that the residual is consistent with
+    /// [`CalibrationModel::param_jacobian`]: f(π + δ) ⊖ f(π) = J·δ + O(‖δ‖²).
+    fn residual(&self, observed: &[f64], predicted: &[f64], out: &mut [f64]) {
+        for ((o, y), f) in out.iter_mut().zip(observed).zip(predicted) {
+            *o = y - f;
+        }
+    }
+
+    /// The observation f ⊕ δ displaced by a small error `delta` into `out`: f + δ by
+    /// default, the inverse of [`CalibrationModel::residual`]:
+    /// (f ⊕ δ) ⊖ f = δ. Virtual experiments add their noise with it.
+    fn displace(&self, predicted: &[f64], delta: &[f64], out: &mut [f64]) {
+        for ((o, f), e) in out.iter_mut().zip(predicted).zip(delta) {
+            *o = f + e;
+        }
+    }
+
     /// How joint `j` (0-based) moves: revolute unless the model says otherwise.
     fn joint_kind(&self, j: usize) -> JointKind {
         let _ = j;

@@ -2,7 +2,7 @@
 //! Jacobians: the check every model's tests run, planar or spatial.
 //!
 //! With step h_j = ε^{1/3}·max(1, |x_j|)·c_j, the central difference
-//! (f(x + h_j e_j) − f(x − h_j e_j))/(2h_j) has truncation error O(h²) and rounding
+//! (f(x + h_j e_j) ⊖ f(x − h_j e_j))/(2h_j) (⊖ the model's residual) has truncation error O(h²) and rounding
 //! O(ε/h), both about ε^{2/3} ≈ 4e-11 relative to the model's size.
 
 use nalgebra::DMatrix;
@@ -23,7 +23,7 @@ fn central<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64], w
     let d = model.obs_dim();
     let cols = if wrt_joint { q.len() } else { params.len() };
     let mut out = DMatrix::zeros(d, cols);
-    let (mut fp, mut fm) = (vec![0.0; d], vec![0.0; d]);
+    let (mut fp, mut fm, mut diff) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
     let scales = if wrt_joint {
         vec![1.0; cols]
     } else {
@@ -44,8 +44,9 @@ fn central<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64], w
         }
         model.predict(&qp, &pp, &mut fp);
         model.predict(&qm, &pm, &mut fm);
+        model.residual(&fp, &fm, &mut diff);
         for k in 0..d {
-            out[(k, j)] = (fp[k] - fm[k]) / (2.0 * h);
+            out[(k, j)] = diff[k] / (2.0 * h);
         }
     }
     out

@@ -5,6 +5,7 @@
 
 pub mod arm;
 pub mod calibration_model;
+pub mod chain;
 pub mod feasible;
 pub mod geometric_errors;
 pub mod jacobian_check;
@@ -16,6 +17,8 @@ pub mod plan;
 pub mod planar;
 pub mod reach;
 pub mod region;
+pub mod spatial;
+pub mod subset;
 pub(crate) mod trig_bound;
 
 pub use calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};

@@ -61,6 +61,21 @@ impl ObservationNoise {
         j: &mut DMatrix<f64>,
         r: &mut DVector<f64>,
     ) -> bool {
+        // Uncorrelated device noise and perfect encoders: L is the diagonal of σ_k, and
+        // the solve is a scaling of rows.
+        let d = self.device.nrows();
+        if !self.has_joint_noise() && (0..d).all(|a| (0..d).all(|b| a == b || self.device[(a, b)] == 0.0)) {
+            for k in 0..d {
+                let s = self.device[(k, k)];
+                if s.is_nan() || s <= 0.0 {
+                    return false;
+                }
+                let inv = 1.0 / s.sqrt();
+                j.row_mut(k).scale_mut(inv);
+                r[k] *= inv;
+            }
+            return true;
+        }
         let Some(chol) = self.covariance(model, q, params).cholesky() else {
             return false;
         };

@@ -3,8 +3,9 @@
 //!
 //! A virtual experiment: the robot with parameters π* goes to the commanded poses q_i;
 //! the encoders report q_i + ε_q (ε_q ~ N(0, diag σ_q²)); the device measures
-//! f(q_i, π*) + ε with ε ~ N(0, Σ_dev) (by its Cholesky factor). Each trial runs the
-//! generic Gauss–Newton [`fit`] with the rows whitened by the noise model, and the
+//! f(q_i, π*) ⊕ ε with ε ~ N(0, Σ_dev) (by its Cholesky factor). Each trial runs the
+//! generic Gauss–Newton iteration with the rows whitened by the noise model (the plan's
+//! rank is checked once, before the trials), and the
 //! spread of π̂ − π* is set beside the prediction M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ (16) at π*.
 
 use std::sync::atomic::AtomicBool;
@@ -14,7 +15,7 @@ use rand_distr::StandardNormal;
 
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::IterativeOptions;
-use crate::estimate::iterative::fit;
+use crate::estimate::iterative::iterate;
 use crate::information::model_information::information_matrix;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
@@ -82,13 +83,14 @@ pub fn synthesize_model<M: CalibrationModel + ?Sized, R: Rng + ?Sized>(
     };
     let mut reported = Vec::with_capacity(plan.as_flat().len());
     let mut obs = vec![0.0; plan.m() * d];
-    let mut f = vec![0.0; d];
+    let (mut f, mut delta) = (vec![0.0; d], vec![0.0; d]);
     for (i, q) in plan.poses().enumerate() {
         model.predict(q, truth, &mut f);
         let e: Vec<f64> = (0..d).map(|_| rng.sample(StandardNormal)).collect();
         for k in 0..d {
-            obs[i * d + k] = f[k] + (0..=k).map(|c| l[(k, c)] * e[c]).sum::<f64>();
+            delta[k] = (0..=k).map(|c| l[(k, c)] * e[c]).sum::<f64>();
         }
+        model.displace(&f, &delta, &mut obs[i * d..(i + 1) * d]);
         for (j, &a) in q.iter().enumerate() {
             let s = noise.joint_sigma.get(j).copied().unwrap_or(0.0);
             let eq: f64 = rng.sample(StandardNormal);
@@ -146,11 +148,11 @@ pub fn simulate_model<M: CalibrationModel + ?Sized>(
         |(s1, s2, ok, failed), t| {
             let mut rng = trial_rng(options.seed, t as u64);
             let fitted = synthesize_model(model, plan, truth, noise, &mut rng)
-                .and_then(|(reported, obs)| fit(model, &reported, &obs, Some(noise), None, &options.iterative));
+                .and_then(|(reported, obs)| iterate(model, &reported, &obs, Some(noise), None, &options.iterative));
             match fitted {
-                Ok(f) => {
+                Ok((estimate, _)) => {
                     for j in 0..p {
-                        let e = f.params[j] - truth[j];
+                        let e = estimate[j] - truth[j];
                         s1[j] += e;
                         s2[j] += e * e;
                     }

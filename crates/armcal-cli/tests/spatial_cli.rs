@@ -1,0 +1,165 @@
+//! The spatial commands from the command line (SPEC "Extension 2"): plan (box and
+//! pool), evaluate, synth, identify with a calibrated URDF, simulate, compensate,
+//! their JSON keys, and exit code 2 with the file and line for a bad URDF.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+
+fn armcal() -> Command {
+    Command::cargo_bin("armcal").unwrap()
+}
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name)
+}
+
+fn json(out: &[u8]) -> serde_json::Value {
+    serde_json::from_slice(out).expect("stdout is one JSON document")
+}
+
+#[test]
+fn spatial_workflow_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let robot = example("ur5.toml");
+    // A pool, then a certified selection from it.
+    armcal()
+        .args(["plan", "--points", "80", "--method", "random", "--no-certificate", "-o"])
+        .arg(p("pool.csv"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    let out = armcal()
+        .args(["plan", "--points", "30", "--json", "--starts", "2", "--candidates"])
+        .arg(p("pool.csv"))
+        .arg("-o")
+        .arg(p("plan.csv"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    for key in [
+        "n",
+        "m",
+        "p",
+        "method",
+        "criterion",
+        "d_efficiency",
+        "efficiency_bound",
+        "efficiency_bound_kind",
+        "poses",
+    ] {
+        assert!(doc.get(key).is_some(), "plan JSON lacks {key}");
+    }
+    assert_eq!(doc["efficiency_bound_kind"], "certified");
+    assert_eq!(doc["p"], 27);
+    let out = armcal()
+        .arg("evaluate")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--plan")
+        .arg(p("plan.csv"))
+        .arg("--json")
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    for key in [
+        "n",
+        "m",
+        "p",
+        "identifiable",
+        "rank",
+        "log_det",
+        "d_efficiency",
+        "condition_number",
+        "observability",
+        "predicted",
+    ] {
+        assert!(doc.get(key).is_some(), "evaluate JSON lacks {key}");
+    }
+    for key in ["o1", "o2", "o3", "o4"] {
+        assert!(doc["observability"][key].as_f64().unwrap() > 0.0);
+    }
+    armcal()
+        .arg("synth")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--plan")
+        .arg(p("plan.csv"))
+        .arg("--errors")
+        .arg(example("ur5-errors.toml"))
+        .arg("-o")
+        .arg(p("meas.csv"))
+        .assert()
+        .success();
+    let out = armcal()
+        .arg("identify")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--data")
+        .arg(p("meas.csv"))
+        .arg("--urdf-out")
+        .arg(p("cal.urdf"))
+        .arg("-o")
+        .arg(p("est.toml"))
+        .arg("--json")
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    for key in [
+        "n",
+        "m",
+        "method",
+        "iterations",
+        "parameters",
+        "fixed",
+        "sigma_hat",
+        "rms_residual",
+        "max_residual",
+        "condition_number",
+    ] {
+        assert!(doc.get(key).is_some(), "identify JSON lacks {key}");
+    }
+    assert_eq!(doc["parameters"].as_array().unwrap().len(), 27);
+    assert_eq!(doc["fixed"].as_array().unwrap().len(), 45 - 27);
+    let urdf = std::fs::read_to_string(p("cal.urdf")).unwrap();
+    assert!(urdf.contains("armcal_marker1"));
+    // Compensation on the identified errors: a target the arm reaches.
+    std::fs::write(p("targets.csv"), "x,y,z\n300,200,400\n-250,350,300\n").unwrap();
+    let out = armcal()
+        .arg("compensate")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--errors")
+        .arg(p("est.toml"))
+        .arg("--targets")
+        .arg(p("targets.csv"))
+        .arg("--json")
+        .assert()
+        .success();
+    assert_eq!(json(&out.get_output().stdout)["commands"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn bad_urdf_exits_2_naming_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = std::fs::read_to_string(example("ur5.urdf")).unwrap().replace(
+        "<axis xyz=\"0 0 1\"/>\n    <limit lower=\"-6.283185307179586\" upper=\"6.283185307179586\" effort=\"150\"",
+        "<axis xyz=\"0 0 3\"/>\n    <limit lower=\"-6.283185307179586\" upper=\"6.283185307179586\" effort=\"150\"",
+    );
+    std::fs::write(dir.path().join("ur5.urdf"), urdf).unwrap();
+    std::fs::write(dir.path().join("r.toml"), "urdf = \"ur5.urdf\"\ntip_link = \"tool0\"\n").unwrap();
+    let out = armcal()
+        .args(["plan", "--points", "30", "--robot"])
+        .arg(dir.path().join("r.toml"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(
+        err.contains("ur5.urdf:16:") && err.contains("shoulder_pan_joint") && err.contains("has length 3"),
+        "{err}"
+    );
+}

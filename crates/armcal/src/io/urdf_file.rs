@@ -1,0 +1,357 @@
+//! Reading a URDF (parsed by `urdf-rs`) into a serial [`Chain`]: the path of joints
+//! from the base link to the tip link, fixed joints folded into the next frame,
+//! lengths converted from the URDF's metres into the robot file's unit.
+//!
+//! Every refusal is a [`UrdfError`] with the file and the line of the element at
+//! fault: xacro input, a file that does not parse, several roots, a missing link, a
+//! branching chain without `tip_link`, a non-unit axis, floating, planar or spherical
+//! joints, mimic joints, empty limits.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+use nalgebra::{Unit, Vector3};
+
+use crate::error::urdf::UrdfError;
+use crate::error::FileError;
+use crate::model::calibration_model::JointKind;
+use crate::model::chain::{placement, Chain, ChainJoint, Frame};
+use crate::model::joint::JointRange;
+
+/// Which chain to take from a URDF, and in which unit.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ChainSelection {
+    /// The base link; default: the URDF's root.
+    pub base_link: Option<String>,
+    /// The tip link; default: the only leaf below the base.
+    pub tip_link: Option<String>,
+    /// Length units per metre (1000 for mm).
+    pub per_metre: f64,
+}
+
+/// A URDF parsed and its chain extracted.
+#[derive(Debug, Clone)]
+pub struct UrdfChain {
+    /// The parsed robot (kept to write the calibrated URDF).
+    pub robot: urdf_rs::Robot,
+    /// The chain, in the selection's unit.
+    pub chain: Chain,
+    /// The URDF joints on the path, base to tip (fixed ones too), by index in
+    /// `robot.joints`.
+    pub path: Vec<usize>,
+}
+
+/// The 1-based line of the first `name="…"` attribute equal to `name` in `text` (1 when
+/// it is not found).
+pub(crate) fn line_of(text: &str, name: &str) -> usize {
+    for quote in ['"', '\''] {
+        let needle = format!("name={quote}{name}{quote}");
+        if let Some(at) = text.find(&needle) {
+            return 1 + text[..at].matches('\n').count();
+        }
+    }
+    1
+}
+
+fn err(path: &Path, text: &str, name: &str, source: UrdfError) -> FileError {
+    FileError::Urdf {
+        path: path.to_path_buf(),
+        line: if name.is_empty() { 1 } else { line_of(text, name) },
+        source,
+    }
+}
+
+/// Parses URDF text (`path` names it in errors).
+pub fn parse_urdf(text: &str, path: &Path) -> Result<urdf_rs::Robot, FileError> {
+    if text.contains("xmlns:xacro") || text.contains("<xacro:") {
+        let line = text.find("xacro").map_or(1, |at| 1 + text[..at].matches('\n').count());
+        return Err(FileError::Urdf {
+            path: path.to_path_buf(),
+            line,
+            source: UrdfError::Xacro,
+        });
+    }
+    urdf_rs::read_from_string(text).map_err(|e| FileError::Urdf {
+        path: path.to_path_buf(),
+        line: 1,
+        source: UrdfError::Parse(e.to_string()),
+    })
+}
+
+/// The URDF origin (xyz in metres, rpy) as a frame in the target unit.
+pub(crate) fn origin_frame(pose: &urdf_rs::Pose, per_metre: f64) -> Frame {
+    let (t, r) = (pose.xyz.0, pose.rpy.0);
+    placement(&[t[0] * per_metre, t[1] * per_metre, t[2] * per_metre, r[0], r[1], r[2]])
+}
+
+/// Extracts the chain that `selection` names from `text` (module docs).
+pub fn read_chain(text: &str, path: &Path, selection: &ChainSelection) -> Result<UrdfChain, FileError> {
+    let robot = parse_urdf(text, path)?;
+    let links: BTreeSet<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let known = || links.iter().copied().collect::<Vec<_>>().join(", ");
+    // The joint whose child each link is, and the children of each link.
+    let mut parent_joint: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut children: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
+    for (i, j) in robot.joints.iter().enumerate() {
+        for (field, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !links.contains(link.as_str()) {
+                return Err(err(
+                    path,
+                    text,
+                    &j.name,
+                    UrdfError::MissingLink {
+                        field: format!("joint `{}` {field}", j.name),
+                        link: link.clone(),
+                        known: known(),
+                    },
+                ));
+            }
+        }
+        parent_joint.insert(j.child.link.as_str(), i);
+        children
+            .entry(j.parent.link.as_str())
+            .or_default()
+            .push(j.child.link.as_str());
+    }
+    let base = match &selection.base_link {
+        Some(b) if !links.contains(b.as_str()) => {
+            return Err(err(
+                path,
+                text,
+                "",
+                UrdfError::MissingLink {
+                    field: "base_link".into(),
+                    link: b.clone(),
+                    known: known(),
+                },
+            ))
+        }
+        Some(b) => b.clone(),
+        None => {
+            let roots: Vec<&str> = links
+                .iter()
+                .copied()
+                .filter(|l| !parent_joint.contains_key(l))
+                .collect();
+            if roots.len() != 1 {
+                return Err(err(
+                    path,
+                    text,
+                    "",
+                    UrdfError::Roots {
+                        roots: roots.len(),
+                        names: roots.join(", "),
+                    },
+                ));
+            }
+            roots[0].to_string()
+        }
+    };
+    let tip = match &selection.tip_link {
+        Some(t) if !links.contains(t.as_str()) => {
+            return Err(err(
+                path,
+                text,
+                "",
+                UrdfError::MissingLink {
+                    field: "tip_link".into(),
+                    link: t.clone(),
+                    known: known(),
+                },
+            ))
+        }
+        Some(t) => t.clone(),
+        None => {
+            // The leaves below the base (a depth-first walk; a cycle cannot occur since
+            // every link has at most one parent joint recorded).
+            let mut leaves = vec![];
+            let mut stack = vec![base.as_str()];
+            let mut seen = BTreeSet::new();
+            while let Some(l) = stack.pop() {
+                if !seen.insert(l) {
+                    continue;
+                }
+                match children.get(l) {
+                    Some(c) if !c.is_empty() => stack.extend(c.iter().copied()),
+                    _ => leaves.push(l),
+                }
+            }
+            if leaves.len() != 1 {
+                leaves.sort_unstable();
+                return Err(err(
+                    path,
+                    text,
+                    &base,
+                    UrdfError::Branching {
+                        base: base.clone(),
+                        leaves: leaves.join(", "),
+                    },
+                ));
+            }
+            leaves[0].to_string()
+        }
+    };
+    // Walk up from the tip to the base.
+    let mut path_joints = vec![];
+    let mut at = tip.as_str();
+    while at != base {
+        let Some(&j) = parent_joint.get(at) else {
+            return Err(err(
+                path,
+                text,
+                &tip,
+                UrdfError::NotBelow {
+                    tip: tip.clone(),
+                    base: base.clone(),
+                },
+            ));
+        };
+        if path_joints.len() > robot.joints.len() {
+            return Err(err(
+                path,
+                text,
+                &tip,
+                UrdfError::NotBelow {
+                    tip: tip.clone(),
+                    base: base.clone(),
+                },
+            ));
+        }
+        path_joints.push(j);
+        at = robot.joints[j].parent.link.as_str();
+    }
+    path_joints.reverse();
+    let chain = fold(&robot, &path_joints, text, path, selection, &base, &tip)?;
+    Ok(UrdfChain {
+        robot,
+        chain,
+        path: path_joints,
+    })
+}
+
+/// Folds the fixed joints of the path into the moving ones' origins.
+fn fold(
+    robot: &urdf_rs::Robot,
+    path_joints: &[usize],
+    text: &str,
+    path: &Path,
+    selection: &ChainSelection,
+    base: &str,
+    tip: &str,
+) -> Result<Chain, FileError> {
+    let mut joints = vec![];
+    let mut ranges = vec![];
+    let mut pending = Frame::identity();
+    for &i in path_joints {
+        let j = &robot.joints[i];
+        let fail = |source| Err(err(path, text, &j.name, source));
+        let o = origin_frame(&j.origin, selection.per_metre);
+        if !o.to_homogeneous().iter().all(|v| v.is_finite()) || !j.axis.xyz.0.iter().all(|v| v.is_finite()) {
+            return fail(UrdfError::NotFinite { joint: j.name.clone() });
+        }
+        use urdf_rs::JointType as T;
+        let kind = match j.joint_type {
+            T::Fixed => {
+                pending *= o;
+                continue;
+            }
+            T::Revolute | T::Continuous => JointKind::Revolute,
+            T::Prismatic => JointKind::Prismatic,
+            T::Floating => {
+                return fail(UrdfError::UnsupportedJoint {
+                    joint: j.name.clone(),
+                    kind: "floating",
+                })
+            }
+            T::Planar => {
+                return fail(UrdfError::UnsupportedJoint {
+                    joint: j.name.clone(),
+                    kind: "planar",
+                })
+            }
+            T::Spherical => {
+                return fail(UrdfError::UnsupportedJoint {
+                    joint: j.name.clone(),
+                    kind: "spherical",
+                })
+            }
+        };
+        if let Some(m) = &j.mimic {
+            return fail(UrdfError::Mimic {
+                joint: j.name.clone(),
+                of: m.joint.clone(),
+            });
+        }
+        let a = Vector3::from(j.axis.xyz.0);
+        let norm = a.norm();
+        if (norm - 1.0).abs() > 1e-6 {
+            return fail(UrdfError::NonUnitAxis {
+                joint: j.name.clone(),
+                x: a.x,
+                y: a.y,
+                z: a.z,
+                norm,
+            });
+        }
+        let range = if j.joint_type == T::Continuous {
+            JointRange::FULL
+        } else {
+            let scale = if kind == JointKind::Prismatic {
+                selection.per_metre
+            } else {
+                1.0
+            };
+            // Empty or missing limits are recorded as given: the robot file may override
+            // them, and `check_ranges` refuses what remains empty.
+            JointRange {
+                min: j.limit.lower * scale,
+                max: j.limit.upper * scale,
+            }
+        };
+        joints.push(ChainJoint {
+            name: j.name.clone(),
+            kind,
+            origin: pending * o,
+            axis: Unit::new_normalize(a),
+        });
+        ranges.push(range);
+        pending = Frame::identity();
+    }
+    if joints.is_empty() {
+        return Err(err(
+            path,
+            text,
+            "",
+            UrdfError::NoJoints {
+                base: base.to_string(),
+                tip: tip.to_string(),
+            },
+        ));
+    }
+    Ok(Chain {
+        base_link: base.to_string(),
+        tip_link: tip.to_string(),
+        joints,
+        ranges,
+        tip: pending,
+    })
+}
+
+/// Checks the chain's ranges after the robot file's overrides: every range non-empty.
+pub fn check_ranges(chain: &Chain, text: &str, path: &Path) -> Result<(), FileError> {
+    for (j, r) in chain.joints.iter().zip(&chain.ranges) {
+        if !(r.min.is_finite() && r.max.is_finite() && r.min < r.max) {
+            return Err(err(
+                path,
+                text,
+                &j.name,
+                UrdfError::BadLimits {
+                    joint: j.name.clone(),
+                    lower: r.min,
+                    upper: r.max,
+                },
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,124 @@
+//! The calibrated URDF (SPEC `identify --urdf-out`): the nominal URDF with every
+//! identified error applied to the joint origins, so that any URDF tool computes the
+//! calibrated forward kinematics.
+//!
+//! For moving joint J with placement error δ_J the URDF origin O becomes O·E(δ_J)
+//! (the chain's O_J = F·O with F the fixed joints before it, so F·O·E(δ_J) is the
+//! calibrated frame); a joint offset δq_J becomes O·M_J(δq_J), since
+//! M_J(q + δq) = M_J(δq)·M_J(q). The base error goes into the first joint of the path:
+//! O_1 ← E(δ_base)·O_1. Marker k becomes a fixed link `armcal_marker{k}` on the tip link
+//! at p_k + δp_k; for a pose measurement the calibrated tool frame becomes a fixed link
+//! `armcal_tool` at E(δ_tool). Numbers are written by Rust's shortest round-trip
+//! formatting (17 significant digits at most, never fewer than needed).
+
+use crate::io::spatial_robot::SpatialRobot;
+use nalgebra::{Rotation3, Vector3};
+
+use crate::model::chain::{placement, placement_of, Frame};
+use crate::model::spatial::{ErrorModel, Measure};
+
+fn pose_of(frame: &Frame, per_metre: f64) -> urdf_rs::Pose {
+    let v = placement_of(frame);
+    urdf_rs::Pose {
+        xyz: urdf_rs::Vec3([v[0] / per_metre, v[1] / per_metre, v[2] / per_metre]),
+        rpy: urdf_rs::Vec3([v[3], v[4], v[5]]),
+    }
+}
+
+fn fixed(name: String, parent: &str, child: &str, origin: urdf_rs::Pose) -> urdf_rs::Joint {
+    urdf_rs::Joint {
+        name,
+        joint_type: urdf_rs::JointType::Fixed,
+        origin,
+        parent: urdf_rs::LinkName {
+            link: parent.to_string(),
+        },
+        child: urdf_rs::LinkName {
+            link: child.to_string(),
+        },
+        axis: urdf_rs::Axis::default(),
+        limit: urdf_rs::JointLimit::default(),
+        calibration: None,
+        dynamics: None,
+        mimic: None,
+        safety_controller: None,
+    }
+}
+
+fn link(name: &str) -> urdf_rs::Link {
+    urdf_rs::Link {
+        name: name.to_string(),
+        inertial: urdf_rs::Inertial::default(),
+        visual: vec![],
+        collision: vec![],
+    }
+}
+
+/// The calibrated robot (module docs) for the full parameter vector `params`.
+pub fn calibrated_urdf(robot: &SpatialRobot, params: &[f64]) -> urdf_rs::Robot {
+    let per_metre = robot.unit.per_metre();
+    let arm = &robot.arm;
+    let mut out = robot.urdf.robot.clone();
+    let origin = |j: &urdf_rs::Joint| crate::io::urdf_file::origin_frame(&j.origin, per_metre);
+    for (k, joint) in arm.chain.joints.iter().enumerate() {
+        let Some(u) = out.joints.iter_mut().find(|u| u.name == joint.name) else {
+            continue;
+        };
+        let o = origin(u);
+        let new = match arm.errors {
+            ErrorModel::Placement => o * placement(&params[6 + 6 * k..12 + 6 * k]),
+            ErrorModel::Offsets => o * joint.motion(params[k]),
+        };
+        u.origin = pose_of(&new, per_metre);
+    }
+    let placement_errors = arm.errors == ErrorModel::Placement;
+    if placement_errors {
+        if let Some(&first) = robot.urdf.path.first() {
+            let o = origin(&out.joints[first]);
+            out.joints[first].origin = pose_of(&(placement(&params[0..6]) * o), per_metre);
+        }
+    }
+    // The markers or the tool frame: calibrated under placement errors, nominal with
+    // offsets only.
+    let tip = arm.chain.tip_link.clone();
+    let first = 6 + 6 * arm.n();
+    match &arm.measure {
+        Measure::Position { markers } => {
+            for (k, p) in markers.iter().enumerate() {
+                let name = format!("armcal_marker{}", k + 1);
+                let mut at = *p;
+                if placement_errors {
+                    at += Vector3::from_column_slice(&params[first + 3 * k..first + 3 * k + 3]);
+                }
+                let frame = Frame::from_parts(at.into(), Rotation3::identity());
+                out.links.push(link(&name));
+                out.joints
+                    .push(fixed(format!("{name}_joint"), &tip, &name, pose_of(&frame, per_metre)));
+            }
+        }
+        Measure::Pose => {
+            let tool = if placement_errors {
+                placement(&params[first..first + 6])
+            } else {
+                Frame::identity()
+            };
+            out.links.push(link("armcal_tool"));
+            out.joints.push(fixed(
+                "armcal_tool_joint".into(),
+                &tip,
+                "armcal_tool",
+                pose_of(&tool, per_metre),
+            ));
+        }
+    }
+    out
+}
+
+/// The calibrated URDF as text.
+pub fn calibrated_urdf_text(robot: &SpatialRobot, params: &[f64]) -> Result<String, crate::error::FileError> {
+    urdf_rs::write_to_string(&calibrated_urdf(robot, params)).map_err(|e| crate::error::FileError::Urdf {
+        path: robot.urdf_path.clone(),
+        line: 1,
+        source: crate::error::urdf::UrdfError::Parse(e.to_string()),
+    })
+}

@@ -1,0 +1,349 @@
+//! The spatial arm end to end: the URDF reader, the identified set, noise-free
+//! recovery, the calibrated URDF read back, Monte Carlo against the prediction, pool
+//! designs and their certificate, and the URDF reader's refusals.
+
+use std::path::{Path, PathBuf};
+
+use armcal::commands::spatial::{
+    spatial_identified, spatial_identify, spatial_noise, spatial_plan, spatial_simulate, spatial_synth,
+    SpatialPlanMethod, SpatialPlanRequest,
+};
+use armcal::error::FileError;
+use armcal::estimate::identification::IterativeOptions;
+use armcal::information::criteria::Criterion;
+use armcal::io::spatial_robot::{parse_spatial_robot, read_spatial_robot, SpatialRobot};
+use armcal::io::urdf_file::{read_chain, ChainSelection};
+use armcal::io::urdf_out::calibrated_urdf_text;
+use armcal::model::calibration_model::{CalibrationModel, ParamKind};
+use armcal::model::chain::log_map;
+use armcal::model::plan::Plan;
+use armcal::model::spatial::Measure;
+use armcal::simulation::model_simulation::ModelSimulationOptions;
+use nalgebra::{DMatrix, Point3};
+use rand::{Rng, SeedableRng};
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn ur5(file: &str) -> SpatialRobot {
+    read_spatial_robot(&examples().join(file)).expect("the example robot reads")
+}
+
+fn random_plan(robot: &SpatialRobot, m: usize, seed: u64) -> Plan {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let rows: Vec<Vec<f64>> = (0..m)
+        .map(|_| {
+            robot
+                .arm
+                .joints()
+                .iter()
+                .map(|r| rng.random_range(r.min..r.max))
+                .collect()
+        })
+        .collect();
+    Plan::from_rows(robot.arm.n(), &rows).unwrap()
+}
+
+/// Random errors on the identified set (fixed ones zero): 0.5 length units, 0.05°.
+fn random_truth(robot: &SpatialRobot, kept: &[usize], seed: u64) -> Vec<f64> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let layout = robot.arm.layout();
+    let mut truth = vec![0.0; layout.len()];
+    for &k in kept {
+        truth[k] = match layout.params[k].kind {
+            ParamKind::Angle => rng.random_range(-0.05f64..0.05).to_radians(),
+            _ => rng.random_range(-0.5..0.5),
+        };
+    }
+    truth
+}
+
+/// The rank of the regressor by an independent route: central finite differences of
+/// the prediction (not the analytic Jacobian), column-scaled, SVD with the
+/// tolerance ε·max(rows, p)·σ_max.
+fn fd_rank(robot: &SpatialRobot, plan: &Plan) -> usize {
+    let arm = &robot.arm;
+    let (d, p) = (arm.obs_dim(), arm.param_count());
+    let noise = spatial_noise(robot, robot.sigma);
+    let w_scale: Vec<f64> = (0..d).map(|c| 1.0 / noise.device[(c, c)].sqrt()).collect();
+    let mut w = DMatrix::zeros(d * plan.m(), p);
+    let (mut fp, mut fm, mut r) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+    for (i, q) in plan.poses().enumerate() {
+        for j in 0..p {
+            let h = 1e-6;
+            let (mut a, mut b) = (vec![0.0; p], vec![0.0; p]);
+            a[j] = h;
+            b[j] = -h;
+            arm.predict(q, &a, &mut fp);
+            arm.predict(q, &b, &mut fm);
+            arm.residual(&fp, &fm, &mut r);
+            for c in 0..d {
+                w[(i * d + c, j)] = r[c] / (2.0 * h) * w_scale[c];
+            }
+        }
+    }
+    for j in 0..p {
+        let n = w.column(j).norm();
+        if n > 0.0 {
+            w.column_mut(j).unscale_mut(n);
+        }
+    }
+    let sv = w.singular_values();
+    // Finite differences carry ~1e-10 relative error: a tolerance of 1e-7·σ_max
+    // separates the true zeros from the smallest true singular value.
+    let tol = 1e-7 * sv.max();
+    sv.iter().filter(|&&s| s > tol).count()
+}
+
+/// The UR5's identified set: the count agrees with an independent computation (SVD of
+/// a finite-difference regressor) and with the theory of minimal parameter sets:
+/// 4R + 2P + 6 = 30 for a full pose of a 6R arm, 3 fewer (the tool's orientation is
+/// not seen) for one marker; every parameter left out is absorbed by some identified one.
+#[test]
+fn ur5_identified_set_matches_theory_and_an_independent_rank() {
+    for (file, expected) in [("ur5.toml", 27), ("ur5-pose.toml", 30)] {
+        let robot = ur5(file);
+        let set = spatial_identified(&robot, 2011);
+        assert_eq!(set.kept.len(), expected, "{file}");
+        assert_eq!(fd_rank(&robot, &random_plan(&robot, 100, 9)), expected, "{file}");
+        assert_eq!(set.kept.len() + set.fixed.len(), robot.arm.param_count());
+        assert!(set.fixed.iter().all(|f| !f.absorbed_into.is_empty()), "{file}");
+    }
+}
+
+/// Noise-free measurements of random errors on the identified set are recovered to
+/// about 1e-9 (relative to the errors' size), for position and pose measurements.
+#[test]
+fn noise_free_recovery() {
+    for file in ["ur5.toml", "ur5-pose.toml"] {
+        let robot = ur5(file);
+        let set = spatial_identified(&robot, 2011);
+        let truth = random_truth(&robot, &set.kept, 4);
+        let plan = random_plan(&robot, 60, 5);
+        let data = spatial_synth(&robot, &plan, &truth, 0.0, 1).unwrap();
+        let out = spatial_identify(&robot, &data, &IterativeOptions::default(), 2011).unwrap();
+        let scales = robot.arm.scales();
+        for (j, (a, b)) in out.params.iter().zip(&truth).enumerate() {
+            assert!(
+                (a - b).abs() * scales[j] < 1e-9 * robot.arm.length_scale(),
+                "{file} {j}: {a} vs {b}"
+            );
+        }
+        assert!(out.document.rms_residual < 1e-9);
+    }
+}
+
+/// The calibrated URDF, read back by the URDF reader, reproduces the calibrated
+/// forward kinematics to 1e-9 (length unit) at the markers and the tool frame.
+#[test]
+fn calibrated_urdf_round_trip() {
+    for file in ["ur5.toml", "ur5-pose.toml"] {
+        let robot = ur5(file);
+        let set = spatial_identified(&robot, 2011);
+        let truth = random_truth(&robot, &set.kept, 8);
+        // Include parameters that are not identified too: the URDF carries any vector.
+        let mut params = truth.clone();
+        for f in &set.fixed {
+            params[f.index] = 1e-3 * (f.index as f64 + 1.0);
+        }
+        let text = calibrated_urdf_text(&robot, &params).unwrap();
+        let tip = if robot.arm.measure == Measure::Pose {
+            "armcal_tool"
+        } else {
+            "armcal_marker1"
+        };
+        let back = read_chain(
+            &text,
+            Path::new("calibrated.urdf"),
+            &ChainSelection {
+                base_link: Some("base_link".into()),
+                tip_link: Some(tip.into()),
+                per_metre: robot.unit.per_metre(),
+            },
+        )
+        .unwrap();
+        let d = robot.arm.obs_dim();
+        for q in random_plan(&robot, 20, 3).poses() {
+            let mut f = vec![0.0; d];
+            robot.arm.predict(q, &params, &mut f);
+            let frame = back.chain.forward(q);
+            let p = frame * Point3::origin();
+            for c in 0..3 {
+                assert!((p[c] - f[c]).abs() < 1e-9, "{file}: {} vs {}", p[c], f[c]);
+            }
+            if d == 6 {
+                let rho = log_map(&frame.rotation);
+                for c in 0..3 {
+                    assert!((rho[c] - f[3 + c]).abs() < 1e-9);
+                }
+            }
+        }
+    }
+}
+
+/// The Monte Carlo spread of every identified parameter agrees with the predicted
+/// σ: with N trials the sample standard deviation has relative standard error
+/// 1/√(2(N − 1)); the test allows 5 of them (a 1-in-3·10⁶ miss per parameter) plus 2 %
+/// for the nonlinearity of the model at σ.
+#[test]
+fn monte_carlo_spread_matches_prediction() {
+    let robot = ur5("ur5.toml");
+    let set = spatial_identified(&robot, 2011);
+    let truth = random_truth(&robot, &set.kept, 12);
+    let plan = random_plan(&robot, 40, 13);
+    let trials = 400;
+    let opts = ModelSimulationOptions {
+        trials,
+        seed: 2011,
+        iterative: IterativeOptions::default(),
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let doc = spatial_simulate(&robot, &plan, &truth, robot.sigma, &opts, &|_| {}, &cancel).unwrap();
+    assert_eq!(doc.failed, 0);
+    let tol = 5.0 / (2.0 * (trials as f64 - 1.0)).sqrt() + 0.02;
+    for p in &doc.parameters {
+        let ratio = p.std / p.predicted_std;
+        assert!((ratio - 1.0).abs() < tol, "{}: ratio {ratio}", p.name);
+        // The bias is within 5 standard errors of the mean.
+        assert!(
+            p.bias.abs() < 5.0 * p.predicted_std / (trials as f64).sqrt() + 1e-12,
+            "{} bias {}",
+            p.name,
+            p.bias
+        );
+    }
+}
+
+/// A pool design: certified, never beaten by its bound, and at least as good as the
+/// best of 200 random subsets of the pool.
+#[test]
+fn pool_design_is_certified() {
+    let robot = ur5("ur5.toml");
+    let pool = random_plan(&robot, 200, 21);
+    let out = spatial_plan(
+        &robot,
+        &SpatialPlanRequest {
+            m: 30,
+            method: SpatialPlanMethod::Candidates(pool.clone()),
+            criterion: Criterion::D,
+            starts: 2,
+            seed: 1,
+            certificate: true,
+        },
+    )
+    .unwrap();
+    assert_eq!(out.efficiency_bound_kind, "certified");
+    let (eff, bound) = (out.d_efficiency.unwrap(), out.efficiency_bound.unwrap());
+    assert!(bound <= eff + 1e-12 && eff <= 1.0 + 1e-9, "{bound} {eff}");
+    assert!(eff > 0.9, "{eff}");
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn robot_with(urdf: &str, extra: &str) -> Result<SpatialRobot, FileError> {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "r.urdf", urdf);
+    let toml = format!("urdf = \"r.urdf\"\n{extra}");
+    parse_spatial_robot(&toml, &write(dir.path(), "r.toml", &toml))
+}
+
+const TWO_LINK: &str = r#"<robot name="t">
+  <link name="a"/>
+  <link name="b"/>
+  <link name="c"/>
+  <joint name="j1" type="revolute">
+    <parent link="a"/><child link="b"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <joint name="j2" type="JTYPE">
+    <parent link="b"/><child link="c"/>
+    <origin xyz="0.3 0 0"/><axis xyz="AXIS"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+</robot>"#;
+
+fn two_link(kind: &str, axis: &str) -> String {
+    TWO_LINK.replace("JTYPE", kind).replace("AXIS", axis)
+}
+
+/// Bad URDFs are refused with the file, the line of the joint at fault, and what is
+/// wrong; none panics.
+#[test]
+fn bad_urdfs_are_refused_clearly() {
+    let cases: Vec<(String, &str, &str)> = vec![
+        (two_link("revolute", "0 0 2"), "", "has length 2"),
+        (two_link("floating", "0 0 1"), "", "is floating"),
+        (two_link("planar", "0 0 1"), "", "is planar"),
+        (
+            two_link("revolute", "0 0 1").replace("</joint>\n</robot>", "<mimic joint=\"j1\"/></joint>\n</robot>"),
+            "",
+            "mimics `j1`",
+        ),
+        (two_link("revolute", "0 0 1"), "tip_link = \"nope\"", "`tip_link` names link `nope`"),
+        (two_link("revolute", "0 0 1").replace("<robot name", "<robot xmlns:xacro=\"x\" name"), "", "run `xacro"),
+        ("<robot name=\"x\"><link name=\"a\"/>".to_string(), "", "not a valid URDF"),
+        (
+            two_link("revolute", "0 0 1").replace(
+                "</robot>",
+                "<link name=\"d\"/><joint name=\"j3\" type=\"fixed\"><parent link=\"b\"/><child link=\"d\"/></joint></robot>",
+            ),
+            "",
+            "branches",
+        ),
+    ];
+    for (urdf, extra, needle) in cases {
+        let e = robot_with(&urdf, extra).expect_err(needle);
+        let msg = e.to_string();
+        assert!(msg.contains(needle), "{msg} lacks {needle}");
+        assert!(msg.contains("r.urdf:"), "{msg} names no file");
+    }
+    // The line is the joint's.
+    let e = robot_with(&two_link("revolute", "0 0 2"), "").unwrap_err();
+    assert!(e.to_string().contains("r.urdf:10:"), "{e}");
+    // A good file reads, with its limits and its prismatic joint.
+    let r = robot_with(&two_link("prismatic", "1 0 0"), "").unwrap();
+    assert_eq!(r.arm.n(), 2);
+    assert!((r.arm.chain.ranges[1].max - 1000.0).abs() < 1e-9);
+}
+
+/// The independent count of FIGAROH (23 base parameters for the position of tool0,
+/// 26 for its pose, measured with figaroh 1.0.2 on `examples/ur5.urdf`) is that of
+/// its parameterisation: six placement errors per joint, no base or tool frame, the
+/// point at tool0's origin (on the flange axis). armcal's rank on the same columns
+/// agrees; its own set adds the base, tool and marker frames, which raise the rank
+/// to 27 (a marker off the axis) and 30.
+#[test]
+fn figaroh_parameterisation_gives_figaroh_counts() {
+    use armcal::information::identifiable_set::{identifiable_set, IdentifiabilityOptions};
+    use armcal::model::subset::Subset;
+    let urdf = examples().join("ur5.urdf");
+    for (measure, expected) in [
+        ("kind = \"position\"\nmarkers = [[0.0, 0.0, 0.0]]", 23),
+        ("kind = \"pose\"", 26),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let toml = format!(
+            "urdf = {:?}\ntip_link = \"tool0\"\n[measure]\n{measure}\n",
+            urdf.display().to_string()
+        );
+        let robot = parse_spatial_robot(&toml, &write(dir.path(), "r.toml", &toml)).unwrap();
+        let names = robot.arm.layout().names();
+        let joints_only: Vec<usize> = (0..names.len())
+            .filter(|&k| !names[k].ends_with("_base") && !names[k].ends_with("_tool") && !names[k].contains("_marker"))
+            .collect();
+        assert_eq!(joints_only.len(), 36);
+        let model = Subset {
+            model: &robot.arm,
+            kept: joints_only,
+        };
+        let noise = spatial_noise(&robot, robot.sigma);
+        let set = identifiable_set(&model, Some(&noise), &IdentifiabilityOptions::default());
+        assert_eq!(set.kept.len(), expected, "{measure}");
+    }
+}
