@@ -29,7 +29,8 @@ class UnusableResultError(RuntimeError):
 
 class Arm:
     """A planar n-link arm: nominal link lengths, joint limits (degrees), base offset,
-    measurement sigma (length unit) and the region the measuring device sees."""
+    measurement sigma (length unit) and the region the measuring device sees; or, from
+    a robot file with ``urdf``, a spatial serial arm (``model == "spatial"``)."""
 
     def __init__(
         self,
@@ -44,7 +45,9 @@ class Arm:
     ) -> None: ...
     @staticmethod
     def from_toml(path: _Path) -> "Arm":
-        """Reads a robot file (TOML)."""
+        """Reads a robot file (TOML): planar, or spatial with ``urdf``."""
+    @property
+    def model(self) -> Literal["planar", "spatial"]: ...
     @property
     def n(self) -> int:
         """Number of links."""
@@ -86,8 +89,10 @@ def plan(
     certificate: bool = True,
     svg: Optional[_Path] = None,
     output: Optional[_Path] = None,
+    candidates: Optional[Union[_Array, _Path]] = None,
 ) -> _Result:
-    """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees."""
+    """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees. Spatial arms:
+    ``candidates`` selects the poses from a pool, with a certified efficiency bound."""
 
 def evaluate(
     arm: Arm,
@@ -120,8 +125,10 @@ def identify(
     validate: Optional[Union[_Array, Tuple[_Array, _Array], _Path]] = None,
     output: Optional[_Path] = None,
     report: Optional[_Path] = None,
+    urdf_out: Optional[_Path] = None,
 ) -> _Result:
-    """Identifies the geometric errors from measurements."""
+    """Identifies the geometric errors from measurements; ``urdf_out`` writes the
+    calibrated URDF (spatial arms)."""
 
 def simulate(
     arm: Arm,

@@ -7,6 +7,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::vector;
+use armcal::io::spatial_robot::SpatialRobot;
+use armcal::model::calibration_model::{CalibrationModel, JointKind};
+
 use crate::errors::{input, IntoPy};
 
 /// A planar n-link arm: nominal link lengths (length unit), optional joint limits
@@ -17,9 +20,37 @@ use crate::errors::{input, IntoPy};
 /// `Arm(lengths=[260, 180, 120, 100], joint_min=None, joint_max=None,
 /// base_offset=False, sigma=0.1, name=None, region=None)`, where `region` is
 /// `{"x": [xmin, xmax], "y": [ymin, ymax]}`.
+///
+/// A robot file with a `urdf` key gives a spatial serial arm (`arm.model == "spatial"`):
+/// the same functions apply to it, with the spatial keys of docs/spatial.md.
 #[pyclass(name = "Arm", module = "armcal", frozen)]
 pub struct PyArm {
-    pub inner: armcal::Arm,
+    pub kind: Kind,
+}
+
+/// The two kinds of arm behind `armcal.Arm`.
+pub enum Kind {
+    /// A planar n-link arm.
+    Planar(armcal::Arm),
+    /// A spatial serial arm from URDF.
+    Spatial(Box<SpatialRobot>),
+}
+
+impl PyArm {
+    /// The planar arm, or an InputError for a spatial one.
+    pub fn planar(&self) -> PyResult<&armcal::Arm> {
+        match &self.kind {
+            Kind::Planar(a) => Ok(a),
+            Kind::Spatial(_) => Err(input("this applies to planar arms; the arm is spatial (from URDF)")),
+        }
+    }
+    /// The spatial robot, if the arm is one.
+    pub fn spatial(&self) -> Option<&SpatialRobot> {
+        match &self.kind {
+            Kind::Spatial(r) => Some(r),
+            Kind::Planar(_) => None,
+        }
+    }
 }
 
 #[pymethods]
@@ -77,57 +108,90 @@ impl PyArm {
             noise: None,
         };
         Ok(PyArm {
-            inner: armcal::Arm::new(spec).py()?,
+            kind: Kind::Planar(armcal::Arm::new(spec).py()?),
         })
     }
 
-    /// Reads a robot file (TOML, docs/formats.md).
+    /// Reads a robot file (TOML, docs/formats.md): planar, or spatial with `urdf`.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        Ok(PyArm {
-            inner: armcal::io::read_robot(&path).py()?,
-        })
+        let text = armcal::io::read_text(&path).py()?;
+        let kind = if armcal::io::spatial_robot::is_spatial(&text) {
+            Kind::Spatial(Box::new(
+                armcal::io::spatial_robot::parse_spatial_robot(&text, &path).py()?,
+            ))
+        } else {
+            Kind::Planar(armcal::io::parse_robot(&text, &path).py()?)
+        };
+        Ok(PyArm { kind })
     }
 
-    /// Number of links n.
+    /// "planar" or "spatial".
+    #[getter]
+    fn model(&self) -> &'static str {
+        match self.kind {
+            Kind::Planar(_) => "planar",
+            Kind::Spatial(_) => "spatial",
+        }
+    }
+
+    /// Number of links (joints) n.
     #[getter]
     fn n(&self) -> usize {
-        self.inner.n()
+        match &self.kind {
+            Kind::Planar(a) => a.n(),
+            Kind::Spatial(r) => r.arm.n(),
+        }
     }
     /// The name of the robot file, if any.
     #[getter]
     fn name(&self) -> Option<String> {
-        self.inner.name().map(str::to_string)
+        match &self.kind {
+            Kind::Planar(a) => a.name().map(str::to_string),
+            Kind::Spatial(r) => Some(r.name.clone()),
+        }
     }
     /// Nominal link lengths l_1..l_n (length unit).
     #[getter]
-    fn lengths(&self) -> Vec<f64> {
-        self.inner.lengths().to_vec()
+    fn lengths(&self) -> PyResult<Vec<f64>> {
+        Ok(self.planar()?.lengths().to_vec())
     }
     /// Lower joint limits (degrees, to 1e-9°), or None when the joints are unrestricted.
     #[getter]
     fn joint_min(&self) -> Option<Vec<f64>> {
-        self.inner.spec().joint_min.map(|v| degrees(&v))
+        match &self.kind {
+            Kind::Planar(a) => a.spec().joint_min.map(|v| degrees(&v)),
+            Kind::Spatial(r) => Some(joint_values(r, |j| j.min)),
+        }
     }
     /// Upper joint limits (degrees, to 1e-9°), or None when the joints are unrestricted.
     #[getter]
     fn joint_max(&self) -> Option<Vec<f64>> {
-        self.inner.spec().joint_max.map(|v| degrees(&v))
+        match &self.kind {
+            Kind::Planar(a) => a.spec().joint_max.map(|v| degrees(&v)),
+            Kind::Spatial(r) => Some(joint_values(r, |j| j.max)),
+        }
     }
     /// Whether the base position (x0, y0) is identified too.
     #[getter]
     fn base_offset(&self) -> bool {
-        self.inner.base_offset()
+        self.planar().is_ok_and(|a| a.base_offset())
     }
     /// The measurement sigma in force (length unit), or None.
     #[getter]
     fn sigma(&self) -> Option<f64> {
-        self.inner.effective_sigma()
+        match &self.kind {
+            Kind::Planar(a) => a.effective_sigma(),
+            Kind::Spatial(r) => Some(r.sigma),
+        }
     }
     /// The region {"x": [min, max], "y": [min, max]} the device sees, or None.
     #[getter]
     fn region<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        match self.inner.region() {
+        let Ok(a) = self.planar() else {
+            return Ok(None);
+        };
+        match a.region() {
             Some(r) => {
                 let d = PyDict::new(py);
                 d.set_item("x", r.x.to_vec())?;
@@ -137,14 +201,30 @@ impl PyArm {
             None => Ok(None),
         }
     }
-    /// The names of the identified parameters, in the library's order.
+    /// The names of the parameters, in the library's order (for a spatial arm all of
+    /// them, identifiable or not).
     #[getter]
     fn parameters(&self) -> Vec<String> {
-        self.inner.param_names()
+        match &self.kind {
+            Kind::Planar(a) => a.param_names(),
+            Kind::Spatial(r) => r.arm.layout().names(),
+        }
     }
 
     fn __repr__(&self) -> String {
-        let a = &self.inner;
+        let a = match &self.kind {
+            Kind::Planar(a) => a,
+            Kind::Spatial(r) => {
+                return format!(
+                    "Arm.from_toml(...)  # spatial {}, {} joints from {} to {}, urdf={}",
+                    py_str(&r.name),
+                    r.arm.n(),
+                    py_str(&r.arm.chain.base_link),
+                    py_str(&r.arm.chain.tip_link),
+                    py_str(&r.urdf_path.display().to_string())
+                )
+            }
+        };
         let list = |v: &[f64]| {
             let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
             format!("[{}]", items.join(", "))
@@ -181,4 +261,18 @@ fn py_str(s: &str) -> String {
 /// 59.99999999999999 after the round trip through radians.
 fn degrees(v: &[f64]) -> Vec<f64> {
     v.iter().map(|r| (r.to_degrees() * 1e9).round() / 1e9).collect()
+}
+
+/// A spatial arm's joint limits in file units (degrees; prismatic joints in the length
+/// unit).
+fn joint_values(r: &SpatialRobot, f: impl Fn(&armcal::JointRange) -> f64) -> Vec<f64> {
+    r.arm
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(j, range)| match r.arm.joint_kind(j) {
+            JointKind::Revolute => degrees(&[f(range)])[0],
+            JointKind::Prismatic => f(range),
+        })
+        .collect()
 }

@@ -25,6 +25,7 @@ mod arm;
 mod convert;
 mod errors;
 mod run;
+mod spatial;
 
 use arm::PyArm;
 use errors::{input, InputError, IntoPy, UnusableResultError};
@@ -116,7 +117,7 @@ fn count(v: i64, name: &str) -> PyResult<usize> {
 #[pyfunction]
 #[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=1, starts=10,
                     target_dl_std=None, target_dtheta_std=None, sigma=None, test_poses=None,
-                    certificate=true, svg=None, output=None))]
+                    certificate=true, svg=None, output=None, candidates=None))]
 fn plan<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -133,8 +134,8 @@ fn plan<'py>(
     certificate: bool,
     svg: Option<PathBuf>,
     output: Option<PathBuf>,
+    candidates: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let a = &arm.inner;
     let points = match (
         m.map(|v| count(v, "m")).transpose()?,
         points.map(|v| count(v, "points")).transpose()?,
@@ -142,6 +143,37 @@ fn plan<'py>(
         (Some(x), Some(y)) if x != y => return Err(input(format!("m = {x} and points = {y}: give one of them"))),
         (x, y) => x.or(y),
     };
+    if let Some(r) = arm.spatial() {
+        if svg.is_some()
+            || test_poses.is_some_and(|t| !t.is_none())
+            || target_dl_std.is_some()
+            || target_dtheta_std.is_some()
+            || sigma.is_some()
+        {
+            return Err(input(
+                "svg, test_poses, target_dl_std, target_dtheta_std and sigma apply to planar arms",
+            ));
+        }
+        let m = points.ok_or_else(|| input("give m (the number of poses)"))?;
+        return spatial::plan(
+            py,
+            r,
+            m,
+            method,
+            criterion,
+            seed,
+            count(starts, "starts")?,
+            certificate,
+            candidates,
+            output,
+        );
+    }
+    if candidates.is_some_and(|c| !c.is_none()) {
+        return Err(input(
+            "candidates: pool selection is for spatial arms (a robot file with `urdf`)",
+        ));
+    }
+    let a = arm.planar()?;
     let request = PlanRequest {
         points,
         options: DesignOptions {
@@ -196,7 +228,13 @@ fn evaluate<'py>(
     svg: Option<PathBuf>,
     map: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let a = &arm.inner;
+    if let Some(r) = arm.spatial() {
+        if svg.is_some() || map.is_some() || test_poses.is_some_and(|t| !t.is_none()) {
+            return Err(input("svg, map and test_poses apply to planar arms"));
+        }
+        return spatial::evaluate(py, r, poses, sigma);
+    }
+    let a = arm.planar()?;
     let plan = plan_input(a, poses, "poses", true)?;
     let request = EvaluateRequest {
         sigma,
@@ -235,8 +273,11 @@ fn synth<'py>(
     sigma: Option<f64>,
     seed: u64,
     output: Option<PathBuf>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let a = &arm.inner;
+) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(r) = arm.spatial() {
+        return spatial::synth(py, r, poses, errors, sigma, seed, output);
+    }
+    let a = arm.planar()?;
     let plan = plan_input(a, poses, "poses", true)?;
     let (truth, _) = convert::errors(a, errors)?;
     let request = SynthRequest { sigma, seed };
@@ -244,7 +285,9 @@ fn synth<'py>(
     if let Some(p) = output {
         commit(vec![(p, armcal::io::measurements_to_csv(&o.data).into_bytes())])?;
     }
-    PyArray2::from_vec2(py, &o.rows()).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    Ok(PyArray2::from_vec2(py, &o.rows())
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?
+        .into_any())
 }
 
 /// Identifies the geometric errors from measurements (`armcal identify`). `data` is an
@@ -254,7 +297,7 @@ fn synth<'py>(
 /// `identify --json` dict. Raises UnusableResultError when the data do not identify
 /// every parameter or the estimate is not usable.
 #[pyfunction]
-#[pyo3(signature = (arm, data, *, method="exact", robust=None, validate=None, output=None, report=None))]
+#[pyo3(signature = (arm, data, *, method="exact", robust=None, validate=None, output=None, report=None, urdf_out=None))]
 fn identify<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -264,8 +307,26 @@ fn identify<'py>(
     validate: Option<&Bound<'py, PyAny>>,
     output: Option<PathBuf>,
     report: Option<PathBuf>,
+    urdf_out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let a = &arm.inner;
+    if let Some(r) = arm.spatial() {
+        if robust.is_some_and(|o| !o.is_none())
+            || validate.is_some_and(|o| !o.is_none())
+            || report.is_some()
+            || method != "exact" && method != "iterative"
+        {
+            return Err(input(
+                "robust, validate and report apply to planar arms; method is iterative (Gauss–Newton) for spatial arms",
+            ));
+        }
+        return spatial::identify(py, r, data, output, urdf_out);
+    }
+    if urdf_out.is_some() {
+        return Err(input(
+            "urdf_out needs a spatial arm (a robot file with `urdf`) in this version",
+        ));
+    }
+    let a = arm.planar()?;
     let measurements = |obj: &Bound<'py, PyAny>| match convert::path(obj) {
         Some(p) => armcal::io::read_measurements(&p, a).py(),
         None => convert::measurements(a, obj),
@@ -329,7 +390,13 @@ fn simulate<'py>(
     seed: u64,
     method: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let a = &arm.inner;
+    if let Some(r) = arm.spatial() {
+        // The spatial estimator is Gauss–Newton whatever `method` says (its default,
+        // "exact", is the planar one).
+        let _ = method;
+        return spatial::simulate(py, r, poses, errors, sigma, count(trials, "trials")?, seed);
+    }
+    let a = arm.planar()?;
     let plan = plan_input(a, poses, "poses", false)?;
     let (truth, _) = convert::errors(a, errors)?;
     let request = SimulateRequest {
@@ -366,7 +433,13 @@ fn compensate<'py>(
     tolerance: Option<f64>,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let a = &arm.inner;
+    if let Some(r) = arm.spatial() {
+        if tolerance.is_some() {
+            return Err(input("tolerance applies to planar arms"));
+        }
+        return spatial::compensate(py, r, errors, targets, output);
+    }
+    let a = arm.planar()?;
     let (errors, covariance) = convert::errors(a, errors)?;
     let (targets, seeds) = convert::targets(a, targets)?;
     let request = CompensateRequest {

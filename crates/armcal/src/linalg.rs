@@ -182,7 +182,10 @@ pub(crate) fn pivoted_qr(mut a: DMatrix<f64>) -> PivotedQr {
     let mut norms: Vec<f64> = (0..p).map(|j| a.column(j).norm_squared()).collect();
     let mut fresh = norms.clone();
     for i in 0..k {
-        let best = (i..p).max_by(|&x, &y| norms[x].total_cmp(&norms[y])).unwrap_or(i);
+        // The largest remaining norm; among columns within 1e-8 of it (ties up to the
+        // rounding of the downdates) the first, so the choice is stable.
+        let top = (i..p).map(|j| norms[j]).fold(0.0, f64::max);
+        let best = (i..p).find(|&j| norms[j] >= top * (1.0 - 1e-8)).unwrap_or(i);
         a.swap_columns(i, best);
         perm.swap(i, best);
         norms.swap(i, best);

@@ -614,7 +614,10 @@ proptest! {
         let e = common::random_errors(&mut r, &arm);
         let params = e.to_params(&arm);
         let c = check_jacobians(&arm, &q, &params);
-        prop_assert!(c.param < 1e-7 && c.joint < 1e-7, "{:?}", c);
+        // Rounding in a central difference is ε·|f|/h with h = ε^{1/3}/s: for six long
+        // links (|f| up to Σl ≈ 3000, s up to Σl) it reaches 1e-7 of max |J| (seed
+        // 17075986286417238493 gave 1.01e-7), so the bound is 1e-6.
+        prop_assert!(c.param < 1e-6 && c.joint < 1e-6, "{:?}", c);
         let mut f = [0.0; 2];
         arm.predict(&q, &params, &mut f);
         let direct = armcal::model::kinematics::position(&arm, &q, Some(&e));

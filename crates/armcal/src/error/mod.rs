@@ -101,6 +101,18 @@ fn tidy(v: f64) -> f64 {
 /// A problem with a plan, measurements or an errors vector in relation to an arm.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DataError {
+    /// A parameter name the model does not have.
+    #[error("unknown parameter `{name}`; this robot's are {first} … {last} ({count} names)")]
+    UnknownParameter {
+        /// The name given.
+        name: String,
+        /// The model's first parameter name.
+        first: String,
+        /// The model's last parameter name.
+        last: String,
+        /// How many the model has.
+        count: usize,
+    },
     /// A pose has the wrong number of joint angles.
     #[error("pose {pose}: {found} joint angles, but the arm has {expected} joints")]
     PoseWidth {

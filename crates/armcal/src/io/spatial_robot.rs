@@ -287,7 +287,7 @@ pub fn spatial_measurements_header(arm: &SpatialArm) -> Vec<String> {
 }
 
 /// Parses a table whose first n columns are joints, accepting `q1..qn` or the URDF's
-/// joint names as their headers; converts revolute joints from degrees.
+/// joint names as their headers; values stay in file units.
 fn parse_joint_table(
     text: &str,
     path: &Path,
@@ -296,7 +296,7 @@ fn parse_joint_table(
 ) -> Result<(Vec<f64>, Vec<usize>), FileError> {
     let n = arm.n();
     let numbered: Vec<String> = spatial_plan_header(n).into_iter().chain(rest.iter().cloned()).collect();
-    let (mut values, lines) = match parse_table_plain(text, path, &numbered) {
+    let (values, lines) = match parse_table_plain(text, path, &numbered) {
         Err(FileError::BadHeader { .. }) => {
             let named: Vec<String> = arm
                 .chain
@@ -317,59 +317,35 @@ fn parse_joint_table(
         }
         r => r?,
     };
-    let width = numbered.len();
-    for row in values.chunks_mut(width) {
-        for j in 0..n {
-            if arm.joint_kind(j) == JointKind::Revolute {
-                row[j] = row[j].to_radians();
-            }
-        }
-    }
     Ok((values, lines))
 }
 
-/// Checks every pose against the joint ranges, naming the line and the joint.
-fn check_ranges_of(
-    path: &Path,
-    values: &[f64],
-    width: usize,
-    lines: &[usize],
-    arm: &SpatialArm,
-) -> Result<(), FileError> {
-    for (i, row) in values.chunks(width).enumerate() {
-        for (j, r) in arm.chain.ranges.iter().enumerate() {
-            if !r.contains(row[j]) {
-                let shown = |v: f64| match arm.joint_kind(j) {
-                    JointKind::Revolute => format!("{:.6}°", v.to_degrees()),
-                    JointKind::Prismatic => format!("{v}"),
-                };
-                return Err(FileError::BadField {
-                    path: path.to_path_buf(),
-                    line: lines[i],
-                    column: j + 1,
-                    field: format!("q{}", j + 1),
-                    problem: format!(
-                        "{} is outside joint `{}`'s range [{}, {}]",
-                        shown(row[j]),
-                        arm.chain.joints[j].name,
-                        shown(r.min),
-                        shown(r.max)
-                    ),
-                });
-            }
-        }
+/// A data error of pose i located at its file line (and joint column).
+fn located(path: &Path, lines: &[usize], e: DataError) -> FileError {
+    let at = match &e {
+        DataError::OutsideLimits { pose, joint, .. } => Some((*pose, *joint)),
+        DataError::PoseWidth { pose, .. } | DataError::NotFinite { pose, .. } => Some((*pose, 1)),
+        _ => None,
+    };
+    match at.and_then(|(pose, joint)| lines.get(pose.wrapping_sub(1)).map(|&l| (l, joint))) {
+        Some((line, joint)) => FileError::BadField {
+            path: path.to_path_buf(),
+            line,
+            column: joint,
+            field: format!("q{joint}"),
+            problem: e.to_string(),
+        },
+        None => FileError::Data {
+            path: path.to_path_buf(),
+            source: e,
+        },
     }
-    Ok(())
 }
 
 /// Parses a spatial plan CSV (SPEC "Spatial plans and measurements").
 pub fn parse_spatial_plan(text: &str, path: &Path, arm: &SpatialArm) -> Result<Plan, FileError> {
     let (values, lines) = parse_joint_table(text, path, arm, &[])?;
-    check_ranges_of(path, &values, arm.n(), &lines, arm)?;
-    Plan::from_flat(arm.n(), values).map_err(|source| FileError::Data {
-        path: path.to_path_buf(),
-        source,
-    })
+    spatial_plan_from_rows(arm, &values).map_err(|e| located(path, &lines, e))
 }
 
 /// Reads a spatial plan CSV.
@@ -390,34 +366,8 @@ pub struct SpatialMeasurements {
 /// Parses a spatial measurements CSV.
 pub fn parse_spatial_measurements(text: &str, path: &Path, arm: &SpatialArm) -> Result<SpatialMeasurements, FileError> {
     let header = spatial_measurements_header(arm);
-    let n = arm.n();
-    let (values, lines) = parse_joint_table(text, path, arm, &header[n..])?;
-    let width = header.len();
-    check_ranges_of(path, &values, width, &lines, arm)?;
-    let mut q = Vec::with_capacity(values.len() / width * n);
-    let mut observations = Vec::with_capacity(values.len() / width * arm.obs_dim());
-    for row in values.chunks(width) {
-        q.extend_from_slice(&row[..n]);
-        match arm.measure {
-            Measure::Position { .. } => observations.extend_from_slice(&row[n..]),
-            Measure::Pose => {
-                observations.extend_from_slice(&row[n..n + 3]);
-                let [r, p, y] = [row[n + 3], row[n + 4], row[n + 5]].map(f64::to_radians);
-                observations.extend_from_slice(log_map(&Rotation3::from_euler_angles(r, p, y)).as_slice());
-            }
-        }
-    }
-    let plan = Plan::from_flat(n, q).map_err(|source| FileError::Data {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    if plan.m() == 0 {
-        return Err(FileError::Data {
-            path: path.to_path_buf(),
-            source: DataError::Empty,
-        });
-    }
-    Ok(SpatialMeasurements { plan, observations })
+    let (values, lines) = parse_joint_table(text, path, arm, &header[arm.n()..])?;
+    spatial_measurements_from_rows(arm, &values).map_err(|e| located(path, &lines, e))
 }
 
 /// Reads a spatial measurements CSV.
@@ -446,20 +396,9 @@ pub fn spatial_plan_to_csv(arm: &SpatialArm, plan: &Plan) -> String {
 
 /// Spatial measurements as CSV (orientations as roll, pitch, yaw in degrees).
 pub fn spatial_measurements_to_csv(arm: &SpatialArm, data: &SpatialMeasurements) -> String {
-    let d = arm.obs_dim();
     let mut out = spatial_measurements_header(arm).join(",") + "\n";
-    for (i, q) in data.plan.poses().enumerate() {
-        let y = &data.observations[i * d..(i + 1) * d];
-        let mut cells = joint_cells(arm, q);
-        match arm.measure {
-            Measure::Position { .. } => cells.extend(y.iter().map(|v| format!("{v:.10}"))),
-            Measure::Pose => {
-                cells.extend(y[..3].iter().map(|v| format!("{v:.10}")));
-                let (r, p, w) = Rotation3::from_scaled_axis(Vector3::new(y[3], y[4], y[5])).euler_angles();
-                cells.extend([r, p, w].iter().map(|v| format!("{:.10}", v.to_degrees())));
-            }
-        }
-        out += &(cells.join(",") + "\n");
+    for row in spatial_measurement_rows(arm, data) {
+        out += &(row.iter().map(|v| format!("{v:.10}")).collect::<Vec<_>>().join(",") + "\n");
     }
     out
 }
@@ -473,34 +412,21 @@ pub fn parse_spatial_errors(text: &str, path: &Path, arm: &SpatialArm) -> Result
         errors: std::collections::BTreeMap<String, Spanned<f64>>,
     }
     let raw: ErrorsFile = from_toml(text, path)?;
-    let layout = arm.layout();
-    let mut params = vec![0.0; layout.len()];
+    let mut pairs = Vec::with_capacity(raw.errors.len());
     for (name, value) in &raw.errors {
-        let Some(j) = layout.params.iter().position(|p| &p.name == name) else {
-            let known = layout.names();
-            return Err(at(
-                path,
-                text,
-                value.span(),
-                format!(
-                    "unknown parameter `{name}`; this robot's are {} … {} ({} names)",
-                    known.first().map_or("", |s| s.as_str()),
-                    known.last().map_or("", |s| s.as_str()),
-                    known.len()
-                ),
-            ));
-        };
         let v = *value.get_ref();
         if !v.is_finite() {
             return Err(at(path, text, value.span(), format!("`{name}` is not finite")));
         }
-        params[j] = if layout.params[j].kind == ParamKind::Angle {
-            v.to_radians()
-        } else {
-            v
-        };
+        pairs.push((name.clone(), v));
     }
-    Ok(params)
+    arm.params_from_names(&pairs).map_err(|e| {
+        let span = match &e {
+            DataError::UnknownParameter { name, .. } => raw.errors.get(name).map(|v| v.span()),
+            _ => None,
+        };
+        at(path, text, span.unwrap_or(0..0), e.to_string())
+    })
 }
 
 /// Reads a spatial errors file.
@@ -530,15 +456,99 @@ pub fn spatial_errors_to_toml(arm: &SpatialArm, params: &[f64], comment: Option<
 /// Parses a spatial targets CSV: `x,y,z` (marker 1) or `x,y,z,roll,pitch,yaw` (kind
 /// "pose", degrees): one target per row, orientations as rotation vectors.
 pub fn parse_spatial_targets(text: &str, path: &Path, arm: &SpatialArm) -> Result<Vec<Vec<f64>>, FileError> {
-    let pose = arm.measure == Measure::Pose;
-    let names: Vec<String> = if pose {
-        ["x", "y", "z", "roll", "pitch", "yaw"].map(String::from).to_vec()
-    } else {
-        ["x", "y", "z"].map(String::from).to_vec()
-    };
+    let names: Vec<String> = ["x", "y", "z", "roll", "pitch", "yaw"]
+        [..if arm.measure == Measure::Pose { 6 } else { 3 }]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let (values, _) = parse_table_plain(text, path, &names)?;
-    Ok(values
-        .chunks(names.len())
+    Ok(spatial_targets_from_rows(arm, &values))
+}
+
+/// Reads a spatial targets CSV.
+pub fn read_spatial_targets(path: &Path, arm: &SpatialArm) -> Result<Vec<Vec<f64>>, FileError> {
+    parse_spatial_targets(&read_text(path)?, path, arm)
+}
+
+/// A plan from rows of joint values in file units (degrees; prismatic joints in the
+/// length unit), checked against the ranges.
+pub fn spatial_plan_from_rows(arm: &SpatialArm, values: &[f64]) -> Result<Plan, DataError> {
+    let n = arm.n();
+    let mut q = values.to_vec();
+    for row in q.chunks_mut(n) {
+        for j in 0..n {
+            if arm.joint_kind(j) == JointKind::Revolute {
+                row[j] = row[j].to_radians();
+            }
+        }
+    }
+    let plan = Plan::from_flat(n, q)?;
+    arm.check_plan(&plan)?;
+    Ok(plan)
+}
+
+/// Measurements from rows `q1..qn` plus the observed columns of
+/// [`spatial_measurements_header`] in file units.
+pub fn spatial_measurements_from_rows(arm: &SpatialArm, values: &[f64]) -> Result<SpatialMeasurements, DataError> {
+    let n = arm.n();
+    let width = spatial_measurements_header(arm).len();
+    let mut q = Vec::with_capacity(values.len() / width * n);
+    let mut observations = Vec::with_capacity(values.len() / width * arm.obs_dim());
+    for row in values.chunks(width) {
+        q.extend_from_slice(&row[..n]);
+        match arm.measure {
+            Measure::Position { .. } => observations.extend_from_slice(&row[n..]),
+            Measure::Pose => {
+                observations.extend_from_slice(&row[n..n + 3]);
+                let [r, p, y] = [row[n + 3], row[n + 4], row[n + 5]].map(f64::to_radians);
+                observations.extend_from_slice(log_map(&Rotation3::from_euler_angles(r, p, y)).as_slice());
+            }
+        }
+    }
+    let plan = spatial_plan_from_rows(arm, &q)?;
+    Ok(SpatialMeasurements { plan, observations })
+}
+
+/// Measurements as rows in file units (the inverse of
+/// [`spatial_measurements_from_rows`]): joints in degrees, orientations as roll, pitch,
+/// yaw in degrees.
+pub fn spatial_measurement_rows(arm: &SpatialArm, data: &SpatialMeasurements) -> Vec<Vec<f64>> {
+    let d = arm.obs_dim();
+    data.plan
+        .poses()
+        .enumerate()
+        .map(|(i, q)| {
+            let y = &data.observations[i * d..(i + 1) * d];
+            let mut row: Vec<f64> = q
+                .iter()
+                .enumerate()
+                .map(|(j, &v)| {
+                    if arm.joint_kind(j) == JointKind::Revolute {
+                        v.to_degrees()
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            match arm.measure {
+                Measure::Position { .. } => row.extend_from_slice(y),
+                Measure::Pose => {
+                    row.extend_from_slice(&y[..3]);
+                    let (r, p, w) = Rotation3::from_scaled_axis(Vector3::new(y[3], y[4], y[5])).euler_angles();
+                    row.extend([r, p, w].map(f64::to_degrees));
+                }
+            }
+            row
+        })
+        .collect()
+}
+
+/// Targets from rows `x,y,z` or `x,y,z,roll,pitch,yaw` (degrees).
+pub fn spatial_targets_from_rows(arm: &SpatialArm, values: &[f64]) -> Vec<Vec<f64>> {
+    let pose = arm.measure == Measure::Pose;
+    let width = if pose { 6 } else { 3 };
+    values
+        .chunks(width)
         .map(|r| {
             let mut t = r[..3].to_vec();
             if pose {
@@ -547,10 +557,5 @@ pub fn parse_spatial_targets(text: &str, path: &Path, arm: &SpatialArm) -> Resul
             }
             t
         })
-        .collect())
-}
-
-/// Reads a spatial targets CSV.
-pub fn read_spatial_targets(path: &Path, arm: &SpatialArm) -> Result<Vec<Vec<f64>>, FileError> {
-    parse_spatial_targets(&read_text(path)?, path, arm)
+        .collect()
 }

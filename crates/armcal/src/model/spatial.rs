@@ -89,6 +89,68 @@ pub struct SpatialArm {
     pub region: Option<Box3>,
 }
 
+impl SpatialArm {
+    /// Checks a plan against the arm: n joints per pose, finite, within the ranges, at
+    /// least one pose.
+    pub fn check_plan(&self, plan: &crate::model::plan::Plan) -> Result<(), crate::error::DataError> {
+        use crate::error::DataError;
+        if plan.m() == 0 {
+            return Err(DataError::Empty);
+        }
+        for (i, q) in plan.poses().enumerate() {
+            if q.len() != self.n() {
+                return Err(DataError::PoseWidth {
+                    pose: i + 1,
+                    expected: self.n(),
+                    found: q.len(),
+                });
+            }
+            for (j, (&v, r)) in q.iter().zip(&self.chain.ranges).enumerate() {
+                if !r.contains(v) {
+                    let shown = |x: f64| {
+                        if self.joint_kind(j) == JointKind::Revolute {
+                            x.to_degrees()
+                        } else {
+                            x
+                        }
+                    };
+                    return Err(DataError::OutsideLimits {
+                        pose: i + 1,
+                        joint: j + 1,
+                        value_deg: shown(v),
+                        min_deg: shown(r.min),
+                        max_deg: shown(r.max),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The full parameter vector from (name, value) pairs in output units (degrees for
+    /// angles); absent names are zero.
+    pub fn params_from_names(&self, values: &[(String, f64)]) -> Result<Vec<f64>, crate::error::DataError> {
+        let layout = self.layout();
+        let mut params = vec![0.0; layout.len()];
+        for (name, v) in values {
+            let Some(j) = layout.params.iter().position(|p| &p.name == name) else {
+                return Err(crate::error::DataError::UnknownParameter {
+                    name: name.clone(),
+                    first: layout.params.first().map_or(String::new(), |p| p.name.clone()),
+                    last: layout.params.last().map_or(String::new(), |p| p.name.clone()),
+                    count: layout.len(),
+                });
+            };
+            params[j] = if layout.params[j].kind == ParamKind::Angle {
+                v.to_radians()
+            } else {
+                *v
+            };
+        }
+        Ok(params)
+    }
+}
+
 /// The frames around one error site: A before E(δ), F after it.
 #[derive(Clone, Copy)]
 struct Site {

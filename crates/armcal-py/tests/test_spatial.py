@@ -1,0 +1,58 @@
+"""Spatial arms from URDF in Python: the same numbers as the CLI, the SPEC keys, and
+noise-free recovery through numpy arrays."""
+
+import numpy as np
+import pytest
+
+import armcal
+
+from conftest import EXAMPLES
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return armcal.Arm.from_toml(EXAMPLES / "ur5.toml")
+
+
+def test_spatial_arm_reads(ur5):
+    assert ur5.model == "spatial"
+    assert ur5.n == 6
+    assert len(ur5.parameters) == 45
+    assert ur5.joint_min == [-170.0] * 6
+    with pytest.raises(armcal.InputError):
+        ur5.lengths
+
+
+def test_pool_plan_matches_cli(ur5, cli, tmp_path):
+    pool = armcal.plan(ur5, 60, method="random", certificate=False, seed=3)["poses"]
+    assert pool.shape == (60, 6)
+    np.savetxt(tmp_path / "pool.csv", pool, delimiter=",", header="q1,q2,q3,q4,q5,q6", comments="")
+    py = armcal.plan(ur5, 30, candidates=pool, starts=2)
+    doc = cli.json("plan", "--robot", str(EXAMPLES / "ur5.toml"), "--points", "30", "--starts", "2",
+                   "--candidates", str(tmp_path / "pool.csv"))
+    assert py["efficiency_bound_kind"] == doc["efficiency_bound_kind"] == "certified"
+    assert py["p"] == doc["p"] == 27
+    np.testing.assert_allclose(py["poses"], np.array(doc["poses"]), rtol=0, atol=1e-8)
+    assert py["d_efficiency"] == pytest.approx(doc["d_efficiency"], rel=1e-12)
+
+
+def test_noise_free_recovery_through_arrays(ur5, tmp_path):
+    poses = armcal.plan(ur5, 40, method="random", certificate=False, seed=5)["poses"]
+    errors = {"d_px_base": 0.4, "d_phix_shoulder_lift_joint": 0.02, "d_pz_elbow_joint": -0.3,
+              "d_py_marker1": 0.2}
+    meas = armcal.synth(ur5, poses, errors, sigma=0.0)
+    assert meas.shape == (40, 9)
+    r = armcal.identify(ur5, meas, urdf_out=tmp_path / "cal.urdf")
+    est = {p["name"]: p["estimate"] for p in r["parameters"]}
+    for name, value in errors.items():
+        assert est[name] == pytest.approx(value, abs=1e-9)
+    assert r["rms_residual"] < 1e-9
+    assert (tmp_path / "cal.urdf").read_text().count("armcal_marker1") >= 2
+    e = armcal.evaluate(ur5, poses)
+    assert e["identifiable"] and set(e["observability"]) == {"o1", "o2", "o3", "o4"}
+
+
+def test_unknown_parameter_is_an_input_error(ur5):
+    poses = np.zeros((30, 6))
+    with pytest.raises(armcal.InputError, match="unknown parameter `d_nope`"):
+        armcal.synth(ur5, poses, {"d_nope": 1.0})
