@@ -75,13 +75,22 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
         use crate::cmd_spatial::refuse;
-        refuse(a.robust.is_some(), "--robust is not available for spatial robots yet")?;
         refuse(
             a.validate.is_some(),
             "--validate is not available for spatial robots yet",
         )?;
-        refuse(a.report.is_some(), "--report is not drawn for spatial robots yet")?;
-        return crate::cmd_spatial::identify(&sr, &a.data, a.output.as_ref(), a.urdf_out.as_ref(), a.json);
+        return crate::cmd_spatial::identify(
+            &sr,
+            &a.data,
+            a.output.as_ref(),
+            a.urdf_out.as_ref(),
+            a.report.as_ref(),
+            a.robust.map(|l| match l {
+                RobustArg::Huber => RobustLoss::Huber,
+                RobustArg::Tukey => RobustLoss::Tukey,
+            }),
+            a.json,
+        );
     }
     crate::cmd_spatial::refuse(
         a.urdf_out.is_some(),

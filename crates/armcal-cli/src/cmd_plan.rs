@@ -119,7 +119,6 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
         use crate::cmd_spatial::refuse;
-        refuse(a.svg.is_some(), "--svg is not drawn for spatial robots yet")?;
         refuse(
             a.test_poses.is_some(),
             "--test-poses is not available for spatial robots yet",
@@ -151,6 +150,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 candidates: a.candidates.as_deref(),
                 certificate: !a.no_certificate,
                 output: a.output.as_ref(),
+                svg: a.svg.as_ref(),
                 json: a.json,
             },
         );

@@ -70,6 +70,7 @@ pub struct PlanFlags<'a> {
     pub candidates: Option<&'a Path>,
     pub certificate: bool,
     pub output: Option<&'a PathBuf>,
+    pub svg: Option<&'a PathBuf>,
     pub json: bool,
 }
 
@@ -95,6 +96,9 @@ pub fn plan(robot: &SpatialRobot, f: &PlanFlags) -> Result<ExitCode> {
     let mut outputs = Outputs::default();
     if let Some(p) = f.output.filter(|_| !to_stdout) {
         outputs.add(p, csv.clone());
+    }
+    if let Some(p) = f.svg {
+        outputs.add(p, out.svg(robot)?);
     }
     outputs.commit()?;
     if to_stdout {
@@ -203,10 +207,12 @@ pub fn identify(
     data_path: &Path,
     output: Option<&PathBuf>,
     urdf_out: Option<&PathBuf>,
+    report: Option<&PathBuf>,
+    robust: Option<armcal::estimate::robust::RobustLoss>,
     json: bool,
 ) -> Result<ExitCode> {
     let data = read_spatial_measurements(data_path, &robot.arm).map_err(Error::from)?;
-    let out = spatial_identify(robot, &data, &IterativeOptions::default(), 2011)?;
+    let out = spatial_identify(robot, &data, &IterativeOptions::default(), robust, 2011)?;
     let mut outputs = Outputs::default();
     if let Some(p) = output {
         let comment = format!("identified by armcal from {}", data_path.display());
@@ -217,6 +223,9 @@ pub fn identify(
             p,
             armcal::io::urdf_out::calibrated_urdf_text(robot, &out.params).map_err(Error::from)?,
         );
+    }
+    if let Some(p) = report {
+        outputs.add(p, out.report_html(robot, &data, &data_path.display().to_string())?);
     }
     outputs.commit()?;
     let doc = &out.document;

@@ -127,6 +127,45 @@ fn spatial_workflow_end_to_end() {
     assert_eq!(doc["fixed"].as_array().unwrap().len(), 45 - 27);
     let urdf = std::fs::read_to_string(p("cal.urdf")).unwrap();
     assert!(urdf.contains("armcal_marker1"));
+    // The pictures: the plan in three views, the calibration report; a gross outlier
+    // is down-weighted by the robust fit.
+    armcal()
+        .args(["plan", "--points", "30", "--starts", "1", "--no-certificate", "--svg"])
+        .arg(p("plan.svg"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(p("plan.svg")).unwrap().contains("<svg"));
+    let meas = std::fs::read_to_string(p("meas.csv")).unwrap();
+    let mut lines: Vec<String> = meas.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[4].split(',').map(str::to_string).collect();
+    let z: f64 = cells.last().unwrap().parse().unwrap();
+    *cells.last_mut().unwrap() = format!("{}", z + 5.0);
+    lines[4] = cells.join(",");
+    std::fs::write(p("outlier.csv"), lines.join("\n") + "\n").unwrap();
+    let out = armcal()
+        .arg("identify")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--data")
+        .arg(p("outlier.csv"))
+        .args(["--robust", "tukey", "--json", "--report"])
+        .arg(p("report.html"))
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    let worst = doc["robust"]["downweighted"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .min_by(|a, b| a["weight"].as_f64().unwrap().total_cmp(&b["weight"].as_f64().unwrap()))
+        .unwrap()
+        .clone();
+    assert_eq!(worst["pose"], 4, "{doc}");
+    assert!(worst["weight"].as_f64().unwrap() < 0.05);
+    let html = std::fs::read_to_string(p("report.html")).unwrap();
+    assert!(html.contains("Identified parameters") && html.matches("<svg").count() == 2);
     // Compensation on the identified errors: a target the arm reaches.
     std::fs::write(p("targets.csv"), "x,y,z\n300,200,400\n-250,350,300\n").unwrap();
     let out = armcal()

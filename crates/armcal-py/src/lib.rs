@@ -310,16 +310,12 @@ fn identify<'py>(
     urdf_out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some(r) = arm.spatial() {
-        if robust.is_some_and(|o| !o.is_none())
-            || validate.is_some_and(|o| !o.is_none())
-            || report.is_some()
-            || method != "exact" && method != "iterative"
-        {
+        if validate.is_some_and(|o| !o.is_none()) || method != "exact" && method != "iterative" {
             return Err(input(
-                "robust, validate and report apply to planar arms; method is iterative (Gauss–Newton) for spatial arms",
+                "validate applies to planar arms; method is iterative (Gauss–Newton) for spatial arms",
             ));
         }
-        return spatial::identify(py, r, data, output, urdf_out);
+        return spatial::identify(py, r, data, output, urdf_out, report, robust_loss(robust)?);
     }
     if urdf_out.is_some() {
         return Err(input(

@@ -156,7 +156,10 @@ pub fn identify<'py>(
     data: &Bound<'py, PyAny>,
     output: Option<PathBuf>,
     urdf_out: Option<PathBuf>,
+    report: Option<PathBuf>,
+    robust: Option<armcal::estimate::robust::RobustLoss>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let name = path(data).map_or("a numpy array".to_string(), |p| p.display().to_string());
     let data = match path(data) {
         Some(p) => read_spatial_measurements(&p, &r.arm).py()?,
         None => {
@@ -165,7 +168,7 @@ pub fn identify<'py>(
         }
     };
     let out = py
-        .detach(|| spatial_identify(r, &data, &IterativeOptions::default(), 2011))
+        .detach(|| spatial_identify(r, &data, &IterativeOptions::default(), robust, 2011))
         .py()?;
     let mut files = vec![];
     if let Some(p) = output {
@@ -181,6 +184,12 @@ pub fn identify<'py>(
                 .py()?
                 .into_bytes(),
         ));
+    }
+    if let Some(p) = report {
+        let html = out
+            .report_html(r, &data, &name)
+            .map_err(|e| crate::errors::UnusableResultError::new_err(e.to_string()))?;
+        files.push((p, html.into_bytes()));
     }
     commit(files)?;
     to_py(py, &serde_json::to_value(&out.document).unwrap_or_default())

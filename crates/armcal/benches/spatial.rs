@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
     let plan60 = random_plan(&robot.arm, 60, 1);
     let data = spatial_synth(&robot, &plan60, &truth, robot.sigma, 1).unwrap();
     c.bench_function("spatial identify UR5 m=60", |b| {
-        b.iter(|| spatial_identify(black_box(&robot), &data, &IterativeOptions::default(), 2011).unwrap())
+        b.iter(|| spatial_identify(black_box(&robot), &data, &IterativeOptions::default(), None, 2011).unwrap())
     });
     let model = Subset {
         model: &robot.arm,

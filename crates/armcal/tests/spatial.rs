@@ -122,7 +122,7 @@ fn noise_free_recovery() {
         let truth = random_truth(&robot, &set.kept, 4);
         let plan = random_plan(&robot, 60, 5);
         let data = spatial_synth(&robot, &plan, &truth, 0.0, 1).unwrap();
-        let out = spatial_identify(&robot, &data, &IterativeOptions::default(), 2011).unwrap();
+        let out = spatial_identify(&robot, &data, &IterativeOptions::default(), None, 2011).unwrap();
         let scales = robot.arm.scales();
         for (j, (a, b)) in out.params.iter().zip(&truth).enumerate() {
             assert!(

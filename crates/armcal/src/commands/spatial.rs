@@ -22,6 +22,7 @@ use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, Result};
 use crate::estimate::identification::IterativeOptions;
 use crate::estimate::iterative::fit;
+use crate::estimate::robust::{fit_robust, RobustLoss};
 use crate::information::criteria::Criterion;
 use crate::information::identifiable_set::{identifiable_set, IdentifiabilityOptions, IdentifiableSet};
 use crate::information::model_information::{information_matrix, pose_rows, rank_deficiency, scaled};
@@ -577,6 +578,31 @@ pub struct SpatialIdentifyDocument {
     pub max_angle_residual: Option<f64>,
     /// σ_max/σ_min of the column-scaled regressor of the plan.
     pub condition_number: f64,
+    /// The robust reweighting, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<SpatialRobustDocument>,
+}
+
+/// What a robust identification did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpatialRobustDocument {
+    /// "huber" or "tukey".
+    pub loss: &'static str,
+    /// The robust scale of the whitened residuals (≈ 1 when σ is right).
+    pub scale: f64,
+    /// Reweightings run.
+    pub reweightings: usize,
+    /// Poses with weight below 1.
+    pub downweighted: Vec<DownweightedPose>,
+}
+
+/// One down-weighted pose.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DownweightedPose {
+    /// 1-based pose.
+    pub pose: usize,
+    /// Its weight in [0, 1).
+    pub weight: f64,
 }
 
 /// The outcome of a spatial identification.
@@ -584,6 +610,8 @@ pub struct SpatialIdentifyDocument {
 pub struct SpatialIdentifyOutcome {
     /// The full parameter vector (fixed ones at zero).
     pub params: Vec<f64>,
+    /// Each pose's position residual (length unit; the RMS over its markers).
+    pub pose_residuals: Vec<f64>,
     /// The document.
     pub document: SpatialIdentifyDocument,
 }
@@ -594,6 +622,7 @@ pub fn spatial_identify(
     robot: &SpatialRobot,
     data: &SpatialMeasurements,
     options: &IterativeOptions,
+    robust: Option<RobustLoss>,
     seed: u64,
 ) -> Result<SpatialIdentifyOutcome> {
     let set = spatial_identified(robot, seed);
@@ -602,7 +631,32 @@ pub fn spatial_identify(
         kept: set.kept.clone(),
     };
     let noise = spatial_noise(robot, robot.sigma);
-    let f = fit(&model, &data.plan, &data.observations, Some(&noise), None, options)?;
+    let (f, robust_doc) = match robust {
+        None => (
+            fit(&model, &data.plan, &data.observations, Some(&noise), None, options)?,
+            None,
+        ),
+        Some(loss) => {
+            let r = fit_robust(&model, &data.plan, &data.observations, Some(&noise), loss, options)?;
+            let downweighted = r
+                .weights
+                .iter()
+                .enumerate()
+                .filter(|(_, &w)| w < 1.0)
+                .map(|(i, &w)| DownweightedPose { pose: i + 1, weight: w })
+                .collect();
+            let doc = SpatialRobustDocument {
+                loss: match loss {
+                    RobustLoss::Huber => "huber",
+                    RobustLoss::Tukey => "tukey",
+                },
+                scale: r.scale,
+                reweightings: r.iterations,
+                downweighted,
+            };
+            (r.fit, Some(doc))
+        }
+    };
     let layout = model.layout();
     let full_layout = robot.arm.layout();
     let parameters = layout
@@ -622,15 +676,19 @@ pub fn spatial_identify(
     let m = data.plan.m();
     let pose = robot.arm.measure == Measure::Pose;
     let mut norms = vec![];
+    let mut pose_residuals = Vec::with_capacity(m);
     let mut max_angle: f64 = 0.0;
     for i in 0..m {
         let r = &f.residuals[i * d..(i + 1) * d];
+        let before = norms.len();
         if pose {
             norms.push((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt());
             max_angle = max_angle.max((r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt().to_degrees());
         } else {
             norms.extend(r.chunks(3).map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()));
         }
+        let own = &norms[before..];
+        pose_residuals.push((own.iter().map(|v| v * v).sum::<f64>() / own.len() as f64).sqrt());
     }
     let rms = (norms.iter().map(|v| v * v).sum::<f64>() / norms.len().max(1) as f64).sqrt();
     let sigma_hat = (d * m)
@@ -641,6 +699,7 @@ pub fn spatial_identify(
     let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
     Ok(SpatialIdentifyOutcome {
         params: model.expand(&f.params),
+        pose_residuals,
         document: SpatialIdentifyDocument {
             model: "spatial",
             n: data.plan.n(),
@@ -654,6 +713,7 @@ pub fn spatial_identify(
             max_residual: norms.iter().copied().fold(0.0, f64::max),
             max_angle_residual: pose.then_some(max_angle),
             condition_number: if smin > 0.0 { smax / smin } else { f64::INFINITY },
+            robust: robust_doc,
         },
     })
 }
@@ -783,4 +843,57 @@ pub fn spatial_compensate(
             Ok(best)
         })
         .collect()
+}
+
+#[cfg(feature = "render")]
+impl SpatialPlanOutcome {
+    /// The plan's observed points in three orthographic views (SVG).
+    pub fn svg(&self, robot: &SpatialRobot) -> std::result::Result<String, crate::render::plot::PlotError> {
+        let title = format!(
+            "{}: {} poses ({}), D-efficiency {}",
+            robot.name,
+            self.plan.m(),
+            self.method,
+            self.d_efficiency.map_or("n/a".into(), |v| format!("{v:.4}"))
+        );
+        crate::render::spatial_plot::spatial_plan_svg(&robot.arm, &self.plan, &title)
+    }
+}
+
+#[cfg(feature = "render")]
+impl SpatialIdentifyOutcome {
+    /// The HTML calibration report: parameters with intervals, what is held at zero,
+    /// the residual of each pose and the poses in three views.
+    pub fn report_html(
+        &self,
+        robot: &SpatialRobot,
+        data: &SpatialMeasurements,
+        data_name: &str,
+    ) -> std::result::Result<String, crate::render::plot::PlotError> {
+        use crate::render::spatial_plot::{spatial_report_html, ParameterRow, SpatialReport};
+        let doc = &self.document;
+        spatial_report_html(&SpatialReport {
+            name: &robot.name,
+            arm: &robot.arm,
+            plan: &data.plan,
+            data_name,
+            parameters: doc
+                .parameters
+                .iter()
+                .map(|p| ParameterRow {
+                    name: p.name.clone(),
+                    estimate: p.estimate,
+                    std: p.std,
+                })
+                .collect(),
+            fixed: doc
+                .fixed
+                .iter()
+                .map(|f| (f.name.clone(), f.absorbed_into.clone()))
+                .collect(),
+            residuals: self.pose_residuals.clone(),
+            sigma_hat: doc.sigma_hat,
+            iterations: doc.iterations,
+        })
+    }
 }

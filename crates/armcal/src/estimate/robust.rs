@@ -195,9 +195,32 @@ pub struct RobustFit {
     pub iterations: usize,
 }
 
+/// ‖L_i⁻¹·r_i‖ of each pose's residual, Σ_i = L_i·L_iᵀ its observation covariance at
+/// the estimate (‖r_i‖ without a noise model). The scale s is then that of whitened
+/// residuals (≈ 1 under the right noise model), the unit of M⁻¹ = (Σ J̃ᵀJ̃)⁻¹, so the
+/// covariance s²·M⁻¹ is in the parameters' units; raw norms would give σ²·s²·M⁻¹.
+fn whitened_norms<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    current: &Fit,
+    noise: Option<&ObservationNoise>,
+    d: usize,
+) -> Vec<f64> {
+    plan.poses()
+        .zip(current.residuals.chunks_exact(d))
+        .map(|(q, r)| {
+            let r = nalgebra::DVector::from_column_slice(r);
+            let z = noise
+                .and_then(|nm| nm.covariance(model, q, &current.params).cholesky())
+                .map_or_else(|| r.clone(), |c| c.l().solve_lower_triangular(&r).unwrap_or(r.clone()));
+            z.norm()
+        })
+        .collect()
+}
+
 /// Robust identification of any [`CalibrationModel`] by IRLS (module documentation) on
 /// the generic Gauss–Newton [`fit`], with the residual norm of each pose's whitened
-/// observation.
+/// observation ([`whitened_norms`]).
 pub fn fit_robust<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
@@ -215,11 +238,7 @@ pub fn fit_robust<M: CalibrationModel + ?Sized>(
     for &phase in loss.phases() {
         for _ in 0..MAX_REWEIGHTS {
             iterations += 1;
-            let norms: Vec<f64> = current
-                .residuals
-                .chunks_exact(d)
-                .map(|r| r.iter().map(|v| v * v).sum::<f64>().sqrt())
-                .collect();
+            let norms = whitened_norms(model, plan, &current, noise, d);
             let (new_w, s) = irls_weights(phase, &norms, d, 1e-12 * model.length_scale());
             scale = s;
             let change = new_w.iter().zip(&w).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -243,6 +262,54 @@ pub fn fit_robust<M: CalibrationModel + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Under a noise model and without outliers the robust covariance is the plain
+    /// one: the scale is that of whitened residuals (≈ 1), not σ. With raw residual
+    /// norms (the code before this test) it came out σ² = 10⁻⁴ times too small.
+    #[test]
+    fn robust_covariance_under_a_noise_model_matches_the_plain_fit() {
+        use crate::model::arm::ArmSpec;
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let arm = Arm::new(ArmSpec {
+            lengths: vec![260.0, 180.0, 120.0],
+            ..ArmSpec::default()
+        })
+        .unwrap();
+        let sigma = 0.01;
+        let noise = ObservationNoise::isotropic(sigma, 2, 3);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let rows: Vec<Vec<f64>> = (0..40)
+            .map(|i| (0..3).map(|j| ((i * 3 + j) as f64 * 1.7).sin() * 3.0).collect())
+            .collect();
+        let plan = Plan::from_rows(3, &rows).unwrap();
+        let truth = vec![0.001, -0.002, 0.0005, 0.3, -0.2, 0.1];
+        let mut y = vec![];
+        let mut f = [0.0; 2];
+        for q in plan.poses() {
+            arm.predict(q, &truth, &mut f);
+            for v in f {
+                let e: f64 = StandardNormal.sample(&mut rng);
+                y.push(v + sigma * e);
+            }
+        }
+        let plain = fit(&arm, &plan, &y, Some(&noise), None, &IterativeOptions::default()).unwrap();
+        let robust = fit_robust(
+            &arm,
+            &plan,
+            &y,
+            Some(&noise),
+            RobustLoss::Huber,
+            &IterativeOptions::default(),
+        )
+        .unwrap();
+        let (a, b) = (plain.covariance.unwrap(), robust.fit.covariance.unwrap());
+        for j in 0..6 {
+            let ratio = (b[(j, j)] / a[(j, j)]).sqrt();
+            // The robust scale of 40 clean poses is within ±25 % of the plain one.
+            assert!((ratio - 1.0).abs() < 0.25, "parameter {j}: std ratio {ratio}");
+        }
+    }
 
     /// P(χ_d ≤ median) = 1/2, by Simpson's rule on the χ_d density
     /// x^{d−1}·e^{−x²/2} / (2^{d/2−1}·Γ(d/2)); Γ(d/2) from its recurrence.
