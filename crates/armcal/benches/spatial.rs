@@ -49,6 +49,22 @@ fn bench(c: &mut Criterion) {
         kept: set.kept.clone(),
     };
     let noise = spatial_noise(&robot, robot.sigma);
+    c.bench_function("spatial fit on the identified set (no set search) m=60", |b| {
+        b.iter(|| {
+            armcal::estimate::iterative::fit(
+                black_box(&model),
+                &data.plan,
+                &data.observations,
+                Some(&noise),
+                None,
+                &IterativeOptions::default(),
+            )
+            .unwrap()
+        })
+    });
+    c.bench_function("spatial identified set (100 configurations, pivoted QR)", |b| {
+        b.iter(|| spatial_identified(black_box(&robot), 2011))
+    });
     let scales = model.scales();
     let pool = random_plan(&robot.arm, 500, 2);
     let zero = vec![0.0; scales.len()];

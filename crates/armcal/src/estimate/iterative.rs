@@ -130,9 +130,10 @@ pub fn fit<M: CalibrationModel + ?Sized>(
     gauss_newton(model, plan, observations, noise, weights, options)
 }
 
-/// The Gauss–Newton iteration alone (no rank verdict, no covariance): π̂ and how the
-/// iteration ended, for callers that have checked the shapes, the options and the
-/// rank already (a Monte Carlo trial, whose plan was checked once).
+/// The Gauss–Newton iteration alone (no rank verdict, no covariance) from `start` (the
+/// nominal π = 0 when `None`): π̂ and how the iteration ended, for callers that have
+/// checked the shapes, the options and the rank already (a Monte Carlo trial, whose
+/// plan was checked once).
 pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
@@ -140,10 +141,11 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
     noise: Option<&ObservationNoise>,
     weights: Option<&[f64]>,
     options: &IterativeOptions,
+    start: Option<&[f64]>,
 ) -> Result<(Vec<f64>, TerminationReport)> {
     let scales = model.scales();
     let p = scales.len();
-    let mut params = vec![0.0; p];
+    let mut params = start.map_or_else(|| vec![0.0; p], <[f64]>::to_vec);
     let tolerance = options.step_tolerance * model.length_scale();
     let mut report = TerminationReport {
         termination: Termination::MaxIterations,
@@ -187,7 +189,7 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
 ) -> Result<Fit> {
     let d = model.obs_dim();
     let m = plan.m();
-    let (params, report) = iterate(model, plan, observations, noise, weights, options)?;
+    let (params, report) = iterate(model, plan, observations, noise, weights, options, None)?;
     let p = params.len();
     let inverse_information = stacked(model, plan, &params, None, noise, weights)?.inverse_gram();
     let mut residuals = vec![0.0; m * d];

@@ -220,7 +220,7 @@ fn whitened_norms<M: CalibrationModel + ?Sized>(
 
 /// Robust identification of any [`CalibrationModel`] by IRLS (module documentation) on
 /// the generic Gauss–Newton [`fit`], with the residual norm of each pose's whitened
-/// observation ([`whitened_norms`]).
+/// observation (‖L_i⁻¹·r_i‖, so that the scale is that of whitened residuals).
 pub fn fit_robust<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,

@@ -58,13 +58,15 @@ pub fn pose_rows_into<M: CalibrationModel + ?Sized>(
     rows: &mut PoseRows,
     f: &mut [f64],
 ) -> bool {
-    model.param_jacobian(q, params, rows.jacobian.as_view_mut());
     match observed {
         Some(y) => {
-            model.predict(q, params, f);
+            model.predict_with_jacobian(q, params, f, rows.jacobian.as_view_mut());
             model.residual(y, f, rows.residual.as_mut_slice());
         }
-        None => rows.residual.fill(0.0),
+        None => {
+            model.param_jacobian(q, params, rows.jacobian.as_view_mut());
+            rows.residual.fill(0.0);
+        }
     }
     match noise {
         Some(nm) => nm.whiten(model, q, params, &mut rows.jacobian, &mut rows.residual),

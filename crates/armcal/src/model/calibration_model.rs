@@ -113,6 +113,14 @@ pub trait CalibrationModel: Sync {
     /// the planar arm.
     fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
 
+    /// f(q, π) into `f` and ∂f/∂π into `jacobian` at once: by default the two calls; a
+    /// model whose evaluation shares work between them (one forward pass through a
+    /// chain) overrides it.
+    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
+        self.predict(q, params, f);
+        self.param_jacobian(q, params, jacobian);
+    }
+
     /// The joint Jacobian ∂f/∂q (d × n) at (q, π) into `out`.
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
 

@@ -5,7 +5,7 @@
 //! Moving joint j has an origin O_j (the transform from the previous moving joint's
 //! child frame to joint j's frame, every fixed joint between them folded in: O_j =
 //! F_1·F_2·…·origin_j), an axis a_j (a unit vector in joint j's frame) and a motion
-//! M_j(q): the rotation exp(q·[a_j]×) for a revolute joint, the translation q·a_j for a
+//! M_j(q): the rotation exp(q·\[a_j\]×) for a revolute joint, the translation q·a_j for a
 //! prismatic one. The nominal tip frame is
 //!
 //! T(q) = O_1·M_1(q_1)·O_2·M_2(q_2)·…·O_n·M_n(q_n)·T_tip,
@@ -42,7 +42,7 @@ pub fn placement_of(frame: &Frame) -> [f64; 6] {
     [t.x, t.y, t.z, r, p, y]
 }
 
-/// The log map of SO(3): the rotation vector ρ = θ·u of R = exp([ρ]×), θ ∈ [0, π].
+/// The log map of SO(3): the rotation vector ρ = θ·u of R = exp(\[ρ\]×), θ ∈ [0, π].
 ///
 /// Computed from the unit quaternion (w, v) = (cos θ/2, u·sin θ/2) of R as
 /// ρ = 2·atan2(‖v‖, w)·v/‖v‖, which keeps full relative accuracy at small angles;

@@ -255,6 +255,58 @@ impl SpatialArm {
         }
     }
 
+    /// The observation of the end frame (positions of the markers, or the pose).
+    fn observe(&self, end: &Frame, params: &[f64], out: &mut [f64]) {
+        match &self.measure {
+            Measure::Position { markers } => {
+                for k in 0..markers.len() {
+                    let x = self.marker_point(end, params, k);
+                    out[3 * k..3 * k + 3].copy_from_slice(x.as_slice());
+                }
+            }
+            Measure::Pose => {
+                out[..3].copy_from_slice(end.translation.vector.as_slice());
+                out[3..6].copy_from_slice(log_map(&end.rotation).as_slice());
+            }
+        }
+    }
+
+    /// ∂f/∂π from the frames of one walk (module docs).
+    fn jacobian_of(&self, walk: &Walk, params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
+        let points = self.points(&walk.end, params);
+        out.fill(0.0);
+        match self.errors {
+            ErrorModel::Placement => {
+                for (s, site) in walk.sites.iter().enumerate() {
+                    self.site_columns(site, &params[6 * s..6 * s + 6], &points, &mut out, 6 * s);
+                }
+                let first = 6 + 6 * self.n();
+                match &self.measure {
+                    Measure::Position { markers } => {
+                        let r = walk.end.rotation.matrix();
+                        for k in 0..markers.len() {
+                            for i in 0..3 {
+                                for c in 0..3 {
+                                    out[(3 * k + c, first + 3 * k + i)] = r[(c, i)];
+                                }
+                            }
+                        }
+                    }
+                    Measure::Pose => {
+                        if let Some(tool) = &walk.tool {
+                            self.site_columns(tool, &params[first..first + 6], &points, &mut out, first);
+                        }
+                    }
+                }
+            }
+            ErrorModel::Offsets => {
+                for j in 0..self.n() {
+                    self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
+                }
+            }
+        }
+    }
+
     /// Writes the columns of one placement error site (module docs) from `col`.
     fn site_columns(
         &self,
@@ -412,54 +464,18 @@ impl CalibrationModel for SpatialArm {
 
     fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]) {
         let end = self.walk(q, params).end;
-        match &self.measure {
-            Measure::Position { markers } => {
-                for k in 0..markers.len() {
-                    let x = self.marker_point(&end, params, k);
-                    out[3 * k..3 * k + 3].copy_from_slice(x.as_slice());
-                }
-            }
-            Measure::Pose => {
-                out[..3].copy_from_slice(end.translation.vector.as_slice());
-                out[3..6].copy_from_slice(log_map(&end.rotation).as_slice());
-            }
-        }
+        self.observe(&end, params, out);
     }
 
-    fn param_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
+    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
         let walk = self.walk(q, params);
-        let points = self.points(&walk.end, params);
-        out.fill(0.0);
-        match self.errors {
-            ErrorModel::Placement => {
-                for (s, site) in walk.sites.iter().enumerate() {
-                    self.site_columns(site, &params[6 * s..6 * s + 6], &points, &mut out, 6 * s);
-                }
-                let first = 6 + 6 * self.n();
-                match &self.measure {
-                    Measure::Position { markers } => {
-                        let r = walk.end.rotation.matrix();
-                        for k in 0..markers.len() {
-                            for i in 0..3 {
-                                for c in 0..3 {
-                                    out[(3 * k + c, first + 3 * k + i)] = r[(c, i)];
-                                }
-                            }
-                        }
-                    }
-                    Measure::Pose => {
-                        if let Some(tool) = &walk.tool {
-                            self.site_columns(tool, &params[first..first + 6], &points, &mut out, first);
-                        }
-                    }
-                }
-            }
-            ErrorModel::Offsets => {
-                for j in 0..self.n() {
-                    self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
-                }
-            }
-        }
+        self.observe(&walk.end, params, f);
+        self.jacobian_of(&walk, params, jacobian);
+    }
+
+    fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
+        let walk = self.walk(q, params);
+        self.jacobian_of(&walk, params, out);
     }
 
     fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {

@@ -5,7 +5,8 @@
 //! the encoders report q_i + ε_q (ε_q ~ N(0, diag σ_q²)); the device measures
 //! f(q_i, π*) ⊕ ε with ε ~ N(0, Σ_dev) (by its Cholesky factor). Each trial runs the
 //! generic Gauss–Newton iteration with the rows whitened by the noise model (the plan's
-//! rank is checked once, before the trials), and the
+//! rank is checked once, before the trials; each trial starts from the nominal
+//! model, as a real identification does), and the
 //! spread of π̂ − π* is set beside the prediction M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ (16) at π*.
 
 use std::sync::atomic::AtomicBool;
@@ -147,8 +148,9 @@ pub fn simulate_model<M: CalibrationModel + ?Sized>(
         new_state,
         |(s1, s2, ok, failed), t| {
             let mut rng = trial_rng(options.seed, t as u64);
-            let fitted = synthesize_model(model, plan, truth, noise, &mut rng)
-                .and_then(|(reported, obs)| iterate(model, &reported, &obs, Some(noise), None, &options.iterative));
+            let fitted = synthesize_model(model, plan, truth, noise, &mut rng).and_then(|(reported, obs)| {
+                iterate(model, &reported, &obs, Some(noise), None, &options.iterative, None)
+            });
             match fitted {
                 Ok((estimate, _)) => {
                     for j in 0..p {
