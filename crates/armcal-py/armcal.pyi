@@ -126,9 +126,10 @@ def identify(
     output: Optional[_Path] = None,
     report: Optional[_Path] = None,
     urdf_out: Optional[_Path] = None,
+    urdf_unit: Literal["mm", "m"] = "mm",
 ) -> _Result:
     """Identifies the geometric errors from measurements; ``urdf_out`` writes the
-    calibrated URDF (spatial arms)."""
+    calibrated URDF (``urdf_unit``: a planar robot file's length unit)."""
 
 def simulate(
     arm: Arm,

@@ -43,11 +43,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             a.svg.is_some() || a.map.is_some(),
             "--svg and --map are not drawn for spatial robots yet",
         )?;
-        refuse(
-            a.test_poses.is_some(),
-            "--test-poses is not available for spatial robots yet",
-        )?;
-        return crate::cmd_spatial::evaluate(&sr, &a.plan, a.sigma, 2011, a.json);
+        return crate::cmd_spatial::evaluate(&sr, &a.plan, a.sigma, a.test_poses.as_deref(), 2011, a.json);
     }
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;

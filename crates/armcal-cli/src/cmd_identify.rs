@@ -40,6 +40,15 @@ pub enum RobustArg {
     Tukey,
 }
 
+/// A length unit.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum UnitArg {
+    /// Millimetres.
+    Mm,
+    /// Metres.
+    M,
+}
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Robot file (TOML).
@@ -67,6 +76,9 @@ pub struct Args {
     /// identified error applied to the joint origins.
     #[arg(long, value_name = "FILE")]
     urdf_out: Option<PathBuf>,
+    /// The length unit of a planar robot file, for --urdf-out (URDF is in metres).
+    #[arg(long, value_enum, default_value_t = UnitArg::Mm)]
+    urdf_unit: UnitArg,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
@@ -92,10 +104,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
             a.json,
         );
     }
-    crate::cmd_spatial::refuse(
-        a.urdf_out.is_some(),
-        "--urdf-out needs a spatial robot file (with `urdf`) in this version",
-    )?;
     let arm = robot(&a.robot)?;
     let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
     let validate = match &a.validate {
@@ -129,6 +137,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(out) = &a.output {
         let toml = o.errors_toml(Some(&a.data.display().to_string()));
         outputs.add(out, toml);
+    }
+    if let Some(out) = &a.urdf_out {
+        let per_metre = match a.urdf_unit {
+            UnitArg::Mm => 1000.0,
+            UnitArg::M => 1.0,
+        };
+        let urdf = armcal::io::urdf_out::planar_urdf_text(&arm, &res.errors, per_metre).map_err(Error::from)?;
+        outputs.add(out, urdf);
     }
     outputs.commit()?;
     if a.json {

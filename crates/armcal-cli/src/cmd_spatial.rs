@@ -130,9 +130,20 @@ pub fn plan(robot: &SpatialRobot, f: &PlanFlags) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn evaluate(robot: &SpatialRobot, plan_path: &Path, sigma: Option<f64>, seed: u64, json: bool) -> Result<ExitCode> {
+pub fn evaluate(
+    robot: &SpatialRobot,
+    plan_path: &Path,
+    sigma: Option<f64>,
+    test_poses: Option<&Path>,
+    seed: u64,
+    json: bool,
+) -> Result<ExitCode> {
     let plan = read_spatial_plan(plan_path, &robot.arm).map_err(Error::from)?;
-    let doc = spatial_evaluate(robot, &plan, sigma.unwrap_or(robot.sigma), seed)?;
+    let test = match test_poses {
+        Some(p) => Some(read_spatial_plan(p, &robot.arm).map_err(Error::from)?),
+        None => None,
+    };
+    let doc = spatial_evaluate(robot, &plan, sigma.unwrap_or(robot.sigma), test.as_ref(), seed)?;
     if json {
         print_json(&serde_json::to_value(&doc)?)?;
         return Ok(ExitCode::SUCCESS);
@@ -164,6 +175,12 @@ pub fn evaluate(robot: &SpatialRobot, plan_path: &Path, sigma: Option<f64>, seed
         "predicted end-effector RMS error".into(),
         opt(doc.predicted.endeffector_rms),
     ]);
+    if let Some(tp) = &doc.test_poses {
+        t.row(vec![
+            format!("predicted position σ at the {} test poses: RMS / worst", tp.m),
+            format!("{} / {}", sig(tp.rms, 4), sig(tp.worst, 4)),
+        ]);
+    }
     s.push_str(&t.render());
     if !doc.predicted.parameters.is_empty() {
         s.push_str(&format!(

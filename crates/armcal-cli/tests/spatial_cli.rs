@@ -202,3 +202,46 @@ fn bad_urdf_exits_2_naming_file_and_line() {
         "{err}"
     );
 }
+
+/// `identify --urdf-out` for a planar arm: the calibrated chain as URDF in metres
+/// (`--urdf-unit mm`, the default), with the marker link.
+#[test]
+fn planar_identify_writes_a_calibrated_urdf() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = example("paper-4link.toml");
+    let plan = dir.path().join("plan.csv");
+    armcal()
+        .arg("plan")
+        .arg("--robot")
+        .arg(&robot)
+        .args(["--points", "12", "-o"])
+        .arg(&plan)
+        .assert()
+        .success();
+    let meas = dir.path().join("meas.csv");
+    armcal()
+        .arg("synth")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--plan")
+        .arg(&plan)
+        .arg("--errors")
+        .arg(example("paper-errors.toml"))
+        .arg("-o")
+        .arg(&meas)
+        .assert()
+        .success();
+    let urdf = dir.path().join("cal.urdf");
+    armcal()
+        .arg("identify")
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--data")
+        .arg(&meas)
+        .arg("--urdf-out")
+        .arg(&urdf)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    assert!(text.contains("joint4") && text.contains("armcal_marker1"), "{text}");
+}

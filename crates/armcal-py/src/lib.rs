@@ -229,10 +229,10 @@ fn evaluate<'py>(
     map: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some(r) = arm.spatial() {
-        if svg.is_some() || map.is_some() || test_poses.is_some_and(|t| !t.is_none()) {
-            return Err(input("svg, map and test_poses apply to planar arms"));
+        if svg.is_some() || map.is_some() {
+            return Err(input("svg and map apply to planar arms"));
         }
-        return spatial::evaluate(py, r, poses, sigma);
+        return spatial::evaluate(py, r, poses, sigma, test_poses);
     }
     let a = arm.planar()?;
     let plan = plan_input(a, poses, "poses", true)?;
@@ -297,7 +297,7 @@ fn synth<'py>(
 /// `identify --json` dict. Raises UnusableResultError when the data do not identify
 /// every parameter or the estimate is not usable.
 #[pyfunction]
-#[pyo3(signature = (arm, data, *, method="exact", robust=None, validate=None, output=None, report=None, urdf_out=None))]
+#[pyo3(signature = (arm, data, *, method="exact", robust=None, validate=None, output=None, report=None, urdf_out=None, urdf_unit="mm"))]
 fn identify<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -308,6 +308,7 @@ fn identify<'py>(
     output: Option<PathBuf>,
     report: Option<PathBuf>,
     urdf_out: Option<PathBuf>,
+    urdf_unit: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some(r) = arm.spatial() {
         if validate.is_some_and(|o| !o.is_none()) || method != "exact" && method != "iterative" {
@@ -317,11 +318,11 @@ fn identify<'py>(
         }
         return spatial::identify(py, r, data, output, urdf_out, report, robust_loss(robust)?);
     }
-    if urdf_out.is_some() {
-        return Err(input(
-            "urdf_out needs a spatial arm (a robot file with `urdf`) in this version",
-        ));
-    }
+    let per_metre = match urdf_unit {
+        "mm" => 1000.0,
+        "m" => 1.0,
+        u => return Err(input(format!("urdf_unit: `{u}` is not one of mm, m"))),
+    };
     let a = arm.planar()?;
     let measurements = |obj: &Bound<'py, PyAny>| match convert::path(obj) {
         Some(p) => armcal::io::read_measurements(&p, a).py(),
@@ -362,6 +363,14 @@ fn identify<'py>(
     }
     if let Some(p) = output {
         files.push((p, o.errors_toml(None).into_bytes()));
+    }
+    if let Some(p) = urdf_out {
+        files.push((
+            p,
+            armcal::io::urdf_out::planar_urdf_text(a, &res.errors, per_metre)
+                .py()?
+                .into_bytes(),
+        ));
     }
     commit(files)?;
     convert::to_py(py, &o.to_json())

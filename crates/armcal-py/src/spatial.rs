@@ -94,7 +94,13 @@ pub fn plan<'py>(
         c => return Err(input(format!("criterion: `{c}` is not one of d, a (spatial arms)"))),
     };
     let random = method_name(method)?;
-    let method = match candidates.filter(|c| !c.is_none()) {
+    let candidates = candidates.filter(|c| !c.is_none());
+    if candidates.is_some() && criterion != Criterion::D {
+        return Err(input(
+            "criterion: a pool selection (candidates) is D-optimal; give criterion=\"d\"",
+        ));
+    }
+    let method = match candidates {
         Some(c) => SpatialPlanMethod::Candidates(plan_of(r, c, "candidates")?),
         None if random => SpatialPlanMethod::Random,
         None => SpatialPlanMethod::Optimize,
@@ -120,10 +126,15 @@ pub fn evaluate<'py>(
     r: &SpatialRobot,
     poses: &Bound<'py, PyAny>,
     sigma: Option<f64>,
+    test_poses: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let plan = plan_of(r, poses, "poses")?;
+    let test = match test_poses.filter(|t| !t.is_none()) {
+        Some(t) => Some(plan_of(r, t, "test_poses")?),
+        None => None,
+    };
     let doc = py
-        .detach(|| spatial_evaluate(r, &plan, sigma.unwrap_or(r.sigma), 2011))
+        .detach(|| spatial_evaluate(r, &plan, sigma.unwrap_or(r.sigma), test.as_ref(), 2011))
         .py()?;
     to_py(py, &serde_json::to_value(&doc).unwrap_or_default())
 }

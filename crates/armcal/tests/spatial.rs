@@ -347,3 +347,109 @@ fn figaroh_parameterisation_gives_figaroh_counts() {
         assert_eq!(set.kept.len(), expected, "{measure}");
     }
 }
+
+/// A planar arm's calibrated URDF (`identify --urdf-out` for planar arms), read back by
+/// the URDF reader, reproduces model (1) with the errors, base offset included, to
+/// 1e-9 at `armcal_marker1`, in the plane z = 0.
+#[test]
+fn planar_urdf_reproduces_the_planar_model() {
+    use armcal::io::urdf_out::planar_urdf_text;
+    use armcal::model::kinematics::position;
+    use armcal::{Arm, ArmSpec, GeometricErrors};
+    let d = 150f64.to_radians();
+    let arm = Arm::new(ArmSpec {
+        lengths: vec![260.0, 180.0, 120.0, 100.0],
+        joint_min: Some(vec![-std::f64::consts::PI, -d, -d, -d]),
+        joint_max: Some(vec![std::f64::consts::PI, d, d, d]),
+        base_offset: true,
+        ..ArmSpec::default()
+    })
+    .unwrap();
+    let errors = GeometricErrors {
+        dl: vec![1.5, -0.6, -0.4, 0.7],
+        dq: [0.5f64, -0.5, 0.7, -0.3].iter().map(|v| v.to_radians()).collect(),
+        base: Some([3.0, -2.0]),
+    };
+    let text = planar_urdf_text(&arm, &errors, 1000.0).unwrap();
+    let back = read_chain(
+        &text,
+        Path::new("planar.urdf"),
+        &ChainSelection {
+            base_link: None,
+            tip_link: None,
+            per_metre: 1000.0,
+        },
+    )
+    .unwrap();
+    assert_eq!(back.chain.tip_link, "armcal_marker1");
+    assert!((back.chain.ranges[1].max - d).abs() < 1e-12 && back.chain.ranges[0].is_full());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..50 {
+        let q: Vec<f64> = (0..4)
+            .map(|j| rng.random_range(-d..d) * if j == 0 { 1.2 } else { 1.0 })
+            .collect();
+        let p = back.chain.forward(&q) * Point3::origin();
+        let expected = position(&arm, &q, Some(&errors));
+        assert!(
+            (p.x - expected[0]).abs() < 1e-9 && (p.y - expected[1]).abs() < 1e-9 && p.z.abs() < 1e-12,
+            "{p} vs {expected:?}"
+        );
+    }
+}
+
+/// Pose measurements survive the CSV: roll, pitch, yaw in degrees to rotation vectors
+/// and back reproduce the observations to 1e-9, rotations near a half turn included;
+/// and noise-free pose data written as CSV identify the errors exactly.
+#[test]
+fn pose_measurements_round_trip_through_csv() {
+    use armcal::io::spatial_robot::{parse_spatial_measurements, spatial_measurements_to_csv};
+    let robot = ur5("ur5-pose.toml");
+    let set = spatial_identified(&robot, 2011);
+    let truth = random_truth(&robot, &set.kept, 31);
+    let plan = random_plan(&robot, 50, 32);
+    let data = spatial_synth(&robot, &plan, &truth, 0.0, 1).unwrap();
+    let text = spatial_measurements_to_csv(&robot.arm, &data);
+    let back = parse_spatial_measurements(&text, Path::new("m.csv"), &robot.arm).unwrap();
+    let mut r = [0.0; 6];
+    let mut worst: f64 = 0.0;
+    for i in 0..plan.m() {
+        robot.arm.residual(
+            &back.observations[6 * i..6 * i + 6],
+            &data.observations[6 * i..6 * i + 6],
+            &mut r,
+        );
+        worst = worst.max(r.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+        // Rotation vectors near π are in the data (a wide random plan has them).
+    }
+    assert!(worst < 1e-9, "{worst}");
+    let angles: Vec<f64> = data
+        .observations
+        .chunks(6)
+        .map(|o| (o[3] * o[3] + o[4] * o[4] + o[5] * o[5]).sqrt())
+        .collect();
+    assert!(
+        angles.iter().any(|&a| a > 2.5),
+        "no large rotation in the plan: {angles:?}"
+    );
+    let out = spatial_identify(&robot, &back, &IterativeOptions::default(), None, 2011).unwrap();
+    let scales = robot.arm.scales();
+    for (j, (a, b)) in out.params.iter().zip(&truth).enumerate() {
+        assert!((a - b).abs() * scales[j] < 1e-7, "{j}: {a} vs {b}");
+    }
+}
+
+/// The predicted position error at the plan's own poses obeys the hat-matrix identity:
+/// Σ_i tr(J_i·C·J_iᵀ) = σ²·tr(H) = σ²·p with C = σ²(ΣJᵀJ)⁻¹, so with one marker
+/// Σ_i σ_i² = σ²·p/3 (σ_i² = tr(J_i·C·J_iᵀ)/3).
+#[test]
+fn predicted_error_at_the_plan_poses_sums_to_p() {
+    use armcal::commands::spatial::spatial_evaluate;
+    let robot = ur5("ur5.toml");
+    let plan = random_plan(&robot, 40, 17);
+    let doc = spatial_evaluate(&robot, &plan, robot.sigma, Some(&plan), 2011).unwrap();
+    let tp = doc.test_poses.unwrap();
+    let total: f64 = tp.std.iter().map(|s| s * s).sum();
+    let expected = robot.sigma * robot.sigma * doc.p as f64 / 3.0;
+    assert!((total - expected).abs() < 1e-9 * expected, "{total} vs {expected}");
+    assert!(tp.worst >= tp.rms && tp.m == 40);
+}

@@ -122,3 +122,83 @@ pub fn calibrated_urdf_text(robot: &SpatialRobot, params: &[f64]) -> Result<Stri
         source: crate::error::urdf::UrdfError::Parse(e.to_string()),
     })
 }
+
+/// The calibrated planar arm as URDF (SPEC `identify --urdf-out` for planar arms): a
+/// chain of revolute joints about z, `joint1`…`jointn` between `base_link`, `link1`…
+/// `linkn`, with the planar model (1) built into the origins: joint 1 at the base
+/// position (x₀, y₀) turned by Δq_1, joint k + 1 at (l_k + Δl_k, 0, 0) of link k turned
+/// by Δq_{k+1}, and the end-effector as the fixed link `armcal_marker1` at
+/// (l_n + Δl_n, 0, 0) of link n. So θ_k = Σ_{j≤k}(q_j + Δq_j) and the marker is at
+/// Σ_k (l_k + Δl_k)·e^{iθ_k} + (x₀, y₀), the calibrated position, in any URDF tool.
+/// Lengths are converted to metres with `per_metre` length units per metre.
+pub fn planar_urdf(
+    arm: &crate::model::arm::Arm,
+    errors: &crate::model::geometric_errors::GeometricErrors,
+    per_metre: f64,
+) -> urdf_rs::Robot {
+    let n = arm.n();
+    let base = errors.base.unwrap_or([0.0, 0.0]);
+    let mut links = vec![link("base_link")];
+    let mut joints = vec![];
+    for k in 0..n {
+        let child = format!("link{}", k + 1);
+        let parent = if k == 0 {
+            "base_link".to_string()
+        } else {
+            format!("link{k}")
+        };
+        let at = if k == 0 {
+            [base[0], base[1]]
+        } else {
+            [arm.lengths()[k - 1] + errors.dl[k - 1], 0.0]
+        };
+        let frame = placement(&[at[0], at[1], 0.0, 0.0, 0.0, errors.dq[k]]);
+        let range = arm.limits()[k];
+        let mut j = fixed(format!("joint{}", k + 1), &parent, &child, pose_of(&frame, per_metre));
+        j.axis = urdf_rs::Axis {
+            xyz: urdf_rs::Vec3([0.0, 0.0, 1.0]),
+        };
+        if range.is_full() {
+            j.joint_type = urdf_rs::JointType::Continuous;
+        } else {
+            j.joint_type = urdf_rs::JointType::Revolute;
+            j.limit = urdf_rs::JointLimit {
+                lower: range.min,
+                upper: range.max,
+                effort: 0.0,
+                velocity: 0.0,
+                ..urdf_rs::JointLimit::default()
+            };
+        }
+        joints.push(j);
+        links.push(link(&child));
+    }
+    let tip = placement(&[arm.lengths()[n - 1] + errors.dl[n - 1], 0.0, 0.0, 0.0, 0.0, 0.0]);
+    links.push(link("armcal_marker1"));
+    joints.push(fixed(
+        "armcal_marker1_joint".into(),
+        &format!("link{n}"),
+        "armcal_marker1",
+        pose_of(&tip, per_metre),
+    ));
+    urdf_rs::Robot {
+        name: arm.name().unwrap_or("planar_arm").to_string(),
+        version: None,
+        links,
+        joints,
+        materials: vec![],
+    }
+}
+
+/// [`planar_urdf`] as text.
+pub fn planar_urdf_text(
+    arm: &crate::model::arm::Arm,
+    errors: &crate::model::geometric_errors::GeometricErrors,
+    per_metre: f64,
+) -> Result<String, crate::error::FileError> {
+    urdf_rs::write_to_string(&planar_urdf(arm, errors, per_metre)).map_err(|e| crate::error::FileError::Urdf {
+        path: std::path::PathBuf::from("calibrated.urdf"),
+        line: 1,
+        source: crate::error::urdf::UrdfError::Parse(e.to_string()),
+    })
+}
