@@ -120,17 +120,17 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
         use crate::cmd_spatial::refuse;
         refuse(
-            a.test_poses.is_some(),
-            "--test-poses is not available for spatial robots yet",
+            a.test_poses.is_some() != matches!(a.criterion, CriterionArg::Test),
+            "--criterion test and --test-poses FILE go together",
         )?;
         refuse(
             a.target_dl_std.is_some() || a.target_dtheta_std.is_some(),
             "--target-dl-std and --target-dtheta-std apply to planar arms; give --points M",
         )?;
         refuse(
-            !matches!(a.criterion, CriterionArg::D | CriterionArg::A)
+            !matches!(a.criterion, CriterionArg::D | CriterionArg::A | CriterionArg::Test)
                 || (a.candidates.is_some() && !matches!(a.criterion, CriterionArg::D)),
-            "spatial robots take --criterion d or a (d with --candidates)",
+            "spatial robots take --criterion d, a or test (d with --candidates)",
         )?;
         refuse(
             !matches!(a.method, MethodArg::Auto | MethodArg::Optimize | MethodArg::Random),
@@ -148,6 +148,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 seed: a.seed,
                 starts: a.starts,
                 candidates: a.candidates.as_deref(),
+                test_poses: a.test_poses.as_deref(),
                 certificate: !a.no_certificate,
                 output: a.output.as_ref(),
                 svg: a.svg.as_ref(),

@@ -68,6 +68,7 @@ pub struct PlanFlags<'a> {
     pub seed: u64,
     pub starts: usize,
     pub candidates: Option<&'a Path>,
+    pub test_poses: Option<&'a Path>,
     pub certificate: bool,
     pub output: Option<&'a PathBuf>,
     pub svg: Option<&'a PathBuf>,
@@ -89,6 +90,10 @@ pub fn plan(robot: &SpatialRobot, f: &PlanFlags) -> Result<ExitCode> {
             starts: f.starts,
             seed: f.seed,
             certificate: f.certificate,
+            test_poses: match f.test_poses {
+                Some(p) => Some(read_spatial_plan(p, &robot.arm).map_err(Error::from)?),
+                None => None,
+            },
         },
     )?;
     let csv = spatial_plan_to_csv(&robot.arm, &out.plan);

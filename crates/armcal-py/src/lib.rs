@@ -144,14 +144,9 @@ fn plan<'py>(
         (x, y) => x.or(y),
     };
     if let Some(r) = arm.spatial() {
-        if svg.is_some()
-            || test_poses.is_some_and(|t| !t.is_none())
-            || target_dl_std.is_some()
-            || target_dtheta_std.is_some()
-            || sigma.is_some()
-        {
+        if svg.is_some() || target_dl_std.is_some() || target_dtheta_std.is_some() || sigma.is_some() {
             return Err(input(
-                "svg, test_poses, target_dl_std, target_dtheta_std and sigma apply to planar arms",
+                "svg, target_dl_std, target_dtheta_std and sigma apply to planar arms",
             ));
         }
         let m = points.ok_or_else(|| input("give m (the number of poses)"))?;
@@ -165,6 +160,7 @@ fn plan<'py>(
             count(starts, "starts")?,
             certificate,
             candidates,
+            test_poses,
             output,
         );
     }

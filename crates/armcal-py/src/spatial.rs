@@ -86,12 +86,18 @@ pub fn plan<'py>(
     starts: usize,
     certificate: bool,
     candidates: Option<&Bound<'py, PyAny>>,
+    test_poses: Option<&Bound<'py, PyAny>>,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let criterion = match criterion.to_ascii_lowercase().as_str() {
         "d" => Criterion::D,
         "a" => Criterion::A,
-        c => return Err(input(format!("criterion: `{c}` is not one of d, a (spatial arms)"))),
+        "test" => Criterion::Test,
+        c => {
+            return Err(input(format!(
+                "criterion: `{c}` is not one of d, a, test (spatial arms)"
+            )))
+        }
     };
     let random = method_name(method)?;
     let candidates = candidates.filter(|c| !c.is_none());
@@ -112,6 +118,10 @@ pub fn plan<'py>(
         starts,
         seed,
         certificate,
+        test_poses: match test_poses.filter(|t| !t.is_none()) {
+            Some(t) => Some(plan_of(r, t, "test_poses")?),
+            None => None,
+        },
     };
     let out = run::interruptible(py, |_| spatial_plan(r, &request))?.py()?;
     if let Some(p) = output {

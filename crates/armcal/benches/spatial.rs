@@ -106,6 +106,7 @@ fn bench(c: &mut Criterion) {
                         starts: 10,
                         seed: 1,
                         certificate: false,
+                        test_poses: None,
                     },
                 )
                 .unwrap()

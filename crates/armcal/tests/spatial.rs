@@ -230,6 +230,7 @@ fn pool_design_is_certified() {
             starts: 2,
             seed: 1,
             certificate: true,
+            test_poses: None,
         },
     )
     .unwrap();
@@ -452,4 +453,49 @@ fn predicted_error_at_the_plan_poses_sums_to_p() {
     let expected = robot.sigma * robot.sigma * doc.p as f64 / 3.0;
     assert!((total - expected).abs() < 1e-9 * expected, "{total} vs {expected}");
     assert!(tp.worst >= tp.rms && tp.m == 40);
+}
+
+/// The test-pose criterion: its plan's worst predicted error at the test poses is no
+/// larger than that of the D plan of the same seed (each start continues from the D
+/// exchange), and on this UR5 it is strictly smaller.
+#[test]
+fn test_pose_plan_beats_the_d_plan_at_its_test_poses() {
+    use armcal::commands::spatial::spatial_evaluate;
+    use armcal::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
+    use armcal::model::subset::Subset;
+    let robot = ur5("ur5.toml");
+    let set = spatial_identified(&robot, 2011);
+    let model = Subset {
+        model: &robot.arm,
+        kept: set.kept.clone(),
+    };
+    let noise = spatial_noise(&robot, robot.sigma);
+    // Test poses in a corner of the workspace: the first three joints near their limits.
+    let test = Plan::from_rows(
+        6,
+        &[
+            vec![2.5, -2.0, 2.2, 0.3, 1.0, 0.0],
+            vec![2.7, -1.8, 2.5, -0.4, 1.3, 0.5],
+            vec![2.3, -2.3, 2.0, 0.8, 0.7, -0.5],
+        ],
+    )
+    .unwrap();
+    let opts = ExchangeOptions {
+        starts: 2,
+        sweeps: 6,
+        seed: 4,
+        ..ExchangeOptions::default()
+    };
+    let d = exchange(&model, 30, Some(&noise), &opts).unwrap();
+    let t = exchange_for_test_poses(&model, 30, Some(&noise), &test, &opts).unwrap();
+    let worst = |plan: &Plan| {
+        spatial_evaluate(&robot, plan, robot.sigma, Some(&test), 2011)
+            .unwrap()
+            .test_poses
+            .unwrap()
+            .worst
+    };
+    let (wd, wt) = (worst(&d.plan), worst(&t.plan));
+    assert!(wt <= wd * (1.0 + 1e-9), "test plan {wt} vs D plan {wd}");
+    assert!(wt < 0.99 * wd, "no gain at the test poses: {wt} vs {wd}");
 }

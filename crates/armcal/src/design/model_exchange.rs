@@ -308,6 +308,88 @@ pub fn exchange<M: CalibrationModel + ?Sized>(
     })
 }
 
+/// Designs m poses that minimise the worst predicted error at the test poses (the
+/// test-pose criterion): max_t tr(G_t·M_s⁻¹·G_tᵀ), with G_t = J(t)·S the scaled
+/// Jacobian of test pose t (unwhitened: the error of the calibrated model's
+/// prediction there) and M_s the scaled, whitened information of the plan. Each start
+/// first runs the D exchange, then this criterion from its result, so a test-pose plan
+/// is never worse at the test poses than the D plan of the same seed. `value` is the
+/// worst predicted variance (length², per test pose, summed over its coordinates).
+pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
+    model: &M,
+    m: usize,
+    noise: Option<&ObservationNoise>,
+    test_poses: &Plan,
+    options: &ExchangeOptions,
+) -> Result<ModelDesign> {
+    ExchangeOptions {
+        criterion: Criterion::D,
+        ..*options
+    }
+    .validate()?;
+    let scales = model.layout().scales();
+    let p = scales.len();
+    let zero = vec![0.0; p];
+    let scale_cols = |mut r: DMatrix<f64>| {
+        for (j, s) in scales.iter().enumerate() {
+            r.column_mut(j).scale_mut(*s);
+        }
+        r
+    };
+    let pose = |q: &[f64]| Some(scale_cols(pose_rows(model, q, &zero, None, noise)?.jacobian));
+    let tests: Vec<DMatrix<f64>> = test_poses
+        .poses()
+        .map(|q| {
+            let mut j = DMatrix::zeros(model.obs_dim(), p);
+            model.param_jacobian(q, &zero, j.as_view_mut());
+            scale_cols(j)
+        })
+        .collect();
+    let worst = |mat: &DMatrix<f64>| -> f64 {
+        let Some(chol) = mat.clone().cholesky() else {
+            return f64::NEG_INFINITY;
+        };
+        let l = chol.l();
+        -tests
+            .iter()
+            .map(|g| {
+                l.solve_lower_triangular(&g.transpose())
+                    .map_or(f64::INFINITY, |u| u.norm_squared())
+            })
+            .fold(0.0, f64::max)
+    };
+    let d_value = |mat: &DMatrix<f64>| criterion_value(Criterion::D, mat).unwrap_or(f64::NEG_INFINITY);
+    let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
+    let allowed = |q: &[f64]| model.pose_allowed(q);
+    let turns: Vec<bool> = (0..model.dof())
+        .map(|j| model.joint_kind(j) == JointKind::Revolute)
+        .collect();
+    let pb = ExchangeProblem {
+        joints: model.joints(),
+        turns: turns.clone(),
+        sample: &sample,
+        allowed: &allowed,
+        pose: &pose,
+        value: &worst,
+        log_det: None,
+    };
+    let warm = ExchangeProblem {
+        joints: model.joints(),
+        turns,
+        sample: &sample,
+        allowed: &allowed,
+        pose: &pose,
+        value: &d_value,
+        log_det: Some(p as f64),
+    };
+    let (value, rows) = exchange_core(&pb, Some(&warm), m, options.starts, options.sweeps, options.seed, 7000)
+        .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
+    Ok(ModelDesign {
+        plan: Plan::from_rows(model.dof(), &rows)?,
+        value: -value,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

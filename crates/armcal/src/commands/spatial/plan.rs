@@ -2,7 +2,7 @@
 
 use super::identified_model::{factors, plan_log_det, random_pool, spatial_identified, spatial_noise};
 use crate::commands::json::to_value;
-use crate::design::model_exchange::{exchange, ExchangeOptions};
+use crate::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
 use crate::design::model_refine::{refine_d, RefineOptions};
 use crate::design::pool::{approximate_design, select_from_pool, ApproximateDesign, PoolOptions};
 use crate::error::infeasibility::Infeasibility;
@@ -41,6 +41,9 @@ pub struct SpatialPlanRequest {
     pub seed: u64,
     /// Compute the approximate optimum and the efficiency bound.
     pub certificate: bool,
+    /// Test poses, for the test-pose criterion (minimise the worst predicted error
+    /// there).
+    pub test_poses: Option<Plan>,
 }
 
 /// The outcome of a spatial `plan`.
@@ -151,6 +154,7 @@ pub fn spatial_plan(robot: &SpatialRobot, request: &SpatialPlanRequest) -> Resul
     };
     let criterion_name = match request.criterion {
         Criterion::A => "a",
+        Criterion::Test => "test",
         _ => "d",
     };
     let (plan, method, approximate, kind) = match &request.method {
@@ -171,6 +175,26 @@ pub fn spatial_plan(robot: &SpatialRobot, request: &SpatialPlanRequest) -> Resul
             None,
             "estimated",
         ),
+        SpatialPlanMethod::Optimize if request.criterion == Criterion::Test => {
+            let test = request
+                .test_poses
+                .as_ref()
+                .ok_or(Error::Options(crate::error::OptionsError::Conflict(
+                    "the test-pose criterion needs test poses",
+                )))?;
+            let options = ExchangeOptions {
+                criterion: Criterion::D,
+                starts: request.starts,
+                sweeps: 8,
+                seed: request.seed,
+            };
+            (
+                exchange_for_test_poses(&model, request.m, Some(&noise), test, &options)?.plan,
+                "optimize",
+                None,
+                "estimated",
+            )
+        }
         SpatialPlanMethod::Optimize => {
             let design = exchange(
                 &model,
