@@ -247,34 +247,36 @@ pub fn sample_allowed<M: CalibrationModel + ?Sized>(model: &M, rng: &mut dyn Rng
     })
 }
 
-/// Designs m poses for any [`CalibrationModel`] by coordinate exchange (module docs)
-/// on the scaled information at the nominal parameters, whitened by `noise` when given.
-pub fn exchange<M: CalibrationModel + ?Sized>(
+/// J·S: a Jacobian with its columns multiplied by the layout's scales.
+fn scale_columns(mut j: DMatrix<f64>, scales: &[f64]) -> DMatrix<f64> {
+    for (c, s) in scales.iter().enumerate() {
+        j.column_mut(c).scale_mut(*s);
+    }
+    j
+}
+
+/// The exchange of a generic model for the criterion `value` (larger is better) of the
+/// scaled information: `log_det` when `value` is (1/p)·log det (the rank-k update
+/// applies), and with each start first running the D exchange when `warm_d`.
+fn model_exchange_core<M: CalibrationModel + ?Sized>(
     model: &M,
     m: usize,
     noise: Option<&ObservationNoise>,
     options: &ExchangeOptions,
-) -> Result<ModelDesign> {
-    options.validate()?;
+    value: &(dyn Fn(&DMatrix<f64>) -> f64 + Sync),
+    log_det: bool,
+    warm_d: bool,
+) -> Result<(f64, Plan)> {
     let scales = model.layout().scales();
+    let p = scales.len() as f64;
     let zero = vec![0.0; scales.len()];
-    let criterion = options.criterion;
     let pose = |q: &[f64]| {
-        let mut r = pose_rows(model, q, &zero, None, noise)?.jacobian;
-        for (j, s) in scales.iter().enumerate() {
-            r.column_mut(j).scale_mut(*s);
-        }
-        Some(r)
+        Some(scale_columns(
+            pose_rows(model, q, &zero, None, noise)?.jacobian,
+            &scales,
+        ))
     };
-    let value_of = |c: Criterion, mat: &DMatrix<f64>| {
-        let v = criterion_value(c, mat);
-        match c {
-            Criterion::A => v.map_or(f64::NEG_INFINITY, |a| -a),
-            _ => v.unwrap_or(f64::NEG_INFINITY),
-        }
-    };
-    let value = |mat: &DMatrix<f64>| value_of(criterion, mat);
-    let d_value = |mat: &DMatrix<f64>| value_of(Criterion::D, mat);
+    let d_value = |mat: &DMatrix<f64>| criterion_value(Criterion::D, mat).unwrap_or(f64::NEG_INFINITY);
     let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
     let allowed = |q: &[f64]| model.pose_allowed(q);
     let turns: Vec<bool> = (0..model.dof())
@@ -286,8 +288,8 @@ pub fn exchange<M: CalibrationModel + ?Sized>(
         sample: &sample,
         allowed: &allowed,
         pose: &pose,
-        value: &value,
-        log_det: (criterion == Criterion::D).then_some(scales.len() as f64),
+        value,
+        log_det: log_det.then_some(p),
     };
     let warm = ExchangeProblem {
         joints: model.joints(),
@@ -296,15 +298,43 @@ pub fn exchange<M: CalibrationModel + ?Sized>(
         allowed: &allowed,
         pose: &pose,
         value: &d_value,
-        log_det: Some(scales.len() as f64),
+        log_det: Some(p),
     };
-    let warm = (criterion != Criterion::D).then_some(&warm);
-    let (value, rows) = exchange_core(&pb, warm, m, options.starts, options.sweeps, options.seed, 7000)
-        .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
-    let value = if criterion == Criterion::A { -value } else { value };
+    let (v, rows) = exchange_core(
+        &pb,
+        warm_d.then_some(&warm),
+        m,
+        options.starts,
+        options.sweeps,
+        options.seed,
+        7000,
+    )
+    .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
+    Ok((v, Plan::from_rows(model.dof(), &rows)?))
+}
+
+/// Designs m poses for any [`CalibrationModel`] by coordinate exchange (module docs)
+/// on the scaled information at the nominal parameters, whitened by `noise` when given.
+pub fn exchange<M: CalibrationModel + ?Sized>(
+    model: &M,
+    m: usize,
+    noise: Option<&ObservationNoise>,
+    options: &ExchangeOptions,
+) -> Result<ModelDesign> {
+    options.validate()?;
+    let criterion = options.criterion;
+    let value = |mat: &DMatrix<f64>| {
+        let v = criterion_value(criterion, mat);
+        match criterion {
+            Criterion::A => v.map_or(f64::NEG_INFINITY, |a| -a),
+            _ => v.unwrap_or(f64::NEG_INFINITY),
+        }
+    };
+    let d = criterion == Criterion::D;
+    let (value, plan) = model_exchange_core(model, m, noise, options, &value, d, !d)?;
     Ok(ModelDesign {
-        plan: Plan::from_rows(model.dof(), &rows)?,
-        value,
+        plan,
+        value: if criterion == Criterion::A { -value } else { value },
     })
 }
 
@@ -328,21 +358,13 @@ pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
     }
     .validate()?;
     let scales = model.layout().scales();
-    let p = scales.len();
-    let zero = vec![0.0; p];
-    let scale_cols = |mut r: DMatrix<f64>| {
-        for (j, s) in scales.iter().enumerate() {
-            r.column_mut(j).scale_mut(*s);
-        }
-        r
-    };
-    let pose = |q: &[f64]| Some(scale_cols(pose_rows(model, q, &zero, None, noise)?.jacobian));
+    let zero = vec![0.0; scales.len()];
     let tests: Vec<DMatrix<f64>> = test_poses
         .poses()
         .map(|q| {
-            let mut j = DMatrix::zeros(model.obs_dim(), p);
+            let mut j = DMatrix::zeros(model.obs_dim(), scales.len());
             model.param_jacobian(q, &zero, j.as_view_mut());
-            scale_cols(j)
+            scale_columns(j, &scales)
         })
         .collect();
     let worst = |mat: &DMatrix<f64>| -> f64 {
@@ -358,36 +380,8 @@ pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
             })
             .fold(0.0, f64::max)
     };
-    let d_value = |mat: &DMatrix<f64>| criterion_value(Criterion::D, mat).unwrap_or(f64::NEG_INFINITY);
-    let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
-    let allowed = |q: &[f64]| model.pose_allowed(q);
-    let turns: Vec<bool> = (0..model.dof())
-        .map(|j| model.joint_kind(j) == JointKind::Revolute)
-        .collect();
-    let pb = ExchangeProblem {
-        joints: model.joints(),
-        turns: turns.clone(),
-        sample: &sample,
-        allowed: &allowed,
-        pose: &pose,
-        value: &worst,
-        log_det: None,
-    };
-    let warm = ExchangeProblem {
-        joints: model.joints(),
-        turns,
-        sample: &sample,
-        allowed: &allowed,
-        pose: &pose,
-        value: &d_value,
-        log_det: Some(p as f64),
-    };
-    let (value, rows) = exchange_core(&pb, Some(&warm), m, options.starts, options.sweeps, options.seed, 7000)
-        .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
-    Ok(ModelDesign {
-        plan: Plan::from_rows(model.dof(), &rows)?,
-        value: -value,
-    })
+    let (value, plan) = model_exchange_core(model, m, noise, options, &worst, false, true)?;
+    Ok(ModelDesign { plan, value: -value })
 }
 
 #[cfg(test)]
