@@ -13,6 +13,7 @@ pub mod exact;
 pub mod gls;
 pub mod identification;
 pub mod iterative;
+pub(crate) mod preconditioned;
 pub mod robust;
 pub mod validation;
 pub mod warnings;

@@ -121,6 +121,25 @@ pub trait CalibrationModel: Sync {
         self.param_jacobian(q, params, jacobian);
     }
 
+    /// f and ∂f/∂π at many poses for one parameter vector: `poses` holds m poses of n
+    /// angles, back to back; pose i's d observations go to `f[i·d..(i+1)·d]` and its
+    /// d Jacobian rows to rows i·d… of `jacobian` (m·d × p). By default
+    /// [`predict_with_jacobian`](Self::predict_with_jacobian) pose by pose; a model
+    /// with work that depends on π alone (the spatial arm's error frames E(δ), their
+    /// sines and cosines) overrides it to do that work once.
+    fn predict_many_with_jacobian(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let (n, d) = (self.dof(), self.obs_dim());
+        for (i, q) in poses.chunks_exact(n.max(1)).enumerate() {
+            self.predict_with_jacobian(q, params, &mut f[i * d..(i + 1) * d], jacobian.rows_mut(i * d, d));
+        }
+    }
+
     /// The joint Jacobian ∂f/∂q (d × n) at (q, π) into `out`.
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
 

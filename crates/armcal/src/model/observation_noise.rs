@@ -7,7 +7,7 @@
 //! Σ = L·Lᵀ (Cholesky), L⁻¹·(y − f) has identity covariance: generalised least squares
 //! is "whiten every pose's rows by L⁻¹, then the ordinary estimator".
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DMatrixViewMut, DVector, DVectorViewMut};
 
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::noise::NoiseModel;
@@ -61,26 +61,52 @@ impl ObservationNoise {
         j: &mut DMatrix<f64>,
         r: &mut DVector<f64>,
     ) -> bool {
-        // Uncorrelated device noise and perfect encoders: L is the diagonal of σ_k, and
-        // the solve is a scaling of rows.
+        self.whiten_rows(model, q, params, j.as_view_mut(), r.as_mut_slice())
+    }
+
+    /// Uncorrelated device noise and perfect encoders make L the diagonal of σ_k and
+    /// the whitening a scaling of rows by 1/σ_k, the same at every pose: `Some(Some(1/σ_k))`
+    /// then (`Some(None)` when some σ_k² is not positive), `None` for a noise that
+    /// needs the pose.
+    pub fn row_scales(&self) -> Option<Option<Vec<f64>>> {
         let d = self.device.nrows();
-        if !self.has_joint_noise() && (0..d).all(|a| (0..d).all(|b| a == b || self.device[(a, b)] == 0.0)) {
-            for k in 0..d {
-                let s = self.device[(k, k)];
-                if s.is_nan() || s <= 0.0 {
-                    return false;
+        let diagonal = (0..d).all(|a| (0..d).all(|b| a == b || self.device[(a, b)] == 0.0));
+        if self.has_joint_noise() || !diagonal {
+            return None;
+        }
+        let positive = (0..d).all(|k| self.device[(k, k)] > 0.0);
+        Some(positive.then(|| (0..d).map(|k| 1.0 / self.device[(k, k)].sqrt()).collect()))
+    }
+
+    /// [`whiten`](Self::whiten) on a block of rows of a larger matrix: the d rows `j`
+    /// and d residuals `r` of one pose.
+    pub fn whiten_rows<M: CalibrationModel + ?Sized>(
+        &self,
+        model: &M,
+        q: &[f64],
+        params: &[f64],
+        mut j: DMatrixViewMut<'_, f64>,
+        r: &mut [f64],
+    ) -> bool {
+        let d = self.device.nrows();
+        if let Some(scales) = self.row_scales() {
+            return match scales {
+                Some(inv) => {
+                    for (k, w) in inv.iter().enumerate() {
+                        j.row_mut(k).scale_mut(*w);
+                        r[k] *= w;
+                    }
+                    true
                 }
-                let inv = 1.0 / s.sqrt();
-                j.row_mut(k).scale_mut(inv);
-                r[k] *= inv;
-            }
-            return true;
+                None => false,
+            };
         }
         let Some(chol) = self.covariance(model, q, params).cholesky() else {
             return false;
         };
         let l = chol.l();
-        l.solve_lower_triangular_mut(j) && l.solve_lower_triangular_mut(r)
+        let mut rv = DVectorViewMut::from_slice(r, d);
+        l.solve_lower_triangular_mut(&mut j) && l.solve_lower_triangular_mut(&mut rv)
     }
 }
 

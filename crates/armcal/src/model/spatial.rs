@@ -158,6 +158,14 @@ struct Site {
     after: Frame,
 }
 
+/// What an evaluation needs of π alone, computed once per parameter vector: the error
+/// frame E(δ) of every site (base, joints, tool) and the local axis Rz(φ_z)·Ry(φ_y)·e_y
+/// of its φ_y column (module docs).
+struct ErrorFrames {
+    frames: Vec<Frame>,
+    y_axes: Vec<Vector3<f64>>,
+}
+
 /// The frames of one evaluation of the chain.
 struct Walk {
     /// The base, then one per joint (F_j is the frame the joint's axis lives in).
@@ -196,13 +204,57 @@ impl SpatialArm {
         self.layout().names()
     }
 
+    /// The error frames of π (none for the offsets model).
+    fn error_frames(&self, params: &[f64]) -> ErrorFrames {
+        let sites = match (self.errors, &self.measure) {
+            (ErrorModel::Offsets, _) => 0,
+            (ErrorModel::Placement, Measure::Pose) => self.n() + 2,
+            (ErrorModel::Placement, Measure::Position { .. }) => self.n() + 1,
+        };
+        let delta = |s: usize| &params[6 * s..6 * s + 6];
+        ErrorFrames {
+            frames: (0..sites).map(|s| placement(delta(s))).collect(),
+            y_axes: (0..sites)
+                .map(|s| {
+                    let d = delta(s);
+                    if d[4] == 0.0 && d[5] == 0.0 {
+                        Vector3::y()
+                    } else {
+                        (Rotation3::from_axis_angle(&Vector3::z_axis(), d[5])
+                            * Rotation3::from_axis_angle(&Vector3::y_axis(), d[4]))
+                        .matrix()
+                        .column(1)
+                        .into_owned()
+                    }
+                })
+                .collect(),
+        }
+    }
+
     fn walk(&self, q: &[f64], params: &[f64]) -> Walk {
+        self.walk_with(q, params, &self.error_frames(params))
+    }
+
+    /// The frames of the chain at q, with the error frames of π precomputed.
+    fn walk_with(&self, q: &[f64], params: &[f64], errors: &ErrorFrames) -> Walk {
+        let mut walk = Walk {
+            sites: Vec::with_capacity(self.n() + 1),
+            tool: None,
+            end: Frame::identity(),
+        };
+        self.walk_into(q, params, errors, &mut walk);
+        walk
+    }
+
+    /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
+    fn walk_into(&self, q: &[f64], params: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
         let n = self.n();
-        let mut sites = Vec::with_capacity(n + 1);
+        let sites = &mut walk.sites;
+        sites.clear();
         let mut t = Frame::identity();
         let placement_errors = self.errors == ErrorModel::Placement;
         if placement_errors {
-            let after = placement(&params[0..6]);
+            let after = errors.frames[0];
             sites.push(Site { before: t, after });
             t = after;
         } else {
@@ -211,7 +263,7 @@ impl SpatialArm {
         for (j, joint) in self.chain.joints.iter().enumerate() {
             let before = t * joint.origin;
             let (after, qj) = if placement_errors {
-                (before * placement(&params[6 + 6 * j..12 + 6 * j]), q[j])
+                (before * errors.frames[j + 1], q[j])
             } else {
                 (before, q[j] + params[j])
             };
@@ -221,12 +273,12 @@ impl SpatialArm {
         t *= self.chain.tip;
         let mut tool = None;
         if placement_errors && self.measure == Measure::Pose {
-            let k = 6 + 6 * n;
-            let after = t * placement(&params[k..k + 6]);
+            let after = t * errors.frames[n + 1];
             tool = Some(Site { before: t, after });
             t = after;
         }
-        Walk { sites, tool, end: t }
+        walk.tool = tool;
+        walk.end = t;
     }
 
     /// The end frame T(q, π) (module docs).
@@ -249,9 +301,19 @@ impl SpatialArm {
 
     /// The observed points: every marker, or the tip's origin for a pose.
     fn points(&self, end: &Frame, params: &[f64]) -> Vec<Vector3<f64>> {
+        let mut points = Vec::with_capacity(self.markers().max(1));
+        self.points_into(end, params, &mut points);
+        points
+    }
+
+    /// [`points`](Self::points) into a reused buffer.
+    fn points_into(&self, end: &Frame, params: &[f64], points: &mut Vec<Vector3<f64>>) {
+        points.clear();
         match &self.measure {
-            Measure::Position { markers } => (0..markers.len()).map(|k| self.marker_point(end, params, k)).collect(),
-            Measure::Pose => vec![end.translation.vector],
+            Measure::Position { markers } => {
+                points.extend((0..markers.len()).map(|k| self.marker_point(end, params, k)))
+            }
+            Measure::Pose => points.push(end.translation.vector),
         }
     }
 
@@ -272,13 +334,21 @@ impl SpatialArm {
     }
 
     /// ∂f/∂π from the frames of one walk (module docs).
-    fn jacobian_of(&self, walk: &Walk, params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
-        let points = self.points(&walk.end, params);
+    fn jacobian_of(
+        &self,
+        walk: &Walk,
+        params: &[f64],
+        errors: &ErrorFrames,
+        points: &mut Vec<Vector3<f64>>,
+        mut out: DMatrixViewMut<'_, f64>,
+    ) {
+        self.points_into(&walk.end, params, points);
+        let points = &points[..];
         out.fill(0.0);
         match self.errors {
             ErrorModel::Placement => {
                 for (s, site) in walk.sites.iter().enumerate() {
-                    self.site_columns(site, &params[6 * s..6 * s + 6], &points, &mut out, 6 * s);
+                    self.site_columns(site, &errors.y_axes[s], points, &mut out, 6 * s);
                 }
                 let first = 6 + 6 * self.n();
                 match &self.measure {
@@ -294,24 +364,25 @@ impl SpatialArm {
                     }
                     Measure::Pose => {
                         if let Some(tool) = &walk.tool {
-                            self.site_columns(tool, &params[first..first + 6], &points, &mut out, first);
+                            self.site_columns(tool, &errors.y_axes[self.n() + 1], points, &mut out, first);
                         }
                     }
                 }
             }
             ErrorModel::Offsets => {
                 for j in 0..self.n() {
-                    self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
+                    self.joint_column(j, &walk.sites[j + 1], points, &mut out, j);
                 }
             }
         }
     }
 
-    /// Writes the columns of one placement error site (module docs) from `col`.
+    /// Writes the columns of one placement error site (module docs) from `col`;
+    /// `y_axis` is the site's Rz(φ_z)·Ry(φ_y)·e_y.
     fn site_columns(
         &self,
         site: &Site,
-        delta: &[f64],
+        y_axis: &Vector3<f64>,
         points: &[Vector3<f64>],
         out: &mut DMatrixViewMut<'_, f64>,
         col: usize,
@@ -319,11 +390,7 @@ impl SpatialArm {
         let ra = site.before.rotation.matrix();
         let o = site.after.translation.vector;
         let wx = site.after.rotation.matrix().column(0).into_owned();
-        let wy = ra
-            * (Rotation3::from_axis_angle(&Vector3::z_axis(), delta[5])
-                * Rotation3::from_axis_angle(&Vector3::y_axis(), delta[4]))
-            .matrix()
-            .column(1);
+        let wy = ra * y_axis;
         let wz = ra.column(2).into_owned();
         let pose = self.measure == Measure::Pose;
         for (k, x) in points.iter().enumerate() {
@@ -468,14 +535,37 @@ impl CalibrationModel for SpatialArm {
     }
 
     fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
-        let walk = self.walk(q, params);
+        let errors = self.error_frames(params);
+        let walk = self.walk_with(q, params, &errors);
         self.observe(&walk.end, params, f);
-        self.jacobian_of(&walk, params, jacobian);
+        self.jacobian_of(&walk, params, &errors, &mut Vec::new(), jacobian);
+    }
+
+    fn predict_many_with_jacobian(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let (n, d) = (self.n().max(1), self.obs_dim());
+        let errors = self.error_frames(params);
+        let Some(first) = poses.get(..n) else {
+            return;
+        };
+        let mut walk = self.walk_with(first, params, &errors);
+        let mut points = Vec::with_capacity(self.markers().max(1));
+        for (i, q) in poses.chunks_exact(n).enumerate() {
+            self.walk_into(q, params, &errors, &mut walk);
+            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
+            self.jacobian_of(&walk, params, &errors, &mut points, jacobian.rows_mut(i * d, d));
+        }
     }
 
     fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
-        let walk = self.walk(q, params);
-        self.jacobian_of(&walk, params, out);
+        let errors = self.error_frames(params);
+        let walk = self.walk_with(q, params, &errors);
+        self.jacobian_of(&walk, params, &errors, &mut Vec::new(), out);
     }
 
     fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {

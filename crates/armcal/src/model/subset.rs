@@ -69,6 +69,20 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for Subset<'_, M> {
             jacobian.column_mut(c).copy_from(&full.column(k));
         }
     }
+    fn predict_many_with_jacobian(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let mut full = DMatrix::zeros(jacobian.nrows(), self.model.param_count());
+        self.model
+            .predict_many_with_jacobian(poses, &self.expand(params), f, full.as_view_mut());
+        for (c, &k) in self.kept.iter().enumerate() {
+            jacobian.column_mut(c).copy_from(&full.column(k));
+        }
+    }
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
         self.model.joint_jacobian(q, &self.expand(params), out)
     }

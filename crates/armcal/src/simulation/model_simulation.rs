@@ -4,20 +4,27 @@
 //! A virtual experiment: the robot with parameters π* goes to the commanded poses q_i;
 //! the encoders report q_i + ε_q (ε_q ~ N(0, diag σ_q²)); the device measures
 //! f(q_i, π*) ⊕ ε with ε ~ N(0, Σ_dev) (by its Cholesky factor). Each trial runs the
-//! generic Gauss–Newton iteration with the rows whitened by the noise model (the plan's
-//! rank is checked once, before the trials; each trial starts from the nominal
-//! model, as a real identification does), and the
+//! generic Gauss–Newton iteration with the rows whitened by the noise model, and the
 //! spread of π̂ − π* is set beside the prediction M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ (16) at π*.
+//!
+//! The plan's rank is checked once, before the trials, by the QR factor R* of the
+//! whitened Jacobian at π*, which also gives M⁻¹ = R*⁻¹R*⁻ᵀ and preconditions every
+//! trial's linear steps ([`crate::estimate::preconditioned`]). Each trial starts from
+//! π*: the least-squares optimum it converges to is the one a fit from the nominal
+//! model finds (it is unique within O(σ) of π*; a test checks the two agree), and the
+//! start saves the iterations that cover the distance from nominal to π*. The spread
+//! is that of the estimator, not of its starting point.
 
 use std::sync::atomic::AtomicBool;
 
+use nalgebra::DMatrix;
 use rand::Rng;
 use rand_distr::StandardNormal;
 
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::IterativeOptions;
-use crate::estimate::iterative::iterate;
-use crate::information::model_information::information_matrix;
+use crate::estimate::preconditioned::{iterate_preconditioned, Preconditioner};
+use crate::information::model_information::rank_deficiency;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
@@ -69,29 +76,57 @@ pub fn synthesize_model<M: CalibrationModel + ?Sized, R: Rng + ?Sized>(
     noise: &ObservationNoise,
     rng: &mut R,
 ) -> Result<(Plan, Vec<f64>)> {
+    let exact = exact_observations(model, plan, truth);
+    synthesize_from(model, plan, &exact, &device_factor(noise)?, noise, rng)
+}
+
+/// f(q_i, π*) at every commanded pose: the noise-free experiment, the same in every
+/// trial.
+fn exact_observations<M: CalibrationModel + ?Sized>(model: &M, plan: &Plan, truth: &[f64]) -> Vec<f64> {
     let d = model.obs_dim();
-    // Σ_dev = 0 is a noise-free experiment; otherwise its Cholesky factor L colours the
-    // standard normal draws.
-    let l = if noise.device.iter().all(|&v| v == 0.0) {
-        noise.device.clone()
-    } else {
-        noise
-            .device
-            .clone()
-            .cholesky()
-            .ok_or(DataError::BadCovariance { pose: 1 })?
-            .l()
-    };
+    let mut exact = vec![0.0; plan.m() * d];
+    for (i, q) in plan.poses().enumerate() {
+        model.predict(q, truth, &mut exact[i * d..(i + 1) * d]);
+    }
+    exact
+}
+
+/// The Cholesky factor L of Σ_dev = L·Lᵀ that colours the standard normal draws;
+/// Σ_dev = 0 (a noise-free experiment) is its own factor.
+fn device_factor(noise: &ObservationNoise) -> Result<DMatrix<f64>> {
+    if noise.device.iter().all(|&v| v == 0.0) {
+        return Ok(noise.device.clone());
+    }
+    Ok(noise
+        .device
+        .clone()
+        .cholesky()
+        .ok_or(DataError::BadCovariance { pose: 1 })?
+        .l())
+}
+
+/// The noise of one experiment around its noise-free observations `exact`: per pose,
+/// d device draws coloured by `l`, then one encoder draw per joint.
+fn synthesize_from<M: CalibrationModel + ?Sized, R: Rng + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    exact: &[f64],
+    l: &DMatrix<f64>,
+    noise: &ObservationNoise,
+    rng: &mut R,
+) -> Result<(Plan, Vec<f64>)> {
+    let d = model.obs_dim();
     let mut reported = Vec::with_capacity(plan.as_flat().len());
     let mut obs = vec![0.0; plan.m() * d];
-    let (mut f, mut delta) = (vec![0.0; d], vec![0.0; d]);
+    let (mut e, mut delta) = (vec![0.0; d], vec![0.0; d]);
     for (i, q) in plan.poses().enumerate() {
-        model.predict(q, truth, &mut f);
-        let e: Vec<f64> = (0..d).map(|_| rng.sample(StandardNormal)).collect();
+        for v in e.iter_mut() {
+            *v = rng.sample(StandardNormal);
+        }
         for k in 0..d {
             delta[k] = (0..=k).map(|c| l[(k, c)] * e[c]).sum::<f64>();
         }
-        model.displace(&f, &delta, &mut obs[i * d..(i + 1) * d]);
+        model.displace(&exact[i * d..(i + 1) * d], &delta, &mut obs[i * d..(i + 1) * d]);
         for (j, &a) in q.iter().enumerate() {
             let s = noise.joint_sigma.get(j).copied().unwrap_or(0.0);
             let eq: f64 = rng.sample(StandardNormal);
@@ -130,14 +165,13 @@ pub fn simulate_model<M: CalibrationModel + ?Sized>(
         }
         .into());
     }
-    let info = information_matrix(model, plan, truth, Some(noise)).ok_or(DataError::BadCovariance { pose: 1 })?;
-    let predicted =
-        info.cholesky().map(|c| c.inverse()).ok_or_else(
-            || match crate::information::model_information::rank_deficiency(model, plan, truth, Some(noise)) {
-                Some(v) => Error::RankDeficient(Box::new(v)),
-                None => Error::Data(DataError::BadCovariance { pose: 1 }),
-            },
-        )?;
+    if let Some(verdict) = rank_deficiency(model, plan, truth, Some(noise)) {
+        return Err(Error::RankDeficient(Box::new(verdict)));
+    }
+    let singular = || Error::Data(DataError::BadCovariance { pose: 1 });
+    let pre = Preconditioner::at(model, plan, truth, Some(noise))?.ok_or_else(singular)?;
+    let predicted = pre.inverse_gram().ok_or_else(singular)?;
+    let (exact, l) = (exact_observations(model, plan, truth), device_factor(noise)?);
     let predicted_std = (0..p).map(|j| predicted[(j, j)].max(0.0).sqrt()).collect();
     // Per chunk: Σ(π̂ − π*), Σ(π̂ − π*)², successes, failures.
     let new_state = || (vec![0.0; p], vec![0.0; p], 0usize, 0usize);
@@ -148,8 +182,8 @@ pub fn simulate_model<M: CalibrationModel + ?Sized>(
         new_state,
         |(s1, s2, ok, failed), t| {
             let mut rng = trial_rng(options.seed, t as u64);
-            let fitted = synthesize_model(model, plan, truth, noise, &mut rng).and_then(|(reported, obs)| {
-                iterate(model, &reported, &obs, Some(noise), None, &options.iterative, None)
+            let fitted = synthesize_from(model, plan, &exact, &l, noise, &mut rng).and_then(|(reported, obs)| {
+                iterate_preconditioned(model, &reported, &obs, Some(noise), &options.iterative, truth, &pre)
             });
             match fitted {
                 Ok((estimate, _)) => {
