@@ -103,7 +103,7 @@ fn render(o: &EvaluateOutcome) -> String {
     let reason = o.reason();
     let reason = reason.as_deref();
     let mut s = format!(
-        "armcal evaluate: {}, {} links, {} poses\n\n",
+        "armcal evaluate: {}, planar, {} links, {} poses\n\n",
         arm.name().unwrap_or("robot"),
         info.n(),
         info.m()

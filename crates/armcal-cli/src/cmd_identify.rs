@@ -76,7 +76,8 @@ pub struct Args {
     /// identified error applied to the joint origins.
     #[arg(long, value_name = "FILE")]
     urdf_out: Option<PathBuf>,
-    /// The length unit of a planar robot file, for --urdf-out (URDF is in metres).
+    /// The length unit of a planar robot file, for --urdf-out (URDF is in metres); a
+    /// robot file with `urdf` has its own `unit`.
     #[arg(long, value_enum, default_value_t = UnitArg::Mm)]
     urdf_unit: UnitArg,
     /// Print one JSON document instead of the table.
@@ -143,7 +144,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
             UnitArg::Mm => 1000.0,
             UnitArg::M => 1.0,
         };
-        let urdf = armcal::io::urdf_out::planar_urdf_text(&arm, &res.errors, per_metre).map_err(Error::from)?;
+        let urdf = armcal::io::urdf_out::planar_robot_urdf_text(&a.robot, &arm, &res.errors, per_metre)
+            .map_err(Error::from)?;
         outputs.add(out, urdf);
     }
     outputs.commit()?;
@@ -184,7 +186,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
 fn render(arm: &armcal::Arm, r: &Identification) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "armcal identify: {}, {} links, {} poses, {} estimator{}\n\n",
+        "armcal identify: {}, planar, {} links, {} poses, {} estimator{}\n\n",
         arm.name().unwrap_or("robot"),
         r.n,
         r.m,

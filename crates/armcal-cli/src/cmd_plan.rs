@@ -223,7 +223,7 @@ fn render(o: &PlanOutcome) -> String {
         s.push_str(&format!("{m} poses reach the target accuracy.\n"));
     }
     s.push_str(&format!(
-        "armcal plan: {}, {} links, {} poses, method {} (criterion {})\n",
+        "armcal plan: {}, planar, {} links, {} poses, method {} (criterion {})\n",
         arm.name().unwrap_or("robot"),
         arm.n(),
         d.plan.m(),

@@ -25,15 +25,15 @@ use armcal::Error;
 use crate::common::{emit, print_json, Outputs};
 use crate::table::{sig, Table};
 
-/// Reads the robot file as a spatial robot when it has a `urdf` key.
+/// Reads the robot file as a spatial robot when it has a `urdf` key and its chain is
+/// not the planar arm of model (1) (a planar chain goes the planar way).
 pub fn spatial_robot(path: &Path) -> Result<Option<SpatialRobot>> {
     let text = armcal::io::read_text(path).map_err(Error::from)?;
     if !armcal::io::spatial_robot::is_spatial(&text) {
         return Ok(None);
     }
-    Ok(Some(
-        armcal::io::spatial_robot::parse_spatial_robot(&text, path).map_err(Error::from)?,
-    ))
+    let robot = armcal::io::spatial_robot::parse_spatial_robot(&text, path).map_err(Error::from)?;
+    Ok(robot.planar.is_err().then_some(robot))
 }
 
 /// Refuses a flag that spatial robots do not take (yet).
@@ -49,8 +49,13 @@ fn header(robot: &SpatialRobot, command: &str) -> String {
         Measure::Position { markers } => format!("{} marker(s)", markers.len()),
         Measure::Pose => "full pose".into(),
     };
+    let why = robot
+        .planar
+        .as_ref()
+        .err()
+        .map_or(String::new(), |r| format!("; not planar: {r}"));
     format!(
-        "armcal {command}: {} (spatial, {} joints, {} from {} to {}, unit {})\n",
+        "armcal {command}: {} (spatial, {} joints, {} from {} to {}, unit {}{why})\n",
         robot.name,
         robot.arm.n(),
         measure,

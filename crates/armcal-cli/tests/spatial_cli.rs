@@ -245,3 +245,61 @@ fn planar_identify_writes_a_calibrated_urdf() {
     let text = std::fs::read_to_string(&urdf).unwrap();
     assert!(text.contains("joint4") && text.contains("armcal_marker1"), "{text}");
 }
+
+/// A URDF chain that is model (1) runs the planar way (SPEC: "planar" in the table,
+/// `"model": "planar"` in JSON, the planar files): a closed-form plan, noise-free
+/// measurements `q1..q3,x,y`, exact identification of the errors, and a calibrated
+/// URDF that is the user's own with the errors applied.
+#[test]
+fn planar_urdf_chain_runs_the_planar_way() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let robot = example("planar3.toml");
+    let out = armcal()
+        .args(["plan", "--points", "12"])
+        .arg("--robot")
+        .arg(&robot)
+        .arg("-o")
+        .arg(p("plan.csv"))
+        .assert()
+        .success();
+    let table = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(table.contains("planar3, planar, 3 links"), "{table}");
+    std::fs::write(p("errors.toml"), "dl = [0.3, -0.2, 0.1]\ndq = [0.05, -0.04, 0.03]\n").unwrap();
+    armcal()
+        .args(["synth", "--sigma", "0"])
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--plan")
+        .arg(p("plan.csv"))
+        .arg("--errors")
+        .arg(p("errors.toml"))
+        .arg("-o")
+        .arg(p("meas.csv"))
+        .assert()
+        .success();
+    let meas = std::fs::read_to_string(p("meas.csv")).unwrap();
+    assert!(meas.starts_with("q1,q2,q3,x,y"), "{meas}");
+    let out = armcal()
+        .args(["identify", "--json"])
+        .arg("--robot")
+        .arg(&robot)
+        .arg("--data")
+        .arg(p("meas.csv"))
+        .arg("--urdf-out")
+        .arg(p("calibrated.urdf"))
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    assert_eq!(doc["model"], "planar");
+    assert_eq!(doc["method"], "exact");
+    for (k, (dl, dq)) in [(0.3, 0.05), (-0.2, -0.04), (0.1, 0.03)].into_iter().enumerate() {
+        assert!((doc["dl"][k].as_f64().unwrap() - dl).abs() < 1e-9, "{doc}");
+        assert!((doc["dq"][k].as_f64().unwrap() - dq).abs() < 1e-9, "{doc}");
+    }
+    let urdf = std::fs::read_to_string(p("calibrated.urdf")).unwrap();
+    assert!(
+        urdf.contains("\"shoulder\"") && urdf.contains("armcal_marker1"),
+        "{urdf}"
+    );
+}

@@ -26,6 +26,8 @@ use crate::errors::{input, IntoPy};
 #[pyclass(name = "Arm", module = "armcal", frozen)]
 pub struct PyArm {
     pub kind: Kind,
+    /// The URDF chain a planar arm was read from (its calibrated URDF is that file's).
+    pub chain: Option<Box<SpatialRobot>>,
 }
 
 /// The two kinds of arm behind `armcal.Arm`.
@@ -109,21 +111,32 @@ impl PyArm {
         };
         Ok(PyArm {
             kind: Kind::Planar(armcal::Arm::new(spec).py()?),
+            chain: None,
         })
     }
 
-    /// Reads a robot file (TOML, docs/formats.md): planar, or spatial with `urdf`.
+    /// Reads a robot file (TOML, docs/formats.md): planar, or a URDF chain with `urdf`
+    /// (planar when the chain is the planar arm of model (1), else spatial).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
         let text = armcal::io::read_text(&path).py()?;
-        let kind = if armcal::io::spatial_robot::is_spatial(&text) {
-            Kind::Spatial(Box::new(
-                armcal::io::spatial_robot::parse_spatial_robot(&text, &path).py()?,
-            ))
-        } else {
-            Kind::Planar(armcal::io::parse_robot(&text, &path).py()?)
-        };
-        Ok(PyArm { kind })
+        if armcal::io::spatial_robot::is_spatial(&text) {
+            let robot = armcal::io::spatial_robot::parse_spatial_robot(&text, &path).py()?;
+            return Ok(match robot.planar.clone() {
+                Ok(arm) => PyArm {
+                    kind: Kind::Planar(arm),
+                    chain: Some(Box::new(robot)),
+                },
+                Err(_) => PyArm {
+                    kind: Kind::Spatial(Box::new(robot)),
+                    chain: None,
+                },
+            });
+        }
+        Ok(PyArm {
+            kind: Kind::Planar(armcal::io::parse_robot(&text, &path).py()?),
+            chain: None,
+        })
     }
 
     /// "planar" or "spatial".

@@ -363,9 +363,12 @@ fn identify<'py>(
     if let Some(p) = urdf_out {
         files.push((
             p,
-            armcal::io::urdf_out::planar_urdf_text(a, &res.errors, per_metre)
-                .py()?
-                .into_bytes(),
+            match &arm.chain {
+                Some(robot) => armcal::io::urdf_out::planar_chain_urdf_text(robot, &res.errors),
+                None => armcal::io::urdf_out::planar_urdf_text(a, &res.errors, per_metre),
+            }
+            .py()?
+            .into_bytes(),
         ));
     }
     commit(files)?;

@@ -56,3 +56,20 @@ def test_unknown_parameter_is_an_input_error(ur5):
     poses = np.zeros((30, 6))
     with pytest.raises(armcal.InputError, match="unknown parameter `d_nope`"):
         armcal.synth(ur5, poses, {"d_nope": 1.0})
+
+
+def test_planar_urdf_chain_is_a_planar_arm(tmp_path):
+    """A URDF chain that is model (1) reads as a planar arm: its lengths, the exact
+    estimator on noise-free data, and a calibrated URDF that is the user's own."""
+    arm = armcal.Arm.from_toml(EXAMPLES / "planar3.toml")
+    assert arm.model == "planar"
+    np.testing.assert_allclose(arm.lengths, [260.0, 180.0, 120.0], rtol=0, atol=1e-9)
+    errors = {"dl": [0.3, -0.2, 0.1], "dq": [0.05, -0.04, 0.03]}
+    poses = armcal.plan(arm, 12)["poses"]
+    meas = armcal.synth(arm, poses, errors=errors, sigma=0)
+    r = armcal.identify(arm, meas, urdf_out=tmp_path / "calibrated.urdf")
+    assert r["model"] == "planar" and r["method"] == "exact"
+    np.testing.assert_allclose(r["dl"], errors["dl"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r["dq"], errors["dq"], rtol=0, atol=1e-9)
+    urdf = (tmp_path / "calibrated.urdf").read_text()
+    assert '"elbow"' in urdf and "armcal_marker1" in urdf

@@ -112,6 +112,7 @@ impl CompensateOutcome {
             })
             .collect();
         CompensateDocument {
+            model: "planar",
             n: self.n,
             q: self.commands.iter().map(|c| c.q().map(deg)).collect(),
             targets: self.commands.len(),
@@ -124,6 +125,8 @@ impl CompensateOutcome {
 /// The document of `compensate --json` (docs/formats.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CompensateDocument {
+    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    pub model: &'static str,
     /// Joints n.
     pub n: usize,
     /// The k × n commands (deg); `null` for an unreachable target.

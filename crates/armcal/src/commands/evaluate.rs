@@ -116,6 +116,7 @@ impl EvaluateOutcome {
         let info = &self.information;
         let reason = self.reason();
         EvaluateDocument {
+            model: "planar",
             n: info.n(),
             m: info.m(),
             identifiable: reason.is_none(),
@@ -151,6 +152,8 @@ impl EvaluateOutcome {
 /// determinants (20), its efficiency and the predicted accuracy (24)–(25).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EvaluateDocument {
+    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    pub model: &'static str,
     /// Joints n.
     pub n: usize,
     /// Poses m.

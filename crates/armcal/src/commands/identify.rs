@@ -103,6 +103,7 @@ impl IdentifyOutcome {
             p95: s.p95,
         };
         IdentifyDocument {
+            model: "planar",
             n: r.n,
             m: r.m,
             method: self.method_name(),
@@ -149,6 +150,8 @@ impl IdentifyOutcome {
 /// standard errors from σ̂²(JᵀJ)⁻¹ (16), the fit, and the warnings. Angles in degrees.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IdentifyDocument {
+    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    pub model: &'static str,
     /// Links n.
     pub n: usize,
     /// Poses m.

@@ -171,6 +171,7 @@ impl PlanOutcome {
         let cov = self.accuracy().map(|a| a.covariance);
         let cert = d.certificate.as_ref();
         PlanDocument {
+            model: "planar",
             n: arm.n(),
             m: d.plan.m(),
             method: d.method.name(),
@@ -211,6 +212,8 @@ impl PlanOutcome {
 /// efficiency and its certificate, and the predicted accuracy.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanDocument {
+    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    pub model: &'static str,
     /// Joints n.
     pub n: usize,
     /// Poses m.

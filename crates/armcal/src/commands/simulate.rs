@@ -24,6 +24,8 @@ pub struct SimulateRequest {
 /// errors over the trials beside the prediction σ²(ΣJᵀJ)⁻¹ (16). Angles in degrees.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimulateDocument {
+    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    pub model: &'static str,
     /// Trials N.
     pub trials: usize,
     /// Seed of the noise streams.
@@ -89,6 +91,7 @@ impl SimulateOutcome {
         let r = &self.result;
         let c = &r.predicted.covariance;
         SimulateDocument {
+            model: "planar",
             trials: r.options.trials,
             seed: r.options.seed,
             sigma: r.sigma,

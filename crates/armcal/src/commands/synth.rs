@@ -73,6 +73,7 @@ impl SynthOutcome {
     /// The document of `synth --json`.
     pub fn document(&self) -> SynthDocument {
         SynthDocument {
+            model: "planar",
             n: self.arm.n(),
             m: self.data.plan.m(),
             sigma: self.sigma,
@@ -92,6 +93,8 @@ impl SynthOutcome {
 /// The document of `synth --json` (docs/formats.md): the virtual measurements.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SynthDocument {
+    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    pub model: &'static str,
     /// Joints n.
     pub n: usize,
     /// Poses m.

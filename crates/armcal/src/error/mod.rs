@@ -7,6 +7,7 @@
 
 pub mod identifiability;
 pub mod infeasibility;
+pub mod planar_chain;
 pub mod termination;
 pub mod urdf;
 
@@ -14,6 +15,7 @@ use std::path::PathBuf;
 
 use crate::error::identifiability::{Combination, Identifiability, RankDeficiency};
 use crate::error::infeasibility::Infeasibility;
+pub use crate::error::planar_chain::NotPlanar;
 use crate::error::termination::TerminationReport;
 
 /// A problem with the arm description itself.
@@ -241,6 +243,16 @@ pub enum FileError {
         column: usize,
         /// The parser's message.
         message: String,
+    },
+    /// A planar robot was asked for, and the file describes a spatial one.
+    #[error(
+        "{path}: a spatial robot ({reason}), not the planar arm of model (1); the commands and `armcal.Arm.from_toml` take it as it is"
+    )]
+    Spatial {
+        /// The robot file.
+        path: PathBuf,
+        /// Which condition of model (1) its chain fails.
+        reason: NotPlanar,
     },
     /// The TOML parsed but a value is not acceptable.
     #[error("{path}: {source}")]

@@ -13,12 +13,13 @@ use toml::Spanned;
 
 use crate::error::{DataError, FileError};
 use crate::io::csv_table::parse_table_plain;
-use crate::io::text::read_text;
-use crate::io::toml_file::{at, from_toml};
+use crate::io::text::{at, from_toml, read_text};
 use crate::io::urdf_file::{check_ranges, read_chain, ChainSelection, UrdfChain};
+use crate::model::arm::{Arm, ArmSpec, Region};
 use crate::model::calibration_model::{CalibrationModel, JointKind, ParamKind};
 use crate::model::chain::log_map;
 use crate::model::plan::Plan;
+use crate::model::planar_chain::{planar_chain, NotPlanar, PlanarChain};
 use crate::model::spatial::{Box3, ErrorModel, Measure, SpatialArm};
 
 /// The length unit of a spatial robot's files.
@@ -65,6 +66,10 @@ pub struct SpatialRobot {
     pub urdf: UrdfChain,
     /// The URDF's path.
     pub urdf_path: PathBuf,
+    /// The planar arm of model (1) that the chain is, with the file's `base_offset`,
+    /// `sigma`, limits and `[region]` (its x and y), or the condition it fails
+    /// ([`crate::model::planar_chain`]). A planar chain is handed to the planar model.
+    pub planar: Result<Arm, NotPlanar>,
 }
 
 #[derive(Deserialize)]
@@ -82,6 +87,9 @@ struct SpatialToml {
     errors: Option<Spanned<String>>,
     measure: Option<Spanned<MeasureToml>>,
     region: Option<Spanned<Box3Toml>>,
+    /// For a planar chain: also identify the base position (x₀, y₀).
+    #[serde(default)]
+    base_offset: bool,
 }
 
 #[derive(Deserialize)]
@@ -246,20 +254,65 @@ pub fn parse_spatial_robot(text: &str, path: &Path) -> Result<SpatialRobot, File
         }
     };
     let name = raw.name.clone().unwrap_or_else(|| urdf.robot.name.clone());
+    let arm = SpatialArm {
+        chain: urdf.chain.clone(),
+        measure,
+        errors,
+        region,
+    };
+    let planar = match planar_chain(&arm) {
+        Ok(chain) => Ok(
+            planar_arm(&chain, &name, raw.base_offset, sigma, region).map_err(|source| FileError::Arm {
+                path: path.to_path_buf(),
+                source,
+            })?,
+        ),
+        Err(reason) => Err(reason),
+    };
     Ok(SpatialRobot {
         name,
-        arm: SpatialArm {
-            chain: urdf.chain.clone(),
-            measure,
-            errors,
-            region,
-        },
+        arm,
         unit,
         sigma,
         sigma_angle,
         urdf,
         urdf_path,
+        planar,
     })
+}
+
+/// The planar arm of a planar chain: its lengths and ranges (limits only when some
+/// joint does not turn fully), the file's name, base offset and σ, and the region's x
+/// and y (the marker's height is constant).
+fn planar_arm(
+    chain: &PlanarChain,
+    name: &str,
+    base_offset: bool,
+    sigma: f64,
+    region: Option<Box3>,
+) -> Result<Arm, crate::error::ArmError> {
+    let limited = chain.ranges.iter().any(|r| !r.is_full());
+    Arm::new(ArmSpec {
+        name: Some(name.to_string()),
+        lengths: chain.lengths.clone(),
+        joint_min: limited.then(|| chain.ranges.iter().map(|r| r.min).collect()),
+        joint_max: limited.then(|| chain.ranges.iter().map(|r| r.max).collect()),
+        base_offset,
+        sigma: Some(sigma),
+        region: region.map(|b| Region { x: b.x, y: b.y }),
+        noise: None,
+    })
+}
+
+/// The planar arm of a robot file whose URDF chain is planar, or
+/// [`FileError::Spatial`] naming the condition it fails.
+pub fn planar_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
+    parse_spatial_robot(text, path)?
+        .planar
+        .map_err(|reason| FileError::Spatial {
+            path: path.to_path_buf(),
+            reason,
+        })
 }
 
 /// Reads a spatial robot file.

@@ -1,6 +1,7 @@
-//! Reading text files: UTF-8 (with or without a byte-order mark), and positions
-//! (line, column) for the messages.
+//! Reading text files: UTF-8 (with or without a byte-order mark), positions (line,
+//! column) for the messages, and TOML errors that name them.
 
+use std::ops::Range;
 use std::path::Path;
 
 use crate::error::FileError;
@@ -43,4 +44,53 @@ pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let line = 1 + before.matches('\n').count();
     let col = 1 + before.rfind('\n').map_or(offset, |i| offset - i - 1);
     (line, col)
+}
+
+pub(crate) fn toml_error(path: &Path, text: &str, e: ::toml::de::Error, field: Option<String>) -> FileError {
+    let span = e.span();
+    let (line, column) = span.clone().map_or((1, 1), |s| line_col(text, s.start));
+    let mut message = e.message().trim().to_string();
+    if message == "duplicate key" {
+        // Name the key: the error's span covers it.
+        if let Some(key) = span.and_then(|s| text.get(s)).map(|k| k.trim().trim_matches('"')) {
+            message = format!("duplicate key `{key}`");
+        }
+    }
+    if let Some(field) = field.filter(|f| !f.is_empty() && f != ".") {
+        message = format!("`{field}`: {message}");
+    }
+    FileError::Toml {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message,
+    }
+}
+
+/// Deserializes TOML text; a type error names the key (`lengths`, `noise.covariance`)
+/// besides the line and column.
+pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, FileError> {
+    let de = ::toml::Deserializer::parse(text).map_err(|e| toml_error(path, text, e, None))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        // toml's Spanned wrapper adds a private segment to the path: drop it.
+        let field: Vec<String> = e
+            .path()
+            .to_string()
+            .split('.')
+            .filter(|p| !p.starts_with("$__"))
+            .map(str::to_string)
+            .collect();
+        let field = field.join(".");
+        toml_error(path, text, e.into_inner(), Some(field))
+    })
+}
+
+pub(crate) fn at(path: &Path, text: &str, span: Range<usize>, message: String) -> FileError {
+    let (line, column) = line_col(text, span.start);
+    FileError::Toml {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message,
+    }
 }

@@ -13,55 +13,6 @@ use crate::io::text::*;
 use crate::model::arm::{Arm, ArmSpec, Region};
 use crate::model::geometric_errors::GeometricErrors;
 
-pub(crate) fn toml_error(path: &Path, text: &str, e: ::toml::de::Error, field: Option<String>) -> FileError {
-    let span = e.span();
-    let (line, column) = span.clone().map_or((1, 1), |s| line_col(text, s.start));
-    let mut message = e.message().trim().to_string();
-    if message == "duplicate key" {
-        // Name the key: the error's span covers it.
-        if let Some(key) = span.and_then(|s| text.get(s)).map(|k| k.trim().trim_matches('"')) {
-            message = format!("duplicate key `{key}`");
-        }
-    }
-    if let Some(field) = field.filter(|f| !f.is_empty() && f != ".") {
-        message = format!("`{field}`: {message}");
-    }
-    FileError::Toml {
-        path: path.to_path_buf(),
-        line,
-        column,
-        message,
-    }
-}
-
-/// Deserializes TOML text; a type error names the key (`lengths`, `noise.covariance`)
-/// besides the line and column.
-pub(crate) fn from_toml<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, FileError> {
-    let de = toml::Deserializer::parse(text).map_err(|e| toml_error(path, text, e, None))?;
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        // toml's Spanned wrapper adds a private segment to the path: drop it.
-        let field: Vec<String> = e
-            .path()
-            .to_string()
-            .split('.')
-            .filter(|p| !p.starts_with("$__"))
-            .map(str::to_string)
-            .collect();
-        let field = field.join(".");
-        toml_error(path, text, e.into_inner(), Some(field))
-    })
-}
-
-pub(crate) fn at(path: &Path, text: &str, span: Range<usize>, message: String) -> FileError {
-    let (line, column) = line_col(text, span.start);
-    FileError::Toml {
-        path: path.to_path_buf(),
-        line,
-        column,
-        message,
-    }
-}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RobotToml {
@@ -94,7 +45,12 @@ pub(crate) struct RegionToml {
 }
 
 /// Parses a robot file (docs/formats.md "Robot file") from its text. `path` names it in errors.
+/// A file with `urdf` names a URDF chain: its planar arm when the chain is model (1)
+/// ([`crate::model::planar_chain`]), else [`FileError::Spatial`].
 pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
+    if crate::io::spatial_robot::is_spatial(text) {
+        return crate::io::spatial_robot::planar_robot(text, path);
+    }
     let raw: RobotToml = from_toml(text, path)?;
     let deg = |v: &Option<Spanned<Vec<f64>>>| v.as_ref().map(|s| s.get_ref().iter().map(|d| d.to_radians()).collect());
     let spec = ArmSpec {

@@ -11,7 +11,14 @@
 //! `armcal_tool` at E(δ_tool). Numbers are written by Rust's shortest round-trip
 //! formatting (17 significant digits at most, never fewer than needed).
 
-use crate::io::spatial_robot::SpatialRobot;
+use std::path::Path;
+
+use crate::error::FileError;
+use crate::io::spatial_robot::{is_spatial, parse_spatial_robot, SpatialRobot};
+use crate::io::text::read_text;
+use crate::model::arm::Arm;
+use crate::model::geometric_errors::GeometricErrors;
+use crate::model::planar_chain::planar_errors_as_placement;
 use nalgebra::{Rotation3, Vector3};
 
 use crate::model::chain::{placement, placement_of, Frame};
@@ -201,4 +208,31 @@ pub fn planar_urdf_text(
         line: 1,
         source: crate::error::urdf::UrdfError::Parse(e.to_string()),
     })
+}
+
+/// The calibrated URDF of a planar URDF chain (the robot file's `urdf` is the planar arm
+/// of model (1)): the robot's own URDF with the planar errors applied as the placement
+/// errors of [`planar_errors_as_placement`], so that links, names and meshes stay as
+/// the user wrote them.
+pub fn planar_chain_urdf_text(robot: &SpatialRobot, errors: &GeometricErrors) -> Result<String, FileError> {
+    let mut placed = robot.clone();
+    placed.arm.errors = ErrorModel::Placement;
+    let params = planar_errors_as_placement(&placed.arm, errors);
+    calibrated_urdf_text(&placed, &params)
+}
+
+/// The calibrated URDF of a planar robot read from `robot_path`: its own URDF
+/// ([`planar_chain_urdf_text`]) when the file names one, else the chain built from the
+/// arm ([`planar_urdf_text`], lengths in `per_metre` units per metre).
+pub fn planar_robot_urdf_text(
+    robot_path: &Path,
+    arm: &Arm,
+    errors: &GeometricErrors,
+    per_metre: f64,
+) -> Result<String, FileError> {
+    let text = read_text(robot_path)?;
+    if is_spatial(&text) {
+        return planar_chain_urdf_text(&parse_spatial_robot(&text, robot_path)?, errors);
+    }
+    planar_urdf_text(arm, errors, per_metre)
 }

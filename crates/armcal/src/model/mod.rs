@@ -15,6 +15,7 @@ pub mod noise;
 pub mod observation_noise;
 pub mod plan;
 pub mod planar;
+pub mod planar_chain;
 pub mod reach;
 pub mod region;
 pub mod spatial;
