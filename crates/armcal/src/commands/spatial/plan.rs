@@ -3,7 +3,7 @@
 use super::identified_model::{factors, plan_log_det, random_pool, spatial_identified, spatial_noise};
 use crate::commands::json::to_value;
 use crate::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
-use crate::design::model_refine::{refine_d, RefineOptions};
+use crate::design::model_refine::{refine, RefineCriterion, RefineOptions};
 use crate::design::pool::{approximate_design, select_from_pool, ApproximateDesign, PoolOptions};
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, Result};
@@ -188,12 +188,17 @@ pub fn spatial_plan(robot: &SpatialRobot, request: &SpatialPlanRequest) -> Resul
                 sweeps: 8,
                 seed: request.seed,
             };
-            (
-                exchange_for_test_poses(&model, request.m, Some(&noise), test, &options)?.plan,
-                "optimize",
-                None,
-                "estimated",
+            let exchanged = exchange_for_test_poses(&model, request.m, Some(&noise), test, &options)?.plan;
+            // Polished on the test-pose criterion itself, which never rises.
+            let plan = refine(
+                &model,
+                &exchanged,
+                Some(&noise),
+                &RefineCriterion::Test(test),
+                &RefineOptions::default(),
             )
+            .map_or(exchanged, |r| r.0);
+            (plan, "optimize", None, "estimated")
         }
         SpatialPlanMethod::Optimize => {
             let design = exchange(
@@ -211,13 +216,19 @@ pub fn spatial_plan(robot: &SpatialRobot, request: &SpatialPlanRequest) -> Resul
                 },
             )?;
             // The exchange finds the basin; a gradient step on all poses together
-            // polishes it (D criterion).
-            let plan = match request.criterion {
-                Criterion::D => {
-                    refine_d(&model, &design.plan, Some(&noise), &RefineOptions::default()).map_or(design.plan, |r| r.0)
-                }
-                _ => design.plan,
+            // polishes it, on the plan's own criterion (D or A).
+            let criterion = match request.criterion {
+                Criterion::A => RefineCriterion::A,
+                _ => RefineCriterion::D,
             };
+            let plan = refine(
+                &model,
+                &design.plan,
+                Some(&noise),
+                &criterion,
+                &RefineOptions::default(),
+            )
+            .map_or(design.plan, |r| r.0);
             (plan, "optimize", None, "estimated")
         }
     };
