@@ -128,8 +128,10 @@ def identify(
     urdf_out: Optional[_Path] = None,
     urdf_unit: Literal["mm", "m"] = "mm",
 ) -> _Result:
-    """Identifies the geometric errors from measurements; ``urdf_out`` writes the
-    calibrated URDF (``urdf_unit``: a planar robot file's length unit)."""
+    """Identifies the geometric errors from measurements; ``validate`` (held-out
+    measurements, planar or spatial) adds the nominal and calibrated errors there;
+    ``urdf_out`` writes the calibrated URDF (``urdf_unit``: a planar robot file's
+    length unit; a robot file with ``urdf`` has its own)."""
 
 def simulate(
     arm: Arm,
@@ -151,4 +153,5 @@ def compensate(
     tolerance: Optional[float] = None,
     output: Optional[_Path] = None,
 ) -> _Result:
-    """Joint commands for targets; ``result["q"]`` is (k, n), degrees."""
+    """Joint commands for targets; ``result["q"]`` is (k, n), degrees. ``tolerance``
+    (length unit) bounds the position error, and for a spatial pose target L·‖Δρ‖ too."""

@@ -37,11 +37,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        crate::cmd_spatial::refuse(
-            a.tolerance.is_some(),
-            "--tolerance is not available for spatial robots yet",
-        )?;
-        return crate::cmd_spatial::compensate(&sr, &a.errors, &a.targets, a.output.as_ref(), a.json);
+        return crate::cmd_spatial::compensate(&sr, &a.errors, &a.targets, a.tolerance, a.output.as_ref(), a.json);
     }
     let arm = robot(&a.robot)?;
     let (errors, cov) = armcal::io::read_errors_with_covariance(&a.errors, &arm).map_err(Error::from)?;

@@ -40,10 +40,18 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
         use crate::cmd_spatial::refuse;
         refuse(
-            a.svg.is_some() || a.map.is_some(),
-            "--svg and --map are not drawn for spatial robots yet",
+            a.map.is_some(),
+            "--map draws the accuracy over a planar arm's workspace; for a spatial robot give the poses to predict at with --test-poses",
         )?;
-        return crate::cmd_spatial::evaluate(&sr, &a.plan, a.sigma, a.test_poses.as_deref(), 2011, a.json);
+        return crate::cmd_spatial::evaluate(
+            &sr,
+            &a.plan,
+            a.sigma,
+            a.test_poses.as_deref(),
+            a.svg.as_ref(),
+            2011,
+            a.json,
+        );
     }
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;

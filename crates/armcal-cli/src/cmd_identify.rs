@@ -87,22 +87,20 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        use crate::cmd_spatial::refuse;
-        refuse(
-            a.validate.is_some(),
-            "--validate is not available for spatial robots yet",
-        )?;
         return crate::cmd_spatial::identify(
             &sr,
-            &a.data,
-            a.output.as_ref(),
-            a.urdf_out.as_ref(),
-            a.report.as_ref(),
-            a.robust.map(|l| match l {
-                RobustArg::Huber => RobustLoss::Huber,
-                RobustArg::Tukey => RobustLoss::Tukey,
-            }),
-            a.json,
+            &crate::cmd_spatial::IdentifyFlags {
+                data: &a.data,
+                validate: a.validate.as_deref(),
+                output: a.output.as_ref(),
+                urdf_out: a.urdf_out.as_ref(),
+                report: a.report.as_ref(),
+                robust: a.robust.map(|l| match l {
+                    RobustArg::Huber => RobustLoss::Huber,
+                    RobustArg::Tukey => RobustLoss::Tukey,
+                }),
+                json: a.json,
+            },
         );
     }
     let arm = robot(&a.robot)?;

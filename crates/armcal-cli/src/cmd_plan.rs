@@ -124,10 +124,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
             "--criterion test and --test-poses FILE go together",
         )?;
         refuse(
-            a.target_dl_std.is_some() || a.target_dtheta_std.is_some(),
-            "--target-dl-std and --target-dtheta-std apply to planar arms; give --points M",
-        )?;
-        refuse(
             !matches!(a.criterion, CriterionArg::D | CriterionArg::A | CriterionArg::Test)
                 || (a.candidates.is_some() && !matches!(a.criterion, CriterionArg::D)),
             "spatial robots take --criterion d, a or test (d with --candidates)",
@@ -136,13 +132,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
             !matches!(a.method, MethodArg::Auto | MethodArg::Optimize | MethodArg::Random),
             "spatial robots take --method auto, optimize or random (closed forms are planar)",
         )?;
-        let Some(m) = a.points else {
-            bail!(Error::Options(armcal::error::OptionsError::Conflict("give --points M")));
-        };
+        if a.points.is_none() && a.target_dl_std.is_none() && a.target_dtheta_std.is_none() {
+            bail!(Error::Options(armcal::error::OptionsError::Conflict(
+                "give --points M, or --target-dl-std / --target-dtheta-std"
+            )));
+        }
         return crate::cmd_spatial::plan(
             &sr,
             &crate::cmd_spatial::PlanFlags {
-                m,
+                m: a.points,
+                target: armcal::commands::spatial::SpatialTarget {
+                    length_std: a.target_dl_std,
+                    angle_std_deg: a.target_dtheta_std,
+                    sigma: a.sigma,
+                },
                 random: matches!(a.method, MethodArg::Random),
                 criterion: a.criterion.into(),
                 seed: a.seed,

@@ -67,7 +67,9 @@ fn header(robot: &SpatialRobot, command: &str) -> String {
 
 /// The resolved flags of a spatial `plan`.
 pub struct PlanFlags<'a> {
-    pub m: usize,
+    /// The poses asked for; `None`: the least that reach `target`.
+    pub m: Option<usize>,
+    pub target: armcal::commands::spatial::SpatialTarget,
     pub random: bool,
     pub criterion: Criterion,
     pub seed: u64,
@@ -86,21 +88,22 @@ pub fn plan(robot: &SpatialRobot, f: &PlanFlags) -> Result<ExitCode> {
         (None, true) => SpatialPlanMethod::Random,
         (None, false) => SpatialPlanMethod::Optimize,
     };
-    let out = spatial_plan(
-        robot,
-        &SpatialPlanRequest {
-            m: f.m,
-            method,
-            criterion: f.criterion,
-            starts: f.starts,
-            seed: f.seed,
-            certificate: f.certificate,
-            test_poses: match f.test_poses {
-                Some(p) => Some(read_spatial_plan(p, &robot.arm).map_err(Error::from)?),
-                None => None,
-            },
+    let request = SpatialPlanRequest {
+        m: f.m.unwrap_or(0),
+        method,
+        criterion: f.criterion,
+        starts: f.starts,
+        seed: f.seed,
+        certificate: f.certificate,
+        test_poses: match f.test_poses {
+            Some(p) => Some(read_spatial_plan(p, &robot.arm).map_err(Error::from)?),
+            None => None,
         },
-    )?;
+    };
+    let out = match f.m {
+        Some(_) => spatial_plan(robot, &request)?,
+        None => armcal::commands::spatial::spatial_plan_for_target(robot, &request, &f.target)?,
+    };
     let csv = spatial_plan_to_csv(&robot.arm, &out.plan);
     let to_stdout = f.output.is_some_and(|p| p.as_os_str() == "-");
     let mut outputs = Outputs::default();
@@ -116,7 +119,11 @@ pub fn plan(robot: &SpatialRobot, f: &PlanFlags) -> Result<ExitCode> {
     } else if f.json {
         print_json(&out.to_json(robot))?;
     } else {
-        let mut s = header(robot, "plan");
+        let mut s = String::new();
+        if f.m.is_none() {
+            s.push_str(&format!("{} poses reach the target accuracy.\n", out.plan.m()));
+        }
+        s.push_str(&header(robot, "plan"));
         s.push_str(&format!(
             "{} poses ({} distinct), method {}, criterion {}, {} identified parameters\n\n",
             out.plan.m(),
@@ -145,6 +152,7 @@ pub fn evaluate(
     plan_path: &Path,
     sigma: Option<f64>,
     test_poses: Option<&Path>,
+    svg: Option<&PathBuf>,
     seed: u64,
     json: bool,
 ) -> Result<ExitCode> {
@@ -154,6 +162,20 @@ pub fn evaluate(
         None => None,
     };
     let doc = spatial_evaluate(robot, &plan, sigma.unwrap_or(robot.sigma), test.as_ref(), seed)?;
+    if let Some(p) = svg {
+        let title = format!(
+            "{}: {} poses, D-efficiency {}",
+            robot.name,
+            plan.m(),
+            doc.d_efficiency.map_or("n/a".into(), |v| format!("{v:.4}"))
+        );
+        let mut outputs = Outputs::default();
+        outputs.add(
+            p,
+            armcal::render::spatial_plot::spatial_plan_svg(&robot.arm, &plan, &title)?,
+        );
+        outputs.commit()?;
+    }
     if json {
         print_json(&serde_json::to_value(&doc)?)?;
         return Ok(ExitCode::SUCCESS);
@@ -218,28 +240,59 @@ pub fn synth(
     sigma: Option<f64>,
     seed: u64,
     output: Option<&PathBuf>,
+    json: bool,
 ) -> Result<ExitCode> {
     let plan = read_spatial_plan(plan_path, &robot.arm).map_err(Error::from)?;
     let truth = read_spatial_errors(errors, &robot.arm).map_err(Error::from)?;
-    let data = spatial_synth(robot, &plan, &truth, sigma.unwrap_or(robot.sigma), seed)?;
-    emit(
-        output.filter(|p| p.as_os_str() != "-"),
-        &spatial_measurements_to_csv(&robot.arm, &data),
-    )?;
+    let sigma = sigma.unwrap_or(robot.sigma);
+    let data = spatial_synth(robot, &plan, &truth, sigma, seed)?;
+    let csv = spatial_measurements_to_csv(&robot.arm, &data);
+    if json {
+        // As for a planar arm: the document on stdout, the CSV only into a file.
+        if let Some(out) = output.filter(|p| p.as_os_str() != "-") {
+            let mut outputs = Outputs::default();
+            outputs.add(out, csv);
+            outputs.commit()?;
+        }
+        print_json(&serde_json::to_value(
+            armcal::commands::spatial::spatial_synth_document(robot, &data, sigma, seed),
+        )?)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    emit(output.filter(|p| p.as_os_str() != "-"), &csv)?;
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn identify(
-    robot: &SpatialRobot,
-    data_path: &Path,
-    output: Option<&PathBuf>,
-    urdf_out: Option<&PathBuf>,
-    report: Option<&PathBuf>,
-    robust: Option<armcal::estimate::robust::RobustLoss>,
-    json: bool,
-) -> Result<ExitCode> {
+/// The resolved flags of a spatial `identify`.
+pub struct IdentifyFlags<'a> {
+    pub data: &'a Path,
+    pub validate: Option<&'a Path>,
+    pub output: Option<&'a PathBuf>,
+    pub urdf_out: Option<&'a PathBuf>,
+    pub report: Option<&'a PathBuf>,
+    pub robust: Option<armcal::estimate::robust::RobustLoss>,
+    pub json: bool,
+}
+
+pub fn identify(robot: &SpatialRobot, f: &IdentifyFlags) -> Result<ExitCode> {
+    let IdentifyFlags {
+        data: data_path,
+        validate,
+        output,
+        urdf_out,
+        report,
+        robust,
+        json,
+    } = *f;
     let data = read_spatial_measurements(data_path, &robot.arm).map_err(Error::from)?;
-    let out = spatial_identify(robot, &data, &IterativeOptions::default(), robust, 2011)?;
+    let held_out = match validate {
+        Some(v) => Some(read_spatial_measurements(v, &robot.arm).map_err(Error::from)?),
+        None => None,
+    };
+    let mut out = spatial_identify(robot, &data, &IterativeOptions::default(), robust, 2011)?;
+    if let Some(h) = &held_out {
+        out = out.with_validation(robot, h)?;
+    }
     let mut outputs = Outputs::default();
     if let Some(p) = output {
         let comment = format!("identified by armcal from {}", data_path.display());
@@ -291,6 +344,22 @@ pub fn identify(
         sig(doc.max_residual, 4),
         sig(doc.condition_number, 4)
     ));
+    if let Some(val) = &doc.validation {
+        s.push_str(&format!(
+            "\nValidation on {} held-out poses (position error at each observed point, {}):\n",
+            val.m,
+            robot.unit.symbol()
+        ));
+        let mut t = Table::new(&["model", "RMS", "max", "95th percentile"]);
+        for (name, st) in [("nominal", &val.nominal), ("calibrated", &val.calibrated)] {
+            t.row(vec![name.into(), sig(st.rms, 4), sig(st.max, 4), sig(st.p95, 4)]);
+        }
+        s.push_str(&t.render());
+        s.push_str(&format!(
+            "improvement: {:.1}% lower RMS error\n",
+            val.improvement_percent
+        ));
+    }
     if !doc.fixed.is_empty() {
         s.push_str("\nHeld at zero (not identifiable), absorbed into:\n");
         for f in &doc.fixed {
@@ -364,12 +433,17 @@ pub fn compensate(
     robot: &SpatialRobot,
     errors: &Path,
     targets: &Path,
+    tolerance: Option<f64>,
     output: Option<&PathBuf>,
     json: bool,
 ) -> Result<ExitCode> {
     let params = read_spatial_errors(errors, &robot.arm).map_err(Error::from)?;
     let rows = read_spatial_targets(targets, &robot.arm).map_err(Error::from)?;
-    let outcomes = spatial_compensate(robot, &params, &rows, 1)?;
+    let options = armcal::commands::spatial::SpatialCompensateOptions {
+        tolerance,
+        ..Default::default()
+    };
+    let outcomes = spatial_compensate(robot, &params, &rows, &options)?;
     let mut unreached = vec![];
     let mut rows_q = vec![];
     for (i, o) in outcomes.iter().enumerate() {

@@ -37,8 +37,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        crate::cmd_spatial::refuse(a.json, "--json: spatial synth writes the measurements CSV only")?;
-        return crate::cmd_spatial::synth(&sr, &a.plan, &a.errors, a.sigma, a.seed, a.output.as_ref());
+        return crate::cmd_spatial::synth(&sr, &a.plan, &a.errors, a.sigma, a.seed, a.output.as_ref(), a.json);
     }
     let arm = robot(&a.robot)?;
     let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;

@@ -303,3 +303,141 @@ fn planar_urdf_chain_runs_the_planar_way() {
         "{urdf}"
     );
 }
+
+/// `identify --validate` on a spatial robot: the held-out errors of the nominal and the
+/// calibrated model (SPEC keys of the planar `validation`), in the JSON and the table.
+#[test]
+fn spatial_identify_validates_on_held_out_poses() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let robot = example("ur5.toml");
+    for (name, m, seed) in [("plan.csv", "60", "1"), ("held.csv", "30", "2")] {
+        armcal()
+            .args([
+                "plan",
+                "--method",
+                "random",
+                "--no-certificate",
+                "--points",
+                m,
+                "--seed",
+                seed,
+                "-o",
+            ])
+            .arg(p(name))
+            .arg("--robot")
+            .arg(&robot)
+            .assert()
+            .success();
+    }
+    for (plan, out, seed) in [("plan.csv", "meas.csv", "3"), ("held.csv", "held-meas.csv", "4")] {
+        armcal()
+            .args(["synth", "--seed", seed, "--plan"])
+            .arg(p(plan))
+            .arg("--errors")
+            .arg(example("ur5-errors.toml"))
+            .arg("-o")
+            .arg(p(out))
+            .arg("--robot")
+            .arg(&robot)
+            .assert()
+            .success();
+    }
+    let run = |json: bool| {
+        let mut c = armcal();
+        c.args(["identify", "--data"])
+            .arg(p("meas.csv"))
+            .arg("--validate")
+            .arg(p("held-meas.csv"))
+            .arg("--robot")
+            .arg(&robot);
+        if json {
+            c.arg("--json");
+        }
+        c.assert().success().get_output().stdout.clone()
+    };
+    let doc = json(&run(true));
+    let v = &doc["validation"];
+    assert_eq!(v["m"], 30);
+    for key in ["rms", "max", "p95"] {
+        assert!(v["nominal"][key].as_f64().unwrap() > v["calibrated"][key].as_f64().unwrap());
+    }
+    assert!(v["improvement_percent"].as_f64().unwrap() > 80.0, "{v}");
+    let table = String::from_utf8(run(false)).unwrap();
+    assert!(table.contains("Validation on 30 held-out poses"), "{table}");
+}
+
+/// `plan --target-dl-std/--target-dtheta-std` on a spatial robot chooses M, and
+/// `synth --json`, `evaluate --svg` and `compensate --tolerance` apply to it.
+#[test]
+fn spatial_target_synth_json_svg_and_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let robot = example("ur5.toml");
+    let out = armcal()
+        .args([
+            "plan",
+            "--target-dl-std",
+            "0.05",
+            "--target-dtheta-std",
+            "0.02",
+            "--starts",
+            "1",
+            "-o",
+        ])
+        .arg(p("plan.csv"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    let table = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(table.contains("poses reach the target accuracy"), "{table}");
+    let out = armcal()
+        .args(["synth", "--json", "--sigma", "0", "--plan"])
+        .arg(p("plan.csv"))
+        .arg("--errors")
+        .arg(example("ur5-errors.toml"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    assert_eq!(doc["model"], "spatial");
+    assert_eq!(doc["header"][6], "x1");
+    let rows = doc["measurements"].as_array().unwrap();
+    assert_eq!(rows.len(), doc["m"].as_u64().unwrap() as usize);
+    armcal()
+        .args(["evaluate", "--plan"])
+        .arg(p("plan.csv"))
+        .arg("--svg")
+        .arg(p("plan.svg"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(p("plan.svg")).unwrap().contains("<svg"));
+    // Targets: the marker positions of the first three measured poses.
+    let targets: String = std::iter::once("x,y,z\n".to_string())
+        .chain(rows.iter().take(3).map(|r| format!("{},{},{}\n", r[6], r[7], r[8])))
+        .collect();
+    std::fs::write(p("targets.csv"), targets).unwrap();
+    let out = armcal()
+        .args(["compensate", "--json", "--tolerance", "0.001", "--errors"])
+        .arg(example("ur5-errors.toml"))
+        .arg("--targets")
+        .arg(p("targets.csv"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .success();
+    assert_eq!(json(&out.get_output().stdout)["k"], 3);
+    armcal()
+        .args(["compensate", "--tolerance", "-1", "--errors"])
+        .arg(example("ur5-errors.toml"))
+        .arg("--targets")
+        .arg(p("targets.csv"))
+        .arg("--robot")
+        .arg(&robot)
+        .assert()
+        .code(2);
+}

@@ -307,12 +307,12 @@ fn identify<'py>(
     urdf_unit: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some(r) = arm.spatial() {
-        if validate.is_some_and(|o| !o.is_none()) || method != "exact" && method != "iterative" {
-            return Err(input(
-                "validate applies to planar arms; method is iterative (Gauss–Newton) for spatial arms",
-            ));
+        if method != "exact" && method != "iterative" {
+            return Err(input(format!(
+                "method: `{method}` is not one of exact, iterative (spatial arms use Gauss–Newton)"
+            )));
         }
-        return spatial::identify(py, r, data, output, urdf_out, report, robust_loss(robust)?);
+        return spatial::identify(py, r, data, validate, output, urdf_out, report, robust_loss(robust)?);
     }
     let per_metre = match urdf_unit {
         "mm" => 1000.0,
@@ -438,10 +438,7 @@ fn compensate<'py>(
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if let Some(r) = arm.spatial() {
-        if tolerance.is_some() {
-            return Err(input("tolerance applies to planar arms"));
-        }
-        return spatial::compensate(py, r, errors, targets, output);
+        return spatial::compensate(py, r, errors, targets, tolerance, output);
     }
     let a = arm.planar()?;
     let (errors, covariance) = convert::errors(a, errors)?;

@@ -175,22 +175,31 @@ pub fn identify<'py>(
     py: Python<'py>,
     r: &SpatialRobot,
     data: &Bound<'py, PyAny>,
+    validate: Option<&Bound<'py, PyAny>>,
     output: Option<PathBuf>,
     urdf_out: Option<PathBuf>,
     report: Option<PathBuf>,
     robust: Option<armcal::estimate::robust::RobustLoss>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let name = path(data).map_or("a numpy array".to_string(), |p| p.display().to_string());
-    let data = match path(data) {
-        Some(p) => read_spatial_measurements(&p, &r.arm).py()?,
+    let measurements = |data: &Bound<'py, PyAny>, what: &str| match path(data) {
+        Some(p) => read_spatial_measurements(&p, &r.arm).py(),
         None => {
-            let t = table(data, "data", &spatial_measurements_header(&r.arm))?;
-            spatial_measurements_from_rows(&r.arm, &t.values).py()?
+            let t = table(data, what, &spatial_measurements_header(&r.arm))?;
+            spatial_measurements_from_rows(&r.arm, &t.values).py()
         }
     };
-    let out = py
+    let data = measurements(data, "data")?;
+    let held_out = match validate.filter(|v| !v.is_none()) {
+        Some(v) => Some(measurements(v, "validate")?),
+        None => None,
+    };
+    let mut out = py
         .detach(|| spatial_identify(r, &data, &IterativeOptions::default(), robust, 2011))
         .py()?;
+    if let Some(h) = &held_out {
+        out = out.with_validation(r, h).py()?;
+    }
     let mut files = vec![];
     if let Some(p) = output {
         files.push((
@@ -246,6 +255,7 @@ pub fn compensate<'py>(
     r: &SpatialRobot,
     errors: &Bound<'py, PyAny>,
     targets: &Bound<'py, PyAny>,
+    tolerance: Option<f64>,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let params = errors_of(r, errors)?;
@@ -262,7 +272,11 @@ pub fn compensate<'py>(
             spatial_targets_from_rows(&r.arm, &t.values)
         }
     };
-    let outcomes = py.detach(|| spatial_compensate(r, &params, &rows, 1)).py()?;
+    let options = armcal::commands::spatial::SpatialCompensateOptions {
+        tolerance,
+        ..Default::default()
+    };
+    let outcomes = py.detach(|| spatial_compensate(r, &params, &rows, &options)).py()?;
     let mut unreached = (vec![], vec![]);
     let mut q = vec![];
     for (i, o) in outcomes.into_iter().enumerate() {

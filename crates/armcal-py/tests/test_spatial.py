@@ -73,3 +73,15 @@ def test_planar_urdf_chain_is_a_planar_arm(tmp_path):
     np.testing.assert_allclose(r["dq"], errors["dq"], rtol=0, atol=1e-9)
     urdf = (tmp_path / "calibrated.urdf").read_text()
     assert '"elbow"' in urdf and "armcal_marker1" in urdf
+
+
+def test_spatial_validation_on_held_out_poses(ur5):
+    errors = {"d_px_base": 0.4, "d_phix_shoulder_lift_joint": 0.02, "d_pz_elbow_joint": -0.3}
+    train = armcal.plan(ur5, 60, method="random", certificate=False, seed=7)["poses"]
+    held = armcal.plan(ur5, 20, method="random", certificate=False, seed=8)["poses"]
+    r = armcal.identify(ur5, armcal.synth(ur5, train, errors, sigma=0.0),
+                        validate=armcal.synth(ur5, held, errors, sigma=0.0))
+    v = r["validation"]
+    assert v["m"] == 20
+    assert v["calibrated"]["max"] < 1e-9 < v["nominal"]["rms"]
+    assert v["improvement_percent"] == pytest.approx(100.0, abs=1e-6)

@@ -5,9 +5,12 @@
 use std::path::{Path, PathBuf};
 
 use armcal::commands::spatial::{
-    spatial_identified, spatial_identify, spatial_noise, spatial_plan, spatial_simulate, spatial_synth,
-    SpatialPlanMethod, SpatialPlanRequest,
+    spatial_compensate, spatial_identified, spatial_identify, spatial_noise, spatial_plan, spatial_plan_for_target,
+    spatial_simulate, spatial_synth, spatial_validate, SpatialCompensateOptions, SpatialPlanMethod, SpatialPlanRequest,
+    SpatialTarget,
 };
+use armcal::compensation::inverse_kinematics::IkOutcome;
+use armcal::compensation::orientation_weight::OrientationWeighted;
 use armcal::error::FileError;
 use armcal::estimate::identification::IterativeOptions;
 use armcal::information::criteria::Criterion;
@@ -16,6 +19,7 @@ use armcal::io::urdf_file::{read_chain, ChainSelection};
 use armcal::io::urdf_out::calibrated_urdf_text;
 use armcal::model::calibration_model::{CalibrationModel, ParamKind};
 use armcal::model::chain::log_map;
+use armcal::model::jacobian_check::check_jacobians;
 use armcal::model::plan::Plan;
 use armcal::model::spatial::Measure;
 use armcal::simulation::model_simulation::ModelSimulationOptions;
@@ -132,6 +136,154 @@ fn noise_free_recovery() {
         }
         assert!(out.document.rms_residual < 1e-9);
     }
+}
+
+/// Validation on held-out poses: with the true errors the calibrated model's error is
+/// zero and the nominal one is the displacement the errors cause; identified from noisy
+/// data, the calibrated error is the noise's (RMS of a point's distance σ√3, with
+/// 120 coordinates: within ±40 %, more than 5 standard deviations of the χ² RMS) and
+/// far below the nominal one.
+#[test]
+fn held_out_validation_of_a_spatial_calibration() {
+    for file in ["ur5.toml", "ur5-pose.toml"] {
+        let robot = ur5(file);
+        let set = spatial_identified(&robot, 2011);
+        let truth = random_truth(&robot, &set.kept, 21);
+        let held_out = spatial_synth(&robot, &random_plan(&robot, 40, 22), &truth, 0.0, 3).unwrap();
+        let exact = spatial_validate(&robot, &truth, &held_out).unwrap();
+        assert_eq!(exact.m, 40);
+        assert!(exact.calibrated.max < 1e-9, "{file}: {:?}", exact.calibrated);
+        // The nominal error at each pose, from the forward kinematics directly.
+        let d = robot.arm.obs_dim();
+        let zero = vec![0.0; truth.len()];
+        let mut worst: f64 = 0.0;
+        for q in held_out.plan.poses() {
+            let (mut a, mut b) = (vec![0.0; d], vec![0.0; d]);
+            robot.arm.predict(q, &truth, &mut a);
+            robot.arm.predict(q, &zero, &mut b);
+            worst = worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
+        }
+        assert!(
+            (exact.nominal.max - worst).abs() < 1e-9 * worst,
+            "{file}: {} vs {worst}",
+            exact.nominal.max
+        );
+        let data = spatial_synth(&robot, &random_plan(&robot, 60, 23), &truth, robot.sigma, 4).unwrap();
+        let noisy = spatial_synth(&robot, &random_plan(&robot, 40, 24), &truth, robot.sigma, 5).unwrap();
+        let out = spatial_identify(&robot, &data, &IterativeOptions::default(), None, 2011)
+            .unwrap()
+            .with_validation(&robot, &noisy)
+            .unwrap();
+        let v = out.document.validation.as_ref().unwrap();
+        let expected = robot.sigma * 3f64.sqrt();
+        assert!(
+            v.calibrated.rms > 0.6 * expected && v.calibrated.rms < 1.4 * expected,
+            "{file}: calibrated RMS {} vs σ√3 = {expected}",
+            v.calibrated.rms
+        );
+        assert!(v.improvement_percent > 80.0, "{file}: {}", v.improvement_percent);
+    }
+}
+
+/// The orientation-weighted pose model of `compensate` is a model in its own right:
+/// its Jacobians are those of its observations (t, L·ρ), by central differences.
+#[test]
+fn orientation_weighted_model_jacobians_match_finite_differences() {
+    let robot = ur5("ur5-pose.toml");
+    let weighted = OrientationWeighted {
+        model: &robot.arm,
+        length: robot.arm.length_scale(),
+    };
+    let set = spatial_identified(&robot, 2011);
+    let truth = random_truth(&robot, &set.kept, 31);
+    for q in random_plan(&robot, 5, 32).poses() {
+        let c = check_jacobians(&weighted, q, &truth);
+        assert!(c.param < 1e-6 && c.joint < 1e-6, "{c:?}");
+    }
+}
+
+/// Pose compensation meets its tolerance on both the position and L·‖Δρ‖, checked on
+/// the calibrated model directly; the default is ε^{3/4}·L; a tolerance that is not a
+/// positive length is refused.
+#[test]
+fn pose_compensation_meets_its_tolerance() {
+    let robot = ur5("ur5-pose.toml");
+    let set = spatial_identified(&robot, 2011);
+    let truth = random_truth(&robot, &set.kept, 33);
+    let length = robot.arm.length_scale();
+    let plan = random_plan(&robot, 6, 34);
+    let targets: Vec<Vec<f64>> = plan
+        .poses()
+        .map(|q| {
+            let mut f = vec![0.0; 6];
+            robot.arm.predict(q, &truth, &mut f);
+            f
+        })
+        .collect();
+    for (tolerance, bound) in [(Some(1e-3), 1e-3), (None, f64::EPSILON.powf(0.75) * length)] {
+        let options = SpatialCompensateOptions {
+            tolerance,
+            ..Default::default()
+        };
+        let outcomes = spatial_compensate(&robot, &truth, &targets, &options).unwrap();
+        for (o, t) in outcomes.iter().zip(&targets) {
+            let IkOutcome::Reached { q, .. } = o else {
+                panic!("unreached: {o:?}");
+            };
+            let (mut f, mut r) = (vec![0.0; 6], vec![0.0; 6]);
+            robot.arm.predict(q, &truth, &mut f);
+            robot.arm.residual(t, &f, &mut r);
+            let dt = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+            let dr = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();
+            assert!(dt <= bound && length * dr <= bound, "{dt} mm, {dr} rad against {bound}");
+        }
+    }
+    let bad = SpatialCompensateOptions {
+        tolerance: Some(-1.0),
+        ..Default::default()
+    };
+    assert!(spatial_compensate(&robot, &truth, &targets, &bad).is_err());
+}
+
+/// `plan --target-*` on a spatial robot: the plan found predicts every length
+/// parameter within X and every angle within Y (by `evaluate`'s own prediction), and the
+/// same design with one pose fewer does not.
+#[test]
+fn target_accuracy_gives_the_least_poses_that_reach_it() {
+    let robot = ur5("ur5.toml");
+    let request = SpatialPlanRequest {
+        m: 0,
+        method: SpatialPlanMethod::Optimize,
+        criterion: Criterion::D,
+        starts: 2,
+        seed: 3,
+        certificate: false,
+        test_poses: None,
+    };
+    let target = SpatialTarget {
+        length_std: Some(0.04),
+        angle_std_deg: Some(0.016),
+        sigma: None,
+    };
+    let reaches = |plan: &Plan| {
+        let doc = armcal::commands::spatial::spatial_evaluate(&robot, plan, robot.sigma, None, 3).unwrap();
+        doc.predicted
+            .parameters
+            .iter()
+            .all(|p| p.std <= if p.name.contains("_phi") { 0.016 } else { 0.04 })
+    };
+    let out = spatial_plan_for_target(&robot, &request, &target).unwrap();
+    let m = out.plan.m();
+    assert!(reaches(&out.plan), "{m} poses");
+    let fewer = spatial_plan(
+        &robot,
+        &SpatialPlanRequest {
+            m: m - 1,
+            ..request.clone()
+        },
+    )
+    .unwrap();
+    assert!(!reaches(&fewer.plan), "{} poses reach it too", m - 1);
 }
 
 /// The calibrated URDF, read back by the URDF reader, reproduces the calibrated

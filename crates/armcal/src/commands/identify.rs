@@ -97,11 +97,6 @@ impl IdentifyOutcome {
     pub fn document(&self) -> IdentifyDocument {
         let r = &self.result;
         let cov = r.covariance.as_ref();
-        let stats = |s: &ErrorStats| ErrorStatsDocument {
-            rms: s.rms,
-            max: s.max,
-            p95: s.p95,
-        };
         IdentifyDocument {
             model: "planar",
             n: r.n,
@@ -136,12 +131,7 @@ impl IdentifyOutcome {
                     })
                     .collect(),
             }),
-            validation: self.validation.as_ref().map(|val| ValidationDocument {
-                m: val.m,
-                nominal: stats(&val.nominal),
-                calibrated: stats(&val.calibrated),
-                improvement_percent: val.improvement_percent,
-            }),
+            validation: self.validation.as_ref().map(ValidationDocument::from),
         }
     }
 }
@@ -231,6 +221,22 @@ pub struct ValidationDocument {
     pub calibrated: ErrorStatsDocument,
     /// 100·(1 − rms_calibrated/rms_nominal).
     pub improvement_percent: f64,
+}
+
+impl From<&crate::estimate::validation::Validation> for ValidationDocument {
+    fn from(val: &crate::estimate::validation::Validation) -> ValidationDocument {
+        let stats = |s: &ErrorStats| ErrorStatsDocument {
+            rms: s.rms,
+            max: s.max,
+            p95: s.p95,
+        };
+        ValidationDocument {
+            m: val.m,
+            nominal: stats(&val.nominal),
+            calibrated: stats(&val.calibrated),
+            improvement_percent: val.improvement_percent,
+        }
+    }
 }
 
 /// Position error statistics.

@@ -22,6 +22,7 @@
 //!    Jacobian towards q_ref, each followed by a local solve back onto u(q) = t.
 
 pub mod inverse_kinematics;
+pub mod orientation_weight;
 
 use nalgebra::{Matrix2, Vector2};
 use num_complex::Complex64;

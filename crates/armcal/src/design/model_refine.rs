@@ -10,7 +10,7 @@
 //!   the scaled Jacobian of test pose t, is not differentiable where the worst pose
 //!   changes, so φ = −(1/β)·log Σ_t e^{β·v_t}, which bounds the maximum within
 //!   log T/β, with W = M⁻¹·(Σ_t π_t·G_tᵀG_t)·M⁻¹ and π = softmax(β·v), in stages of
-//!   growing β ([`SHARPNESS`]). The plan given is kept if the true maximum did not fall.
+//!   growing β (β·max_t v_t = 10, 30, 100, 300). The plan given is kept if the true maximum did not fall.
 //!
 //! So ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij), with ∂A taken by central differences (step
 //! h = ε^{1/3} rad). A step moves every coordinate along the gradient, clamped into the

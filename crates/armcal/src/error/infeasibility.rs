@@ -51,6 +51,13 @@ pub enum Infeasibility {
     },
     /// No feasible pose was found at all.
     NoFeasiblePose,
+    /// No plan designed reached a target accuracy.
+    TargetAccuracy {
+        /// The most poses tried.
+        m: usize,
+        /// The worst σ_j/target_j of that plan.
+        ratio: f64,
+    },
     /// The robot's noise model is not iid isotropic, so closed forms are not optimal.
     NoiseModel,
 }
@@ -85,6 +92,10 @@ impl fmt::Display for Infeasibility {
             Infeasibility::NoiseModel => write!(
                 f,
                 "the robot's [noise] model is not iid isotropic: the plan D-optimises the weighted information Σ AᵀΣ⁻¹A (no certificate)"
+            ),
+            Infeasibility::TargetAccuracy { m, ratio } => write!(
+                f,
+                "no plan reaches the target accuracy: with {m} poses the worst parameter's σ is still {ratio:.3} times its target"
             ),
             Infeasibility::NoFeasiblePose => {
                 write!(f, "no pose within the joint limits puts the end-effector inside the region")

@@ -49,13 +49,19 @@ pub fn validate(arm: &Arm, errors: &GeometricErrors, held_out: &Measurements) ->
     let err = |e: Option<&GeometricErrors>| -> Vec<f64> {
         held_out.residuals(arm, e).iter().map(|r| r[0].hypot(r[1])).collect()
     };
-    let nominal = stats(err(None));
-    let calibrated = stats(err(Some(errors)));
+    Ok(compare(held_out.m(), err(None), err(Some(errors))))
+}
+
+/// The validation of `m` held-out poses from the position errors of the nominal and of
+/// the calibrated model (one per observed point: a pose, or each marker of a pose).
+pub fn compare(m: usize, nominal: Vec<f64>, calibrated: Vec<f64>) -> Validation {
+    let nominal = stats(nominal);
+    let calibrated = stats(calibrated);
     let improvement_percent = 100.0 * (1.0 - calibrated.rms / nominal.rms.max(f64::MIN_POSITIVE));
-    Ok(Validation {
-        m: held_out.m(),
+    Validation {
+        m,
         nominal,
         calibrated,
         improvement_percent,
-    })
+    }
 }

@@ -9,7 +9,7 @@
 //!
 //! The plan's rank is checked once, before the trials, by the QR factor R* of the
 //! whitened Jacobian at π*, which also gives M⁻¹ = R*⁻¹R*⁻ᵀ and preconditions every
-//! trial's linear steps ([`crate::estimate::preconditioned`]). Each trial starts from
+//! trial's linear steps (`estimate/preconditioned.rs`). Each trial starts from
 //! π*: the least-squares optimum it converges to is the one a fit from the nominal
 //! model finds (it is unique within O(σ) of π*; a test checks the two agree), and the
 //! start saves the iterations that cover the distance from nominal to π*. The spread

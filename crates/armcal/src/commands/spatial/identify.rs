@@ -1,14 +1,16 @@
 //! Spatial `identify`: Gauss–Newton (GLS, optionally robust) on the identified set, and its report.
 
 use super::identified_model::{fixed_documents, shown, spatial_identified, spatial_noise, FixedDocument};
+use crate::commands::identify::ValidationDocument;
 use crate::error::Result;
 use crate::estimate::identification::IterativeOptions;
 use crate::estimate::iterative::fit;
 use crate::estimate::robust::{fit_robust, RobustLoss};
+use crate::estimate::validation::{compare, Validation};
 use crate::information::observability::scaled_singular_values;
 use crate::io::spatial_robot::{SpatialMeasurements, SpatialRobot};
 use crate::model::calibration_model::CalibrationModel;
-use crate::model::spatial::Measure;
+use crate::model::spatial::{Measure, SpatialArm};
 use crate::model::subset::Subset;
 use serde::Serialize;
 
@@ -54,6 +56,10 @@ pub struct SpatialIdentifyDocument {
     /// The robust reweighting, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robust: Option<SpatialRobustDocument>,
+    /// The held-out validation, with `--validate`: the position errors of the nominal
+    /// and of the calibrated model at every observed point of the held-out poses.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<ValidationDocument>,
 }
 
 /// What a robust identification did.
@@ -154,11 +160,9 @@ pub fn spatial_identify(
     for i in 0..m {
         let r = &f.residuals[i * d..(i + 1) * d];
         let before = norms.len();
+        norms.extend(point_errors(&robot.arm, r));
         if pose {
-            norms.push((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt());
             max_angle = max_angle.max((r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt().to_degrees());
-        } else {
-            norms.extend(r.chunks(3).map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()));
         }
         let own = &norms[before..];
         pose_residuals.push((own.iter().map(|v| v * v).sum::<f64>() / own.len() as f64).sqrt());
@@ -187,8 +191,50 @@ pub fn spatial_identify(
             max_angle_residual: pose.then_some(max_angle),
             condition_number: if smin > 0.0 { smax / smin } else { f64::INFINITY },
             robust: robust_doc,
+            validation: None,
         },
     })
+}
+
+/// The position errors of one pose's residual y ⊖ f: ‖r_k‖ for each marker, or the
+/// position part of a pose.
+fn point_errors<'a>(arm: &SpatialArm, r: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
+    let points = if arm.measure == Measure::Pose { 1 } else { r.len() / 3 };
+    r.chunks(3)
+        .take(points)
+        .map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt())
+}
+
+/// Validation on held-out measurements (SPEC `identify --validate`): the position
+/// errors of the nominal model (π = 0) and of the calibrated model `params` (the full
+/// vector) at every observed point of `held_out`, their RMS, maximum and 95th
+/// percentile, and the improvement 100·(1 − RMS_calibrated/RMS_nominal).
+pub fn spatial_validate(robot: &SpatialRobot, params: &[f64], held_out: &SpatialMeasurements) -> Result<Validation> {
+    let arm = &robot.arm;
+    arm.check_plan(&held_out.plan)?;
+    let d = arm.obs_dim();
+    let zero = vec![0.0; arm.param_count()];
+    let errors = |at: &[f64]| -> Vec<f64> {
+        let (mut f, mut r) = (vec![0.0; d], vec![0.0; d]);
+        let mut out = vec![];
+        for (i, q) in held_out.plan.poses().enumerate() {
+            arm.predict(q, at, &mut f);
+            arm.residual(&held_out.observations[i * d..(i + 1) * d], &f, &mut r);
+            out.extend(point_errors(arm, &r));
+        }
+        out
+    };
+    Ok(compare(held_out.plan.m(), errors(&zero), errors(params)))
+}
+
+impl SpatialIdentifyOutcome {
+    /// The outcome with the validation on `held_out` in its document
+    /// ([`spatial_validate`]).
+    pub fn with_validation(mut self, robot: &SpatialRobot, held_out: &SpatialMeasurements) -> Result<Self> {
+        let v = spatial_validate(robot, &self.params, held_out)?;
+        self.document.validation = Some(ValidationDocument::from(&v));
+        Ok(self)
+    }
 }
 
 #[cfg(feature = "render")]

@@ -23,17 +23,19 @@ mod identify;
 mod plan;
 mod simulate;
 mod synth;
+mod target;
 
-pub use compensate::spatial_compensate;
+pub use compensate::{spatial_compensate, SpatialCompensateOptions};
 pub use evaluate::{
     spatial_evaluate, ObservabilityDocument, ParamStd, SpatialEvaluateDocument, SpatialPredictedDocument,
     SpatialTestPosesDocument,
 };
 pub use identified_model::{fixed_documents, spatial_identified, spatial_noise, FixedDocument};
 pub use identify::{
-    spatial_identify, DownweightedPose, EstimateDocument, SpatialIdentifyDocument, SpatialIdentifyOutcome,
-    SpatialRobustDocument,
+    spatial_identify, spatial_validate, DownweightedPose, EstimateDocument, SpatialIdentifyDocument,
+    SpatialIdentifyOutcome, SpatialRobustDocument,
 };
 pub use plan::{spatial_plan, SpatialPlanDocument, SpatialPlanMethod, SpatialPlanOutcome, SpatialPlanRequest};
 pub use simulate::{spatial_simulate, SpatialSimulateDocument, SpreadDocument};
-pub use synth::spatial_synth;
+pub use synth::{spatial_synth, spatial_synth_document, SpatialSynthDocument};
+pub use target::{spatial_plan_for_target, SpatialTarget};
