@@ -84,9 +84,11 @@ fn the_example_chain_is_the_planar_arm_of_model_1() {
 #[test]
 fn planar_model_equals_the_spatial_kinematics_with_errors() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
-    for base_offset in [false, true] {
+    // Joint 1's axis off the base origin is planar when the base position is identified.
+    let shifted = |u: String| u.replace("xyz=\"0 0 0.35\"", "xyz=\"0.01 -0.02 0.35\"");
+    for (shift, base_offset) in [(false, false), (false, true), (true, true)] {
         let robot = edited(
-            |u| u,
+            |u| if shift { shifted(u) } else { u },
             |t| t.replace("base_offset = false", &format!("base_offset = {base_offset}")),
         );
         let arm = robot.planar.as_ref().unwrap();
@@ -140,7 +142,11 @@ fn exact_estimator_recovers_errors_from_spatial_data() {
 #[test]
 fn calibrated_urdf_of_a_planar_chain_reproduces_the_planar_model() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-    let robot = edited(|u| u, |t| t.replace("base_offset = false", "base_offset = true"));
+    // Joint 1 off the base origin: the base error is the base position less P₁.
+    let robot = edited(
+        |u| u.replace("xyz=\"0 0 0.35\"", "xyz=\"0.01 -0.02 0.35\""),
+        |t| t.replace("base_offset = false", "base_offset = true"),
+    );
     let arm = robot.planar.as_ref().unwrap();
     let errors = random_errors(3, true, &mut rng);
     let text = planar_chain_urdf_text(&robot, &errors).unwrap();

@@ -15,7 +15,7 @@ pub enum NotPlanar {
         /// The joint.
         joint: usize,
     },
-    /// Joint 1's axis misses the base origin.
+    /// Joint 1's axis misses the base origin, and the base position is not identified.
     Base,
     /// Link `link`'s projected vector is not along +x at q = 0 (or has no length).
     Link {
@@ -30,7 +30,10 @@ impl std::fmt::Display for NotPlanar {
             NotPlanar::Measurement => write!(f, "it measures more than one marker position"),
             NotPlanar::Prismatic { joint } => write!(f, "joint {joint} is prismatic"),
             NotPlanar::Axis { joint } => write!(f, "joint {joint} does not turn about the base z axis"),
-            NotPlanar::Base => write!(f, "joint 1's axis misses the base origin"),
+            NotPlanar::Base => write!(
+                f,
+                "joint 1's axis misses the base origin (set `base_offset = true` to identify the base position)"
+            ),
             NotPlanar::Link { link } => write!(f, "link {link} is not along +x at q = 0"),
         }
     }

@@ -260,7 +260,7 @@ pub fn parse_spatial_robot(text: &str, path: &Path) -> Result<SpatialRobot, File
         errors,
         region,
     };
-    let planar = match planar_chain(&arm) {
+    let planar = match planar_chain(&arm, raw.base_offset) {
         Ok(chain) => Ok(
             planar_arm(&chain, &name, raw.base_offset, sigma, region).map_err(|source| FileError::Arm {
                 path: path.to_path_buf(),

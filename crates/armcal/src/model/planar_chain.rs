@@ -6,7 +6,9 @@
 //! - every joint's axis is the base z axis (e_z, not −e_z: q turns counter-clockwise
 //!   seen from +z, as in (1));
 //! - joint 1's axis passes through the base origin (the nominal base of (1) is the
-//!   origin; a base error is the `base_offset` of the robot file);
+//!   origin), or the robot file sets `base_offset = true`: then the base position
+//!   (x₀, y₀) of (1), the position of joint 1's axis in the device's frame, is
+//!   identified, and the URDF's P₁ is its nominal value;
 //! - the vector v_k from joint k's axis to joint k + 1's (to the marker for k = n),
 //!   projected on the xy plane, points along +x: then the link's angle is Σ_{j≤k} q_j
 //!   with no constant offset, and l_k = ‖v_k‖.
@@ -37,11 +39,15 @@ pub struct PlanarChain {
     pub ranges: Vec<JointRange>,
     /// The marker's constant height z (length unit).
     pub height: f64,
+    /// P₁: where joint 1's axis meets the base xy plane (length unit).
+    pub base: [f64; 2],
 }
 
-/// The planar arm of `arm`'s chain and marker (module docs), or the condition it fails.
-/// Tolerances: 1e-9 on the axes' directions, 1e-9 of the chain's length on positions.
-pub fn planar_chain(arm: &SpatialArm) -> Result<PlanarChain, NotPlanar> {
+/// The planar arm of `arm`'s chain and marker (module docs), or the condition it fails;
+/// `base_offset`: the base position is identified, so joint 1's axis may miss the
+/// origin. Tolerances: 1e-9 on the axes' directions, 1e-9 of the chain's length on
+/// positions.
+pub fn planar_chain(arm: &SpatialArm, base_offset: bool) -> Result<PlanarChain, NotPlanar> {
     let Measure::Position { markers } = &arm.measure else {
         return Err(NotPlanar::Measurement);
     };
@@ -65,7 +71,7 @@ pub fn planar_chain(arm: &SpatialArm) -> Result<PlanarChain, NotPlanar> {
     }
     let tip = t * chain.tip * Point3::from(*marker);
     axes_at.push(tip.coords);
-    if axes_at[0].x.hypot(axes_at[0].y) > tol {
+    if !base_offset && axes_at[0].x.hypot(axes_at[0].y) > tol {
         return Err(NotPlanar::Base);
     }
     let lengths = axes_at
@@ -84,6 +90,7 @@ pub fn planar_chain(arm: &SpatialArm) -> Result<PlanarChain, NotPlanar> {
         lengths,
         ranges: chain.ranges.clone(),
         height: tip.z,
+        base: [axes_at[0].x, axes_at[0].y],
     })
 }
 
@@ -96,7 +103,8 @@ pub fn planar_chain(arm: &SpatialArm) -> Result<PlanarChain, NotPlanar> {
 ///   its error frame's translation is R_{k+1}ᵀ·Δl_k·e_x, with R_{k+1} the base-frame
 ///   rotation of the frame joint k + 1's error frame sits in; Δl_n moves the marker
 ///   along +x the same way, in the tip frame;
-/// - the base position (x₀, y₀) is the base error frame's translation.
+/// - the base position (x₀, y₀) less the URDF's P₁ is the base error frame's
+///   translation.
 ///
 /// Proof: each change is rigid in the frame it is written in, so it holds at every q
 /// as it does at q = 0, where it is the planar change by construction.
@@ -105,8 +113,12 @@ pub fn planar_errors_as_placement(arm: &SpatialArm, errors: &GeometricErrors) ->
     let n = chain.joints.len();
     let mut params = vec![0.0; 6 + 6 * n + 3];
     if let Some([x0, y0]) = errors.base {
-        params[0] = x0;
-        params[1] = y0;
+        let p1 = chain
+            .joints
+            .first()
+            .map_or(Vector3::zeros(), |j| j.origin.translation.vector);
+        params[0] = x0 - p1.x;
+        params[1] = y0 - p1.y;
     }
     let mut t = Frame::identity();
     for (j, joint) in chain.joints.iter().enumerate() {
