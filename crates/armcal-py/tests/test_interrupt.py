@@ -13,7 +13,11 @@ import armcal
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 CHILD = textwrap.dedent("""
-    import sys, armcal
+    import signal, sys, armcal
+    # Python installs its Ctrl-C handler only when SIGINT is not ignored, and a job run
+    # in the background by a shell without job control inherits SIGINT ignored: install
+    # it here, so that the test measures armcal and not how it was started.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     arm = armcal.Arm.from_toml(sys.argv[1])
     poses = armcal.plan(arm, m=8)["poses"]
     print("ready", flush=True)
