@@ -226,6 +226,15 @@ fn chains_that_are_not_model_1_stay_spatial_and_say_why() {
     for (robot, want) in cases {
         assert_eq!(robot.planar.as_ref().err(), Some(&want));
     }
+    // A planar chain's marker moves at one height: a region that misses it is refused,
+    // naming the line of `[region]`.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(examples().join("planar3.urdf"), dir.path().join("planar3.urdf")).unwrap();
+    let toml = std::fs::read_to_string(examples().join("planar3.toml")).unwrap()
+        + "\n[region]\nx = [-600.0, 600.0]\ny = [-600.0, 600.0]\nz = [0.0, 100.0]\n";
+    let path = dir.path().join("robot.toml");
+    let e = parse_spatial_robot(&toml, &path).unwrap_err().to_string();
+    assert!(e.contains("robot.toml:") && e.contains("outside z = [0, 100]"), "{e}");
     let ur5 = examples().join("ur5.toml");
     assert_eq!(
         read_spatial_robot(&ur5).unwrap().planar.err(),

@@ -261,12 +261,24 @@ pub fn parse_spatial_robot(text: &str, path: &Path) -> Result<SpatialRobot, File
         region,
     };
     let planar = match planar_chain(&arm, raw.base_offset) {
-        Ok(chain) => Ok(
-            planar_arm(&chain, &name, raw.base_offset, sigma, region).map_err(|source| FileError::Arm {
+        Ok(chain) => {
+            if let Some(b) = region.filter(|b| !(b.z[0]..=b.z[1]).contains(&chain.height)) {
+                return Err(at(
+                    path,
+                    text,
+                    raw.region.as_ref().map_or(0..0, |r| r.span()),
+                    format!(
+                        "`region`: the chain is planar and its marker moves at z = {}, outside z = [{}, {}]: the device would never see it",
+                        chain.height, b.z[0], b.z[1]
+                    ),
+                ));
+            }
+            let arm = planar_arm(&chain, &name, raw.base_offset, sigma, region).map_err(|source| FileError::Arm {
                 path: path.to_path_buf(),
                 source,
-            })?,
-        ),
+            })?;
+            Ok(arm)
+        }
         Err(reason) => Err(reason),
     };
     Ok(SpatialRobot {
