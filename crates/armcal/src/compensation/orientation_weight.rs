@@ -32,19 +32,22 @@ impl<M: CalibrationModel + ?Sized> OrientationWeighted<'_, M> {
 
     /// W·y: an observation of the model as this weighted model sees it.
     pub fn weigh_target(&self, y: &[f64]) -> Vec<f64> {
-        y.iter()
-            .enumerate()
-            .map(|(k, v)| if (3..6).contains(&k) { v * self.length } else { *v })
-            .collect()
+        orientation_scaled(y, self.length)
     }
 
     /// W⁻¹·y.
     fn unweigh(&self, y: &[f64]) -> Vec<f64> {
-        y.iter()
-            .enumerate()
-            .map(|(k, v)| if (3..6).contains(&k) { v / self.length } else { *v })
-            .collect()
+        orientation_scaled(y, 1.0 / self.length)
     }
+}
+
+/// `y` with its orientation coordinates (3..6) multiplied by `factor`.
+fn orientation_scaled(y: &[f64], factor: f64) -> Vec<f64> {
+    let mut out = y.to_vec();
+    for v in out.iter_mut().take(6).skip(3) {
+        *v *= factor;
+    }
+    out
 }
 
 impl<M: CalibrationModel + ?Sized> CalibrationModel for OrientationWeighted<'_, M> {

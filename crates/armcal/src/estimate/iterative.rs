@@ -10,7 +10,7 @@ use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
-use crate::information::model_information::{pose_rows_into, rank_deficiency, PoseRows};
+use crate::information::model_information::{rank_deficiency, WhitenedSystem};
 use crate::information::Covariance;
 use crate::linalg::LsAccumulator;
 use crate::model::arm::Arm;
@@ -40,8 +40,9 @@ pub struct Fit {
     pub report: TerminationReport,
 }
 
-/// Stacks the whitened rows of every pose at `params`, each pose's rows weighted by
-/// √w_i, with its whitened residual when `observations` are given.
+/// Stacks the whitened rows of every pose at `params` ([`WhitenedSystem`]), each pose's
+/// rows weighted by √w_i, with its whitened residual when `observations` are given, and
+/// factors them by QR.
 fn stacked<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
@@ -52,25 +53,17 @@ fn stacked<M: CalibrationModel + ?Sized>(
 ) -> Result<crate::linalg::LsFactor<f64>> {
     let d = model.obs_dim();
     let p = params.len();
-    let mut acc = LsAccumulator::<f64>::with_rows_hint(p, d * plan.m());
+    let rows = d * plan.m();
+    let mut system = WhitenedSystem::new(rows, p);
+    system.fill(model, plan, params, observations, noise)?;
+    let mut acc = LsAccumulator::<f64>::with_rows_hint(p, rows);
     let mut row = vec![0.0; p];
-    let mut rows = PoseRows {
-        jacobian: DMatrix::zeros(d, p),
-        residual: nalgebra::DVector::zeros(d),
-    };
-    let mut f = vec![0.0; d];
-    for (i, q) in plan.poses().enumerate() {
-        let y = observations.map(|o| &o[i * d..(i + 1) * d]);
-        if !pose_rows_into(model, q, params, y, noise, &mut rows, &mut f) {
-            return Err(DataError::BadCovariance { pose: i + 1 }.into());
+    for k in 0..rows {
+        let s = weights.map_or(1.0, |w| w[k / d].sqrt());
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = s * system.jacobian[(k, j)];
         }
-        let s = weights.map_or(1.0, |w| w[i].sqrt());
-        for k in 0..d {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = s * rows.jacobian[(k, j)];
-            }
-            acc.push_row(&row, s * rows.residual[k]);
-        }
+        acc.push_row(&row, s * system.residual[k]);
     }
     Ok(acc.finish())
 }

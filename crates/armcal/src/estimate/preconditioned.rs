@@ -30,6 +30,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{IterativeOptions, Termination, TerminationReport};
+use crate::information::model_information::WhitenedSystem;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
@@ -38,62 +39,6 @@ use crate::model::plan::Plan;
 /// √ε. The outer iteration's error then contracts by at least this factor per step on
 /// top of Gauss–Newton's own rate (an inexact Newton method with forcing term √ε).
 const INNER_TOLERANCE: f64 = 1.490_116_119_384_765_6e-8;
-
-/// The whitened Jacobian J̃ (m·d × p) and residual r̃ (m·d) of a plan at π.
-struct System {
-    jacobian: DMatrix<f64>,
-    residual: DVector<f64>,
-    predicted: Vec<f64>,
-}
-
-impl System {
-    fn new(rows: usize, p: usize) -> System {
-        System {
-            jacobian: DMatrix::zeros(rows, p),
-            residual: DVector::zeros(rows),
-            predicted: vec![0.0; rows],
-        }
-    }
-
-    /// Fills J̃ and r̃ = L⁻¹(y ⊖ f) at `params` (r̃ = 0 without observations).
-    fn fill<M: CalibrationModel + ?Sized>(
-        &mut self,
-        model: &M,
-        plan: &Plan,
-        params: &[f64],
-        observations: Option<&[f64]>,
-        noise: Option<&ObservationNoise>,
-    ) -> Result<(), DataError> {
-        let d = model.obs_dim();
-        model.predict_many_with_jacobian(plan.as_flat(), params, &mut self.predicted, self.jacobian.as_view_mut());
-        // A noise the same at every pose is a scaling of rows, applied column by column.
-        let uniform = noise.and_then(ObservationNoise::row_scales);
-        if let Some(scales) = &uniform {
-            let w = scales.as_ref().ok_or(DataError::BadCovariance { pose: 1 })?;
-            for mut column in self.jacobian.column_iter_mut() {
-                for (v, s) in column.iter_mut().zip(w.iter().cycle()) {
-                    *v *= s;
-                }
-            }
-        }
-        for (i, q) in plan.poses().enumerate() {
-            let rows = i * d..(i + 1) * d;
-            let r = &mut self.residual.as_mut_slice()[rows.clone()];
-            match observations {
-                Some(y) => model.residual(&y[rows.clone()], &self.predicted[rows], r),
-                None => r.fill(0.0),
-            }
-            match (&uniform, noise) {
-                (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
-                (None, Some(nm)) if !nm.whiten_rows(model, q, params, self.jacobian.rows_mut(i * d, d), r) => {
-                    return Err(DataError::BadCovariance { pose: i + 1 });
-                }
-                _ => {}
-            }
-        }
-        Ok(())
-    }
-}
 
 /// The fixed factor R* of the whitened Jacobian of a plan at one parameter vector
 /// (module docs).
@@ -118,7 +63,7 @@ impl Preconditioner {
         if rows < p {
             return Ok(None);
         }
-        let mut system = System::new(rows, p);
+        let mut system = WhitenedSystem::new(rows, p);
         system.fill(model, plan, params, None, noise)?;
         let r = system.jacobian.qr().r();
         let Some(rinv) = r.solve_upper_triangular(&DMatrix::identity(p, p)) else {
@@ -223,7 +168,7 @@ pub(crate) fn iterate_preconditioned<M: CalibrationModel + ?Sized>(
     let mut params = start.to_vec();
     let tolerance = options.step_tolerance * model.length_scale();
     let floor = 0.1 * tolerance / pre.scaled_inverse_norm;
-    let mut system = System::new(plan.m() * model.obs_dim(), params.len());
+    let mut system = WhitenedSystem::new(plan.m() * model.obs_dim(), params.len());
     let mut report = TerminationReport {
         termination: Termination::MaxIterations,
         iterations: 0,

@@ -14,6 +14,7 @@
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 use crate::error::identifiability::{Combination, RankDeficiency};
+use crate::error::DataError;
 use crate::information::criteria::Criterion;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
@@ -71,6 +72,67 @@ pub fn pose_rows_into<M: CalibrationModel + ?Sized>(
     match noise {
         Some(nm) => nm.whiten(model, q, params, &mut rows.jacobian, &mut rows.residual),
         None => true,
+    }
+}
+
+/// The whitened Jacobian J̃ (m·d × p) and residual r̃ (m·d) of a whole plan at π, pose
+/// i in rows i·d…, from one [`CalibrationModel::predict_many_with_jacobian`] call (so
+/// a model's work that depends on π alone is done once); reused across iterations.
+pub(crate) struct WhitenedSystem {
+    /// J̃.
+    pub jacobian: DMatrix<f64>,
+    /// r̃.
+    pub residual: DVector<f64>,
+    predicted: Vec<f64>,
+}
+
+impl WhitenedSystem {
+    /// A system of `rows` = m·d rows and p columns.
+    pub fn new(rows: usize, p: usize) -> WhitenedSystem {
+        WhitenedSystem {
+            jacobian: DMatrix::zeros(rows, p),
+            residual: DVector::zeros(rows),
+            predicted: vec![0.0; rows],
+        }
+    }
+
+    /// Fills J̃ and r̃ = L⁻¹(y ⊖ f) at `params` (r̃ = 0 without observations).
+    pub fn fill<M: CalibrationModel + ?Sized>(
+        &mut self,
+        model: &M,
+        plan: &Plan,
+        params: &[f64],
+        observations: Option<&[f64]>,
+        noise: Option<&ObservationNoise>,
+    ) -> Result<(), DataError> {
+        let d = model.obs_dim();
+        model.predict_many_with_jacobian(plan.as_flat(), params, &mut self.predicted, self.jacobian.as_view_mut());
+        // A noise the same at every pose is a scaling of rows, applied column by column.
+        let uniform = noise.and_then(ObservationNoise::row_scales);
+        if let Some(scales) = &uniform {
+            let w = scales.as_ref().ok_or(DataError::BadCovariance { pose: 1 })?;
+            for mut column in self.jacobian.column_iter_mut() {
+                for (v, s) in column.iter_mut().zip(w.iter().cycle()) {
+                    *v *= s;
+                }
+            }
+        }
+        for (i, q) in plan.poses().enumerate() {
+            let rows = i * d..(i + 1) * d;
+            let r = &mut self.residual.as_mut_slice()[rows.clone()];
+            match observations {
+                Some(y) => model.residual(&y[rows.clone()], &self.predicted[rows], r),
+                None => r.fill(0.0),
+            }
+            match (&uniform, noise) {
+                (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
+                (None, Some(nm)) if !nm.whiten_rows(model, q, params, self.jacobian.rows_mut(i * d, d), r) => {
+                    return Err(DataError::BadCovariance { pose: i + 1 });
+                }
+                _ => {}
+            }
+        }
+        Ok(())
     }
 }
 
