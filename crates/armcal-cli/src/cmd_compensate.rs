@@ -55,7 +55,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let cmds = &o.commands;
     let unreachable = o.unreachable();
     if let (Some(out), Some(plan)) = (&a.output, o.plan()) {
-        emit(Some(out), &armcal::io::plan_to_csv(&plan))?;
+        emit(Some(out), &armcal::io::plan_to_csv(&arm, &plan))?;
     }
     if a.json {
         print_json(&o.to_json())?;
@@ -79,7 +79,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                     predicted_std,
                     ..
                 } => {
-                    r.extend(q.iter().map(|v| format!("{:.5}", v.to_degrees())));
+                    r.extend(o.file_pose(q).iter().map(|v| format!("{:.5}", v.to_degrees())));
                     r.push(sig(*residual, 2));
                     r.push(predicted_std.map_or("n/a".into(), |v| sig(v, 3)));
                 }

@@ -139,7 +139,7 @@ fn render(o: &EvaluateOutcome) -> String {
     ]);
     t.row(vec![
         "largest |q_j|, j ≥ 2 (deg)".into(),
-        sig(plan.max_relative_angle().to_degrees(), 4),
+        sig(plan.to_file(arm).max_relative_angle().to_degrees(), 4),
         String::new(),
     ]);
     s.push_str(&t.render());

@@ -192,7 +192,7 @@ fn render(arm: &armcal::Arm, r: &Identification) -> String {
         r.report.as_ref().map_or(String::new(), |rep| format!(" ({rep})"))
     ));
     let mut t = Table::new(&["parameter", "estimate", "std error", "95% interval"]);
-    for row in armcal::estimate::diagnostics::parameter_rows(r) {
+    for row in armcal::estimate::diagnostics::parameter_rows(arm, r) {
         let [est, se, ci] = row.cells("n/a");
         t.row(vec![row.label, est, se, ci]);
     }

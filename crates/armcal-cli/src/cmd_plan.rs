@@ -200,7 +200,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     pb.finish_and_clear();
     let outcome = outcome?;
     let d = &outcome.designed;
-    let csv = armcal::io::plan_to_csv(&d.plan);
+    let csv = armcal::io::plan_to_csv(&outcome.arm, &d.plan);
     let mut outputs = Outputs::default();
     if let Some(p) = &a.svg {
         outputs.add(p, outcome.svg()?);
@@ -253,7 +253,7 @@ fn render(o: &PlanOutcome) -> String {
     }
     t.row(vec![
         "largest |q_j|, j ≥ 2 (deg)".into(),
-        sig(d.plan.max_relative_angle().to_degrees(), 4),
+        sig(d.plan.to_file(arm).max_relative_angle().to_degrees(), 4),
     ]);
     t.row(vec![
         "every pose inside the region".into(),
@@ -282,7 +282,7 @@ fn render(o: &PlanOutcome) -> String {
     if d.plan.m() <= 40 {
         s.push_str("\nPoses (deg):\n");
         let mut t = Table::new(&armcal::io::plan_header(arm.n()));
-        for q in d.plan.poses() {
+        for q in d.plan.to_file(arm).poses() {
             t.row(q.iter().map(|a| format!("{:.3}", a.to_degrees())).collect());
         }
         s.push_str(&t.render());

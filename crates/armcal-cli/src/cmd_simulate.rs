@@ -66,7 +66,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&o.result, &noise_label(&o.arm, o.sigma)));
+        print!("{}", render(&o.arm, &o.result, &noise_label(&o.arm, o.sigma)));
     }
     if o.result.not_converged > 0 {
         eprintln!(
@@ -77,7 +77,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn render(r: &SimulationResult, noise: &str) -> String {
+fn render(arm: &armcal::Arm, r: &SimulationResult, noise: &str) -> String {
+    // Under a joint map a bias is the URDF readings' (s times model (1)'s).
+    let sense = arm.joint_map().map_or(1.0, |map| map.sense);
     let mut s = format!(
         "armcal simulate: {} trials, {} estimator, σ = {}, seed {}\nprediction {noise}\n\n",
         r.options.trials,
@@ -108,7 +110,7 @@ fn render(r: &SimulationResult, noise: &str) -> String {
             sig(pt[k].to_degrees(), 4),
             sig(r.dq_std[k].to_degrees(), 4),
             sig(pq[k].to_degrees(), 4),
-            sig(r.dq_bias[k].to_degrees(), 2),
+            sig(sense * r.dq_bias[k].to_degrees(), 2),
         ]);
     }
     s.push_str(&t.render());

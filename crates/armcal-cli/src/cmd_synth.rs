@@ -47,7 +47,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         seed: a.seed,
     };
     let o = armcal::commands::synth(&arm, &plan, &errors, &request)?;
-    let csv = armcal::io::measurements_to_csv(&o.data);
+    let csv = armcal::io::measurements_to_csv(&o.arm, &o.data);
     if let Some(out) = &a.output {
         let mut outputs = Outputs::default();
         outputs.add(out, csv.clone());

@@ -302,6 +302,54 @@ fn planar_urdf_chain_runs_the_planar_way() {
         urdf.contains("\"shoulder\"") && urdf.contains("armcal_marker1"),
         "{urdf}"
     );
+    // The calibrated URDF is planar too, through a joint map: its errors turned the
+    // joints' origins, so its links are off +x at zero. Measured at its marker link, it
+    // is the truth: noise-free data from it at the same readings are the measurements,
+    // and identifying them on it finds no error.
+    std::fs::write(
+        p("calibrated.toml"),
+        "urdf = \"calibrated.urdf\"\ntip_link = \"armcal_marker1\"\nsigma = 0.02\n[measure]\nkind = \"position\"\nmarkers = [[0.0, 0.0, 0.0]]\n",
+    )
+    .unwrap();
+    std::fs::write(p("none.toml"), "dl = [0.0, 0.0, 0.0]\ndq = [0.0, 0.0, 0.0]\n").unwrap();
+    let out = armcal()
+        .args(["synth", "--sigma", "0"])
+        .arg("--robot")
+        .arg(p("calibrated.toml"))
+        .arg("--plan")
+        .arg(p("plan.csv"))
+        .arg("--errors")
+        .arg(p("none.toml"))
+        .assert()
+        .success();
+    let again = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let rows = |t: &str| -> Vec<Vec<f64>> {
+        t.lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (a, b) = (rows(&meas), rows(&again));
+    assert_eq!(a.len(), b.len());
+    for (ra, rb) in a.iter().zip(&b) {
+        for (x, y) in ra.iter().zip(rb) {
+            assert!((x - y).abs() < 1e-9, "{ra:?} vs {rb:?}");
+        }
+    }
+    let out = armcal()
+        .args(["identify", "--json"])
+        .arg("--robot")
+        .arg(p("calibrated.toml"))
+        .arg("--data")
+        .arg(p("meas.csv"))
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    assert_eq!(doc["model"], "planar");
+    for k in 0..3 {
+        assert!(doc["dl"][k].as_f64().unwrap().abs() < 1e-9, "{doc}");
+        assert!(doc["dq"][k].as_f64().unwrap().abs() < 1e-9, "{doc}");
+    }
 }
 
 /// `identify --validate` on a spatial robot: the held-out errors of the nominal and the

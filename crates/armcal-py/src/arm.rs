@@ -33,7 +33,7 @@ pub struct PyArm {
 /// The two kinds of arm behind `armcal.Arm`.
 pub enum Kind {
     /// A planar n-link arm.
-    Planar(armcal::Arm),
+    Planar(Box<armcal::Arm>),
     /// A spatial serial arm from URDF.
     Spatial(Box<SpatialRobot>),
 }
@@ -42,7 +42,7 @@ impl PyArm {
     /// The planar arm, or an InputError for a spatial one.
     pub fn planar(&self) -> PyResult<&armcal::Arm> {
         match &self.kind {
-            Kind::Planar(a) => Ok(a),
+            Kind::Planar(a) => Ok(a.as_ref()),
             Kind::Spatial(_) => Err(input("this applies to planar arms; the arm is spatial (from URDF)")),
         }
     }
@@ -108,9 +108,10 @@ impl PyArm {
             sigma,
             region,
             noise: None,
+            joint_map: None,
         };
         Ok(PyArm {
-            kind: Kind::Planar(armcal::Arm::new(spec).py()?),
+            kind: Kind::Planar(Box::new(armcal::Arm::new(spec).py()?)),
             chain: None,
         })
     }
@@ -124,7 +125,7 @@ impl PyArm {
             let robot = armcal::io::spatial_robot::parse_spatial_robot(&text, &path).py()?;
             return Ok(match robot.planar.clone() {
                 Ok(arm) => PyArm {
-                    kind: Kind::Planar(arm),
+                    kind: Kind::Planar(Box::new(arm)),
                     chain: Some(Box::new(robot)),
                 },
                 Err(_) => PyArm {
@@ -134,7 +135,7 @@ impl PyArm {
             });
         }
         Ok(PyArm {
-            kind: Kind::Planar(armcal::io::parse_robot(&text, &path).py()?),
+            kind: Kind::Planar(Box::new(armcal::io::parse_robot(&text, &path).py()?)),
             chain: None,
         })
     }
@@ -173,7 +174,9 @@ impl PyArm {
     #[getter]
     fn joint_min(&self) -> Option<Vec<f64>> {
         match &self.kind {
-            Kind::Planar(a) => a.spec().joint_min.map(|v| degrees(&v)),
+            Kind::Planar(a) => a
+                .has_limits()
+                .then(|| degrees(&a.reading_limits().iter().map(|r| r.min).collect::<Vec<_>>())),
             Kind::Spatial(r) => Some(joint_values(r, |j| j.min)),
         }
     }
@@ -181,7 +184,9 @@ impl PyArm {
     #[getter]
     fn joint_max(&self) -> Option<Vec<f64>> {
         match &self.kind {
-            Kind::Planar(a) => a.spec().joint_max.map(|v| degrees(&v)),
+            Kind::Planar(a) => a
+                .has_limits()
+                .then(|| degrees(&a.reading_limits().iter().map(|r| r.max).collect::<Vec<_>>())),
             Kind::Spatial(r) => Some(joint_values(r, |j| j.max)),
         }
     }

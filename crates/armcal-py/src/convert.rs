@@ -135,7 +135,7 @@ pub fn plan(arm: &Arm, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> 
     let t = table(obj, what, &header)?;
     plausible(&t, what, &header, arm.n())?;
     let q = t.values.iter().map(|d| d.to_radians()).collect();
-    let plan = Plan::from_flat(arm.n(), q).py()?;
+    let plan = Plan::from_flat(arm.n(), q).py()?.from_file(arm);
     let checked = if measurable {
         plan.check_measurable(arm)
     } else {
@@ -180,7 +180,7 @@ pub fn measurements(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<Measurements>
         q.extend(r[..n].iter().map(|d| d.to_radians()));
         xy.push([r[n], r[n + 1]]);
     }
-    let plan = Plan::from_flat(n, q).py()?;
+    let plan = Plan::from_flat(n, q).py()?.from_file(arm);
     Measurements::new(plan, xy).py()
 }
 
@@ -189,7 +189,8 @@ pub fn path(obj: &Bound<'_, PyAny>) -> Option<PathBuf> {
     obj.extract::<PathBuf>().ok()
 }
 
-/// Geometric errors from a dict `{"dl": [...], "dq": [...] (degrees), "base": [x, y]}`
+/// Geometric errors from a dict `{"dl": [...], "dq": [...] (degrees; offsets of the
+/// URDF's readings for a planar chain with a joint map), "base": [x, y]}`
 /// (an `identify` result is accepted as it is) or from the path of an errors file,
 /// with its covariance when the file has one.
 pub fn errors(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<(GeometricErrors, Option<Covariance>)> {
@@ -225,7 +226,8 @@ pub fn errors(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<(GeometricErrors, O
         dl,
         dq: dq.iter().map(|d| d.to_radians()).collect(),
         base,
-    };
+    }
+    .file_convention(arm);
     e.check_plausible(arm).map_err(|err| input(format!("errors: {err}")))?;
     Ok((e, None))
 }
@@ -258,7 +260,11 @@ pub fn targets(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<armcal::io::Target
     for r in t.values.chunks_exact(t.cols) {
         xy.push([r[0], r[1]]);
         if t.cols > 2 {
-            seeds.push(r[2..].iter().map(|d| d.to_radians()).collect());
+            let q: Vec<f64> = r[2..].iter().map(|d| d.to_radians()).collect();
+            seeds.push(match arm.joint_map() {
+                Some(map) => map.to_model(&q),
+                None => q,
+            });
         }
     }
     Ok((xy, (t.cols > 2).then_some(seeds)))

@@ -202,7 +202,7 @@ fn plan<'py>(
         files.push((p, outcome.svg().map_err(drawing)?.into_bytes()));
     }
     if let Some(p) = output {
-        files.push((p, armcal::io::plan_to_csv(&d.plan).into_bytes()));
+        files.push((p, armcal::io::plan_to_csv(&outcome.arm, &d.plan).into_bytes()));
     }
     commit(files)?;
     convert::to_py(py, &outcome.to_json())
@@ -279,7 +279,7 @@ fn synth<'py>(
     let request = SynthRequest { sigma, seed };
     let o = py.detach(|| armcal::commands::synth(a, &plan, &truth, &request)).py()?;
     if let Some(p) = output {
-        commit(vec![(p, armcal::io::measurements_to_csv(&o.data).into_bytes())])?;
+        commit(vec![(p, armcal::io::measurements_to_csv(&o.arm, &o.data).into_bytes())])?;
     }
     Ok(PyArray2::from_vec2(py, &o.rows())
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?
@@ -457,7 +457,7 @@ fn compensate<'py>(
     match o.plan() {
         Some(plan) => {
             if let Some(p) = output {
-                commit(vec![(p, armcal::io::plan_to_csv(&plan).into_bytes())])?;
+                commit(vec![(p, armcal::io::plan_to_csv(a, &plan).into_bytes())])?;
             }
             Ok(result)
         }

@@ -75,6 +75,37 @@ def test_planar_urdf_chain_is_a_planar_arm(tmp_path):
     assert '"elbow"' in urdf and "armcal_marker1" in urdf
 
 
+def test_planar_chain_mounted_upside_down_keeps_the_urdf_conventions(tmp_path):
+    """The example mounted upside down (a fixed root joint rolled by pi) turns about -z:
+    it is planar through the joint map theta = -q. Its files keep the URDF's readings
+    and the base x, y: the same readings put the marker at (x, -y) of the upright arm,
+    and the same joint offsets, in the URDF's sense, are identified from such data."""
+    urdf = (EXAMPLES / "planar3.urdf").read_text().replace(
+        '<link name="base"/>',
+        '<link name="world"/><link name="base"/><joint name="mount" type="fixed">'
+        '<parent link="world"/><child link="base"/>'
+        '<origin xyz="0 0 0" rpy="3.141592653589793 0 0"/></joint>')
+    (tmp_path / "planar3.urdf").write_text(urdf)
+    (tmp_path / "robot.toml").write_text((EXAMPLES / "planar3.toml").read_text())
+    upright = armcal.Arm.from_toml(EXAMPLES / "planar3.toml")
+    mounted = armcal.Arm.from_toml(tmp_path / "robot.toml")
+    assert mounted.model == "planar"
+    np.testing.assert_allclose(mounted.joint_min, upright.joint_min, rtol=0, atol=1e-9)
+    errors = {"dl": [0.3, -0.2, 0.1], "dq": [0.05, -0.04, 0.03]}
+    poses = armcal.plan(upright, 12)["poses"]
+    a = armcal.synth(upright, poses, errors=errors, sigma=0)
+    b = armcal.synth(mounted, poses, errors=errors, sigma=0)
+    np.testing.assert_allclose(b[:, :3], a[:, :3], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b[:, 3], a[:, 3], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b[:, 4], -a[:, 4], rtol=0, atol=1e-9)
+    r = armcal.identify(mounted, b)
+    np.testing.assert_allclose(r["dl"], errors["dl"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r["dq"], errors["dq"], rtol=0, atol=1e-9)
+    # A plan designed for the mounted arm is written as its readings, within its limits.
+    q = armcal.plan(mounted, 8)["poses"]
+    assert np.all(np.abs(q[:, :2]) <= np.degrees(2.6) + 1e-9)
+
+
 def test_spatial_validation_on_held_out_poses(ur5):
     errors = {"d_px_base": 0.4, "d_phix_shoulder_lift_joint": 0.02, "d_pz_elbow_joint": -0.3}
     train = armcal.plan(ur5, 60, method="random", certificate=False, seed=7)["poses"]

@@ -40,6 +40,31 @@ fn edited(edit_urdf: impl Fn(String) -> String, edit_toml: impl Fn(String) -> St
     parse_spatial_robot(&toml, &path).expect("the edited robot reads")
 }
 
+/// The URDF with a new root link `world` and a fixed joint to `base` turned by `rpy`:
+/// the same arm, seen in a base frame in which its axes point elsewhere.
+fn rooted(urdf: &str, rpy: &str) -> String {
+    urdf.replace(
+        "<link name=\"base\"/>",
+        &format!(
+            "<link name=\"world\"/><link name=\"base\"/><joint name=\"mount\" type=\"fixed\"><parent link=\"world\"/><child link=\"base\"/><origin xyz=\"0 0 0\" rpy=\"{rpy}\"/></joint>"
+        ),
+    )
+}
+
+/// The chain of a calibrated URDF text from the root to the marker link, in mm.
+fn calibrated_chain(text: &str) -> armcal::io::urdf_file::UrdfChain {
+    read_chain(
+        text,
+        Path::new("calibrated.urdf"),
+        &ChainSelection {
+            base_link: None,
+            tip_link: Some("armcal_marker1".into()),
+            per_metre: 1000.0,
+        },
+    )
+    .unwrap()
+}
+
 fn random_errors(n: usize, base: bool, rng: &mut impl Rng) -> GeometricErrors {
     GeometricErrors {
         dl: (0..n).map(|_| rng.random_range(-0.5..0.5)).collect(),
@@ -95,7 +120,7 @@ fn planar_model_equals_the_spatial_kinematics_with_errors() {
         let height = spatial_point(&robot, &[0.0; 3], &vec![0.0; 6 + 18 + 3])[2];
         for _ in 0..50 {
             let errors = random_errors(3, base_offset, &mut rng);
-            let params = planar_errors_as_placement(&robot.arm, &errors);
+            let params = planar_errors_as_placement(&robot.arm, &errors).unwrap();
             let q = random_pose(arm, &mut rng);
             let planar = position(arm, &q, Some(&errors));
             let spatial = spatial_point(&robot, &q, &params);
@@ -118,7 +143,7 @@ fn exact_estimator_recovers_errors_from_spatial_data() {
     let robot = edited(|u| u, |t| t.replace("base_offset = false", "base_offset = true"));
     let arm = robot.planar.as_ref().unwrap();
     let truth = random_errors(3, true, &mut rng);
-    let params = planar_errors_as_placement(&robot.arm, &truth);
+    let params = planar_errors_as_placement(&robot.arm, &truth).unwrap();
     let rows: Vec<Vec<f64>> = (0..12).map(|_| random_pose(arm, &mut rng)).collect();
     let plan = Plan::from_rows(3, &rows).unwrap();
     let xy = plan
@@ -154,16 +179,7 @@ fn calibrated_urdf_of_a_planar_chain_reproduces_the_planar_model() {
         text.contains("\"elbow\"") && text.contains("armcal_marker1"),
         "the user's joints are kept"
     );
-    let back = read_chain(
-        &text,
-        Path::new("calibrated.urdf"),
-        &ChainSelection {
-            base_link: None,
-            tip_link: Some("armcal_marker1".into()),
-            per_metre: 1000.0,
-        },
-    )
-    .unwrap();
+    let back = calibrated_chain(&text);
     for _ in 0..20 {
         let q = random_pose(arm, &mut rng);
         let p = back.chain.forward(&q).translation.vector;
@@ -185,7 +201,7 @@ fn chains_that_are_not_model_1_stay_spatial_and_say_why() {
                 |u| u.replacen("<axis xyz=\"0 0 1\"/>", "<axis xyz=\"0 1 0\"/>", 1),
                 |t| t,
             ),
-            NotPlanar::Axis { joint: 1 },
+            NotPlanar::Axis { joint: 2 },
         ),
         (
             // Joint 2's axis written as +z in the rolled frame turns about −z.
@@ -193,15 +209,24 @@ fn chains_that_are_not_model_1_stay_spatial_and_say_why() {
                 |u| u.replacen("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 1\"/>", 1),
                 |t| t,
             ),
-            NotPlanar::Axis { joint: 2 },
+            NotPlanar::Sense { joint: 2 },
         ),
         (
             edited(|u| u.replace("xyz=\"0 0 0.35\"", "xyz=\"0.01 0 0.35\""), |t| t),
             NotPlanar::Base,
         ),
         (
-            edited(|u| u.replace("xyz=\"0.18 0 0.03\"", "xyz=\"0.18 0.02 0.03\""), |t| t),
+            // Joint 3 straight above joint 2: link 2 has no length in the plane.
+            edited(|u| u.replace("xyz=\"0.18 0 0.03\"", "xyz=\"0 0 0.03\""), |t| t),
             NotPlanar::Link { link: 2 },
+        ),
+        (
+            // A tilted plane cannot hold the `[region]` box.
+            edited(
+                |u| rooted(&u, "0.3 0.2 0"),
+                |t| t + "\n[region]\nx = [-900.0, 900.0]\ny = [-900.0, 900.0]\nz = [-900.0, 900.0]\n",
+            ),
+            NotPlanar::Region,
         ),
         (
             edited(
@@ -241,7 +266,184 @@ fn chains_that_are_not_model_1_stay_spatial_and_say_why() {
         Some(NotPlanar::Axis { joint: 2 })
     );
     match armcal::io::read_robot(&ur5) {
-        Err(e @ FileError::Spatial { .. }) => assert!(e.to_string().contains("joint 2 does not turn about the base z")),
+        Err(e @ FileError::Spatial { .. }) => {
+            assert!(e.to_string().contains("joint 2's axis is not parallel to joint 1's"))
+        }
         other => panic!("expected a spatial refusal, got {other:?}"),
     }
+}
+
+/// The chains of parallel axes that are model (1) only through the joint map θ = s·q + c
+/// and the plane's coordinates: the example turned about its base (joints about −z, in
+/// the (x, z) plane about ±y, in the (y, z) plane about x, on a tilted plane), with
+/// links off +x at zero (a yaw of the mount, and of the elbow's origin).
+fn mapped_variants() -> Vec<(&'static str, SpatialRobot, f64)> {
+    let offset_elbow = |u: String| u.replace("rpy=\"3.141592653589793 0 0\"", "rpy=\"3.141592653589793 0 0.5\"");
+    vec![
+        (
+            "links off +x",
+            edited(|u| rooted(&offset_elbow(u), "0 0 0.7"), |t| t),
+            1.0,
+        ),
+        ("about -z", edited(|u| rooted(&u, "3.141592653589793 0 0"), |t| t), -1.0),
+        // The (x, z) plane has the normal −y, so joints about −y turn with s = +1.
+        (
+            "about -y",
+            edited(|u| rooted(&offset_elbow(u), "1.5707963267948966 0 0"), |t| t),
+            1.0,
+        ),
+        (
+            "about +y",
+            edited(|u| rooted(&u, "-1.5707963267948966 0 0"), |t| t),
+            -1.0,
+        ),
+        ("about +x", edited(|u| rooted(&u, "0 1.5707963267948966 0"), |t| t), 1.0),
+        (
+            "tilted",
+            edited(|u| rooted(&offset_elbow(u), "0.3 0.2 -0.4"), |t| t),
+            1.0,
+        ),
+    ]
+}
+
+/// A pose of URDF readings within the reading limits.
+fn random_reading(arm: &Arm, rng: &mut impl Rng) -> Vec<f64> {
+    arm.reading_limits()
+        .iter()
+        .map(|r| rng.random_range(r.min..r.max))
+        .collect()
+}
+
+/// For every mapped chain: model (1) at θ = s·q + c with random errors equals the plane
+/// coordinates of the URDF's forward kinematics at the readings q with the errors
+/// written as placement errors, and the marker's coordinate along the normal is
+/// constant.
+#[test]
+fn mapped_chains_are_model_1_in_their_plane() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+    for (what, robot, sense) in mapped_variants() {
+        let arm = robot
+            .planar
+            .as_ref()
+            .unwrap_or_else(|e| panic!("{what}: not planar: {e}"));
+        let map = arm.joint_map().unwrap_or_else(|| panic!("{what}: no joint map"));
+        assert_eq!(map.sense, sense, "{what}");
+        let chain = armcal::model::planar_chain::planar_chain(&robot.arm, false).unwrap();
+        let normal = chain.plane.normal();
+        for (l, want) in arm.lengths().iter().zip([260.0, 180.0, 120.0]) {
+            assert!((l - want).abs() < 1e-9, "{what}: {l} vs {want}");
+        }
+        for _ in 0..50 {
+            let errors = random_errors(3, false, &mut rng);
+            let params = planar_errors_as_placement(&robot.arm, &errors).unwrap();
+            let q = random_reading(arm, &mut rng);
+            let theta = map.to_model(&q);
+            arm.check_pose(1, &theta).unwrap();
+            let planar = position(arm, &theta, Some(&errors));
+            let p = nalgebra::Vector3::from(spatial_point(&robot, &q, &params));
+            let uv = chain.plane.coordinates(&p);
+            for (a, b) in planar.iter().zip(&uv) {
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "{what}: q {q:?}: planar {planar:?} vs spatial {uv:?}"
+                );
+            }
+            assert!((p.dot(&normal) - chain.height()).abs() < 1e-9, "{what}");
+        }
+    }
+}
+
+/// Measurements written as users write them — the URDF's readings and the plane's
+/// coordinates — read through the planar CSV reader and handed to the exact estimator
+/// give back the errors, in the readings' convention, to 1e-9; the errors file and the
+/// calibrated URDF round-trip too.
+#[test]
+fn mapped_chains_identify_from_their_files_and_write_a_calibrated_urdf() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(32);
+    for (what, robot, _) in mapped_variants() {
+        let arm = robot.planar.as_ref().unwrap();
+        let chain = armcal::model::planar_chain::planar_chain(&robot.arm, false).unwrap();
+        let truth = random_errors(3, false, &mut rng);
+        let params = planar_errors_as_placement(&robot.arm, &truth).unwrap();
+        let mut csv = String::from("q1,q2,q3,x,y\n");
+        let mut readings = Vec::new();
+        for _ in 0..12 {
+            let q = random_reading(arm, &mut rng);
+            let p = nalgebra::Vector3::from(spatial_point(&robot, &q, &params));
+            let [u, v] = chain.plane.coordinates(&p);
+            let deg: Vec<String> = q.iter().map(|a| format!("{:?}", a.to_degrees())).collect();
+            csv.push_str(&format!("{},{u:?},{v:?}\n", deg.join(",")));
+            readings.push(q);
+        }
+        let data = armcal::io::parse_measurements(&csv, Path::new("data.csv"), arm).unwrap();
+        let found = identify_exact(arm, &data).unwrap();
+        let (got, want) = (found.errors.file_convention(arm), truth.file_convention(arm));
+        for k in 0..3 {
+            assert!((got.dl[k] - want.dl[k]).abs() < 1e-9, "{what}: dl{k}");
+            assert!((got.dq[k] - want.dq[k]).abs() < 1e-11, "{what}: dq{k}");
+        }
+        // The CSV writer gives back the readings.
+        let written = armcal::io::measurements_to_csv(arm, &data);
+        let again = armcal::io::parse_measurements(&written, Path::new("again.csv"), arm).unwrap();
+        for (a, b) in again.plan.as_flat().iter().zip(data.plan.as_flat()) {
+            assert!((a - b).abs() < 1e-12, "{what}: {a} vs {b}");
+        }
+        let first: Vec<f64> = written
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .take(3)
+            .map(|v| v.parse().unwrap())
+            .collect();
+        for (a, b) in first.iter().zip(&readings[0]) {
+            assert!(
+                (a.to_radians() - armcal::model::joint::wrap_pi(*b)).abs() < 1e-9,
+                "{what}: {first:?} vs {:?}",
+                readings[0]
+            );
+        }
+        // The errors file holds the readings' offsets and reads back to the model's.
+        let toml = armcal::io::errors_to_toml(arm, &found.errors, None);
+        let back = armcal::io::parse_errors(&toml, Path::new("errors.toml"), arm).unwrap();
+        for k in 0..3 {
+            assert!((back.dq[k] - found.errors.dq[k]).abs() < 1e-15, "{what}");
+        }
+        assert!(
+            toml.contains(&format!("{:?}", got.dq[0].to_degrees())),
+            "{what}: {toml}"
+        );
+        // The calibrated URDF, read back, is the calibrated model at the readings.
+        let back = calibrated_chain(&planar_chain_urdf_text(&robot, &found.errors).unwrap());
+        for q in &readings {
+            let p = back.chain.forward(q).translation.vector;
+            let want = position(arm, &arm.joint_map().unwrap().to_model(q), Some(&found.errors));
+            let uv = chain.plane.coordinates(&p);
+            assert!(
+                (uv[0] - want[0]).abs() < 1e-9 && (uv[1] - want[1]).abs() < 1e-9,
+                "{what}: {uv:?} vs {want:?}"
+            );
+        }
+    }
+}
+
+/// The `[region]` of a chain in a base plane is read in the plane's coordinates: the
+/// (x, z) plane of joints about ±y takes the box's x and z, and its marker's constant y
+/// (−275 mm: the example's height, turned onto −y) must lie in the box's y range.
+#[test]
+fn a_region_is_read_in_the_plane() {
+    let region = "\n[region]\nx = [-700.0, 600.0]\ny = [-300.0, -250.0]\nz = [-100.0, 800.0]\n";
+    let robot = edited(|u| rooted(&u, "1.5707963267948966 0 0"), |t| t + region);
+    let arm = robot.planar.as_ref().unwrap();
+    let r = arm.region().unwrap();
+    assert_eq!((r.x, r.y), ([-700.0, 600.0], [-100.0, 800.0]));
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = std::fs::read_to_string(examples().join("planar3.urdf")).unwrap();
+    std::fs::write(dir.path().join("planar3.urdf"), rooted(&urdf, "1.5707963267948966 0 0")).unwrap();
+    let toml = std::fs::read_to_string(examples().join("planar3.toml")).unwrap()
+        + &region.replace("[-300.0, -250.0]", "[0.0, 50.0]");
+    let e = parse_spatial_robot(&toml, &dir.path().join("robot.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("robot.toml:") && e.contains("outside y = [0, 50]"), "{e}");
 }

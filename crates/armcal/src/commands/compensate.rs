@@ -28,6 +28,8 @@ pub struct CompensateRequest {
 pub struct CompensateOutcome {
     /// The arm's joint count.
     pub n: usize,
+    /// The arm (its joint map turns the commands into the URDF's readings).
+    pub arm: Arm,
     /// The commands, or why a target cannot be reached.
     pub commands: Vec<Command>,
 }
@@ -43,7 +45,11 @@ pub fn compensate(arm: &Arm, errors: &GeometricErrors, request: &CompensateReque
         request.covariance.as_ref(),
         &request.options,
     )?;
-    Ok(CompensateOutcome { n: arm.n(), commands })
+    Ok(CompensateOutcome {
+        n: arm.n(),
+        arm: arm.clone(),
+        commands,
+    })
 }
 
 impl CompensateOutcome {
@@ -69,7 +75,16 @@ impl CompensateOutcome {
             .collect()
     }
 
-    /// The commands as a plan (rad), when every target is reached.
+    /// A command as the URDF's readings under a joint map (rad).
+    pub fn file_pose(&self, q: &[f64]) -> Vec<f64> {
+        match self.arm.joint_map() {
+            Some(map) => map.to_file(q, self.arm.limits()),
+            None => q.to_vec(),
+        }
+    }
+
+    /// The commands as a plan (rad, model angles: write it with
+    /// [`crate::io::plan_to_csv`]), when every target is reached.
     pub fn plan(&self) -> Option<Plan> {
         let rows: Vec<&[f64]> = self.commands.iter().map(Command::q).collect::<Option<_>>()?;
         Plan::from_rows(self.n, &rows).ok()
@@ -96,7 +111,7 @@ impl CompensateOutcome {
                 } => CommandDocument {
                     row: i + 1,
                     target: *target,
-                    q: Some(deg(q)),
+                    q: Some(deg(&self.file_pose(q))),
                     residual: Some(*residual),
                     predicted_std: *predicted_std,
                     unreachable: None,

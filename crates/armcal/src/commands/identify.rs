@@ -27,6 +27,8 @@ pub struct IdentifyRequest {
 /// An identification with its robust weights, validation and warnings.
 #[derive(Debug, Clone)]
 pub struct IdentifyOutcome {
+    /// The arm identified.
+    pub arm: Arm,
     /// The estimate, its covariance, residuals and termination report.
     pub result: Identification,
     /// The robust weights, when robust identification was asked for.
@@ -56,6 +58,7 @@ pub fn identify(arm: &Arm, data: &Measurements, request: &IdentifyRequest) -> Re
     };
     let warnings = crate::estimate::warnings::calibration_warnings(arm, Some(data), &result, arm.sigma());
     Ok(IdentifyOutcome {
+        arm: arm.clone(),
         result,
         robust,
         validation,
@@ -85,7 +88,13 @@ impl IdentifyOutcome {
         if let Some(src) = source {
             comment.push_str(&format!(" of {src}"));
         }
-        crate::io::errors_to_toml_with_covariance(&r.errors, r.sigma_hat, r.covariance.as_ref(), Some(&comment))
+        crate::io::errors_to_toml_with_covariance(
+            &self.arm,
+            &r.errors,
+            r.sigma_hat,
+            r.covariance.as_ref(),
+            Some(&comment),
+        )
     }
 
     /// The document of `identify --json` (docs/formats.md).
@@ -97,19 +106,23 @@ impl IdentifyOutcome {
     pub fn document(&self) -> IdentifyDocument {
         let r = &self.result;
         let cov = r.covariance.as_ref();
+        // Under a joint map the angles are the URDF readings' (s·Δθ, s·Δq); no standard
+        // deviation changes.
+        let errors = r.errors.file_convention(&self.arm);
+        let sense = self.arm.joint_map().map_or(1.0, |map| map.sense);
         IdentifyDocument {
             model: "planar",
             n: r.n,
             m: r.m,
             method: self.method_name(),
             iterations: r.iterations(),
-            dl: r.errors.dl.clone(),
+            dl: errors.dl.clone(),
             dl_std: cov.map(|c| c.dl_std()),
-            dtheta: deg(&r.dtheta),
+            dtheta: deg(&r.dtheta).into_iter().map(|d| sense * d).collect(),
             dtheta_std: cov.map(|c| deg(&c.dtheta_std())),
-            dq: deg(&r.errors.dq),
+            dq: deg(&errors.dq),
             dq_std: cov.map(|c| deg(&c.dq_std())),
-            base: r.errors.base,
+            base: errors.base,
             base_std: cov.and_then(|c| c.base_std()),
             sigma_hat: r.sigma_hat,
             rms_residual: r.rms_residual,

@@ -170,6 +170,7 @@ impl PlanOutcome {
         let (arm, d, sigma) = (&self.arm, &self.designed, self.sigma);
         let cov = self.accuracy().map(|a| a.covariance);
         let cert = d.certificate.as_ref();
+        let file_plan = d.plan.to_file(arm);
         PlanDocument {
             model: "planar",
             n: arm.n(),
@@ -178,8 +179,8 @@ impl PlanOutcome {
             criterion: d.criterion.name(),
             d_efficiency: d.d_efficiency,
             certified_lower_bound: cert.map(|c| c.lower_bound),
-            poses: d.plan.poses().map(deg).collect(),
-            max_abs_q_deg: d.plan.max_relative_angle().to_degrees(),
+            poses: file_plan.poses().map(deg).collect(),
+            max_abs_q_deg: file_plan.max_relative_angle().to_degrees(),
             inside_region: d.inside_region,
             efficiency_one_possible: d.limitations.is_empty() && cert.is_none_or(|c| c.best_possible >= 1.0 - 1e-9),
             limitations: self.limitations(),

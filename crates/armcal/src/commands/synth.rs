@@ -56,10 +56,11 @@ pub fn synth(arm: &Arm, plan: &Plan, truth: &GeometricErrors, request: &SynthReq
 }
 
 impl SynthOutcome {
-    /// The measurement rows q1..qn (degrees), x, y.
+    /// The measurement rows q1..qn (degrees; the URDF's readings under a joint map), x, y.
     pub fn rows(&self) -> Vec<Vec<f64>> {
         self.data
             .plan
+            .to_file(&self.arm)
             .poses()
             .zip(&self.data.xy)
             .map(|(q, p)| {

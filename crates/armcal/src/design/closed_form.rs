@@ -12,7 +12,8 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::infeasibility::Infeasibility;
 use crate::error::Result;
 use crate::model::arm::Arm;
-use crate::model::feasible::{wrap_pi, Feasible};
+use crate::model::feasible::Feasible;
+use crate::model::joint::wrap_pi;
 use crate::model::joint::JointRange;
 use crate::model::plan::Plan;
 

@@ -20,7 +20,8 @@ use crate::error::{Error, OptionsError, Result};
 use crate::information::criteria::{a_value, e_value, g_value, log_det, Criterion};
 use crate::information::design_row;
 use crate::model::arm::Arm;
-use crate::model::feasible::{wrap_pi, Feasible};
+use crate::model::feasible::Feasible;
+use crate::model::joint::wrap_pi;
 use crate::model::plan::Plan;
 
 /// The coordinate-exchange state of one start.

@@ -21,7 +21,7 @@ use crate::error::{Error, OptionsError, Result};
 use crate::information::criteria::Criterion;
 use crate::information::model_information::{criterion_value, pose_rows};
 use crate::model::calibration_model::{CalibrationModel, JointKind};
-use crate::model::feasible::wrap_pi;
+use crate::model::joint::wrap_pi;
 use crate::model::joint::JointRange;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;

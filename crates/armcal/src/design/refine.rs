@@ -30,7 +30,8 @@ use num_complex::Complex64;
 
 use crate::information::criteria::Criterion;
 use crate::model::arm::Arm;
-use crate::model::feasible::{wrap_pi, Feasible};
+use crate::model::feasible::Feasible;
+use crate::model::joint::wrap_pi;
 
 /// Relative shrink of the region in the refinement, so that the result is strictly
 /// inside it.

@@ -92,6 +92,9 @@ pub enum ArmError {
         /// The upper bound.
         hi: f64,
     },
+    /// A joint map whose sense is not ±1 or whose zero angles are not finite.
+    #[error("the joint map's sense must be +1 or -1 and its zero angles finite")]
+    BadJointMap,
 }
 
 /// Rounds a value converted from degrees to radians and back to 9 decimals, so that

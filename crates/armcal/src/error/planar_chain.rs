@@ -1,4 +1,5 @@
-//! Why a URDF chain is not the planar arm of model (1). A leaf of the library.
+//! Why a URDF chain is not the planar arm of model (1), and a region that misses its
+//! plane. A leaf of the library.
 
 /// Which condition of model (1) a URDF chain fails (`model::planar_chain`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -10,18 +11,26 @@ pub enum NotPlanar {
         /// The joint.
         joint: usize,
     },
-    /// Joint `joint`'s axis is not the base z axis.
+    /// Joint `joint`'s axis is not parallel to joint 1's.
     Axis {
+        /// The joint.
+        joint: usize,
+    },
+    /// Joint `joint` turns about joint 1's axis in the opposite sense.
+    Sense {
         /// The joint.
         joint: usize,
     },
     /// Joint 1's axis misses the base origin, and the base position is not identified.
     Base,
-    /// Link `link`'s projected vector is not along +x at q = 0 (or has no length).
+    /// Link `link` has no length in the plane of motion.
     Link {
         /// The link.
         link: usize,
     },
+    /// A `[region]` box is given and the plane of motion is tilted, so that the box is
+    /// not a box in the plane.
+    Region,
 }
 
 impl std::fmt::Display for NotPlanar {
@@ -29,12 +38,39 @@ impl std::fmt::Display for NotPlanar {
         match self {
             NotPlanar::Measurement => write!(f, "it measures more than one marker position"),
             NotPlanar::Prismatic { joint } => write!(f, "joint {joint} is prismatic"),
-            NotPlanar::Axis { joint } => write!(f, "joint {joint} does not turn about the base z axis"),
+            NotPlanar::Axis { joint } => write!(f, "joint {joint}'s axis is not parallel to joint 1's"),
+            NotPlanar::Sense { joint } => write!(f, "joint {joint} turns about joint 1's axis in the opposite sense"),
             NotPlanar::Base => write!(
                 f,
                 "joint 1's axis misses the base origin (set `base_offset = true` to identify the base position)"
             ),
-            NotPlanar::Link { link } => write!(f, "link {link} is not along +x at q = 0"),
+            NotPlanar::Link { link } => write!(f, "link {link} has no length in the plane of motion"),
+            NotPlanar::Region => write!(
+                f,
+                "the plane of motion is tilted, so the `[region]` box is not a box in it"
+            ),
         }
+    }
+}
+
+/// A planar chain's marker never enters the `[region]` box: its constant base
+/// coordinate `axis` = `at` lies outside the box's `range` on that axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutsideRegion {
+    /// The base axis ("x", "y" or "z") the plane is perpendicular to.
+    pub axis: &'static str,
+    /// The marker's coordinate on it (length unit).
+    pub at: f64,
+    /// The box's range on it.
+    pub range: [f64; 2],
+}
+
+impl std::fmt::Display for OutsideRegion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the chain is planar and its marker moves at {} = {}, outside {} = [{}, {}]: the device would never see it",
+            self.axis, self.at, self.axis, self.range[0], self.range[1]
+        )
     }
 }

@@ -173,10 +173,12 @@ pub(crate) fn check_against(path: &Path, plan: &Plan, arm: &Arm, lines: &[usize]
 /// Parses a plan CSV (`q1..qn`, degrees) and checks it against the arm's joint limits.
 pub fn parse_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
     let (values, lines) = parse_table(text, path, &plan_header(arm.n()))?;
-    let plan = Plan::from_flat(arm.n(), values).map_err(|e| FileError::Data {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let plan = Plan::from_flat(arm.n(), values)
+        .map_err(|e| FileError::Data {
+            path: path.to_path_buf(),
+            source: e,
+        })?
+        .from_file(arm);
     check_against(path, &plan, arm, &lines)?;
     Ok(plan)
 }
@@ -226,10 +228,12 @@ pub fn parse_measurements(text: &str, path: &Path, arm: &Arm) -> Result<Measurem
         q.extend_from_slice(&r[..n]);
         xy.push([r[n], r[n + 1]]);
     }
-    let plan = Plan::from_flat(n, q).map_err(|e| FileError::Data {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
+    let plan = Plan::from_flat(n, q)
+        .map_err(|e| FileError::Data {
+            path: path.to_path_buf(),
+            source: e,
+        })?
+        .from_file(arm);
     Measurements::new(plan, xy).map_err(|e| FileError::Data {
         path: path.to_path_buf(),
         source: e,
@@ -251,11 +255,12 @@ pub(crate) fn fmt_num(v: f64) -> String {
     }
 }
 
-/// Formats a plan as CSV in degrees.
-pub fn plan_to_csv(plan: &Plan) -> String {
+/// Formats a plan of `arm` as CSV in degrees, as the URDF's readings under a joint map
+/// ([`Plan::to_file`]).
+pub fn plan_to_csv(arm: &Arm, plan: &Plan) -> String {
     let mut s = plan_header(plan.n()).join(",");
     s.push('\n');
-    for q in plan.poses() {
+    for q in plan.to_file(arm).poses() {
         let row: Vec<String> = q.iter().map(|a| fmt_num(a.to_degrees())).collect();
         s.push_str(&row.join(","));
         s.push('\n');
@@ -263,11 +268,12 @@ pub fn plan_to_csv(plan: &Plan) -> String {
     s
 }
 
-/// Formats measurements as CSV (angles in degrees; positions with full precision).
-pub fn measurements_to_csv(data: &Measurements) -> String {
+/// Formats measurements of `arm` as CSV (angles in degrees, as the URDF's readings
+/// under a joint map; positions with full precision).
+pub fn measurements_to_csv(arm: &Arm, data: &Measurements) -> String {
     let mut s = measurements_header(data.plan.n()).join(",");
     s.push('\n');
-    for (q, p) in data.plan.poses().zip(&data.xy) {
+    for (q, p) in data.plan.to_file(arm).poses().zip(&data.xy) {
         let mut row: Vec<String> = q.iter().map(|a| fmt_num(a.to_degrees())).collect();
         row.push(format!("{:?}", p[0]));
         row.push(format!("{:?}", p[1]));
@@ -280,7 +286,8 @@ pub fn measurements_to_csv(data: &Measurements) -> String {
 /// Targets (x, y) and, optionally, one seed posture (rad) per target.
 pub type Targets = (Vec<[f64; 2]>, Option<Vec<Vec<f64>>>);
 
-/// Parses a targets CSV: header `x,y`, or `x,y,q1..qn` with seed postures in degrees.
+/// Parses a targets CSV: header `x,y`, or `x,y,q1..qn` with seed postures in degrees
+/// (the URDF's readings under a joint map; returned as model angles).
 pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, FileError> {
     let n = arm.n();
     let first = text
@@ -307,7 +314,13 @@ pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, File
     let seeds = with_seeds.then(|| {
         values
             .chunks_exact(w)
-            .map(|r| r[2..].iter().map(|d| d.to_radians()).collect())
+            .map(|r| {
+                let q: Vec<f64> = r[2..].iter().map(|d| d.to_radians()).collect();
+                match arm.joint_map() {
+                    Some(map) => map.to_model(&q),
+                    None => q,
+                }
+            })
             .collect()
     });
     Ok((targets, seeds))

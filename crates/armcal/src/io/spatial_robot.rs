@@ -262,21 +262,22 @@ pub fn parse_spatial_robot(text: &str, path: &Path) -> Result<SpatialRobot, File
     };
     let planar = match planar_chain(&arm, raw.base_offset) {
         Ok(chain) => {
-            if let Some(b) = region.filter(|b| !(b.z[0]..=b.z[1]).contains(&chain.height)) {
-                return Err(at(
-                    path,
-                    text,
-                    raw.region.as_ref().map_or(0..0, |r| r.span()),
-                    format!(
-                        "`region`: the chain is planar and its marker moves at z = {}, outside z = [{}, {}]: the device would never see it",
-                        chain.height, b.z[0], b.z[1]
-                    ),
-                ));
-            }
-            let arm = planar_arm(&chain, &name, raw.base_offset, sigma, region).map_err(|source| FileError::Arm {
-                path: path.to_path_buf(),
-                source,
-            })?;
+            let plane_region = match &region {
+                None => None,
+                Some(b) => Some(chain.region(b).map_err(|miss| {
+                    at(
+                        path,
+                        text,
+                        raw.region.as_ref().map_or(0..0, |r| r.span()),
+                        format!("`region`: {miss}"),
+                    )
+                })?),
+            };
+            let arm =
+                planar_arm(&chain, &name, raw.base_offset, sigma, plane_region).map_err(|source| FileError::Arm {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
             Ok(arm)
         }
         Err(reason) => Err(reason),
@@ -293,15 +294,15 @@ pub fn parse_spatial_robot(text: &str, path: &Path) -> Result<SpatialRobot, File
     })
 }
 
-/// The planar arm of a planar chain: its lengths and ranges (limits only when some
-/// joint does not turn fully), the file's name, base offset and σ, and the region's x
-/// and y (the marker's height is constant).
+/// The planar arm of a planar chain: its lengths and ranges in model angles (limits
+/// only when some joint does not turn fully), its joint map, the file's name, base
+/// offset and σ, and the region in the plane's coordinates.
 fn planar_arm(
     chain: &PlanarChain,
     name: &str,
     base_offset: bool,
     sigma: f64,
-    region: Option<Box3>,
+    region: Option<Region>,
 ) -> Result<Arm, crate::error::ArmError> {
     let limited = chain.ranges.iter().any(|r| !r.is_full());
     Arm::new(ArmSpec {
@@ -311,8 +312,9 @@ fn planar_arm(
         joint_max: limited.then(|| chain.ranges.iter().map(|r| r.max).collect()),
         base_offset,
         sigma: Some(sigma),
-        region: region.map(|b| Region { x: b.x, y: b.y }),
+        region,
         noise: None,
+        joint_map: Some(chain.map.clone()),
     })
 }
 

@@ -65,6 +65,7 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
             y: r.get_ref().y,
         }),
         noise: None,
+        joint_map: None,
     };
     let mut spec = spec;
     if let Some(nt) = &raw.noise {
@@ -121,6 +122,7 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
             ArmError::BadSigma { .. } => raw.sigma.as_ref().map(|s| s.span()),
             ArmError::BadRegion { .. } => raw.region.as_ref().map(|s| s.span()),
             ArmError::BadNoise { .. } => raw.noise.as_ref().map(|s| s.span()),
+            ArmError::BadJointMap => None,
         };
         match span {
             Some(span) => at(path, text, span, e.to_string()),
@@ -150,7 +152,9 @@ pub(crate) struct ErrorsToml {
 }
 
 /// Parses a geometric errors file (docs/formats.md): `dl` in the length unit, `dq` in degrees,
-/// optional `base`. The counts must match the arm's n.
+/// optional `base`. The counts must match the arm's n. Under a joint map the file's `dq`
+/// are offsets of the URDF's readings, returned in model (1)'s convention
+/// ([`GeometricErrors::file_convention`]).
 pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError> {
     let raw: ErrorsToml = from_toml(text, path)?;
     for (field, v) in [("dl", &raw.dl), ("dq", &raw.dq)] {
@@ -214,11 +218,12 @@ pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricError
             ));
         }
     }
-    Ok(GeometricErrors {
+    let read = GeometricErrors {
         dl: raw.dl.get_ref().clone(),
         dq: raw.dq.get_ref().iter().map(|d| d.to_radians()).collect(),
         base: raw.base.map(|b| *b.get_ref()),
-    })
+    };
+    Ok(read.file_convention(arm))
 }
 
 /// Reads a geometric errors file.
@@ -280,27 +285,31 @@ pub fn read_errors_with_covariance(
         return bad(format!("is not positive semi-definite (an eigenvalue is {min_eig:e})"));
     }
     let n = arm.n();
-    let scale = |i: usize| if i < n { 1f64.to_radians() } else { 1.0 };
+    let sign = |i: usize| arm.joint_map().map_or(1.0, |map| map.param_sign(i));
+    let scale = |i: usize| if i < n { 1f64.to_radians() * sign(i) } else { 1.0 };
     let mat = nalgebra::DMatrix::from_fn(p, p, |i, j| m[i][j] * scale(i) * scale(j));
     Ok((errors, Some(crate::information::Covariance::from_real(n, mat))))
 }
 
-/// Formats errors as TOML with the identification's σ̂ and covariance (degrees for the
-/// Δθ rows and columns).
+/// Formats errors of `arm` as TOML with the identification's σ̂ and covariance (degrees
+/// for the Δθ rows and columns; in the URDF readings' convention under a joint map, S·C·S
+/// with S = diag(s on the angles, 1 elsewhere)).
 pub fn errors_to_toml_with_covariance(
+    arm: &Arm,
     errors: &GeometricErrors,
     sigma_hat: Option<f64>,
     cov: Option<&crate::information::Covariance>,
     comment: Option<&str>,
 ) -> String {
-    let mut s = errors_to_toml(errors, comment);
+    let mut s = errors_to_toml(arm, errors, comment);
     if let Some(sh) = sigma_hat {
         s.push_str(&format!("sigma_hat = {sh:?}\n"));
     }
     if let Some(c) = cov {
         let n = errors.n();
         let p = c.matrix.nrows();
-        let scale = |i: usize| if i < n { 1f64.to_degrees() } else { 1.0 };
+        let sign = |i: usize| arm.joint_map().map_or(1.0, |map| map.param_sign(i));
+        let scale = |i: usize| if i < n { 1f64.to_degrees() * sign(i) } else { 1.0 };
         s.push_str("# covariance of (Δθ_1..Δθ_n [deg], Δl_1..Δl_n, x0, y0)\ncovariance = [\n");
         for i in 0..p {
             let row: Vec<String> = (0..p)
@@ -313,8 +322,10 @@ pub fn errors_to_toml_with_covariance(
     s
 }
 
-/// Formats errors as the TOML of docs/formats.md (degrees for `dq`).
-pub fn errors_to_toml(errors: &GeometricErrors, comment: Option<&str>) -> String {
+/// Formats errors of `arm` (model (1)'s convention) as the TOML of docs/formats.md
+/// (degrees for `dq`; offsets of the URDF's readings under a joint map).
+pub fn errors_to_toml(arm: &Arm, errors: &GeometricErrors, comment: Option<&str>) -> String {
+    let errors = &errors.file_convention(arm);
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut s = String::new();
     if let Some(c) = comment {

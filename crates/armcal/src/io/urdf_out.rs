@@ -217,7 +217,10 @@ pub fn planar_urdf_text(
 pub fn planar_chain_urdf_text(robot: &SpatialRobot, errors: &GeometricErrors) -> Result<String, FileError> {
     let mut placed = robot.clone();
     placed.arm.errors = ErrorModel::Placement;
-    let params = planar_errors_as_placement(&placed.arm, errors);
+    let params = planar_errors_as_placement(&placed.arm, errors).map_err(|reason| FileError::Spatial {
+        path: robot.urdf_path.clone(),
+        reason,
+    })?;
     calibrated_urdf_text(&placed, &params)
 }
 

@@ -17,6 +17,7 @@ pub use crate::model::region::Region;
 
 use crate::error::{ArmError, DataError};
 use crate::model::joint::JointRange;
+use crate::model::joint_map::JointMap;
 use crate::model::noise::NoiseModel;
 
 /// The largest number of links armcal accepts. Larger arms are certainly typing
@@ -43,6 +44,9 @@ pub struct ArmSpec {
     pub region: Option<Region>,
     /// The noise model (`[noise]`); `None`: iid σ on x and y, perfect encoders.
     pub noise: Option<NoiseModel>,
+    /// For a planar URDF chain: θ = s·q + c, model (1)'s angles from the URDF's joint
+    /// readings (`model::joint_map`); `None`: θ = q. The limits above are in θ.
+    pub joint_map: Option<JointMap>,
 }
 
 /// A validated planar n-link arm: the nominal geometry and the experiment's constraints.
@@ -56,6 +60,7 @@ pub struct Arm {
     sigma: Option<f64>,
     region: Option<Region>,
     noise: Option<NoiseModel>,
+    joint_map: Option<JointMap>,
 }
 
 impl Arm {
@@ -157,7 +162,20 @@ impl Arm {
                 });
             }
         }
+        if let Some(map) = &spec.joint_map {
+            if map.zero.len() != n {
+                return Err(ArmError::LimitCount {
+                    field: "joint_map",
+                    expected: n,
+                    found: map.zero.len(),
+                });
+            }
+            if !(map.sense.abs() == 1.0 && map.zero.iter().all(|c| c.is_finite())) {
+                return Err(ArmError::BadJointMap);
+            }
+        }
         Ok(Arm {
+            joint_map: spec.joint_map.filter(|m| !m.is_identity()),
             noise: spec.noise,
             name: spec.name,
             lengths: spec.lengths,
@@ -188,6 +206,7 @@ impl Arm {
             sigma: self.sigma,
             region: self.region,
             noise: self.noise.clone(),
+            joint_map: self.joint_map.clone(),
         }
     }
 
@@ -207,6 +226,19 @@ impl Arm {
     pub fn limits(&self) -> &[JointRange] {
         &self.limits
     }
+    /// The joint ranges as the URDF's readings under a joint map (the inverse of
+    /// [`JointMap::range_to_model`]); [`Arm::limits`] otherwise.
+    pub fn reading_limits(&self) -> Vec<JointRange> {
+        match &self.joint_map {
+            None => self.limits.clone(),
+            Some(map) => self
+                .limits
+                .iter()
+                .enumerate()
+                .map(|(j, r)| map.range_to_file(j, *r))
+                .collect(),
+        }
+    }
     /// True when the robot file gave joint limits.
     pub fn has_limits(&self) -> bool {
         self.restricted
@@ -222,6 +254,11 @@ impl Arm {
     /// The measuring device's field of view.
     pub fn region(&self) -> Option<&Region> {
         self.region.as_ref()
+    }
+    /// The joint map θ = s·q + c of a planar URDF chain whose readings are not model
+    /// (1)'s angles; `None` when they are.
+    pub fn joint_map(&self) -> Option<&JointMap> {
+        self.joint_map.as_ref()
     }
     /// The noise model of the robot file, if any.
     pub fn noise(&self) -> Option<&NoiseModel> {
@@ -274,7 +311,8 @@ impl Arm {
         }
         v
     }
-    /// Checks that a pose has n finite angles inside the joint limits.
+    /// Checks that a pose has n finite angles (model angles θ) inside the joint limits;
+    /// an error gives the angle and the limits as the URDF's readings under a joint map.
     pub fn check_pose(&self, pose: usize, q: &[f64]) -> Result<(), DataError> {
         if q.len() != self.n() {
             return Err(DataError::PoseWidth {
@@ -292,12 +330,14 @@ impl Arm {
                 });
             }
             if self.restricted && !lim.contains(a) {
+                // Reported as the user wrote it: the URDF's reading and limits.
+                let reading = self.reading_limits()[j];
                 return Err(DataError::OutsideLimits {
                     pose,
                     joint: j + 1,
-                    value_deg: a.to_degrees(),
-                    min_deg: lim.min.to_degrees(),
-                    max_deg: lim.max.to_degrees(),
+                    value_deg: self.joint_map.as_ref().map_or(a, |map| map.reading(j, a)).to_degrees(),
+                    min_deg: reading.min.to_degrees(),
+                    max_deg: reading.max.to_degrees(),
                 });
             }
         }

@@ -13,7 +13,7 @@ use rand::Rng;
 
 use crate::model::arm::Arm;
 
-use crate::model::joint::JointRange;
+use crate::model::joint::{wrap_pi, JointRange};
 use crate::model::kinematics::position;
 
 /// The feasible poses of an arm.
@@ -199,15 +199,4 @@ pub fn sample_range<R: Rng + ?Sized>(rng: &mut R, l: &JointRange) -> f64 {
     } else {
         l.min
     }
-}
-
-/// Wraps an angle into (−π, π].
-pub fn wrap_pi(a: f64) -> f64 {
-    let mut x = a % (2.0 * PI);
-    if x > PI {
-        x -= 2.0 * PI;
-    } else if x <= -PI {
-        x += 2.0 * PI;
-    }
-    x
 }

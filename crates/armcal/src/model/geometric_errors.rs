@@ -56,6 +56,18 @@ impl GeometricErrors {
         GeometricErrors::from_dtheta(dl, &link_orientations(z, n), base)
     }
 
+    /// The errors between model (1)'s convention and the URDF readings' of `arm`
+    /// ([`crate::model::joint_map`]): the joint offsets times s. Its own inverse;
+    /// unchanged for an arm without a joint map.
+    pub fn file_convention(&self, arm: &Arm) -> GeometricErrors {
+        let sense = arm.joint_map().map_or(1.0, |map| map.sense);
+        GeometricErrors {
+            dl: self.dl.clone(),
+            dq: self.dq.iter().map(|&d| sense * d).collect(),
+            base: self.base,
+        }
+    }
+
     /// Number of links.
     pub fn n(&self) -> usize {
         self.dl.len()

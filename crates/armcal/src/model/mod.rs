@@ -10,6 +10,7 @@ pub mod feasible;
 pub mod geometric_errors;
 pub mod jacobian_check;
 pub mod joint;
+pub mod joint_map;
 pub mod kinematics;
 pub mod noise;
 pub mod observation_noise;

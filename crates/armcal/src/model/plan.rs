@@ -57,6 +57,31 @@ impl Plan {
     pub fn poses(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
         self.q.chunks_exact(self.n)
     }
+    /// The plan in the readings of `arm`'s URDF joints, q = s·(θ − c)
+    /// ([`crate::model::joint_map`]); unchanged for an arm without a joint map. What
+    /// every file, document and array that users see holds.
+    pub fn to_file(&self, arm: &Arm) -> Plan {
+        match arm.joint_map() {
+            None => self.clone(),
+            Some(map) => Plan {
+                n: self.n,
+                q: self.poses().flat_map(|t| map.to_file(t, arm.limits())).collect(),
+            },
+        }
+    }
+
+    /// The plan of URDF joint readings `self` in model (1)'s angles θ = s·q + c, the
+    /// inverse of [`Plan::to_file`].
+    pub fn from_file(self, arm: &Arm) -> Plan {
+        match arm.joint_map() {
+            None => self,
+            Some(map) => Plan {
+                n: self.n,
+                q: self.poses().flat_map(|q| map.to_model(q)).collect(),
+            },
+        }
+    }
+
     /// The flat row-major buffer.
     pub fn as_flat(&self) -> &[f64] {
         &self.q

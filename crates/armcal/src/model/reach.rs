@@ -172,7 +172,7 @@ pub(crate) fn cell_meets_region(
         (region.x[1], region.y[0]),
         (region.x[1], region.y[1]),
     ];
-    let rel = |x: f64, y: f64| crate::model::feasible::wrap_pi(y.atan2(x) - centre);
+    let rel = |x: f64, y: f64| crate::model::joint::wrap_pi(y.atan2(x) - centre);
     let b0 = corners.iter().map(|&(x, y)| rel(x, y)).fold(f64::INFINITY, f64::min) + centre;
     let b1 = corners
         .iter()

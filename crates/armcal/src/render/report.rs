@@ -286,7 +286,7 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
         h.push_str("</ul>");
     }
     h.push_str("<h2>Identified errors</h2><table><tr><th class=\"l\">parameter</th><th>estimate</th><th>standard error</th><th>95% interval</th></tr>");
-    for row in crate::estimate::diagnostics::parameter_rows(r) {
+    for row in crate::estimate::diagnostics::parameter_rows(arm, r) {
         let [est, se, ci] = row.cells("—");
         h.push_str(&format!(
             "<tr><td class=\"l\">{}</td><td>{est}</td><td>{se}</td><td>{ci}</td></tr>",
