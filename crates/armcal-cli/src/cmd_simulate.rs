@@ -78,8 +78,6 @@ pub fn run(a: Args) -> Result<ExitCode> {
 }
 
 fn render(arm: &armcal::Arm, r: &SimulationResult, noise: &str) -> String {
-    // Under a joint map a bias is the URDF readings' (s times model (1)'s).
-    let sense = arm.joint_map().map_or(1.0, |map| map.sense);
     let mut s = format!(
         "armcal simulate: {} trials, {} estimator, σ = {}, seed {}\nprediction {noise}\n\n",
         r.options.trials,
@@ -110,7 +108,8 @@ fn render(arm: &armcal::Arm, r: &SimulationResult, noise: &str) -> String {
             sig(pt[k].to_degrees(), 4),
             sig(r.dq_std[k].to_degrees(), 4),
             sig(pq[k].to_degrees(), 4),
-            sig(sense * r.dq_bias[k].to_degrees(), 2),
+            // Under a joint map a bias is the URDF readings' (s_k times model (1)'s).
+            sig(arm.offset_sign(k) * r.dq_bias[k].to_degrees(), 2),
         ]);
     }
     s.push_str(&t.render());

@@ -204,14 +204,6 @@ fn chains_that_are_not_model_1_stay_spatial_and_say_why() {
             NotPlanar::Axis { joint: 2 },
         ),
         (
-            // Joint 2's axis written as +z in the rolled frame turns about −z.
-            edited(
-                |u| u.replacen("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 1\"/>", 1),
-                |t| t,
-            ),
-            NotPlanar::Sense { joint: 2 },
-        ),
-        (
             edited(|u| u.replace("xyz=\"0 0 0.35\"", "xyz=\"0.01 0 0.35\""), |t| t),
             NotPlanar::Base,
         ),
@@ -276,32 +268,44 @@ fn chains_that_are_not_model_1_stay_spatial_and_say_why() {
 /// The chains of parallel axes that are model (1) only through the joint map θ = s·q + c
 /// and the plane's coordinates: the example turned about its base (joints about −z, in
 /// the (x, z) plane about ±y, in the (y, z) plane about x, on a tilted plane), with
-/// links off +x at zero (a yaw of the mount, and of the elbow's origin).
-fn mapped_variants() -> Vec<(&'static str, SpatialRobot, f64)> {
+/// links off +x at zero (a yaw of the mount, and of the elbow's origin), and with joints
+/// that turn in opposite senses (the elbow's axis written as +z in its rolled frame).
+fn mapped_variants() -> Vec<(&'static str, SpatialRobot, [f64; 3])> {
     let offset_elbow = |u: String| u.replace("rpy=\"3.141592653589793 0 0\"", "rpy=\"3.141592653589793 0 0.5\"");
+    let flip_elbow = |u: String| u.replacen("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 1\"/>", 1);
+    let (up, down) = ([1.0; 3], [-1.0; 3]);
     vec![
         (
             "links off +x",
             edited(|u| rooted(&offset_elbow(u), "0 0 0.7"), |t| t),
-            1.0,
+            up,
         ),
-        ("about -z", edited(|u| rooted(&u, "3.141592653589793 0 0"), |t| t), -1.0),
+        ("about -z", edited(|u| rooted(&u, "3.141592653589793 0 0"), |t| t), down),
         // The (x, z) plane has the normal −y, so joints about −y turn with s = +1.
         (
             "about -y",
             edited(|u| rooted(&offset_elbow(u), "1.5707963267948966 0 0"), |t| t),
-            1.0,
+            up,
         ),
         (
             "about +y",
             edited(|u| rooted(&u, "-1.5707963267948966 0 0"), |t| t),
-            -1.0,
+            down,
         ),
-        ("about +x", edited(|u| rooted(&u, "0 1.5707963267948966 0"), |t| t), 1.0),
+        ("about +x", edited(|u| rooted(&u, "0 1.5707963267948966 0"), |t| t), up),
         (
             "tilted",
             edited(|u| rooted(&offset_elbow(u), "0.3 0.2 -0.4"), |t| t),
-            1.0,
+            up,
+        ),
+        ("opposite senses", edited(flip_elbow, |t| t), [1.0, -1.0, 1.0]),
+        (
+            "opposite senses, upside down, links off +x",
+            edited(
+                |u| rooted(&offset_elbow(flip_elbow(u)), "3.141592653589793 0 0.3"),
+                |t| t,
+            ),
+            [-1.0, 1.0, -1.0],
         ),
     ]
 }
@@ -446,4 +450,49 @@ fn a_region_is_read_in_the_plane() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("robot.toml:") && e.contains("outside y = [0, 50]"), "{e}");
+}
+
+/// The conventions of a chain whose joints turn in opposite senses, checked against the
+/// same arm written the usual way: the example with the elbow's axis written as +z in
+/// its rolled frame is the same arm with the elbow's reading negated. So its data at
+/// (q1, −q2, q3) are the example's at (q1, q2, q3), the elbow's offset it identifies is
+/// minus the example's, and the link orientations Δθ_k (about joint 1's axis) are the
+/// example's.
+#[test]
+fn opposite_senses_keep_each_joints_reading_and_offset() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(33);
+    let upright = planar3();
+    let flipped = edited(
+        |u| u.replacen("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 1\"/>", 1),
+        |t| t,
+    );
+    let (a, b) = (upright.planar.as_ref().unwrap(), flipped.planar.as_ref().unwrap());
+    assert!(a.joint_map().is_none());
+    assert_eq!(b.joint_map().unwrap().sense, vec![1.0, -1.0, 1.0]);
+    let truth = random_errors(3, false, &mut rng);
+    let rows: Vec<Vec<f64>> = (0..10).map(|_| random_pose(a, &mut rng)).collect();
+    let plan = Plan::from_rows(3, &rows).unwrap();
+    let xy: Vec<[f64; 2]> = plan.poses().map(|q| position(a, q, Some(&truth))).collect();
+    let mut csv = String::from("q1,q2,q3,x,y\n");
+    for (q, p) in rows.iter().zip(&xy) {
+        let deg = [q[0], -q[1], q[2]].map(|v| format!("{:?}", v.to_degrees()));
+        csv.push_str(&format!("{},{:?},{:?}\n", deg.join(","), p[0], p[1]));
+    }
+    let data = armcal::io::parse_measurements(&csv, Path::new("data.csv"), b).unwrap();
+    let outcome = armcal::commands::identify(b, &data, &Default::default()).unwrap();
+    let doc = outcome.document();
+    let want_dq = [truth.dq[0], -truth.dq[1], truth.dq[2]].map(f64::to_degrees);
+    let want_dtheta = truth.dtheta();
+    for k in 0..3 {
+        assert!((doc.dl[k] - truth.dl[k]).abs() < 1e-9, "{doc:?}");
+        assert!((doc.dq[k] - want_dq[k]).abs() < 1e-9, "{doc:?}");
+        assert!((doc.dtheta[k] - want_dtheta[k].to_degrees()).abs() < 1e-9, "{doc:?}");
+    }
+    // The errors file in the readings' terms gives the same data on the flipped arm.
+    let toml = format!("dl = {:?}\ndq = {:?}\n", truth.dl, want_dq);
+    let read = armcal::io::parse_errors(&toml, Path::new("errors.toml"), b).unwrap();
+    for (q, p) in data.plan.poses().zip(&xy) {
+        let f = position(b, q, Some(&read));
+        assert!((f[0] - p[0]).abs() < 1e-9 && (f[1] - p[1]).abs() < 1e-9);
+    }
 }

@@ -106,10 +106,10 @@ impl IdentifyOutcome {
     pub fn document(&self) -> IdentifyDocument {
         let r = &self.result;
         let cov = r.covariance.as_ref();
-        // Under a joint map the angles are the URDF readings' (s·Δθ, s·Δq); no standard
-        // deviation changes.
+        // Under a joint map the angles are the URDF readings' (`model::joint_map`); no
+        // standard deviation changes.
         let errors = r.errors.file_convention(&self.arm);
-        let sense = self.arm.joint_map().map_or(1.0, |map| map.sense);
+        let sense = self.arm.orientation_sign();
         IdentifyDocument {
             model: "planar",
             n: r.n,

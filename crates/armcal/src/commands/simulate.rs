@@ -90,9 +90,17 @@ impl SimulateOutcome {
     pub fn document(&self) -> SimulateDocument {
         let r = &self.result;
         let c = &r.predicted.covariance;
-        // Under a joint map the biases are the URDF readings' (s times model (1)'s).
-        let sense = self.arm.joint_map().map_or(1.0, |map| map.sense);
-        let biased = |v: &[f64]| deg(v).into_iter().map(|d| sense * d).collect();
+        // Under a joint map the biases are the URDF readings' (`model::joint_map`).
+        let arm = &self.arm;
+        let dtheta_bias = deg(&r.dtheta_bias)
+            .into_iter()
+            .map(|d| arm.orientation_sign() * d)
+            .collect();
+        let dq_bias = deg(&r.dq_bias)
+            .into_iter()
+            .enumerate()
+            .map(|(k, d)| arm.offset_sign(k) * d)
+            .collect();
         SimulateDocument {
             model: "planar",
             trials: r.options.trials,
@@ -103,8 +111,8 @@ impl SimulateOutcome {
             dtheta_std: deg(&r.dtheta_std),
             dq_std: deg(&r.dq_std),
             dl_bias: r.dl_bias.clone(),
-            dtheta_bias: biased(&r.dtheta_bias),
-            dq_bias: biased(&r.dq_bias),
+            dtheta_bias,
+            dq_bias,
             base_std: r.base_std,
             not_converged: r.not_converged,
             mean_iterations: r.mean_iterations,

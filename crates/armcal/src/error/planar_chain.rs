@@ -16,11 +16,6 @@ pub enum NotPlanar {
         /// The joint.
         joint: usize,
     },
-    /// Joint `joint` turns about joint 1's axis in the opposite sense.
-    Sense {
-        /// The joint.
-        joint: usize,
-    },
     /// Joint 1's axis misses the base origin, and the base position is not identified.
     Base,
     /// Link `link` has no length in the plane of motion.
@@ -39,7 +34,6 @@ impl std::fmt::Display for NotPlanar {
             NotPlanar::Measurement => write!(f, "it measures more than one marker position"),
             NotPlanar::Prismatic { joint } => write!(f, "joint {joint} is prismatic"),
             NotPlanar::Axis { joint } => write!(f, "joint {joint}'s axis is not parallel to joint 1's"),
-            NotPlanar::Sense { joint } => write!(f, "joint {joint} turns about joint 1's axis in the opposite sense"),
             NotPlanar::Base => write!(
                 f,
                 "joint 1's axis misses the base origin (set `base_offset = true` to identify the base position)"

@@ -195,10 +195,10 @@ impl ParameterRow {
 
 /// The identified errors as table rows: Δl_k (length), Δθ_k and Δq_k (deg), then the
 /// base (x₀, y₀) when identified, each with its standard error from the covariance (16).
-/// Under `arm`'s joint map the angles are the URDF readings' (s times model (1)'s).
+/// Under `arm`'s joint map the angles are the URDF readings' (`model::joint_map`).
 pub fn parameter_rows(arm: &crate::model::arm::Arm, r: &Identification) -> Vec<ParameterRow> {
     let cov = r.covariance.as_ref();
-    let sense = arm.joint_map().map_or(1.0, |map| map.sense);
+
     let row = |label: String, estimate: f64, std: Option<f64>| ParameterRow { label, estimate, std };
     let mut rows = Vec::with_capacity(3 * r.n + 2);
     for k in 0..r.n {
@@ -211,14 +211,14 @@ pub fn parameter_rows(arm: &crate::model::arm::Arm, r: &Identification) -> Vec<P
     for k in 0..r.n {
         rows.push(row(
             format!("Δθ{} (deg)", k + 1),
-            sense * r.dtheta[k].to_degrees(),
+            arm.orientation_sign() * r.dtheta[k].to_degrees(),
             cov.map(|c| c.dtheta_std()[k].to_degrees()),
         ));
     }
     for k in 0..r.n {
         rows.push(row(
             format!("Δq{} (deg)", k + 1),
-            sense * r.errors.dq[k].to_degrees(),
+            arm.offset_sign(k) * r.errors.dq[k].to_degrees(),
             cov.map(|c| c.dq_std()[k].to_degrees()),
         ));
     }

@@ -170,7 +170,14 @@ impl Arm {
                     found: map.zero.len(),
                 });
             }
-            if !(map.sense.abs() == 1.0 && map.zero.iter().all(|c| c.is_finite())) {
+            if map.sense.len() != n {
+                return Err(ArmError::LimitCount {
+                    field: "joint_map",
+                    expected: n,
+                    found: map.sense.len(),
+                });
+            }
+            if !(map.sense.iter().all(|s| s.abs() == 1.0) && map.zero.iter().all(|c| c.is_finite())) {
                 return Err(ArmError::BadJointMap);
             }
         }
@@ -238,6 +245,16 @@ impl Arm {
                 .map(|(j, r)| map.range_to_file(j, *r))
                 .collect(),
         }
+    }
+    /// The sign s_k of joint k's zero offset between model (1)'s convention and the
+    /// URDF's readings ([`JointMap::offset_sign`]); 1 without a joint map.
+    pub fn offset_sign(&self, joint: usize) -> f64 {
+        self.joint_map.as_ref().map_or(1.0, |m| m.offset_sign(joint))
+    }
+    /// The sign s_1 of the link orientation offsets between model (1)'s convention and
+    /// the URDF's readings ([`JointMap::orientation_sign`]); 1 without a joint map.
+    pub fn orientation_sign(&self) -> f64 {
+        self.joint_map.as_ref().map_or(1.0, JointMap::orientation_sign)
     }
     /// True when the robot file gave joint limits.
     pub fn has_limits(&self) -> bool {

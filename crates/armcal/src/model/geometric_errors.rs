@@ -60,10 +60,14 @@ impl GeometricErrors {
     /// ([`crate::model::joint_map`]): the joint offsets times s. Its own inverse;
     /// unchanged for an arm without a joint map.
     pub fn file_convention(&self, arm: &Arm) -> GeometricErrors {
-        let sense = arm.joint_map().map_or(1.0, |map| map.sense);
         GeometricErrors {
             dl: self.dl.clone(),
-            dq: self.dq.iter().map(|&d| sense * d).collect(),
+            dq: self
+                .dq
+                .iter()
+                .enumerate()
+                .map(|(j, &d)| arm.offset_sign(j) * d)
+                .collect(),
             base: self.base,
         }
     }

@@ -2,11 +2,11 @@
 //!
 //! A chain of revolute joints whose axes are all parallel moves its marker in a plane
 //! perpendicular to them. In that plane it is model (1) — x + iy = P₁ + Σ_k l_k·e^{iΣ_{j≤k}
-//! θ_j}, the paper's eq. (1) — with the relative angles θ_k = s·q_k + c_k of the joint
+//! θ_j}, the paper's eq. (1) — with the relative angles θ_k = s_k·q_k + c_k of the joint
 //! readings q ([`JointMap`]). The chain must satisfy, at q = 0 and in the base frame:
 //! - one position marker, and revolute joints only;
-//! - every joint turns about an axis a_j parallel to one direction, all in the same
-//!   sense: a_j = s·N for one s = ±1 and the plane's normal N below;
+//! - every joint turns about an axis a_j parallel to one direction: a_j = s_j·N with
+//!   s_j = ±1 and the plane's normal N below;
 //! - joint 1's axis passes through the base origin (the nominal base of (1) is the
 //!   origin), or the robot file sets `base_offset = true`: then the base position
 //!   (x₀, y₀) of (1), where joint 1's axis meets the plane in the device's frame, is
@@ -28,12 +28,13 @@
 //! φ_k − φ_{k−1}.
 //!
 //! Proof: rotating joint j by q_j turns everything after it about a line along a_j =
-//! s·N, which changes no coordinate along N and turns the projected vectors v_k (k ≥ j)
-//! by s·q_j in the plane; so the projected marker is P₁ + Σ_k R(Σ_{j≤k} s·q_j)·v_k(0) =
-//! P₁ + Σ_k l_k·e^{i(φ_k + Σ_{j≤k} s·q_j)}, and φ_k = Σ_{j≤k} c_j makes it (1) in θ.
+//! s_j·N, which changes no coordinate along N and turns the projected vectors v_k
+//! (k ≥ j) by s_j·q_j in the plane; so the projected marker is P₁ + Σ_k R(Σ_{j≤k}
+//! s_j·q_j)·v_k(0) = P₁ + Σ_k l_k·e^{i(φ_k + Σ_{j≤k} s_j·q_j)}, and φ_k = Σ_{j≤k} c_j
+//! makes it (1) in θ.
 //! Heights along the axes (a SCARA's stacked links) play no part. Anything else — a
-//! pose measurement, several markers, a prismatic joint, axes that are not parallel or
-//! turn in both senses, a link with no length in the plane — is left to the spatial
+//! pose measurement, several markers, a prismatic joint, axes that are not parallel, a
+//! link with no length in the plane — is left to the spatial
 //! model, which is exact for every chain; [`NotPlanar`] says which condition failed.
 
 use nalgebra::{Point3, Vector3};
@@ -162,7 +163,7 @@ pub fn planar_chain(arm: &SpatialArm, base_offset: bool) -> Result<PlanarChain, 
     let mut t = Frame::identity();
     let mut axes_at = Vec::with_capacity(chain.joints.len() + 1);
     let mut plane = None;
-    let mut sense = 1.0;
+    let mut sense = Vec::with_capacity(chain.joints.len());
     for (j, joint) in chain.joints.iter().enumerate() {
         if joint.kind == JointKind::Prismatic {
             return Err(NotPlanar::Prismatic { joint: j + 1 });
@@ -174,11 +175,7 @@ pub fn planar_chain(arm: &SpatialArm, base_offset: bool) -> Result<PlanarChain, 
         if (axis - frame.normal() * along).norm() > 1e-9 {
             return Err(NotPlanar::Axis { joint: j + 1 });
         }
-        if j == 0 {
-            sense = along.signum();
-        } else if along.signum() != sense {
-            return Err(NotPlanar::Sense { joint: j + 1 });
-        }
+        sense.push(along.signum());
         axes_at.push(t.translation.vector);
     }
     let Some(plane) = plane else {
@@ -231,7 +228,7 @@ pub fn planar_chain(arm: &SpatialArm, base_offset: bool) -> Result<PlanarChain, 
 /// planar errors `errors` (in model (1)'s convention), for a chain that [`planar_chain`]
 /// accepts, or the condition it fails:
 /// - Δq_k turns link k onwards about N, so joint k's error frame is E(δ_k) =
-///   Rot(a_k, s·Δq_k) about the joint's own axis a_k = s·N, written in URDF's
+///   Rot(a_k, s_k·Δq_k) about the joint's own axis a_k = s_k·N, written in URDF's
 ///   roll-pitch-yaw;
 /// - Δl_k (k < n) moves joint k + 1's origin along link k, whose base-frame direction at
 ///   q = 0 is d_k = cos φ_k·e_x + sin φ_k·e_y (φ_k = Σ_{j≤k} c_j): its error frame's
@@ -273,7 +270,7 @@ pub fn planar_errors_as_placement(arm: &SpatialArm, errors: &GeometricErrors) ->
         }
         let turn = Frame::from_parts(
             nalgebra::Translation3::identity(),
-            nalgebra::Rotation3::from_axis_angle(&joint.axis, planar.map.sense * errors.dq[j]),
+            nalgebra::Rotation3::from_axis_angle(&joint.axis, planar.map.sense[j] * errors.dq[j]),
         );
         let [.., roll, pitch, yaw] = placement_of(&turn);
         delta[3..].copy_from_slice(&[roll, pitch, yaw]);
