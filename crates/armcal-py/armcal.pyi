@@ -45,7 +45,9 @@ class Arm:
     ) -> None: ...
     @staticmethod
     def from_toml(path: _Path) -> "Arm":
-        """Reads a robot file (TOML): planar, or spatial with ``urdf``."""
+        """Reads a robot file (TOML): planar, or spatial with ``urdf`` (planar when the
+        chain's joints turn about parallel axes; its arrays then hold the URDF's joint
+        readings, x and y in the plane of motion, and offsets of the readings)."""
     @property
     def model(self) -> Literal["planar", "spatial"]: ...
     @property
