@@ -260,11 +260,7 @@ pub fn targets(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<armcal::io::Target
     for r in t.values.chunks_exact(t.cols) {
         xy.push([r[0], r[1]]);
         if t.cols > 2 {
-            let q: Vec<f64> = r[2..].iter().map(|d| d.to_radians()).collect();
-            seeds.push(match arm.joint_map() {
-                Some(map) => map.to_model(&q),
-                None => q,
-            });
+            seeds.push(arm.angles_of_readings(r[2..].iter().map(|d| d.to_radians()).collect()));
         }
     }
     Ok((xy, (t.cols > 2).then_some(seeds)))

@@ -77,10 +77,7 @@ impl CompensateOutcome {
 
     /// A command as the URDF's readings under a joint map (rad).
     pub fn file_pose(&self, q: &[f64]) -> Vec<f64> {
-        match self.arm.joint_map() {
-            Some(map) => map.to_file(q, self.arm.limits()),
-            None => q.to_vec(),
-        }
+        self.arm.readings_of_angles(q)
     }
 
     /// The commands as a plan (rad, model angles: write it with

@@ -109,7 +109,6 @@ impl IdentifyOutcome {
         // Under a joint map the angles are the URDF readings' (`model::joint_map`); no
         // standard deviation changes.
         let errors = r.errors.file_convention(&self.arm);
-        let sense = self.arm.orientation_sign();
         IdentifyDocument {
             model: "planar",
             n: r.n,
@@ -118,7 +117,7 @@ impl IdentifyOutcome {
             iterations: r.iterations(),
             dl: errors.dl.clone(),
             dl_std: cov.map(|c| c.dl_std()),
-            dtheta: deg(&r.dtheta).into_iter().map(|d| sense * d).collect(),
+            dtheta: deg(&self.arm.orientations_in_readings(&r.dtheta)),
             dtheta_std: cov.map(|c| deg(&c.dtheta_std())),
             dq: deg(&errors.dq),
             dq_std: cov.map(|c| deg(&c.dq_std())),

@@ -91,16 +91,8 @@ impl SimulateOutcome {
         let r = &self.result;
         let c = &r.predicted.covariance;
         // Under a joint map the biases are the URDF readings' (`model::joint_map`).
-        let arm = &self.arm;
-        let dtheta_bias = deg(&r.dtheta_bias)
-            .into_iter()
-            .map(|d| arm.orientation_sign() * d)
-            .collect();
-        let dq_bias = deg(&r.dq_bias)
-            .into_iter()
-            .enumerate()
-            .map(|(k, d)| arm.offset_sign(k) * d)
-            .collect();
+        let dtheta_bias = deg(&self.arm.orientations_in_readings(&r.dtheta_bias));
+        let dq_bias = deg(&self.arm.offsets_in_readings(&r.dq_bias));
         SimulateDocument {
             model: "planar",
             trials: r.options.trials,

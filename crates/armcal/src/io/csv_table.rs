@@ -314,13 +314,7 @@ pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, File
     let seeds = with_seeds.then(|| {
         values
             .chunks_exact(w)
-            .map(|r| {
-                let q: Vec<f64> = r[2..].iter().map(|d| d.to_radians()).collect();
-                match arm.joint_map() {
-                    Some(map) => map.to_model(&q),
-                    None => q,
-                }
-            })
+            .map(|r| arm.angles_of_readings(r[2..].iter().map(|d| d.to_radians()).collect()))
             .collect()
     });
     Ok((targets, seeds))

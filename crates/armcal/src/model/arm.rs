@@ -163,18 +163,11 @@ impl Arm {
             }
         }
         if let Some(map) = &spec.joint_map {
-            if map.zero.len() != n {
+            if let Some(found) = [map.zero.len(), map.sense.len()].into_iter().find(|&len| len != n) {
                 return Err(ArmError::LimitCount {
                     field: "joint_map",
                     expected: n,
-                    found: map.zero.len(),
-                });
-            }
-            if map.sense.len() != n {
-                return Err(ArmError::LimitCount {
-                    field: "joint_map",
-                    expected: n,
-                    found: map.sense.len(),
+                    found,
                 });
             }
             if !(map.sense.iter().all(|s| s.abs() == 1.0) && map.zero.iter().all(|c| c.is_finite())) {
@@ -255,6 +248,33 @@ impl Arm {
     /// the URDF's readings ([`JointMap::orientation_sign`]); 1 without a joint map.
     pub fn orientation_sign(&self) -> f64 {
         self.joint_map.as_ref().map_or(1.0, JointMap::orientation_sign)
+    }
+    /// Model angles θ = s·q + c of URDF joint readings q ([`JointMap::to_model`]); q
+    /// itself without a joint map.
+    pub fn angles_of_readings(&self, q: Vec<f64>) -> Vec<f64> {
+        match &self.joint_map {
+            Some(map) => map.to_model(&q),
+            None => q,
+        }
+    }
+    /// URDF joint readings of model angles θ ([`JointMap::to_file`]); θ itself without
+    /// a joint map.
+    pub fn readings_of_angles(&self, theta: &[f64]) -> Vec<f64> {
+        match &self.joint_map {
+            Some(map) => map.to_file(theta, &self.limits),
+            None => theta.to_vec(),
+        }
+    }
+    /// Joint zero offsets Δq (or any per-joint angle errors: biases) as offsets of the
+    /// URDF's readings, s_k·Δq_k ([`JointMap::offset_sign`]); its own inverse.
+    pub fn offsets_in_readings(&self, dq: &[f64]) -> Vec<f64> {
+        dq.iter().enumerate().map(|(k, &d)| self.offset_sign(k) * d).collect()
+    }
+    /// Link orientation offsets Δθ about joint 1's axis, s_1·Δθ_k
+    /// ([`JointMap::orientation_sign`]); its own inverse.
+    pub fn orientations_in_readings(&self, dtheta: &[f64]) -> Vec<f64> {
+        let s = self.orientation_sign();
+        dtheta.iter().map(|&d| s * d).collect()
     }
     /// True when the robot file gave joint limits.
     pub fn has_limits(&self) -> bool {

@@ -62,12 +62,7 @@ impl GeometricErrors {
     pub fn file_convention(&self, arm: &Arm) -> GeometricErrors {
         GeometricErrors {
             dl: self.dl.clone(),
-            dq: self
-                .dq
-                .iter()
-                .enumerate()
-                .map(|(j, &d)| arm.offset_sign(j) * d)
-                .collect(),
+            dq: arm.offsets_in_readings(&self.dq),
             base: self.base,
         }
     }

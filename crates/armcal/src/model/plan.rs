@@ -61,24 +61,21 @@ impl Plan {
     /// ([`crate::model::joint_map`]); unchanged for an arm without a joint map. What
     /// every file, document and array that users see holds.
     pub fn to_file(&self, arm: &Arm) -> Plan {
-        match arm.joint_map() {
-            None => self.clone(),
-            Some(map) => Plan {
-                n: self.n,
-                q: self.poses().flat_map(|t| map.to_file(t, arm.limits())).collect(),
-            },
+        Plan {
+            n: self.n,
+            q: self.poses().flat_map(|t| arm.readings_of_angles(t)).collect(),
         }
     }
 
     /// The plan of URDF joint readings `self` in model (1)'s angles θ = s·q + c, the
     /// inverse of [`Plan::to_file`].
     pub fn from_file(self, arm: &Arm) -> Plan {
-        match arm.joint_map() {
-            None => self,
-            Some(map) => Plan {
-                n: self.n,
-                q: self.poses().flat_map(|q| map.to_model(q)).collect(),
-            },
+        if arm.joint_map().is_none() {
+            return self;
+        }
+        Plan {
+            n: self.n,
+            q: self.poses().flat_map(|q| arm.angles_of_readings(q.to_vec())).collect(),
         }
     }
 

@@ -59,9 +59,10 @@ pub struct PlaneFrame {
 }
 
 impl PlaneFrame {
-    /// The plane of joints about ±`axis` (a unit vector), by the module docs' rule.
+    /// The plane of joints about ±`axis` (a unit vector), by the module docs' rule; an
+    /// axis within 1e-9 of ±z (the tolerance of [`planar_chain`]'s parallel test) is ±z.
     pub fn for_axis(axis: &Vector3<f64>) -> PlaneFrame {
-        if axis.z.abs() >= 1.0 - 1e-12 {
+        if (axis - Vector3::z() * axis.z.signum()).norm() <= 1e-9 {
             return PlaneFrame {
                 x: Vector3::x(),
                 y: Vector3::y(),
