@@ -489,3 +489,73 @@ fn spatial_target_synth_json_svg_and_tolerance() {
         .assert()
         .code(2);
 }
+
+/// `examples/wall2.toml`, a 2R arm about the base +y axis, is planar in the (x, z)
+/// plane: its measurements' x and y columns are the base x and z, checked against the
+/// forward kinematics by hand (a turn q about +y takes +x to (cos q, 0, −sin q)), and
+/// errors in the readings' terms come back from data made with them.
+#[test]
+fn an_arm_on_a_wall_is_planar_in_the_xz_plane() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let robot = example("wall2.toml");
+    let out = armcal()
+        .args(["plan", "--points", "8", "--robot"])
+        .arg(&robot)
+        .arg("-o")
+        .arg(p("plan.csv"))
+        .assert()
+        .success();
+    assert!(String::from_utf8_lossy(&out.get_output().stdout).contains("wall2, planar, 2 links"));
+    for (name, errors) in [
+        ("none.toml", "dl = [0.0, 0.0]\ndq = [0.0, 0.0]\n"),
+        ("some.toml", "dl = [0.4, -0.3]\ndq = [0.05, -0.02]\n"),
+    ] {
+        std::fs::write(p(name), errors).unwrap();
+    }
+    let synth = |errors: &str, out: &str| {
+        armcal()
+            .args(["synth", "--sigma", "0", "--robot"])
+            .arg(&robot)
+            .arg("--plan")
+            .arg(p("plan.csv"))
+            .arg("--errors")
+            .arg(p(errors))
+            .arg("-o")
+            .arg(p(out))
+            .assert()
+            .success();
+        std::fs::read_to_string(p(out)).unwrap()
+    };
+    let nominal = synth("none.toml", "nominal.csv");
+    assert!(nominal.starts_with("q1,q2,x,y"), "{nominal}");
+    for line in nominal.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|s| s.parse().unwrap()).collect();
+        let (q1, q12) = (v[0].to_radians(), (v[0] + v[1]).to_radians());
+        let x = 400.0 * q1.cos() + 300.0 * q12.cos();
+        let z = -400.0 * q1.sin() - 300.0 * q12.sin();
+        assert!(
+            (v[2] - x).abs() < 1e-9 && (v[3] - z).abs() < 1e-9,
+            "{line}: want {x}, {z}"
+        );
+    }
+    synth("some.toml", "meas.csv");
+    let out = armcal()
+        .args(["identify", "--json", "--robot"])
+        .arg(&robot)
+        .arg("--data")
+        .arg(p("meas.csv"))
+        .arg("--urdf-out")
+        .arg(p("calibrated.urdf"))
+        .assert()
+        .success();
+    let doc = json(&out.get_output().stdout);
+    assert_eq!(doc["model"], "planar");
+    for (k, (dl, dq)) in [(0.4, 0.05), (-0.3, -0.02)].into_iter().enumerate() {
+        assert!((doc["dl"][k].as_f64().unwrap() - dl).abs() < 1e-9, "{doc}");
+        assert!((doc["dq"][k].as_f64().unwrap() - dq).abs() < 1e-9, "{doc}");
+    }
+    assert!(std::fs::read_to_string(p("calibrated.urdf"))
+        .unwrap()
+        .contains("armcal_marker1"));
+}
