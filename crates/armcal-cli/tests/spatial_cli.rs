@@ -18,6 +18,41 @@ fn json(out: &[u8]) -> serde_json::Value {
     serde_json::from_slice(out).expect("stdout is one JSON document")
 }
 
+/// `armcal synth --sigma 0` of a planar robot: the measurement CSV it prints.
+fn noise_free_synth(robot: &Path, plan: &Path, errors: &Path) -> String {
+    let out = armcal()
+        .args(["synth", "--sigma", "0", "--robot"])
+        .arg(robot)
+        .arg("--plan")
+        .arg(plan)
+        .arg("--errors")
+        .arg(errors)
+        .assert()
+        .success();
+    String::from_utf8(out.get_output().stdout.clone()).unwrap()
+}
+
+/// `armcal identify --json` of `data` on `robot`, with `extra` flags.
+fn identify_json(robot: &Path, data: &Path, extra: &[&std::ffi::OsStr]) -> serde_json::Value {
+    let out = armcal()
+        .args(["identify", "--json", "--robot"])
+        .arg(robot)
+        .arg("--data")
+        .arg(data)
+        .args(extra)
+        .assert()
+        .success();
+    json(&out.get_output().stdout)
+}
+
+/// The rows of a CSV text below its header, as numbers.
+fn csv_rows(text: &str) -> Vec<Vec<f64>> {
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
 #[test]
 fn spatial_workflow_end_to_end() {
     let dir = tempfile::tempdir().unwrap();
@@ -266,31 +301,11 @@ fn planar_urdf_chain_runs_the_planar_way() {
     let table = String::from_utf8(out.get_output().stdout.clone()).unwrap();
     assert!(table.contains("planar3, planar, 3 links"), "{table}");
     std::fs::write(p("errors.toml"), "dl = [0.3, -0.2, 0.1]\ndq = [0.05, -0.04, 0.03]\n").unwrap();
-    armcal()
-        .args(["synth", "--sigma", "0"])
-        .arg("--robot")
-        .arg(&robot)
-        .arg("--plan")
-        .arg(p("plan.csv"))
-        .arg("--errors")
-        .arg(p("errors.toml"))
-        .arg("-o")
-        .arg(p("meas.csv"))
-        .assert()
-        .success();
-    let meas = std::fs::read_to_string(p("meas.csv")).unwrap();
+    let meas = noise_free_synth(&robot, &p("plan.csv"), &p("errors.toml"));
+    std::fs::write(p("meas.csv"), &meas).unwrap();
     assert!(meas.starts_with("q1,q2,q3,x,y"), "{meas}");
-    let out = armcal()
-        .args(["identify", "--json"])
-        .arg("--robot")
-        .arg(&robot)
-        .arg("--data")
-        .arg(p("meas.csv"))
-        .arg("--urdf-out")
-        .arg(p("calibrated.urdf"))
-        .assert()
-        .success();
-    let doc = json(&out.get_output().stdout);
+    let urdf_out = p("calibrated.urdf");
+    let doc = identify_json(&robot, &p("meas.csv"), &["--urdf-out".as_ref(), urdf_out.as_os_str()]);
     assert_eq!(doc["model"], "planar");
     assert_eq!(doc["method"], "exact");
     for (k, (dl, dq)) in [(0.3, 0.05), (-0.2, -0.04), (0.1, 0.03)].into_iter().enumerate() {
@@ -312,39 +327,15 @@ fn planar_urdf_chain_runs_the_planar_way() {
     )
     .unwrap();
     std::fs::write(p("none.toml"), "dl = [0.0, 0.0, 0.0]\ndq = [0.0, 0.0, 0.0]\n").unwrap();
-    let out = armcal()
-        .args(["synth", "--sigma", "0"])
-        .arg("--robot")
-        .arg(p("calibrated.toml"))
-        .arg("--plan")
-        .arg(p("plan.csv"))
-        .arg("--errors")
-        .arg(p("none.toml"))
-        .assert()
-        .success();
-    let again = String::from_utf8(out.get_output().stdout.clone()).unwrap();
-    let rows = |t: &str| -> Vec<Vec<f64>> {
-        t.lines()
-            .skip(1)
-            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-            .collect()
-    };
-    let (a, b) = (rows(&meas), rows(&again));
+    let again = noise_free_synth(&p("calibrated.toml"), &p("plan.csv"), &p("none.toml"));
+    let (a, b) = (csv_rows(&meas), csv_rows(&again));
     assert_eq!(a.len(), b.len());
     for (ra, rb) in a.iter().zip(&b) {
         for (x, y) in ra.iter().zip(rb) {
             assert!((x - y).abs() < 1e-9, "{ra:?} vs {rb:?}");
         }
     }
-    let out = armcal()
-        .args(["identify", "--json"])
-        .arg("--robot")
-        .arg(p("calibrated.toml"))
-        .arg("--data")
-        .arg(p("meas.csv"))
-        .assert()
-        .success();
-    let doc = json(&out.get_output().stdout);
+    let doc = identify_json(&p("calibrated.toml"), &p("meas.csv"), &[]);
     assert_eq!(doc["model"], "planar");
     for k in 0..3 {
         assert!(doc["dl"][k].as_f64().unwrap().abs() < 1e-9, "{doc}");
@@ -513,43 +504,20 @@ fn an_arm_on_a_wall_is_planar_in_the_xz_plane() {
     ] {
         std::fs::write(p(name), errors).unwrap();
     }
-    let synth = |errors: &str, out: &str| {
-        armcal()
-            .args(["synth", "--sigma", "0", "--robot"])
-            .arg(&robot)
-            .arg("--plan")
-            .arg(p("plan.csv"))
-            .arg("--errors")
-            .arg(p(errors))
-            .arg("-o")
-            .arg(p(out))
-            .assert()
-            .success();
-        std::fs::read_to_string(p(out)).unwrap()
-    };
-    let nominal = synth("none.toml", "nominal.csv");
+    let nominal = noise_free_synth(&robot, &p("plan.csv"), &p("none.toml"));
     assert!(nominal.starts_with("q1,q2,x,y"), "{nominal}");
-    for line in nominal.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').map(|s| s.parse().unwrap()).collect();
+    for v in csv_rows(&nominal) {
         let (q1, q12) = (v[0].to_radians(), (v[0] + v[1]).to_radians());
         let x = 400.0 * q1.cos() + 300.0 * q12.cos();
         let z = -400.0 * q1.sin() - 300.0 * q12.sin();
         assert!(
             (v[2] - x).abs() < 1e-9 && (v[3] - z).abs() < 1e-9,
-            "{line}: want {x}, {z}"
+            "{v:?}: want {x}, {z}"
         );
     }
-    synth("some.toml", "meas.csv");
-    let out = armcal()
-        .args(["identify", "--json", "--robot"])
-        .arg(&robot)
-        .arg("--data")
-        .arg(p("meas.csv"))
-        .arg("--urdf-out")
-        .arg(p("calibrated.urdf"))
-        .assert()
-        .success();
-    let doc = json(&out.get_output().stdout);
+    std::fs::write(p("meas.csv"), noise_free_synth(&robot, &p("plan.csv"), &p("some.toml"))).unwrap();
+    let urdf_out = p("calibrated.urdf");
+    let doc = identify_json(&robot, &p("meas.csv"), &["--urdf-out".as_ref(), urdf_out.as_os_str()]);
     assert_eq!(doc["model"], "planar");
     for (k, (dl, dq)) in [(0.4, 0.05), (-0.3, -0.02)].into_iter().enumerate() {
         assert!((doc["dl"][k].as_f64().unwrap() - dl).abs() < 1e-9, "{doc}");
