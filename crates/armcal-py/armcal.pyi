@@ -28,9 +28,10 @@ class UnusableResultError(RuntimeError):
     """For ``compensate``: the whole result, with the unreachable targets."""
 
 class Arm:
-    """A planar n-link arm: nominal link lengths, joint limits (degrees), base offset,
-    measurement sigma (length unit) and the region the measuring device sees; or, from
-    a robot file with ``urdf``, a spatial serial arm (``model == "spatial"``)."""
+    """A robot arm, one type for every kind: a planar n-link arm (nominal link lengths,
+    joint limits in degrees, base offset, measurement sigma in the length unit, the
+    region the measuring device sees) or, from a robot file with ``urdf``, a spatial
+    serial arm (``model == "spatial"``). Every function takes any arm."""
 
     def __init__(
         self,
@@ -51,29 +52,44 @@ class Arm:
     @property
     def model(self) -> Literal["planar", "spatial"]: ...
     @property
+    def kind(self) -> Literal["planar", "spatial"]:
+        """The same as ``model``."""
+    @property
     def n(self) -> int:
-        """Number of links."""
+        """Number of links (joints)."""
     @property
     def name(self) -> Optional[str]: ...
     @property
-    def lengths(self) -> list[float]:
-        """Nominal link lengths (length unit)."""
+    def lengths(self) -> Optional[list[float]]:
+        """A planar arm's nominal link lengths (length unit); None for a spatial arm."""
     @property
     def joint_min(self) -> Optional[list[float]]:
-        """Lower joint limits (degrees), None when unrestricted."""
+        """Lower joint limits (degrees), None when a planar arm's joints are unrestricted."""
     @property
     def joint_max(self) -> Optional[list[float]]:
-        """Upper joint limits (degrees), None when unrestricted."""
+        """Upper joint limits (degrees), None when a planar arm's joints are unrestricted."""
     @property
     def base_offset(self) -> bool: ...
     @property
     def sigma(self) -> Optional[float]:
         """Measurement sigma in force (length unit)."""
     @property
+    def unit(self) -> Optional[Literal["mm", "m"]]:
+        """The files' length unit, None when a planar robot file states none."""
+    @property
+    def joint_names(self) -> list[str]:
+        """The URDF's joint names, else q1..qn."""
+    @property
+    def markers(self) -> Optional[list[list[float]]]:
+        """A spatial arm's markers in the tip frame (length unit); None otherwise."""
+    @property
     def region(self) -> Optional[dict[str, list[float]]]: ...
     @property
+    def parameter_names(self) -> list[str]:
+        """Names of the parameters results report, in their order."""
+    @property
     def parameters(self) -> list[str]:
-        """Names of the identified parameters, in the library's order."""
+        """The same as ``parameter_names``."""
 
 def plan(
     arm: Arm,
@@ -93,7 +109,7 @@ def plan(
     output: Optional[_Path] = None,
     candidates: Optional[Union[_Array, _Path]] = None,
 ) -> _Result:
-    """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees. Spatial arms:
+    """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees.
     ``candidates`` selects the poses from a pool, with a certified efficiency bound."""
 
 def evaluate(
@@ -104,8 +120,11 @@ def evaluate(
     test_poses: Optional[Union[_Array, _Path]] = None,
     svg: Optional[_Path] = None,
     map: Optional[_Path] = None,
+    candidates: Optional[Union[_Array, _Path]] = None,
+    seed: int = 1,
 ) -> _Result:
-    """Scores a plan; an unidentifiable plan gives ``identifiable: False``."""
+    """Scores a plan; an unidentifiable plan gives ``identifiable: False``. The
+    D-efficiency is measured against ``plan``'s reference (``candidates``, ``seed``)."""
 
 def synth(
     arm: Arm,
@@ -116,13 +135,14 @@ def synth(
     seed: int = 1,
     output: Optional[_Path] = None,
 ) -> npt.NDArray[np.float64]:
-    """Virtual measurements, (m, n + 2): q1..qn (degrees), x, y."""
+    """Virtual measurements, (m, n + d): q1..qn (degrees), then the observed columns
+    (x, y of a planar arm)."""
 
 def identify(
     arm: Arm,
     data: Union[_Array, Tuple[_Array, _Array], _Path],
     *,
-    method: Literal["exact", "iterative"] = "exact",
+    method: Optional[Literal["exact", "iterative"]] = None,
     robust: Optional[Union[bool, Literal["huber", "tukey"]]] = None,
     validate: Optional[Union[_Array, Tuple[_Array, _Array], _Path]] = None,
     output: Optional[_Path] = None,
@@ -143,7 +163,7 @@ def simulate(
     sigma: Optional[float] = None,
     trials: int = 10000,
     seed: int = 2011,
-    method: Literal["exact", "iterative"] = "exact",
+    method: Optional[Literal["exact", "iterative"]] = None,
 ) -> _Result:
     """Monte Carlo spread of the identified errors against the prediction."""
 

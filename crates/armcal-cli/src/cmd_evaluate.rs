@@ -4,10 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::commands::{EvaluateOutcome, EvaluateRequest};
+use armcal::commands::{EvaluateDocument, EvaluateOutcome, EvaluateRequest};
 use armcal::Error;
 
-use crate::common::{noise_label, positive, print_json, robot, Outputs};
+use crate::cmd_plan::accuracy_table;
+use crate::common::{describe, noise_label, positive, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -22,69 +23,55 @@ pub struct Args {
     /// scaling its covariance); default: the robot file's.
     #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
     sigma: Option<f64>,
-    /// Draw the plan (postures, annulus, region, end-effector points) as SVG.
+    /// Draw the plan (a planar arm's postures, annulus, region, end-effector points;
+    /// a spatial arm's observed points in three views) as SVG.
     #[arg(long, value_name = "FILE")]
     svg: Option<PathBuf>,
-    /// Draw the predicted end-effector error over the workspace as an SVG heat map.
+    /// Draw the predicted end-effector error over a planar arm's workspace as an SVG
+    /// heat map.
     #[arg(long, value_name = "FILE")]
     map: Option<PathBuf>,
-    /// Test poses (CSV q1..qn, degrees): report ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) at each.
+    /// Test poses (CSV q1..qn, degrees): report the predicted position error
+    /// ρ = √(tr(J_x·C·J_xᵀ)) of the calibrated model at each.
     #[arg(long, value_name = "FILE")]
     test_poses: Option<PathBuf>,
+    /// The pool the plan was selected from (`plan --candidates`): the reference of the
+    /// D-efficiency, as for `plan`.
+    #[arg(long, value_name = "POOL.csv")]
+    candidates: Option<PathBuf>,
+    /// Seed of the reference design over the joint box (`plan --seed`).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        use crate::cmd_spatial::refuse;
-        refuse(
-            a.map.is_some(),
-            "--map draws the accuracy over a planar arm's workspace; for a spatial robot give the poses to predict at with --test-poses",
-        )?;
-        return crate::cmd_spatial::evaluate(
-            &sr,
-            &a.plan,
-            a.sigma,
-            a.test_poses.as_deref(),
-            a.svg.as_ref(),
-            2011,
-            a.json,
-        );
+    let robot = robot(&a.robot)?;
+    if a.map.is_some() && robot.planar().is_none() {
+        return Err(Error::Options(armcal::error::OptionsError::Conflict(
+            "--map draws the accuracy over a planar arm's workspace; for this robot give the poses to predict at with --test-poses",
+        ))
+        .into());
     }
-    let arm = robot(&a.robot)?;
-    let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;
-    let test_poses = match &a.test_poses {
-        Some(tp) => Some(armcal::io::read_plan(tp, &arm).map_err(Error::from)?),
-        None => None,
-    };
+    let plan = armcal::io::read_robot_measurable_plan(&a.plan, &robot).map_err(Error::from)?;
+    let read_plan = |p: &PathBuf| armcal::io::read_robot_plan(p, &robot).map_err(Error::from);
     let request = EvaluateRequest {
         sigma: a.sigma,
-        test_poses,
+        test_poses: a.test_poses.as_ref().map(read_plan).transpose()?,
+        candidates: a.candidates.as_ref().map(read_plan).transpose()?,
+        seed: a.seed,
     };
-    let o = armcal::commands::evaluate(&arm, &plan, &request)?;
+    let o = armcal::commands::evaluate(&robot, &plan, &request)?;
     // The map needs σ as the prediction does.
-    let sigma = || o.sigma.ok_or(Error::Data(armcal::error::DataError::NoSigma));
-    if a.map.is_some() {
-        sigma()?;
+    if a.map.is_some() && o.sigma.is_none() {
+        return Err(Error::Data(armcal::error::DataError::NoSigma).into());
     }
     if a.json {
         print_json(&o.to_json())?;
     } else {
         print!("{}", render(&o));
-        if o.sigma.is_none() && o.verdict.is_none() {
-            println!("\nNo predicted accuracy: give `sigma` in the robot file or --sigma S.");
-        }
-        if let Some(r) = &o.test_pose_rho {
-            println!("\nTest-pose accuracy ρ₀ = σ·√(tr(J₀·(ΣJᵀJ)⁻¹·J₀ᵀ)) (length unit):");
-            let mut t = Table::new(&["test pose", "ρ₀"]);
-            for (i, v) in r.iter().enumerate() {
-                t.row(vec![(i + 1).to_string(), sig(*v, 4)]);
-            }
-            print!("{}", t.render());
-            println!("max ρ₀ = {}", sig(r.iter().copied().fold(0.0, f64::max), 4));
-        }
     }
     if let Some(e) = &o.verdict {
         // An unusable plan: the verdict, and no file of any kind.
@@ -107,62 +94,79 @@ pub fn run(a: Args) -> Result<ExitCode> {
 }
 
 fn render(o: &EvaluateOutcome) -> String {
-    let (arm, plan, info, acc) = (&o.arm, &o.plan, &o.information, o.accuracy.as_ref());
-    let reason = o.reason();
-    let reason = reason.as_deref();
+    let d: EvaluateDocument = o.document();
     let mut s = format!(
-        "armcal evaluate: {}, planar, {} links, {} poses\n\n",
-        arm.name().unwrap_or("robot"),
-        info.n(),
-        info.m()
+        "armcal evaluate: {}, {} poses, {} identified parameters\n\n",
+        describe(&o.robot),
+        d.m,
+        d.p
     );
     let mut t = Table::new(&["quantity", "value", "optimum"]);
-    t.row(vec!["identifiable".into(), reason.is_none().to_string(), "true".into()]);
+    let opt = |v: Option<f64>, digits: usize| v.map_or("n/a".into(), |v| sig(v, digits));
+    t.row(vec!["identifiable".into(), d.identifiable.to_string(), "true".into()]);
+    t.row(vec!["rank".into(), d.rank.to_string(), d.p.to_string()]);
     t.row(vec![
-        "rank of ΣJᵀJ".into(),
-        info.rank().to_string(),
-        info.params().to_string(),
-    ]);
-    t.row(vec!["D-efficiency".into(), sig(info.d_efficiency(), 6), "1".into()]);
-    t.row(vec!["det C′".into(), sig(info.det_c_prime(), 6), "1".into()]);
-    t.row(vec!["det S′".into(), sig(info.det_s_prime(), 6), "0".into()]);
-    t.row(vec!["det D′".into(), sig(info.det_d_prime(), 6), "1".into()]);
-    t.row(vec![
-        "max |c_jk|, |s_jk| / m".into(),
-        sig(info.max_offdiag(), 3),
-        "0".into(),
-    ]);
-    t.row(vec![
-        "condition number of G".into(),
-        sig(info.condition_number(), 4),
+        format!("D-efficiency (vs {})", o.efficiency_reference()),
+        opt(d.d_efficiency, 6),
         "1".into(),
     ]);
-    t.row(vec![
-        "largest |q_j|, j ≥ 2 (deg)".into(),
-        sig(plan.to_file(arm).max_relative_angle().to_degrees(), 4),
-        String::new(),
-    ]);
-    s.push_str(&t.render());
-    if info.rank() < info.params() {
-        s.push_str("(D-efficiency and det D′ are 0: the plan does not identify every parameter)\n");
+    if let (Some(b), Some(kind)) = (d.efficiency_bound, d.efficiency_bound_kind) {
+        t.row(vec![
+            format!("lower bound on the D-efficiency ({kind})"),
+            sig(b, 6),
+            String::new(),
+        ]);
     }
-    match (acc, reason) {
-        (Some(a), _) => {
+    if let (Some(c), Some(sn), Some(dd)) = (d.det_c, d.det_s, d.det_d) {
+        t.row(vec!["det C′".into(), sig(c, 6), "1".into()]);
+        t.row(vec!["det S′".into(), sig(sn, 6), "0".into()]);
+        t.row(vec!["det D′".into(), sig(dd, 6), "1".into()]);
+    }
+    if let Some(v) = d.max_offdiag {
+        t.row(vec!["max |c_jk|, |s_jk| / m".into(), sig(v, 3), "0".into()]);
+    }
+    t.row(vec!["log det M (scaled)".into(), opt(d.log_det, 6), String::new()]);
+    t.row(vec![
+        "condition number of the information".into(),
+        sig(d.condition_number, 4),
+        "1".into(),
+    ]);
+    let ob = &d.observability;
+    t.row(vec!["O1 (Borm–Menq)".into(), sig(ob.o1, 4), String::new()]);
+    t.row(vec!["O2 (Driels–Pathre)".into(), sig(ob.o2, 4), String::new()]);
+    t.row(vec!["O3 (Nahvi et al.)".into(), sig(ob.o3, 4), String::new()]);
+    t.row(vec!["O4 (Nahvi–Hollerbach)".into(), sig(ob.o4, 4), String::new()]);
+    s.push_str(&t.render());
+    if d.rank < d.p {
+        s.push_str(if d.det_d.is_some() {
+            "(D-efficiency and det D′ are 0: the plan does not identify every parameter)\n"
+        } else {
+            "(the plan does not identify every identified parameter)\n"
+        });
+    }
+    match (&d.predicted, &d.reason) {
+        (Some(p), _) => {
             s.push_str(&format!(
                 "\nPredicted accuracy after calibration {}:\n",
-                noise_label(arm, a.sigma)
+                noise_label(&p.noise, p.sigma)
             ));
-            s.push_str(&crate::table::accuracy_table(&a.covariance));
-            if let Some(b) = a.covariance.base_std() {
-                s.push_str(&format!("σ(x0) = {}, σ(y0) = {}\n", sig(b[0], 4), sig(b[1], 4)));
-            }
+            s.push_str(&accuracy_table(p));
             s.push_str(&format!(
                 "end-effector RMS error over the plan's poses: {}\n",
-                sig(a.endeffector_rms, 4)
+                sig(p.endeffector_rms, 4)
             ));
         }
         (None, Some(r)) => s.push_str(&format!("\nNot usable: {r}\n")),
-        (None, None) => {}
+        (None, None) => s.push_str("\nNo predicted accuracy: give `sigma` in the robot file or --sigma S.\n"),
+    }
+    if let Some(tp) = &d.test_poses {
+        s.push_str("\nPredicted position error ρ = √(tr(J_x·C·J_xᵀ)) at the test poses (length unit):\n");
+        let mut t = Table::new(&["test pose", "ρ"]);
+        for (i, v) in tp.rho.iter().enumerate() {
+            t.row(vec![(i + 1).to_string(), sig(*v, 4)]);
+        }
+        s.push_str(&t.render());
+        s.push_str(&format!("max ρ = {}\n", sig(tp.max, 4)));
     }
     s
 }

@@ -4,21 +4,22 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::commands::IdentifyRequest;
+use armcal::commands::{IdentifyDocument, IdentifyOutcome, IdentifyRequest};
 use armcal::estimate::robust::RobustLoss;
 use armcal::estimate::Method;
-use armcal::{Error, Identification};
+use armcal::model::robot::LengthUnit;
+use armcal::Error;
 
-use crate::common::{print_json, robot, Outputs};
+use crate::common::{describe, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 /// Estimator choice on the command line.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum MethodArg {
-    /// Complex linear least squares: exact, no iteration (docs/theory.md §2).
-    #[default]
+    /// Complex linear least squares: exact, no iteration (docs/theory.md §2); a planar
+    /// arm's, and its default.
     Exact,
-    /// The paper's Gauss–Newton iteration (Steps 1–5).
+    /// Gauss–Newton (the paper's Steps 1–5); the default of every other robot.
     Iterative,
 }
 
@@ -40,6 +41,15 @@ pub enum RobustArg {
     Tukey,
 }
 
+impl From<RobustArg> for RobustLoss {
+    fn from(r: RobustArg) -> RobustLoss {
+        match r {
+            RobustArg::Huber => RobustLoss::Huber,
+            RobustArg::Tukey => RobustLoss::Tukey,
+        }
+    }
+}
+
 /// A length unit.
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
 pub enum UnitArg {
@@ -54,19 +64,23 @@ pub struct Args {
     /// Robot file (TOML).
     #[arg(long, value_name = "FILE")]
     robot: PathBuf,
-    /// Measurements (CSV with header q1..qn,x,y; degrees and length unit).
+    /// Measurements (CSV: q1..qn then the observed columns, x,y for a planar arm,
+    /// x1,y1,z1,… per marker or x,y,z,roll,pitch,yaw for a spatial one; degrees and the
+    /// length unit).
     #[arg(long, value_name = "FILE")]
     data: PathBuf,
-    /// Estimator.
-    #[arg(long, value_enum, default_value_t = MethodArg::Exact)]
-    method: MethodArg,
-    /// Write the identified errors as a TOML errors file (atomically).
+    /// Estimator; default: exact for a planar arm, iterative for every other robot.
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
+    /// Write the identified errors as a TOML errors file (atomically), with σ̂ and the
+    /// covariance.
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Robust identification (IRLS with a median-based scale): down-weights outlier poses.
     #[arg(long, value_enum, value_name = "LOSS", num_args = 0..=1, default_missing_value = "huber")]
     robust: Option<RobustArg>,
-    /// Held-out measurements (CSV q1..qn,x,y): report nominal against calibrated errors.
+    /// Held-out measurements (the same columns as --data): report nominal against
+    /// calibrated errors.
     #[arg(long, value_name = "FILE")]
     validate: Option<PathBuf>,
     /// Write a self-contained HTML calibration report (atomically).
@@ -86,94 +100,41 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        return crate::cmd_spatial::identify(
-            &sr,
-            &crate::cmd_spatial::IdentifyFlags {
-                data: &a.data,
-                validate: a.validate.as_deref(),
-                output: a.output.as_ref(),
-                urdf_out: a.urdf_out.as_ref(),
-                report: a.report.as_ref(),
-                robust: a.robust.map(|l| match l {
-                    RobustArg::Huber => RobustLoss::Huber,
-                    RobustArg::Tukey => RobustLoss::Tukey,
-                }),
-                json: a.json,
-            },
-        );
-    }
-    let arm = robot(&a.robot)?;
-    let data = armcal::io::read_measurements(&a.data, &arm).map_err(Error::from)?;
+    let robot = robot(&a.robot)?;
+    let data = armcal::io::read_robot_measurements(&a.data, &robot).map_err(Error::from)?;
     let validate = match &a.validate {
-        Some(v) => Some(armcal::io::read_measurements(v, &arm).map_err(Error::from)?),
+        Some(v) => Some(armcal::io::read_robot_measurements(v, &robot).map_err(Error::from)?),
         None => None,
     };
     let request = IdentifyRequest {
-        method: a.method.into(),
-        robust: a.robust.map(|l| match l {
-            RobustArg::Huber => RobustLoss::Huber,
-            RobustArg::Tukey => RobustLoss::Tukey,
-        }),
+        method: a.method.map(Method::from),
+        robust: a.robust.map(RobustLoss::from),
         validate,
         ..IdentifyRequest::default()
     };
-    let o = armcal::commands::identify(&arm, &data, &request)?;
-    let res = &o.result;
+    let o = armcal::commands::identify(&robot, &data, &request)?;
+    let data_name = a.data.display().to_string();
     // Every file is written last, together, once the whole result is known.
     let mut outputs = Outputs::default();
     if let Some(path) = &a.report {
-        let name = a.data.display().to_string();
-        let rep = armcal::render::report::CalibrationReport {
-            arm: &arm,
-            data: &data,
-            result: res,
-            data_name: &name,
-            sigma: arm.sigma(),
-        };
-        outputs.add(path, armcal::render::report::calibration_html(&rep)?);
+        outputs.add(path, o.report_html(&data_name)?);
     }
     if let Some(out) = &a.output {
-        let toml = o.errors_toml(Some(&a.data.display().to_string()));
-        outputs.add(out, toml);
+        outputs.add(out, o.errors_toml(Some(&data_name)));
     }
     if let Some(out) = &a.urdf_out {
-        let per_metre = match a.urdf_unit {
-            UnitArg::Mm => 1000.0,
-            UnitArg::M => 1.0,
+        let unit = match a.urdf_unit {
+            UnitArg::Mm => LengthUnit::Mm,
+            UnitArg::M => LengthUnit::M,
         };
-        let urdf = armcal::io::urdf_out::planar_robot_urdf_text(&a.robot, &arm, &res.errors, per_metre)
-            .map_err(Error::from)?;
-        outputs.add(out, urdf);
+        outputs.add(out, o.urdf(unit)?);
     }
     outputs.commit()?;
+    let doc = o.document();
     if a.json {
         print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&arm, res));
-        if let Some(r) = &o.robust {
-            println!(
-                "\nRobust IRLS: scale {} after {} iterations; {} poses down-weighted:",
-                sig(r.scale, 4),
-                r.iterations,
-                r.downweighted.len()
-            );
-            for (i, d, w) in &r.downweighted {
-                println!("  pose {:>4}: residual {}  weight {:.3}", i + 1, sig(*d, 4), w);
-            }
-        }
-        if let Some(val) = &o.validation {
-            println!(
-                "\nValidation on {} held-out poses (position error, length unit):",
-                val.m
-            );
-            let mut t = Table::new(&["model", "RMS", "max", "95th percentile"]);
-            for (name, s) in [("nominal", &val.nominal), ("calibrated", &val.calibrated)] {
-                t.row(vec![name.into(), sig(s.rms, 4), sig(s.max, 4), sig(s.p95, 4)]);
-            }
-            print!("{}", t.render());
-            println!("improvement: {:.1}% lower RMS error", val.improvement_percent);
-        }
+        print!("{}", render(&o, &doc));
     }
     for w in &o.warnings {
         eprintln!("armcal: warning: {w}");
@@ -181,30 +142,84 @@ pub fn run(a: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn render(arm: &armcal::Arm, r: &Identification) -> String {
-    let mut s = String::new();
-    s.push_str(&format!(
-        "armcal identify: {}, planar, {} links, {} poses, {} estimator{}\n\n",
-        arm.name().unwrap_or("robot"),
-        r.n,
-        r.m,
-        r.method.name(),
-        r.report.as_ref().map_or(String::new(), |rep| format!(" ({rep})"))
-    ));
+fn render(o: &IdentifyOutcome, d: &IdentifyDocument) -> String {
+    let mut s = format!(
+        "armcal identify: {}, {} poses, {} estimator{}, {} identified parameters{}\n\n",
+        describe(&o.robot),
+        d.m,
+        d.method,
+        if d.iterations > 0 {
+            format!(" ({} iterations)", d.iterations)
+        } else {
+            String::new()
+        },
+        d.parameters.len(),
+        if d.fixed.is_empty() {
+            String::new()
+        } else {
+            format!(", {} held at zero", d.fixed.len())
+        }
+    );
     let mut t = Table::new(&["parameter", "estimate", "std error", "95% interval"]);
-    for row in armcal::estimate::diagnostics::parameter_rows(arm, r) {
+    for row in o.table_rows() {
         let [est, se, ci] = row.cells("n/a");
         t.row(vec![row.label, est, se, ci]);
     }
     s.push_str(&t.render());
     s.push('\n');
     s.push_str(&format!(
-        "σ̂ = {}   RMS residual = {}   max residual = {}   cond(G) = {}\n",
-        r.sigma_hat.map_or("n/a (no redundancy: 2m = p)".into(), |v| sig(v, 4)),
-        sig(r.rms_residual, 4),
-        sig(r.max_residual, 4),
-        sig(r.condition_number, 3)
+        "σ̂ = {}   RMS residual = {}   max residual = {}   cond = {}\n",
+        d.sigma_hat.map_or("n/a (no redundancy: d·m = p)".into(), |v| sig(v, 4)),
+        sig(d.rms_residual, 4),
+        sig(d.max_residual, 4),
+        sig(d.condition_number, 3)
     ));
-    s.push_str("Δθ_k = Δq_1 + … + Δq_k is the link orientation offset; Δq_k are the joint zero offsets.\n");
+    s.push_str(&format!(
+        "nominal RMS residual = {} (the uncalibrated model on the same data)\n",
+        sig(d.nominal_rms_residual, 4)
+    ));
+    if d.dtheta.is_some() {
+        s.push_str("Δθ_k = Δq_1 + … + Δq_k is the link orientation offset; Δq_k are the joint zero offsets.\n");
+    }
+    if !d.fixed.is_empty() {
+        s.push_str("\nHeld at zero (not identifiable), absorbed into:\n");
+        for f in &d.fixed {
+            let into = if f.absorbed_into.is_empty() {
+                "nothing: no effect on the measurements".to_string()
+            } else {
+                f.absorbed_into.join(", ")
+            };
+            s.push_str(&format!("  {}: {}\n", f.name, into));
+        }
+    }
+    if let Some(r) = &d.robust {
+        s.push_str(&format!(
+            "\nRobust IRLS ({}): scale {} after {} iterations; {} poses down-weighted:\n",
+            r.loss,
+            sig(r.scale, 4),
+            r.iterations,
+            r.downweighted.len()
+        ));
+        for p in &r.downweighted {
+            s.push_str(&format!(
+                "  pose {:>4}: residual {}  weight {:.3}\n",
+                p.pose,
+                sig(p.residual, 4),
+                p.weight
+            ));
+        }
+    }
+    if let (Some(val), Some(v)) = (&d.validation, &o.validation) {
+        s.push_str(&format!(
+            "\nValidation on {} held-out poses (position error at each observed point, length unit):\n",
+            val.m
+        ));
+        let mut t = Table::new(&["model", "RMS", "max", "95th percentile"]);
+        for (name, st) in [("nominal", &val.nominal), ("calibrated", &val.calibrated)] {
+            t.row(vec![name.into(), sig(st.rms, 4), sig(st.max, 4), sig(st.p95, 4)]);
+        }
+        s.push_str(&t.render());
+        s.push_str(&format!("{}\n", v.verdict()));
+    }
     s
 }

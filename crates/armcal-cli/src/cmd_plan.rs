@@ -4,12 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Result};
-use armcal::commands::{PlanOutcome, PlanRequest};
+use armcal::commands::{PlanDocument, PlanOutcome, PlanRequest, PredictedDocument};
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::information::criteria::Criterion;
 use armcal::Error;
 
-use crate::common::{count, emit, noise_label, positive, print_json, robot, Outputs};
+use crate::common::{count, describe, emit, noise_label, positive, print_json, robot, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -98,8 +98,8 @@ pub struct Args {
     /// Test poses (CSV q1..qn, degrees) for --criterion test.
     #[arg(long, value_name = "FILE")]
     test_poses: Option<PathBuf>,
-    /// Spatial robots: select the M poses from this pool (a plan CSV) instead of the
-    /// whole joint box; the bound is then certified by the equivalence theorem.
+    /// Select the M poses from this pool (a plan CSV) instead of the whole joint box;
+    /// the bound is then certified by the equivalence theorem.
     #[arg(long, value_name = "POOL.csv")]
     candidates: Option<PathBuf>,
     /// Skip the efficiency certificate.
@@ -117,63 +117,14 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        use crate::cmd_spatial::refuse;
-        refuse(
-            a.test_poses.is_some() != matches!(a.criterion, CriterionArg::Test),
-            "--criterion test and --test-poses FILE go together",
-        )?;
-        refuse(
-            !matches!(a.criterion, CriterionArg::D | CriterionArg::A | CriterionArg::Test)
-                || (a.candidates.is_some() && !matches!(a.criterion, CriterionArg::D)),
-            "spatial robots take --criterion d, a or test (d with --candidates)",
-        )?;
-        refuse(
-            !matches!(a.method, MethodArg::Auto | MethodArg::Optimize | MethodArg::Random),
-            "spatial robots take --method auto, optimize or random (closed forms are planar)",
-        )?;
-        if a.points.is_none() && a.target_dl_std.is_none() && a.target_dtheta_std.is_none() {
-            bail!(Error::Options(armcal::error::OptionsError::Conflict(
-                "give --points M, or --target-dl-std / --target-dtheta-std"
-            )));
-        }
-        return crate::cmd_spatial::plan(
-            &sr,
-            &crate::cmd_spatial::PlanFlags {
-                m: a.points,
-                target: armcal::commands::spatial::SpatialTarget {
-                    length_std: a.target_dl_std,
-                    angle_std_deg: a.target_dtheta_std,
-                    sigma: a.sigma,
-                },
-                random: matches!(a.method, MethodArg::Random),
-                criterion: a.criterion.into(),
-                seed: a.seed,
-                starts: a.starts,
-                candidates: a.candidates.as_deref(),
-                test_poses: a.test_poses.as_deref(),
-                certificate: !a.no_certificate,
-                output: a.output.as_ref(),
-                svg: a.svg.as_ref(),
-                json: a.json,
-            },
-        );
-    }
-    crate::cmd_spatial::refuse(
-        a.candidates.is_some(),
-        "--candidates is for spatial robots (a robot file with `urdf`)",
-    )?;
-    let arm = robot(&a.robot)?;
+    let robot = robot(&a.robot)?;
     let to_stdout = a.output.as_ref().is_some_and(|p| p.as_os_str() == "-");
     if to_stdout && a.json {
         bail!(Error::Options(armcal::error::OptionsError::Conflict(
             "--output - writes the plan CSV to stdout, where --json writes its document: give --output FILE with --json"
         )));
     }
-    let test_poses = match &a.test_poses {
-        Some(tp) => Some(armcal::io::read_plan(tp, &arm).map_err(Error::from)?),
-        None => None,
-    };
+    let read_plan = |p: &PathBuf| armcal::io::read_robot_plan(p, &robot).map_err(Error::from);
     let request = PlanRequest {
         points: a.points,
         options: DesignOptions {
@@ -187,7 +138,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         target_dl_std: a.target_dl_std,
         target_dtheta_std_deg: a.target_dtheta_std,
         sigma: a.sigma,
-        test_poses,
+        test_poses: a.test_poses.as_ref().map(read_plan).transpose()?,
+        candidates: a.candidates.as_ref().map(read_plan).transpose()?,
     };
     let cancel = crate::common::cancel_flag();
     let pb = crate::progress::bar(1000, "certificate");
@@ -196,11 +148,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
         cancel: Some(cancel),
         progress: Some(&progress),
     };
-    let outcome = armcal::commands::plan(&arm, &request, &hooks);
+    let outcome = armcal::commands::plan(&robot, &request, &hooks);
     pb.finish_and_clear();
     let outcome = outcome?;
-    let d = &outcome.designed;
-    let csv = armcal::io::plan_to_csv(&outcome.arm, &d.plan);
+    let csv = armcal::io::robot_plan_csv(&outcome.robot, &outcome.plan);
     let mut outputs = Outputs::default();
     if let Some(p) = &a.svg {
         outputs.add(p, outcome.svg()?);
@@ -220,72 +171,101 @@ pub fn run(a: Args) -> Result<ExitCode> {
 }
 
 fn render(o: &PlanOutcome) -> String {
-    let (arm, d, sigma, chosen_m) = (&o.arm, &o.designed, o.sigma, o.chosen_m);
+    let d: PlanDocument = o.document();
     let mut s = String::new();
-    if let Some(m) = chosen_m {
+    if let Some(m) = d.chosen_m {
         s.push_str(&format!("{m} poses reach the target accuracy.\n"));
     }
     s.push_str(&format!(
-        "armcal plan: {}, planar, {} links, {} poses, method {} (criterion {})\n",
-        arm.name().unwrap_or("robot"),
-        arm.n(),
-        d.plan.m(),
-        d.method.name(),
-        d.criterion.name()
+        "armcal plan: {}, {} poses ({} distinct), method {} (criterion {}), {} identified parameters\n",
+        describe(&o.robot),
+        d.m,
+        d.distinct,
+        d.method,
+        d.criterion,
+        d.p
     ));
     for f in &d.fallbacks {
         s.push_str(&format!("  closed form not used: {f}\n"));
     }
     s.push('\n');
     let mut t = Table::new(&["quantity", "value"]);
-    t.row(vec!["D-efficiency (vs Hadamard bound)".into(), sig(d.d_efficiency, 6)]);
-    if let Some(c) = &d.certificate {
+    let opt = |v: Option<f64>| v.map_or("n/a".into(), |v| sig(v, 6));
+    t.row(vec![
+        format!("D-efficiency (vs {})", o.efficiency_reference()),
+        opt(d.d_efficiency),
+    ]);
+    if let Some(b) = d.certified_lower_bound {
         t.row(vec![
             "certified lower bound (vs best plan under limits and region)".into(),
-            sig(c.lower_bound, 6),
+            sig(b, 6),
         ]);
-        if c.best_possible < 1.0 - 1e-9 {
-            t.row(vec![
-                "best D-efficiency any plan can reach here (proven bound)".into(),
-                sig(c.best_possible, 6),
-            ]);
-        }
+    } else if let (Some(b), Some(kind)) = (d.efficiency_bound, d.efficiency_bound_kind) {
+        t.row(vec![format!("lower bound on the D-efficiency ({kind})"), sig(b, 6)]);
     }
-    t.row(vec![
-        "largest |q_j|, j ≥ 2 (deg)".into(),
-        sig(d.plan.to_file(arm).max_relative_angle().to_degrees(), 4),
-    ]);
+    if let Some(c) = d.certificate.as_ref().filter(|c| c.best_possible < 1.0 - 1e-9) {
+        t.row(vec![
+            "best D-efficiency any plan can reach here (proven bound)".into(),
+            sig(c.best_possible, 6),
+        ]);
+    }
+    t.row(vec!["largest |q_j|, j ≥ 2 (deg)".into(), sig(d.max_abs_q_deg, 4)]);
     t.row(vec![
         "every pose inside the region".into(),
-        if arm.region().is_some() {
-            d.inside_region.to_string()
-        } else {
+        if o.robot.planar().is_some_and(|a| a.region().is_none())
+            || o.robot.spatial().is_some_and(|a| a.region.is_none())
+        {
             "no region given".into()
+        } else {
+            d.inside_region.to_string()
         },
     ]);
     s.push_str(&t.render());
     if d.certificate.as_ref().is_some_and(|c| !c.complete) {
         s.push_str("note: the certificate stopped at its work budget (20× the design's work): the bound is proven but may be loose\n");
     }
-    for l in o.limitations() {
+    for l in &d.limitations {
         s.push_str(&format!("note: {l}\n"));
     }
-    match sigma {
-        Some(sg) => {
-            if let Some(acc) = o.accuracy() {
-                s.push_str(&format!("\nPredicted accuracy {}:\n", noise_label(arm, sg)));
-                s.push_str(&crate::table::accuracy_table(&acc.covariance));
-            }
+    match &d.predicted {
+        Some(p) => {
+            s.push_str(&format!("\nPredicted accuracy {}:\n", noise_label(&p.noise, p.sigma)));
+            s.push_str(&accuracy_table(p));
         }
         None => s.push_str("\nNo predicted accuracy: give `sigma` in the robot file or --sigma S.\n"),
     }
-    if d.plan.m() <= 40 {
+    if d.m <= 40 {
         s.push_str("\nPoses (deg):\n");
-        let mut t = Table::new(&armcal::io::plan_header(arm.n()));
-        for q in d.plan.to_file(arm).poses() {
-            t.row(q.iter().map(|a| format!("{:.3}", a.to_degrees())).collect());
+        let mut t = Table::new(&o.robot.plan_header());
+        for q in &d.poses {
+            t.row(q.iter().map(|a| format!("{a:.3}")).collect());
         }
         s.push_str(&t.render());
     }
     s
+}
+
+/// The predicted standard deviations: a planar arm's Δl, Δθ and Δq per link, every
+/// other robot's identified parameters.
+pub fn accuracy_table(p: &PredictedDocument) -> String {
+    match (&p.dl_std, &p.dtheta_std, &p.dq_std) {
+        (Some(dl), Some(dt), Some(dq)) => {
+            let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
+            for k in 0..dl.len() {
+                t.row(vec![(k + 1).to_string(), sig(dl[k], 4), sig(dt[k], 4), sig(dq[k], 4)]);
+            }
+            let mut s = t.render();
+            if let Some(b) = p.base_std {
+                s.push_str(&format!("σ(x0) = {}, σ(y0) = {}\n", sig(b[0], 4), sig(b[1], 4)));
+            }
+            s
+        }
+        _ => {
+            let mut t = Table::new(&["parameter", "σ (length unit, deg)"]);
+            for q in &p.parameters {
+                t.row(vec![q.name.clone(), sig(q.std, 4)]);
+            }
+            t.render()
+        }
+    }
 }

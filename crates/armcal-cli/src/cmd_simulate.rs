@@ -4,13 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use armcal::commands::SimulateRequest;
-use armcal::estimate::IterativeOptions;
-use armcal::simulation::{SimulationOptions, SimulationResult};
+use armcal::commands::{SimulateDocument, SimulateRequest};
+use armcal::estimate::{IterativeOptions, Method};
 use armcal::Error;
 
 use crate::cmd_identify::MethodArg;
-use crate::common::{count, noise_label, positive, print_json, robot};
+use crate::common::{count, describe, noise_label, positive, print_json, robot};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -24,101 +23,120 @@ pub struct Args {
     /// The true geometric errors (TOML errors file).
     #[arg(long, value_name = "FILE")]
     errors: PathBuf,
-    /// Noise sigma on x and y (under [noise]: the device's per-coordinate RMS σ,
-    /// scaling its covariance); default: the robot file's.
+    /// Noise sigma on each measured coordinate (under [noise]: the device's
+    /// per-coordinate RMS σ, scaling its covariance); default: the robot file's.
     #[arg(long, value_name = "S", value_parser = positive, allow_negative_numbers = true)]
     sigma: Option<f64>,
-    /// Number of trials.
+    /// Number of trials (at most 10⁸).
     #[arg(long, default_value_t = 10_000, value_parser = count, allow_negative_numbers = true)]
     trials: usize,
     /// Seed; trial t uses stream t of this seed, whatever the thread count.
     #[arg(long, default_value_t = 2011)]
     seed: u64,
-    /// Estimator.
-    #[arg(long, value_enum, default_value_t = MethodArg::Exact)]
-    method: MethodArg,
+    /// Estimator; default: exact for a planar arm, iterative for every other robot.
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
     /// Print one JSON document instead of the table.
     #[arg(long)]
     json: bool,
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        return crate::cmd_spatial::simulate(&sr, &a.plan, &a.errors, a.sigma, a.trials, a.seed, a.json);
-    }
-    let arm = robot(&a.robot)?;
-    let plan = armcal::io::read_plan(&a.plan, &arm).map_err(Error::from)?;
-    let truth = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
+    let robot = robot(&a.robot)?;
+    let plan = armcal::io::read_robot_plan(&a.plan, &robot).map_err(Error::from)?;
+    let truth = armcal::io::read_errors_file(&a.errors, &robot).map_err(Error::from)?;
     let request = SimulateRequest {
         sigma: a.sigma,
-        options: SimulationOptions {
-            trials: a.trials,
-            seed: a.seed,
-            method: a.method.into(),
-            iterative: IterativeOptions::default(),
-        },
+        trials: a.trials,
+        seed: a.seed,
+        method: a.method.map(Method::from),
+        iterative: IterativeOptions::default(),
     };
+    request.validate(&robot)?;
     let pb = crate::progress::bar(a.trials as u64, "trials");
     let cancel = crate::common::cancel_flag();
-    let o = armcal::commands::simulate(&arm, &plan, &truth, &request, &|k| pb.inc(k as u64), cancel);
+    let o = armcal::commands::simulate(&robot, &plan, &truth, &request, &|k| pb.inc(k as u64), cancel);
     pb.finish_and_clear();
     let o = o?;
+    let d = o.document();
     if a.json {
         print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&o.arm, &o.result, &noise_label(&o.arm, o.sigma)));
+        print!("{}", render(&describe(&o.robot), &d));
     }
-    if o.result.not_converged > 0 {
+    if d.not_converged > 0 {
         eprintln!(
-            "armcal: warning: the iterative estimator did not converge in {} of {} trials",
-            o.result.not_converged, a.trials
+            "armcal: warning: the estimator did not converge in {} of {} trials",
+            d.not_converged, d.trials
         );
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn render(arm: &armcal::Arm, r: &SimulationResult, noise: &str) -> String {
+fn render(robot: &str, d: &SimulateDocument) -> String {
     let mut s = format!(
-        "armcal simulate: {} trials, {} estimator, σ = {}, seed {}\nprediction {noise}\n\n",
-        r.options.trials,
-        r.options.method.name(),
-        sig(r.sigma, 4),
-        r.options.seed
+        "armcal simulate: {robot}, {} poses, {} trials, {} estimator, σ = {}, seed {}\nprediction {}\n\n",
+        d.m,
+        d.trials,
+        d.method,
+        sig(d.sigma, 4),
+        d.seed,
+        noise_label(&d.noise, d.sigma)
     );
-    let c = &r.predicted.covariance;
-    let (pl, pt, pq) = (c.dl_std(), c.dtheta_std(), c.dq_std());
-    let mut t = Table::new(&[
-        "link",
-        "σ(Δl) sim",
-        "σ(Δl) pred",
-        "bias Δl",
-        "σ(Δθ)° sim",
-        "σ(Δθ)° pred",
-        "σ(Δq)° sim",
-        "σ(Δq)° pred",
-        "bias Δq°",
-    ]);
-    for k in 0..r.dl_std.len() {
-        t.row(vec![
-            (k + 1).to_string(),
-            sig(r.dl_std[k], 4),
-            sig(pl[k], 4),
-            sig(r.dl_bias[k], 2),
-            sig(r.dtheta_std[k].to_degrees(), 4),
-            sig(pt[k].to_degrees(), 4),
-            sig(r.dq_std[k].to_degrees(), 4),
-            sig(pq[k].to_degrees(), 4),
-            // Under a joint map a bias is the URDF readings' (s_k times model (1)'s).
-            sig(arm.offset_sign(k) * r.dq_bias[k].to_degrees(), 2),
-        ]);
+    let p = &d.predicted;
+    match (&d.dl_std, &d.dtheta_std, &d.dq_std, &d.dl_bias, &d.dq_bias) {
+        (Some(dl), Some(dt), Some(dq), Some(bl), Some(bq)) => {
+            let (pl, pt, pq) = (
+                p.dl_std.clone().unwrap_or_default(),
+                p.dtheta_std.clone().unwrap_or_default(),
+                p.dq_std.clone().unwrap_or_default(),
+            );
+            let mut t = Table::new(&[
+                "link",
+                "σ(Δl) sim",
+                "σ(Δl) pred",
+                "bias Δl",
+                "σ(Δθ)° sim",
+                "σ(Δθ)° pred",
+                "σ(Δq)° sim",
+                "σ(Δq)° pred",
+                "bias Δq°",
+            ]);
+            for k in 0..dl.len() {
+                t.row(vec![
+                    (k + 1).to_string(),
+                    sig(dl[k], 4),
+                    sig(pl[k], 4),
+                    sig(bl[k], 2),
+                    sig(dt[k], 4),
+                    sig(pt[k], 4),
+                    sig(dq[k], 4),
+                    sig(pq[k], 4),
+                    sig(bq[k], 2),
+                ]);
+            }
+            s.push_str(&t.render());
+        }
+        _ => {
+            let mut t = Table::new(&["parameter", "bias", "MC std", "predicted std", "ratio"]);
+            for q in &d.parameters {
+                t.row(vec![
+                    q.name.clone(),
+                    sig(q.bias, 3),
+                    sig(q.std, 4),
+                    sig(q.predicted_std, 4),
+                    sig(q.std / q.predicted_std, 4),
+                ]);
+            }
+            s.push_str(&t.render());
+        }
     }
-    s.push_str(&t.render());
     s.push_str(&format!(
         "\nThe relative standard error of a simulated σ is about 1/√(2N) = {:.2}%.\n",
-        100.0 / (2.0 * r.options.trials as f64).sqrt()
+        100.0 / (2.0 * d.trials as f64).sqrt()
     ));
-    if r.options.method == armcal::Method::Iterative {
-        s.push_str(&format!("Iterations per trial: {:.2} on average.\n", r.mean_iterations));
+    if let (Some(it), "iterative") = (d.mean_iterations, d.method) {
+        s.push_str(&format!("Iterations per trial: {it:.2} on average.\n"));
     }
     s
 }

@@ -19,8 +19,9 @@ pub struct Args {
     /// The true geometric errors (TOML errors file).
     #[arg(long, value_name = "FILE")]
     errors: PathBuf,
-    /// Noise sigma on x and y (length unit; 0 for noise-free; under [noise]: the
-    /// device's per-coordinate RMS σ, scaling its covariance); default: the robot file's.
+    /// Noise sigma on each measured coordinate (length unit; 0 for noise-free; under
+    /// [noise]: the device's per-coordinate RMS σ, scaling its covariance); default:
+    /// the robot file's.
     #[arg(long, value_name = "S", value_parser = non_negative, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Seed of the noise.
@@ -36,26 +37,24 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<ExitCode> {
-    if let Some(sr) = crate::cmd_spatial::spatial_robot(&a.robot)? {
-        return crate::cmd_spatial::synth(&sr, &a.plan, &a.errors, a.sigma, a.seed, a.output.as_ref(), a.json);
-    }
-    let arm = robot(&a.robot)?;
-    let plan = armcal::io::read_measurable_plan(&a.plan, &arm).map_err(Error::from)?;
-    let errors = armcal::io::read_errors(&a.errors, &arm).map_err(Error::from)?;
+    let robot = robot(&a.robot)?;
+    let plan = armcal::io::read_robot_measurable_plan(&a.plan, &robot).map_err(Error::from)?;
+    let errors = armcal::io::read_errors_file(&a.errors, &robot).map_err(Error::from)?;
     let request = armcal::commands::SynthRequest {
         sigma: a.sigma,
         seed: a.seed,
     };
-    let o = armcal::commands::synth(&arm, &plan, &errors, &request)?;
-    let csv = armcal::io::measurements_to_csv(&o.arm, &o.data);
-    if let Some(out) = &a.output {
+    let o = armcal::commands::synth(&robot, &plan, &errors, &request)?;
+    let csv = o.csv();
+    let output = a.output.as_ref().filter(|p| p.as_os_str() != "-");
+    if let Some(out) = output {
         let mut outputs = Outputs::default();
         outputs.add(out, csv.clone());
         outputs.commit()?;
     }
     if a.json {
         print_json(&o.to_json())?;
-    } else if a.output.is_none() {
+    } else if output.is_none() {
         emit(None, &csv)?;
     }
     Ok(ExitCode::SUCCESS)

@@ -4,8 +4,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use armcal::commands::NoiseDocument;
 use armcal::error::{DataError, FileError};
-use armcal::{Arm, Error};
+use armcal::model::robot::Robot;
+use armcal::Error;
 
 use crate::table::sig;
 
@@ -38,25 +40,61 @@ pub fn cancel_flag() -> &'static std::sync::atomic::AtomicBool {
     &FLAG
 }
 
-/// Reads the robot file given by --robot.
-pub fn robot(path: &Path) -> Result<Arm> {
-    Ok(armcal::io::read_robot(path).map_err(Error::from)?)
+/// Reads the robot file given by --robot: any kind of robot.
+pub fn robot(path: &Path) -> Result<Robot> {
+    Ok(armcal::io::read_robot_file(path).map_err(Error::from)?)
 }
 
-/// The noise model behind a prediction, for labels and JSON: iid σ, or the `[noise]`
-/// table with its covariance and encoder noise.
-pub fn noise_label(arm: &Arm, sigma: f64) -> String {
-    match arm.weighted_noise() {
-        Some(nm) => format!(
+/// The robot as a table's first line describes it: its name, its kind, its joints,
+/// and for a URDF chain what is measured, the chain, the unit and why it is not planar.
+pub fn describe(robot: &Robot) -> String {
+    let mut s = format!("{}, {}", robot.name(), robot.kind());
+    match robot.spatial() {
+        None => s.push_str(&format!(", {} links", robot.n())),
+        Some(arm) => {
+            let measure = match arm.markers() {
+                0 => "full pose".to_string(),
+                k => format!("{k} marker(s)"),
+            };
+            s.push_str(&format!(
+                ", {} joints, {measure} from {} to {}",
+                robot.n(),
+                arm.chain.base_link,
+                arm.chain.tip_link
+            ));
+        }
+    }
+    if let Some(u) = robot.unit() {
+        s.push_str(&format!(", unit {}", u.symbol()));
+    }
+    if let Some(r) = robot.not_planar() {
+        s.push_str(&format!("; not planar: {r}"));
+    }
+    s
+}
+
+/// The noise model behind a prediction, for labels: iid σ, the `[noise]` table with its
+/// covariance and encoder noise, or σ and σ_angle of a pose measurement.
+pub fn noise_label(noise: &NoiseDocument, sigma: f64) -> String {
+    match noise.kind {
+        "noise-table" => format!(
             "under the [noise] model (device covariance [[{}, {}], [{}, {}]], device σ = {}, encoder σ_q = [{}]°): (Σ AᵀΣ_p⁻¹A)⁻¹",
-            sig(nm.covariance[0][0], 4),
-            sig(nm.covariance[0][1], 4),
-            sig(nm.covariance[1][0], 4),
-            sig(nm.covariance[1][1], 4),
+            sig(noise.covariance[0][0], 4),
+            sig(noise.covariance[0][1], 4),
+            sig(noise.covariance[1][0], 4),
+            sig(noise.covariance[1][1], 4),
             sig(sigma, 4),
-            nm.joint_sigma.iter().map(|v| sig(v.to_degrees(), 3)).collect::<Vec<_>>().join(", ")
+            noise.joint_sigma.iter().map(|v| sig(*v, 3)).collect::<Vec<_>>().join(", ")
         ),
-        None => format!("at σ = {} on x and y (σ²(ΣJᵀJ)⁻¹)", sig(sigma, 4)),
+        "pose" => format!(
+            "at σ = {} per position coordinate and σ_angle = {}° per orientation angle",
+            sig(sigma, 4),
+            sig(noise.covariance[3][3].sqrt(), 4)
+        ),
+        _ => match noise.covariance.len() {
+            2 => format!("at σ = {} on x and y (σ²(ΣJᵀJ)⁻¹)", sig(sigma, 4)),
+            _ => format!("at σ = {} per measured coordinate", sig(sigma, 4)),
+        },
     }
 }
 

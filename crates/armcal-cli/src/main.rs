@@ -15,13 +15,13 @@ mod cmd_identify;
 mod cmd_plan;
 mod cmd_reproduce;
 mod cmd_simulate;
-mod cmd_spatial;
 mod cmd_synth;
 mod common;
 mod progress;
 mod table;
 
-/// Design calibration experiments for planar n-link arms, and calibrate them.
+/// Design calibration experiments for robot arms (planar n-link arms, serial arms from
+/// URDF), and calibrate them.
 #[derive(Parser, Debug)]
 #[command(name = "armcal", version, about, long_about = None, propagate_version = true)]
 struct Cli {

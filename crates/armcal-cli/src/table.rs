@@ -75,18 +75,3 @@ pub fn sig(v: f64, sig: usize) -> String {
     }
     armcal::estimate::diagnostics::significant(v, sig)
 }
-
-/// The predicted standard deviations of Δl, Δθ and Δq per link, as a table.
-pub fn accuracy_table(c: &armcal::Covariance) -> String {
-    let mut t = Table::new(&["link", "σ(Δl)", "σ(Δθ) deg", "σ(Δq) deg"]);
-    let (dl, dt, dq) = (c.dl_std(), c.dtheta_std(), c.dq_std());
-    for k in 0..dl.len() {
-        t.row(vec![
-            (k + 1).to_string(),
-            sig(dl[k], 4),
-            sig(dt[k].to_degrees(), 4),
-            sig(dq[k].to_degrees(), 4),
-        ]);
-    }
-    t.render()
-}

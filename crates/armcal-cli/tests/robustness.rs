@@ -85,7 +85,7 @@ fn interrupted_simulate_exits_130() {
         "--errors",
         "e.toml",
         "--trials",
-        "200000000",
+        "100000000",
         "--method",
         "iterative",
     ]);

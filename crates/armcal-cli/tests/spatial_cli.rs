@@ -200,7 +200,24 @@ fn spatial_workflow_end_to_end() {
     assert_eq!(worst["pose"], 4, "{doc}");
     assert!(worst["weight"].as_f64().unwrap() < 0.05);
     let html = std::fs::read_to_string(p("report.html")).unwrap();
-    assert!(html.contains("Identified parameters") && html.matches("<svg").count() == 2);
+    // The one report of every robot: its sections, with the spatial arm's residuals per
+    // pose, the parameters held at zero and the poses in three views.
+    for section in [
+        "Warnings",
+        "Identified errors",
+        "Correlation matrix",
+        "Held at zero",
+        "Residuals",
+        "Before and after calibration",
+        "The measured poses",
+    ] {
+        assert!(html.contains(section), "{section}");
+    }
+    assert_eq!(
+        html.matches("<svg").count(),
+        4,
+        "correlation, residuals, before/after, poses"
+    );
     // Compensation on the identified errors: a target the arm reaches.
     std::fs::write(p("targets.csv"), "x,y,z\n300,200,400\n-250,350,300\n").unwrap();
     let out = armcal()

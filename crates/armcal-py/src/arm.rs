@@ -7,52 +7,23 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::vector;
-use armcal::io::spatial_robot::SpatialRobot;
-use armcal::model::calibration_model::{CalibrationModel, JointKind};
+use armcal::model::calibration_model::JointKind;
+use armcal::model::robot::Robot;
 
 use crate::errors::{input, IntoPy};
 
-/// A planar n-link arm: nominal link lengths (length unit), optional joint limits
-/// (degrees), an optional base offset to identify, a default measurement sigma (length
-/// unit), and the region the measuring device sees.
+/// A robot arm: a planar n-link arm (the paper's model (1)) or a spatial serial arm
+/// from URDF, one type for both (`arm.model` says which).
 ///
-/// Build it from a robot file with `Arm.from_toml(path)`, or with keywords:
-/// `Arm(lengths=[260, 180, 120, 100], joint_min=None, joint_max=None,
-/// base_offset=False, sigma=0.1, name=None, region=None)`, where `region` is
-/// `{"x": [xmin, xmax], "y": [ymin, ymax]}`.
-///
-/// A robot file with a `urdf` key gives a spatial serial arm (`arm.model == "spatial"`):
-/// the same functions apply to it, with the spatial keys of docs/spatial.md.
+/// Build it from a robot file with `Arm.from_toml(path)` (planar, or a URDF chain with
+/// `urdf`: planar when its joints turn about parallel axes, else spatial), or a planar
+/// arm with keywords: `Arm(lengths=[260, 180, 120, 100], joint_min=None,
+/// joint_max=None, base_offset=False, sigma=0.1, name=None, region=None)`, where
+/// `region` is `{"x": [xmin, xmax], "y": [ymin, ymax]}`. Every function takes any arm.
 #[pyclass(name = "Arm", module = "armcal", frozen)]
 pub struct PyArm {
-    pub kind: Kind,
-    /// The URDF chain a planar arm was read from (its calibrated URDF is that file's).
-    pub chain: Option<Box<SpatialRobot>>,
-}
-
-/// The two kinds of arm behind `armcal.Arm`.
-pub enum Kind {
-    /// A planar n-link arm.
-    Planar(Box<armcal::Arm>),
-    /// A spatial serial arm from URDF.
-    Spatial(Box<SpatialRobot>),
-}
-
-impl PyArm {
-    /// The planar arm, or an InputError for a spatial one.
-    pub fn planar(&self) -> PyResult<&armcal::Arm> {
-        match &self.kind {
-            Kind::Planar(a) => Ok(a.as_ref()),
-            Kind::Spatial(_) => Err(input("this applies to planar arms; the arm is spatial (from URDF)")),
-        }
-    }
-    /// The spatial robot, if the arm is one.
-    pub fn spatial(&self) -> Option<&SpatialRobot> {
-        match &self.kind {
-            Kind::Spatial(r) => Some(r),
-            Kind::Planar(_) => None,
-        }
-    }
+    /// The robot.
+    pub robot: Robot,
 }
 
 #[pymethods]
@@ -111,8 +82,7 @@ impl PyArm {
             joint_map: None,
         };
         Ok(PyArm {
-            kind: Kind::Planar(Box::new(armcal::Arm::new(spec).py()?)),
-            chain: None,
+            robot: Robot::from_arm(armcal::Arm::new(spec).py()?),
         })
     }
 
@@ -120,128 +90,136 @@ impl PyArm {
     /// (planar when the chain is the planar arm of model (1), else spatial).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
-        let text = armcal::io::read_text(&path).py()?;
-        if armcal::io::spatial_robot::is_spatial(&text) {
-            let robot = armcal::io::spatial_robot::parse_spatial_robot(&text, &path).py()?;
-            return Ok(match robot.planar.clone() {
-                Ok(arm) => PyArm {
-                    kind: Kind::Planar(Box::new(arm)),
-                    chain: Some(Box::new(robot)),
-                },
-                Err(_) => PyArm {
-                    kind: Kind::Spatial(Box::new(robot)),
-                    chain: None,
-                },
-            });
-        }
         Ok(PyArm {
-            kind: Kind::Planar(Box::new(armcal::io::parse_robot(&text, &path).py()?)),
-            chain: None,
+            robot: armcal::io::read_robot_file(&path).py()?,
         })
     }
 
     /// "planar" or "spatial".
     #[getter]
     fn model(&self) -> &'static str {
-        match self.kind {
-            Kind::Planar(_) => "planar",
-            Kind::Spatial(_) => "spatial",
-        }
+        self.robot.kind()
+    }
+
+    /// "planar" or "spatial" (the same as `model`).
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.robot.kind()
     }
 
     /// Number of links (joints) n.
     #[getter]
     fn n(&self) -> usize {
-        match &self.kind {
-            Kind::Planar(a) => a.n(),
-            Kind::Spatial(r) => r.arm.n(),
-        }
+        self.robot.n()
     }
-    /// The name of the robot file, if any.
+    /// The robot's name, if the file gives one (a URDF robot's otherwise).
     #[getter]
     fn name(&self) -> Option<String> {
-        match &self.kind {
-            Kind::Planar(a) => a.name().map(str::to_string),
-            Kind::Spatial(r) => Some(r.name.clone()),
-        }
+        self.robot
+            .planar()
+            .map_or(Some(self.robot.name().to_string()), |a| a.name().map(str::to_string))
     }
-    /// Nominal link lengths l_1..l_n (length unit).
+    /// A planar arm's nominal link lengths l_1..l_n (length unit); None for a spatial arm.
     #[getter]
-    fn lengths(&self) -> PyResult<Vec<f64>> {
-        Ok(self.planar()?.lengths().to_vec())
+    fn lengths(&self) -> Option<Vec<f64>> {
+        self.robot.planar().map(|a| a.lengths().to_vec())
     }
-    /// Lower joint limits (degrees, to 1e-9°), or None when the joints are unrestricted.
+    /// Lower joint limits (readings: degrees to 1e-9°, the length unit for a prismatic
+    /// joint), or None when a planar arm's joints are unrestricted.
     #[getter]
     fn joint_min(&self) -> Option<Vec<f64>> {
-        match &self.kind {
-            Kind::Planar(a) => a
-                .has_limits()
-                .then(|| degrees(&a.reading_limits().iter().map(|r| r.min).collect::<Vec<_>>())),
-            Kind::Spatial(r) => Some(joint_values(r, |j| j.min)),
-        }
+        self.limits(|r| r.min)
     }
-    /// Upper joint limits (degrees, to 1e-9°), or None when the joints are unrestricted.
+    /// Upper joint limits, as `joint_min`.
     #[getter]
     fn joint_max(&self) -> Option<Vec<f64>> {
-        match &self.kind {
-            Kind::Planar(a) => a
-                .has_limits()
-                .then(|| degrees(&a.reading_limits().iter().map(|r| r.max).collect::<Vec<_>>())),
-            Kind::Spatial(r) => Some(joint_values(r, |j| j.max)),
-        }
+        self.limits(|r| r.max)
     }
-    /// Whether the base position (x0, y0) is identified too.
+    /// Whether a planar arm identifies its base position (x0, y0) too.
     #[getter]
     fn base_offset(&self) -> bool {
-        self.planar().is_ok_and(|a| a.base_offset())
+        self.robot.planar().is_some_and(|a| a.base_offset())
     }
     /// The measurement sigma in force (length unit), or None.
     #[getter]
     fn sigma(&self) -> Option<f64> {
-        match &self.kind {
-            Kind::Planar(a) => a.effective_sigma(),
-            Kind::Spatial(r) => Some(r.sigma),
+        self.robot.sigma()
+    }
+    /// The files' length unit ("mm" or "m"), or None when a planar robot file states none.
+    #[getter]
+    fn unit(&self) -> Option<&'static str> {
+        self.robot.unit().map(|u| u.symbol())
+    }
+    /// The joints' names: the URDF's, else q1..qn.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.robot.joint_names()
+    }
+    /// The markers' nominal positions in the tip frame (length unit) of a spatial arm
+    /// that measures points; None otherwise.
+    #[getter]
+    fn markers(&self) -> Option<Vec<[f64; 3]>> {
+        match &self.robot.spatial()?.measure {
+            armcal::model::spatial::Measure::Position { markers } => {
+                Some(markers.iter().map(|p| [p.x, p.y, p.z]).collect())
+            }
+            armcal::model::spatial::Measure::Pose => None,
         }
     }
-    /// The region {"x": [min, max], "y": [min, max]} the device sees, or None.
+    /// The region {"x": [min, max], "y": [min, max]} a planar arm's device sees
+    /// ({"x", "y", "z"} for a spatial arm), or None.
     #[getter]
     fn region<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Ok(a) = self.planar() else {
-            return Ok(None);
-        };
-        match a.region() {
-            Some(r) => {
-                let d = PyDict::new(py);
+        let d = PyDict::new(py);
+        match (
+            self.robot.planar().and_then(|a| a.region().copied()),
+            self.robot.spatial().and_then(|a| a.region),
+        ) {
+            (Some(r), _) => {
                 d.set_item("x", r.x.to_vec())?;
                 d.set_item("y", r.y.to_vec())?;
-                Ok(Some(d))
             }
-            None => Ok(None),
+            (None, Some(b)) => {
+                d.set_item("x", b.x.to_vec())?;
+                d.set_item("y", b.y.to_vec())?;
+                d.set_item("z", b.z.to_vec())?;
+            }
+            (None, None) => return Ok(None),
         }
+        Ok(Some(d))
     }
-    /// The names of the parameters, in the library's order (for a spatial arm all of
-    /// them, identifiable or not).
+    /// The names of the parameters results report, in their order: a planar arm's
+    /// dl1..dln, dq1..dqn (and x0, y0), a spatial arm's d_px_J … (all of them,
+    /// identifiable or not).
+    #[getter]
+    fn parameter_names(&self) -> Vec<String> {
+        self.robot.parameter_names()
+    }
+    /// The same as `parameter_names`.
     #[getter]
     fn parameters(&self) -> Vec<String> {
-        match &self.kind {
-            Kind::Planar(a) => a.param_names(),
-            Kind::Spatial(r) => r.arm.layout().names(),
-        }
+        self.robot.parameter_names()
     }
 
     fn __repr__(&self) -> String {
-        let a = match &self.kind {
-            Kind::Planar(a) => a,
-            Kind::Spatial(r) => {
-                return format!(
-                    "Arm.from_toml(...)  # spatial {}, {} joints from {} to {}, urdf={}",
-                    py_str(&r.name),
-                    r.arm.n(),
-                    py_str(&r.arm.chain.base_link),
-                    py_str(&r.arm.chain.tip_link),
-                    py_str(&r.urdf_path.display().to_string())
+        let Some(a) = self.robot.planar().filter(|_| self.robot.urdf().is_none()) else {
+            let (base, tip) = self.robot.urdf().map_or((String::new(), String::new()), |u| {
+                (u.chain.chain.base_link.clone(), u.chain.chain.tip_link.clone())
+            });
+            return format!(
+                "Arm.from_toml(...)  # {} {}, {} joints from {} to {}, urdf={}",
+                self.robot.kind(),
+                py_str(self.robot.name()),
+                self.robot.n(),
+                py_str(&base),
+                py_str(&tip),
+                py_str(
+                    &self
+                        .robot
+                        .urdf()
+                        .map_or(String::new(), |u| u.file.display().to_string())
                 )
-            }
+            );
         };
         let list = |v: &[f64]| {
             let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
@@ -270,6 +248,28 @@ impl PyArm {
     }
 }
 
+impl PyArm {
+    /// The joint limits in file units (degrees to 1e-9°; prismatic joints in the length
+    /// unit); None for a planar arm without limits.
+    fn limits(&self, f: impl Fn(&armcal::JointRange) -> f64) -> Option<Vec<f64>> {
+        let ranges = match self.robot.planar() {
+            Some(a) if !a.has_limits() => return None,
+            Some(a) => a.reading_limits(),
+            None => self.robot.model().joints().to_vec(),
+        };
+        Some(
+            ranges
+                .iter()
+                .enumerate()
+                .map(|(j, r)| match self.robot.joint_kind(j) {
+                    JointKind::Revolute => degrees(&[f(r)])[0],
+                    JointKind::Prismatic => f(r),
+                })
+                .collect(),
+        )
+    }
+}
+
 /// A Python string literal of `s`, in single quotes as Python's `repr` writes it.
 fn py_str(s: &str) -> String {
     format!("'{}'", s.replace('\\', "\\\\").replace('\'', "\\'"))
@@ -279,18 +279,4 @@ fn py_str(s: &str) -> String {
 /// 59.99999999999999 after the round trip through radians.
 fn degrees(v: &[f64]) -> Vec<f64> {
     v.iter().map(|r| (r.to_degrees() * 1e9).round() / 1e9).collect()
-}
-
-/// A spatial arm's joint limits in file units (degrees; prismatic joints in the length
-/// unit).
-fn joint_values(r: &SpatialRobot, f: impl Fn(&armcal::JointRange) -> f64) -> Vec<f64> {
-    r.arm
-        .joints()
-        .iter()
-        .enumerate()
-        .map(|(j, range)| match r.arm.joint_kind(j) {
-            JointKind::Revolute => degrees(&[f(range)])[0],
-            JointKind::Prismatic => f(range),
-        })
-        .collect()
 }

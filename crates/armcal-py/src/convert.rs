@@ -1,12 +1,15 @@
-//! Conversions between Python objects and the library's inputs and outputs: numpy
-//! arrays in degrees to plans and measurements in radians, error dicts to
-//! [`GeometricErrors`], and the commands' JSON documents to dicts whose numeric arrays
-//! are numpy arrays. Nothing here computes.
+//! Conversions between Python objects and the library's inputs and outputs, for every
+//! robot: numpy arrays of readings to plans and measurements (through the robot's own
+//! conversions, [`Robot::plan_from_rows`] and [`Robot::measurements_from_rows`]),
+//! error dicts and identify results to [`Errors`], and the commands' JSON documents to
+//! dicts whose numeric arrays are numpy arrays. Nothing here computes.
 
 use std::path::PathBuf;
 
-use armcal::io::{MAX_ANGLE_DEG, MAX_COORDINATE};
-use armcal::{Arm, Covariance, GeometricErrors, Measurements, Plan};
+use armcal::io::{TargetList, MAX_ANGLE_DEG, MAX_COORDINATE};
+use armcal::model::calibration_model::JointKind;
+use armcal::model::robot::{Errors, Robot};
+use armcal::{Measurements, Plan};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -105,16 +108,16 @@ pub fn table(obj: &Bound<'_, PyAny>, what: &str, columns: &[String]) -> PyResult
     })
 }
 
-/// Checks the plausibility rules of the CSV reader (docs/formats.md): |q| ≤ 3600°,
-/// |x|, |y| ≤ 1e15, on columns `angles..` being coordinates.
-fn plausible(t: &Table, what: &str, columns: &[String], angles: usize) -> PyResult<()> {
+/// Checks the plausibility rules of the CSV reader (docs/formats.md): |q| ≤ 3600° for
+/// the revolute joints among the first `joints` columns, |v| ≤ 1e15 elsewhere.
+fn plausible(robot: &Robot, t: &Table, what: &str, columns: &[String], joints: usize) -> PyResult<()> {
     for (i, &v) in t.values.iter().enumerate() {
         let (r, c) = (i / t.cols, i % t.cols);
-        let bad = if c < angles {
+        let angle = c < joints && robot.joint_kind(c) == JointKind::Revolute;
+        let bad = if angle {
             (v.abs() > MAX_ANGLE_DEG).then(|| format!("{v}° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"))
         } else {
-            (v.abs() > MAX_COORDINATE)
-                .then(|| format!("{v} is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"))
+            (v.abs() > MAX_COORDINATE).then(|| format!("{v} is not a plausible coordinate (|v| ≤ {MAX_COORDINATE:e})"))
         };
         if let Some(problem) = bad {
             return Err(input(format!(
@@ -128,60 +131,68 @@ fn plausible(t: &Table, what: &str, columns: &[String], angles: usize) -> PyResu
     Ok(())
 }
 
-/// A plan from an (m, n) array of joint angles in degrees, checked against the arm's
-/// limits, and against its region when `measurable`.
-pub fn plan(arm: &Arm, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> PyResult<Plan> {
-    let header = armcal::io::plan_header(arm.n());
+/// A plan from an (m, n) array of joint readings (degrees; the length unit for a
+/// prismatic joint) or the path of a plan CSV, checked against the robot's limits, and
+/// against its region when `measurable`.
+pub fn plan(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> PyResult<Plan> {
+    if let Some(p) = path(obj) {
+        return if measurable {
+            armcal::io::read_robot_measurable_plan(&p, robot).py()
+        } else {
+            armcal::io::read_robot_plan(&p, robot).py()
+        };
+    }
+    let header = robot.plan_header();
     let t = table(obj, what, &header)?;
-    plausible(&t, what, &header, arm.n())?;
-    let q = t.values.iter().map(|d| d.to_radians()).collect();
-    let plan = Plan::from_flat(arm.n(), q).py()?.from_file(arm);
-    let checked = if measurable {
-        plan.check_measurable(arm)
-    } else {
-        plan.check(arm)
-    };
-    checked.map_err(|e| input(format!("{what}: {e}")))?;
+    plausible(robot, &t, what, &header, robot.n())?;
+    let plan = robot
+        .plan_from_rows(&t.values)
+        .map_err(|e| input(format!("{what}: {e}")))?;
+    if measurable {
+        robot
+            .check_measurable(&plan)
+            .map_err(|e| input(format!("{what}: {e}")))?;
+    }
     Ok(plan)
 }
 
-/// Measurements from an (m, n + 2) array (q1..qn in degrees, x, y), or from a pair
-/// `(q, xy)` of an (m, n) and an (m, 2) array.
-pub fn measurements(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<Measurements> {
-    let n = arm.n();
-    let full = armcal::io::measurements_header(n);
+/// Measurements from an (m, n + d) array (the joint readings, then the observed
+/// columns of [`Robot::observation_header`]), a pair `(q, y)` of an (m, n) and an
+/// (m, d) array, or the path of a measurements CSV.
+pub fn measurements(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Measurements> {
+    if let Some(p) = path(obj) {
+        return armcal::io::read_robot_measurements(&p, robot).py();
+    }
+    let n = robot.n();
+    let full = robot.measurement_header();
+    let d = full.len() - n;
     let values = match obj.cast::<PyTuple>() {
         Ok(pair) if pair.len() == 2 => {
-            let q = table(&pair.get_item(0)?, "data[0] (q)", &full[..n])?;
-            let xy = table(&pair.get_item(1)?, "data[1] (xy)", &full[n..])?;
-            if q.rows != xy.rows {
+            let q = table(&pair.get_item(0)?, &format!("{what}[0] (q)"), &full[..n])?;
+            let y = table(&pair.get_item(1)?, &format!("{what}[1] (observations)"), &full[n..])?;
+            if q.rows != y.rows {
                 return Err(input(format!(
-                    "data: {} rows of joint angles but {} rows of positions",
-                    q.rows, xy.rows
+                    "{what}: {} rows of joint angles but {} rows of positions",
+                    q.rows, y.rows
                 )));
             }
-            let mut v = Vec::with_capacity(q.rows * (n + 2));
-            for (qr, pr) in q.values.chunks_exact(n).zip(xy.values.chunks_exact(2)) {
+            let mut v = Vec::with_capacity(q.rows * (n + d));
+            for (qr, yr) in q.values.chunks_exact(n).zip(y.values.chunks_exact(d)) {
                 v.extend_from_slice(qr);
-                v.extend_from_slice(pr);
+                v.extend_from_slice(yr);
             }
             Table {
                 values: v,
                 rows: q.rows,
-                cols: n + 2,
+                cols: n + d,
             }
         }
-        _ => table(obj, "data", &full)?,
+        _ => table(obj, what, &full)?,
     };
-    plausible(&values, "data", &full, n)?;
-    let mut q = Vec::with_capacity(values.rows * n);
-    let mut xy = Vec::with_capacity(values.rows);
-    for r in values.values.chunks_exact(n + 2) {
-        q.extend(r[..n].iter().map(|d| d.to_radians()));
-        xy.push([r[n], r[n + 1]]);
-    }
-    let plan = Plan::from_flat(n, q).py()?.from_file(arm);
-    Measurements::new(plan, xy).py()
+    plausible(robot, &values, what, &full, n)?;
+    robot
+        .measurements_from_rows(&values.values)
+        .map_err(|e| input(format!("{what}: {e}")))
 }
 
 /// A path from a `str` or `os.PathLike`, or `None` for another kind of object.
@@ -189,58 +200,119 @@ pub fn path(obj: &Bound<'_, PyAny>) -> Option<PathBuf> {
     obj.extract::<PathBuf>().ok()
 }
 
-/// Geometric errors from a dict `{"dl": [...], "dq": [...] (degrees; offsets of the
-/// URDF's readings for a planar chain with a joint map), "base": [x, y]}`
-/// (an `identify` result is accepted as it is) or from the path of an errors file,
-/// with its covariance when the file has one.
-pub fn errors(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<(GeometricErrors, Option<Covariance>)> {
-    if let Some(p) = path(obj) {
-        return armcal::io::read_errors_with_covariance(&p, arm).py();
-    }
-    let d = obj.cast::<PyDict>().map_err(|_| {
-        input("errors: give a dict {\"dl\": [...], \"dq\": [...]} (dq in degrees) or the path of an errors file")
-    })?;
-    let is_result = d.contains("sigma_hat")?;
-    for key in d.keys() {
-        let k: String = key.str()?.to_string();
-        if !is_result && !matches!(k.as_str(), "dl" | "dq" | "base") {
-            return Err(input(format!(
-                "errors: unknown key `{k}`; the keys are dl, dq (degrees) and base"
-            )));
+/// A dict's value as a vector of `len` finite numbers named `key[1..]`.
+fn field(d: &Bound<'_, PyDict>, key: &str, len: usize) -> PyResult<Option<Vec<f64>>> {
+    match d.get_item(key)? {
+        Some(v) if !v.is_none() => {
+            let names: Vec<String> = (1..=len).map(|k| format!("{key}[{k}]")).collect();
+            vector(&v, &format!("errors[\"{key}\"]"), &names).map(Some)
         }
+        _ => Ok(None),
     }
-    let field = |key: &str, len: usize| -> PyResult<Option<Vec<f64>>> {
-        match d.get_item(key)? {
-            Some(v) if !v.is_none() => {
-                let names: Vec<String> = (1..=len).map(|k| format!("{key}[{k}]")).collect();
-                vector(&v, &format!("errors[\"{key}\"]"), &names).map(Some)
-            }
-            _ => Ok(None),
-        }
-    };
-    let n = arm.n();
-    let dl = field("dl", n)?.ok_or_else(|| input("errors: the key `dl` is missing"))?;
-    let dq = field("dq", n)?.ok_or_else(|| input("errors: the key `dq` is missing"))?;
-    let base = field("base", 2)?.map(|b| [b[0], b[1]]);
-    let e = GeometricErrors {
-        dl,
-        dq: dq.iter().map(|d| d.to_radians()).collect(),
-        base,
-    }
-    .file_convention(arm);
-    e.check_plausible(arm).map_err(|err| input(format!("errors: {err}")))?;
-    Ok((e, None))
 }
 
-/// Targets from a (k, 2) array (x, y), or a (k, 2 + n) array with seed postures in
-/// degrees, as in a targets file.
-pub fn targets(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<armcal::io::Targets> {
+/// The errors of a robot from (module docs):
+/// - the path of an errors file (with its σ̂ and covariance);
+/// - an `identify` result (its `parameters`, `sigma_hat` and `covariance`);
+/// - a dict of reported parameters by name, `{"d_px_base": 0.1, …}` (degrees for
+///   angles), or a planar arm's `{"dl": [...], "dq": [...] (degrees), "base": [x, y]}`.
+pub fn errors(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<Errors> {
     if let Some(p) = path(obj) {
-        return armcal::io::read_targets(&p, arm).py();
+        return armcal::io::read_errors_file(&p, robot).py();
     }
-    let n = arm.n();
-    let mut with_seeds = vec!["x".to_string(), "y".to_string()];
-    with_seeds.extend(armcal::io::plan_header(n));
+    let d = obj.cast::<PyDict>().map_err(|_| {
+        input("errors: give a dict {name: value} (degrees for angles; a planar arm's {\"dl\": [...], \"dq\": [...]}), an identify result, or the path of an errors file")
+    })?;
+    let names = robot.parameter_names();
+    let mut values: Vec<(String, f64)> = Vec::new();
+    let mut sigma_hat = None;
+    let mut covariance: Option<(Vec<String>, armcal::nalgebra::DMatrix<f64>)> = None;
+    if let Some(list) = d
+        .get_item("parameters")?
+        .filter(|_| d.contains("sigma_hat").unwrap_or(false))
+    {
+        // An identify result.
+        let list = list
+            .cast_into::<PyList>()
+            .map_err(|_| input("errors[\"parameters\"]: not a list"))?;
+        for item in list.iter() {
+            let item = item
+                .cast_into::<PyDict>()
+                .map_err(|_| input("errors[\"parameters\"]: not a list of dicts"))?;
+            let name: String = item
+                .get_item("name")?
+                .ok_or_else(|| input("errors[\"parameters\"]: an entry without `name`"))?
+                .extract()?;
+            let v: f64 = item
+                .get_item("estimate")?
+                .ok_or_else(|| input(format!("errors[\"parameters\"]: `{name}` has no `estimate`")))?
+                .extract()?;
+            values.push((name, v));
+        }
+        sigma_hat = d
+            .get_item("sigma_hat")?
+            .filter(|v| !v.is_none())
+            .map(|v| v.extract())
+            .transpose()?;
+        if let Some(c) = d.get_item("covariance")?.filter(|v| !v.is_none()) {
+            let order: Vec<String> = values.iter().map(|(n, _)| n.clone()).collect();
+            let t = table(&c, "errors[\"covariance\"]", &order)?;
+            covariance = Some((
+                order,
+                armcal::nalgebra::DMatrix::from_row_slice(t.rows, t.cols, &t.values),
+            ));
+        }
+    } else if robot.planar().is_some() && (d.contains("dl")? || d.contains("dq")?) {
+        for key in d.keys() {
+            let k: String = key.str()?.to_string();
+            if !matches!(k.as_str(), "dl" | "dq" | "base") {
+                return Err(input(format!(
+                    "errors: unknown key `{k}`; the keys are dl, dq (degrees) and base"
+                )));
+            }
+        }
+        let n = robot.n();
+        let dl = field(d, "dl", n)?.ok_or_else(|| input("errors: the key `dl` is missing"))?;
+        let dq = field(d, "dq", n)?.ok_or_else(|| input("errors: the key `dq` is missing"))?;
+        values.extend(dl.iter().enumerate().map(|(k, &v)| (format!("dl{}", k + 1), v)));
+        values.extend(dq.iter().enumerate().map(|(k, &v)| (format!("dq{}", k + 1), v)));
+        if let Some(b) = field(d, "base", 2)? {
+            if !names.iter().any(|n| n == "x0") {
+                return Err(input(
+                    "errors[\"base\"]: the arm identifies no base (base_offset = false)",
+                ));
+            }
+            values.push(("x0".into(), b[0]));
+            values.push(("y0".into(), b[1]));
+        }
+    } else {
+        for (k, v) in d.iter() {
+            let name: String = k.str()?.to_string();
+            let v: f64 = v
+                .extract()
+                .map_err(|_| input(format!("errors[\"{name}\"]: not a number")))?;
+            values.push((name, v));
+        }
+    }
+    let cov = covariance.as_ref().map(|(n, c)| (n.as_slice(), c));
+    let e = robot
+        .errors_from_reported(&values, sigma_hat, cov)
+        .map_err(|e| input(format!("errors: {e}")))?;
+    robot
+        .check_params(&e.params)
+        .map_err(|e| input(format!("errors: {e}")))?;
+    Ok(e)
+}
+
+/// Targets from a (k, t) array of [`Robot::target_header`] columns, a (k, t + n) array
+/// with seed postures (degrees), or the path of a targets CSV.
+pub fn targets(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<TargetList> {
+    if let Some(p) = path(obj) {
+        return armcal::io::read_robot_targets(&p, robot).py();
+    }
+    let coords = robot.target_header();
+    let mut with_seeds = coords.clone();
+    with_seeds.extend(robot.plan_header());
     let width: usize = obj
         .py()
         .import("numpy")?
@@ -248,22 +320,26 @@ pub fn targets(arm: &Arm, obj: &Bound<'_, PyAny>) -> PyResult<armcal::io::Target
         .ok()
         .and_then(|s| s.extract::<Vec<usize>>().ok())
         .and_then(|s| s.get(1).copied())
-        .unwrap_or(2);
-    let cols = if width == n + 2 {
+        .unwrap_or(coords.len());
+    let cols = if width == with_seeds.len() {
         &with_seeds[..]
     } else {
-        &with_seeds[..2]
+        &coords[..]
     };
     let t = table(obj, "targets", cols)?;
-    let mut xy = Vec::with_capacity(t.rows);
+    let c = coords.len();
+    let mut targets = Vec::with_capacity(t.rows);
     let mut seeds = Vec::new();
     for r in t.values.chunks_exact(t.cols) {
-        xy.push([r[0], r[1]]);
-        if t.cols > 2 {
-            seeds.push(arm.angles_of_readings(r[2..].iter().map(|d| d.to_radians()).collect()));
+        targets.push(robot.observation_from_file(&r[..c]));
+        if t.cols > c {
+            seeds.push(robot.readings_to_model(&r[c..]));
         }
     }
-    Ok((xy, (t.cols > 2).then_some(seeds)))
+    Ok(TargetList {
+        targets,
+        seeds: (t.cols > c).then_some(seeds),
+    })
 }
 
 /// A JSON document as Python objects: objects as dicts, numbers as int or float,

@@ -12,12 +12,11 @@ use std::path::{Path, PathBuf};
 use armcal::commands::{
     CompensateRequest, EvaluateRequest, IdentifyRequest, PlanRequest, SimulateRequest, SynthRequest,
 };
-use armcal::compensation::CompensationOptions;
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::estimate::robust::RobustLoss;
 use armcal::information::criteria::Criterion;
-use armcal::simulation::SimulationOptions;
-use armcal::{Method, Plan};
+use armcal::model::robot::LengthUnit;
+use armcal::Method;
 use numpy::PyArray2;
 use pyo3::prelude::*;
 
@@ -25,7 +24,6 @@ mod arm;
 mod convert;
 mod errors;
 mod run;
-mod spatial;
 
 use arm::PyArm;
 use errors::{input, InputError, IntoPy, UnusableResultError};
@@ -91,15 +89,6 @@ fn robust_loss(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<RobustLoss>> {
     }
 }
 
-/// A plan given as an (m, n) array of degrees, or as the path of a plan CSV.
-fn plan_input(arm: &armcal::Arm, obj: &Bound<'_, PyAny>, what: &str, measurable: bool) -> PyResult<Plan> {
-    match convert::path(obj) {
-        Some(p) if measurable => armcal::io::read_measurable_plan(&p, arm).py(),
-        Some(p) => armcal::io::read_plan(&p, arm).py(),
-        None => convert::plan(arm, obj, what, measurable),
-    }
-}
-
 /// A count keyword (m, points, starts, trials): a whole number ≥ 1.
 fn count(v: i64, name: &str) -> PyResult<usize> {
     usize::try_from(v)
@@ -108,12 +97,18 @@ fn count(v: i64, name: &str) -> PyResult<usize> {
         .ok_or_else(|| input(format!("{name} = {v} is out of range: give a whole number ≥ 1")))
 }
 
+/// An optional array-like keyword (`None` is absent).
+fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    obj.filter(|o| !o.is_none())
+}
+
 /// Designs a calibration plan of `m` poses within the joint limits and the region
-/// (`armcal plan`). Returns the `plan --json` dict; `poses` is an (m, n) array of
-/// degrees. `target_dl_std` (length unit) or `target_dtheta_std` (degrees) instead of
-/// `m` chooses the smallest m that reaches the accuracy. Raises UnusableResultError for
-/// a plan that cannot identify every parameter. Releases the GIL; Ctrl-C interrupts the
-/// certificate.
+/// (`armcal plan`), for any arm. Returns the `plan --json` dict; `poses` is an (m, n)
+/// array of readings in degrees. `target_dl_std` (length unit) or `target_dtheta_std`
+/// (degrees) instead of `m` chooses the smallest m that reaches the accuracy;
+/// `candidates` (an array or a plan CSV path) selects the poses from a pool. Raises
+/// UnusableResultError for a plan that cannot identify every parameter. Releases the
+/// GIL; Ctrl-C interrupts it.
 #[pyfunction]
 #[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=1, starts=10,
                     target_dl_std=None, target_dtheta_std=None, sigma=None, test_poses=None,
@@ -136,6 +131,7 @@ fn plan<'py>(
     output: Option<PathBuf>,
     candidates: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let robot = &arm.robot;
     let points = match (
         m.map(|v| count(v, "m")).transpose()?,
         points.map(|v| count(v, "points")).transpose()?,
@@ -143,33 +139,6 @@ fn plan<'py>(
         (Some(x), Some(y)) if x != y => return Err(input(format!("m = {x} and points = {y}: give one of them"))),
         (x, y) => x.or(y),
     };
-    if let Some(r) = arm.spatial() {
-        if svg.is_some() || target_dl_std.is_some() || target_dtheta_std.is_some() || sigma.is_some() {
-            return Err(input(
-                "svg, target_dl_std, target_dtheta_std and sigma apply to planar arms",
-            ));
-        }
-        let m = points.ok_or_else(|| input("give m (the number of poses)"))?;
-        return spatial::plan(
-            py,
-            r,
-            m,
-            method,
-            criterion,
-            seed,
-            count(starts, "starts")?,
-            certificate,
-            candidates,
-            test_poses,
-            output,
-        );
-    }
-    if candidates.is_some_and(|c| !c.is_none()) {
-        return Err(input(
-            "candidates: pool selection is for spatial arms (a robot file with `urdf`)",
-        ));
-    }
-    let a = arm.planar()?;
     let request = PlanRequest {
         points,
         options: DesignOptions {
@@ -183,26 +152,30 @@ fn plan<'py>(
         target_dl_std,
         target_dtheta_std_deg: target_dtheta_std,
         sigma,
-        test_poses: match test_poses.filter(|t| !t.is_none()) {
-            Some(t) => Some(plan_input(a, t, "test_poses", false)?),
-            None => None,
-        },
+        test_poses: given(test_poses)
+            .map(|t| convert::plan(robot, t, "test_poses", false))
+            .transpose()?,
+        candidates: given(candidates)
+            .map(|t| convert::plan(robot, t, "candidates", false))
+            .transpose()?,
     };
     let outcome = run::interruptible(py, |cancel| {
         let hooks = DesignHooks {
             cancel: Some(cancel),
             progress: None,
         };
-        armcal::commands::plan(a, &request, &hooks)
+        armcal::commands::plan(robot, &request, &hooks)
     })?
     .py()?;
-    let d = &outcome.designed;
     let mut files = Vec::new();
     if let Some(p) = svg {
         files.push((p, outcome.svg().map_err(drawing)?.into_bytes()));
     }
     if let Some(p) = output {
-        files.push((p, armcal::io::plan_to_csv(&outcome.arm, &d.plan).into_bytes()));
+        files.push((
+            p,
+            armcal::io::robot_plan_csv(&outcome.robot, &outcome.plan).into_bytes(),
+        ));
     }
     commit(files)?;
     convert::to_py(py, &outcome.to_json())
@@ -210,11 +183,12 @@ fn plan<'py>(
 
 /// Scores a plan (`armcal evaluate`): the information matrix, the criteria, the
 /// predicted accuracy at `sigma` (length unit) and identifiability. `poses` is an
-/// (m, n) array of degrees or the path of a plan CSV. Returns the `evaluate --json`
-/// dict; a plan that cannot be identified gives `identifiable: False` and its `reason`
-/// rather than an exception.
+/// (m, n) array of degrees or the path of a plan CSV; `candidates` and `seed` give the
+/// reference of the D-efficiency, as for `plan`. Returns the `evaluate --json` dict; a
+/// plan that cannot be identified gives `identifiable: False` and its `reason` rather
+/// than an exception.
 #[pyfunction]
-#[pyo3(signature = (arm, poses, *, sigma=None, test_poses=None, svg=None, map=None))]
+#[pyo3(signature = (arm, poses, *, sigma=None, test_poses=None, svg=None, map=None, candidates=None, seed=1))]
 fn evaluate<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -223,23 +197,27 @@ fn evaluate<'py>(
     test_poses: Option<&Bound<'py, PyAny>>,
     svg: Option<PathBuf>,
     map: Option<PathBuf>,
+    candidates: Option<&Bound<'py, PyAny>>,
+    seed: u64,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(r) = arm.spatial() {
-        if svg.is_some() || map.is_some() {
-            return Err(input("svg and map apply to planar arms"));
-        }
-        return spatial::evaluate(py, r, poses, sigma, test_poses);
+    let robot = &arm.robot;
+    if map.is_some() && robot.planar().is_none() {
+        return Err(input(
+            "map draws the accuracy over a planar arm's workspace; for this arm give the poses to predict at with test_poses",
+        ));
     }
-    let a = arm.planar()?;
-    let plan = plan_input(a, poses, "poses", true)?;
+    let plan = convert::plan(robot, poses, "poses", true)?;
     let request = EvaluateRequest {
         sigma,
-        test_poses: match test_poses.filter(|t| !t.is_none()) {
-            Some(t) => Some(plan_input(a, t, "test_poses", false)?),
-            None => None,
-        },
+        test_poses: given(test_poses)
+            .map(|t| convert::plan(robot, t, "test_poses", false))
+            .transpose()?,
+        candidates: given(candidates)
+            .map(|t| convert::plan(robot, t, "candidates", false))
+            .transpose()?,
+        seed,
     };
-    let o = py.detach(|| armcal::commands::evaluate(a, &plan, &request)).py()?;
+    let o = run::interruptible(py, |_| armcal::commands::evaluate(robot, &plan, &request))?.py()?;
     let mut files = Vec::new();
     if o.verdict.is_none() {
         if let Some(p) = svg {
@@ -255,10 +233,12 @@ fn evaluate<'py>(
     convert::to_py(py, &o.to_json())
 }
 
-/// Measures a plan on a virtual arm with the true `errors` (`armcal synth`): a dict
-/// `{"dl", "dq" (degrees), "base"}` or the path of an errors file. Returns the
-/// measurements as an (m, n + 2) array: q1..qn (degrees), x, y. `sigma` (length unit)
-/// 0 gives noise-free measurements.
+/// Measures a plan on a virtual arm with the true `errors` (`armcal synth`): an
+/// identify result, a dict of parameters by name (degrees for angles; a planar arm
+/// also takes `{"dl", "dq" (degrees), "base"}`) or the path of an errors file. Returns
+/// the measurements as an (m, n + d) array: the readings (degrees), then the observed
+/// columns (x, y of a planar arm). `sigma` (length unit) 0 gives noise-free
+/// measurements.
 #[pyfunction]
 #[pyo3(signature = (arm, poses, errors, *, sigma=None, seed=1, output=None))]
 fn synth<'py>(
@@ -270,16 +250,15 @@ fn synth<'py>(
     seed: u64,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(r) = arm.spatial() {
-        return spatial::synth(py, r, poses, errors, sigma, seed, output);
-    }
-    let a = arm.planar()?;
-    let plan = plan_input(a, poses, "poses", true)?;
-    let (truth, _) = convert::errors(a, errors)?;
+    let robot = &arm.robot;
+    let plan = convert::plan(robot, poses, "poses", true)?;
+    let truth = convert::errors(robot, errors)?;
     let request = SynthRequest { sigma, seed };
-    let o = py.detach(|| armcal::commands::synth(a, &plan, &truth, &request)).py()?;
+    let o = py
+        .detach(|| armcal::commands::synth(robot, &plan, &truth, &request))
+        .py()?;
     if let Some(p) = output {
-        commit(vec![(p, armcal::io::measurements_to_csv(&o.arm, &o.data).into_bytes())])?;
+        commit(vec![(p, o.csv().into_bytes())])?;
     }
     Ok(PyArray2::from_vec2(py, &o.rows())
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?
@@ -287,18 +266,19 @@ fn synth<'py>(
 }
 
 /// Identifies the geometric errors from measurements (`armcal identify`). `data` is an
-/// (m, n + 2) array (q1..qn in degrees, x, y), a pair `(q, xy)`, or the path of a
-/// measurements CSV. `method` is "exact" or "iterative"; `robust` "huber", "tukey" or
-/// True; `validate` held-out measurements in the same forms. Returns the
-/// `identify --json` dict. Raises UnusableResultError when the data do not identify
-/// every parameter or the estimate is not usable.
+/// (m, n + d) array (the readings in degrees, then the observed columns), a pair
+/// `(q, y)`, or the path of a measurements CSV. `method` is "exact" (a planar arm's
+/// default) or "iterative" (every other arm's); `robust` "huber", "tukey" or True;
+/// `validate` held-out measurements in the same forms. Returns the `identify --json`
+/// dict. Raises UnusableResultError when the data do not identify every parameter or
+/// the estimate is not usable.
 #[pyfunction]
-#[pyo3(signature = (arm, data, *, method="exact", robust=None, validate=None, output=None, report=None, urdf_out=None, urdf_unit="mm"))]
+#[pyo3(signature = (arm, data, *, method=None, robust=None, validate=None, output=None, report=None, urdf_out=None, urdf_unit="mm"))]
 fn identify<'py>(
     py: Python<'py>,
     arm: &PyArm,
     data: &Bound<'py, PyAny>,
-    method: &str,
+    method: Option<&str>,
     robust: Option<&Bound<'py, PyAny>>,
     validate: Option<&Bound<'py, PyAny>>,
     output: Option<PathBuf>,
@@ -306,70 +286,39 @@ fn identify<'py>(
     urdf_out: Option<PathBuf>,
     urdf_unit: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(r) = arm.spatial() {
-        if method != "exact" && method != "iterative" {
-            return Err(input(format!(
-                "method: `{method}` is not one of exact, iterative (spatial arms use Gauss–Newton)"
-            )));
-        }
-        return spatial::identify(py, r, data, validate, output, urdf_out, report, robust_loss(robust)?);
-    }
-    let per_metre = match urdf_unit {
-        "mm" => 1000.0,
-        "m" => 1.0,
+    let robot = &arm.robot;
+    let unit = match urdf_unit {
+        "mm" => LengthUnit::Mm,
+        "m" => LengthUnit::M,
         u => return Err(input(format!("urdf_unit: `{u}` is not one of mm, m"))),
     };
-    let a = arm.planar()?;
-    let measurements = |obj: &Bound<'py, PyAny>| match convert::path(obj) {
-        Some(p) => armcal::io::read_measurements(&p, a).py(),
-        None => convert::measurements(a, obj),
-    };
-    let data = measurements(data)?;
+    let data = convert::measurements(robot, data, "data")?;
     let request = IdentifyRequest {
-        method: estimator(method)?,
+        method: method.map(estimator).transpose()?,
         robust: robust_loss(robust)?,
-        validate: match validate.filter(|v| !v.is_none()) {
-            Some(v) => Some(measurements(v)?),
-            None => None,
-        },
+        validate: given(validate)
+            .map(|v| convert::measurements(robot, v, "validate"))
+            .transpose()?,
         ..IdentifyRequest::default()
     };
-    let o = if data.m() < 10_000 {
-        armcal::commands::identify(a, &data, &request)
+    let o = if data.m() < 10_000 && robot.planar().is_some() {
+        armcal::commands::identify(robot, &data, &request)
     } else {
-        py.detach(|| armcal::commands::identify(a, &data, &request))
+        py.detach(|| armcal::commands::identify(robot, &data, &request))
     }
     .py()?;
-    let res = &o.result;
     let mut files = Vec::new();
     if let Some(p) = report {
-        let rep = armcal::render::report::CalibrationReport {
-            arm: a,
-            data: &data,
-            result: res,
-            data_name: "measurements from Python",
-            sigma: a.sigma(),
-        };
         files.push((
             p,
-            armcal::render::report::calibration_html(&rep)
-                .map_err(drawing)?
-                .into_bytes(),
+            o.report_html("measurements from Python").map_err(drawing)?.into_bytes(),
         ));
     }
     if let Some(p) = output {
         files.push((p, o.errors_toml(None).into_bytes()));
     }
     if let Some(p) = urdf_out {
-        files.push((
-            p,
-            match &arm.chain {
-                Some(robot) => armcal::io::urdf_out::planar_chain_urdf_text(robot, &res.errors),
-                None => armcal::io::urdf_out::planar_urdf_text(a, &res.errors, per_metre),
-            }
-            .py()?
-            .into_bytes(),
-        ));
+        files.push((p, o.urdf(unit).py()?.into_bytes()));
     }
     commit(files)?;
     convert::to_py(py, &o.to_json())
@@ -377,13 +326,12 @@ fn identify<'py>(
 
 /// Monte Carlo (`armcal simulate`): the spread of the identified errors over `trials`
 /// noisy repetitions of the plan, against the predicted covariance. `poses` is an
-/// (m, n) array of degrees or a plan CSV path; `errors` the true errors, a dict
-/// `{"dl" (length unit), "dq" (degrees), "base"}` or an errors file path; `sigma` the
-/// noise on x and y (length unit). Trial t uses stream t of `seed`, whatever the
-/// thread count. Returns the `simulate --json` dict (`*_std` in the length unit and
-/// degrees). Releases the GIL; Ctrl-C interrupts it.
+/// (m, n) array of degrees or a plan CSV path; `errors` the true errors, as for
+/// `synth`; `sigma` the noise on each measured coordinate (length unit). Trial t uses
+/// stream t of `seed`, whatever the thread count. Returns the `simulate --json` dict.
+/// Releases the GIL; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=10000, seed=2011, method="exact"))]
+#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=10000, seed=2011, method=None))]
 fn simulate<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -392,41 +340,34 @@ fn simulate<'py>(
     sigma: Option<f64>,
     trials: i64,
     seed: u64,
-    method: &str,
+    method: Option<&str>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(r) = arm.spatial() {
-        // The spatial estimator is Gauss–Newton whatever `method` says (its default,
-        // "exact", is the planar one).
-        let _ = method;
-        return spatial::simulate(py, r, poses, errors, sigma, count(trials, "trials")?, seed);
-    }
-    let a = arm.planar()?;
-    let plan = plan_input(a, poses, "poses", false)?;
-    let (truth, _) = convert::errors(a, errors)?;
+    let robot = &arm.robot;
+    let plan = convert::plan(robot, poses, "poses", false)?;
+    let truth = convert::errors(robot, errors)?;
     let request = SimulateRequest {
         sigma,
-        options: SimulationOptions {
-            trials: count(trials, "trials")?,
-            seed,
-            method: estimator(method)?,
-            ..SimulationOptions::default()
-        },
+        trials: count(trials, "trials")?,
+        seed,
+        method: method.map(estimator).transpose()?,
+        ..SimulateRequest::default()
     };
+    request.validate(robot).py()?;
     let o = run::interruptible(py, |cancel| {
-        armcal::commands::simulate(a, &plan, &truth, &request, &|_| {}, cancel)
+        armcal::commands::simulate(robot, &plan, &truth, &request, &|_| {}, cancel)
     })?
     .py()?;
     convert::to_py(py, &o.to_json())
 }
 
-/// Joint commands that put the real (identified) arm on target positions
-/// (`armcal compensate`). `errors` is an identify result, a dict
-/// `{"dl", "dq" (degrees), "base"}`, or the path of an errors file (whose covariance
-/// gives each command's predicted accuracy); `targets` a (k, 2) array of x, y, or
-/// (k, 2 + n) with seed postures in degrees, or the path of a targets CSV. Returns the
-/// `compensate --json` dict, with `q` the (k, n) commands in degrees. Raises
-/// UnusableResultError when a target cannot be reached; its `result` attribute holds
-/// the dict.
+/// Joint commands that put the real (identified) arm on targets (`armcal compensate`).
+/// `errors` is an identify result, a dict, or the path of an errors file (whose
+/// covariance gives each command's predicted accuracy); `targets` a (k, t) array of the
+/// target columns (x, y of a planar arm; x, y, z, or x, y, z, roll, pitch, yaw), or
+/// (k, t + n) with seed postures in degrees, or the path of a targets CSV. Returns the
+/// `compensate --json` dict, with `q` the (k, n) commands in degrees (NaN rows for an
+/// unreachable target). Raises UnusableResultError when a target cannot be reached;
+/// its `result` attribute holds the dict.
 #[pyfunction]
 #[pyo3(signature = (arm, errors, targets, *, tolerance=None, output=None))]
 fn compensate<'py>(
@@ -437,27 +378,20 @@ fn compensate<'py>(
     tolerance: Option<f64>,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(r) = arm.spatial() {
-        return spatial::compensate(py, r, errors, targets, tolerance, output);
-    }
-    let a = arm.planar()?;
-    let (errors, covariance) = convert::errors(a, errors)?;
-    let (targets, seeds) = convert::targets(a, targets)?;
+    let robot = &arm.robot;
+    let errors = convert::errors(robot, errors)?;
     let request = CompensateRequest {
-        targets,
-        seeds,
-        covariance,
-        options: CompensationOptions {
-            tolerance,
-            ..CompensationOptions::default()
-        },
+        targets: convert::targets(robot, targets)?,
+        tolerance,
     };
-    let o = py.detach(|| armcal::commands::compensate(a, &errors, &request)).py()?;
+    let o = py
+        .detach(|| armcal::commands::compensate(robot, &errors, &request))
+        .py()?;
     let result = convert::to_py(py, &o.to_json())?;
-    match o.plan() {
-        Some(plan) => {
+    match o.csv() {
+        Some(csv) => {
             if let Some(p) = output {
-                commit(vec![(p, armcal::io::plan_to_csv(a, &plan).into_bytes())])?;
+                commit(vec![(p, csv.into_bytes())])?;
             }
             Ok(result)
         }

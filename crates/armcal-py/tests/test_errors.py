@@ -101,7 +101,7 @@ def test_poses_outside_the_limits(examples):
 @pytest.mark.parametrize("data,what", [
     (np.zeros((5, 4)), "expected (m, 6)"),
     ((np.zeros((5, 4)), np.zeros((4, 2))), "5 rows of joint angles but 4 rows of positions"),
-    ((np.zeros((5, 4)), np.zeros((5, 3))), "data[1] (xy)"),
+    ((np.zeros((5, 4)), np.zeros((5, 3))), "data[1] (observations)"),
     (np.array([[0, 0, 0, 0, np.nan, 0.0]]), "column 5 (`x`)"),
 ])
 def test_bad_measurements(arm, data, what):

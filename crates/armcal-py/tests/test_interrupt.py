@@ -22,7 +22,7 @@ CHILD = textwrap.dedent("""
     poses = armcal.plan(arm, m=8)["poses"]
     print("ready", flush=True)
     try:
-        armcal.simulate(arm, poses, errors={"dl": [0, 0, 0, 0], "dq": [0, 0, 0, 0]}, trials=10**9)
+        armcal.simulate(arm, poses, errors={"dl": [0, 0, 0, 0], "dq": [0, 0, 0, 0]}, trials=10**8)
     except KeyboardInterrupt:
         print("interrupted", flush=True)
         sys.exit(3)
@@ -38,7 +38,7 @@ def cpu_seconds(pid):
 
 
 def test_ctrl_c_interrupts_a_long_simulate():
-    """10^9 trials would take hours; SIGINT once the call is computing ends it at once.
+    """10^8 trials (the most armcal runs) would take minutes; SIGINT once the call is computing ends it at once.
     The signal is sent when the child has spent 1.5 s of CPU time after saying it is
     about to call (its start-up takes a fraction of that), so the signal lands inside
     simulate: no sleep decides the outcome."""

@@ -17,10 +17,12 @@ def ur5():
 def test_spatial_arm_reads(ur5):
     assert ur5.model == "spatial"
     assert ur5.n == 6
-    assert len(ur5.parameters) == 45
+    assert len(ur5.parameters) == 45 and ur5.parameter_names == ur5.parameters
     assert ur5.joint_min == [-170.0] * 6
-    with pytest.raises(armcal.InputError):
-        ur5.lengths
+    # Every attribute reads on every arm (variable explorers list them all).
+    assert ur5.lengths is None and hasattr(ur5, "lengths")
+    assert ur5.kind == "spatial" and ur5.unit == "mm" and len(ur5.joint_names) == 6
+    assert ur5.markers == [[0.0, 60.0, 40.0]]
 
 
 def test_pool_plan_matches_cli(ur5, cli, tmp_path):

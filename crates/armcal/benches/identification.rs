@@ -38,7 +38,7 @@ fn bench(c: &mut Criterion) {
     });
     // The generic Gauss–Newton through the model trait, with its rank verdict (the
     // path a spatial model takes), and the generic D exchange for the same arm.
-    let y: Vec<f64> = meas.xy.iter().flatten().copied().collect();
+    let y: Vec<f64> = meas.observations.clone();
     c.bench_function("generic fit (trait) n=4 m=20", |b| {
         b.iter(|| {
             armcal::estimate::fit(
@@ -63,6 +63,7 @@ fn bench(c: &mut Criterion) {
     // `armcal identify --json` after reading its files): the command and its JSON
     // document, on the inputs of crates/armcal-py/bench/bench.py.
     let paper = armcal::study::paper_arm(4);
+    let robot = armcal::Robot::from_arm(paper.clone());
     let design = armcal::design::DesignOptions {
         certify: false,
         ..Default::default()
@@ -72,7 +73,7 @@ fn bench(c: &mut Criterion) {
     let request = armcal::commands::IdentifyRequest::default();
     c.bench_function("commands_identify n=4 m=20 (with its JSON)", |b| {
         b.iter(|| {
-            armcal::commands::identify(black_box(&paper), black_box(&meas20), &request)
+            armcal::commands::identify(black_box(&robot), black_box(&meas20), &request)
                 .unwrap()
                 .to_json()
         })

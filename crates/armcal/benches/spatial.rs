@@ -7,19 +7,15 @@
 use std::hint::black_box;
 use std::path::Path;
 
-use armcal::commands::spatial::{
-    spatial_identified, spatial_identify, spatial_noise, spatial_plan, spatial_simulate, spatial_synth,
-    SpatialPlanMethod, SpatialPlanRequest,
-};
+use armcal::commands::{identified_set, IdentifyRequest, PlanRequest, SimulateRequest, SynthRequest};
 use armcal::design::pool::{approximate_design, select_from_pool, PoolOptions};
+use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::estimate::identification::IterativeOptions;
-use armcal::information::criteria::Criterion as Crit;
 use armcal::information::model_information::pose_rows;
-use armcal::io::spatial_robot::read_spatial_robot;
 use armcal::model::calibration_model::CalibrationModel;
 use armcal::model::plan::Plan;
+use armcal::model::robot::Errors;
 use armcal::model::subset::Subset;
-use armcal::simulation::model_simulation::ModelSimulationOptions;
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
 
@@ -32,23 +28,33 @@ fn random_plan<M: CalibrationModel>(model: &M, m: usize, seed: u64) -> Plan {
 }
 
 fn bench(c: &mut Criterion) {
-    let robot = read_spatial_robot(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ur5.toml")).unwrap();
+    let robot =
+        armcal::io::read_robot_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ur5.toml")).unwrap();
+    let arm = robot.spatial().unwrap();
+    let sigma = robot.sigma().unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let set = spatial_identified(&robot, 2011);
-    let mut truth = vec![0.0; robot.arm.param_count()];
+    let set = identified_set(&robot, 2011);
+    let mut truth = vec![0.0; arm.param_count()];
     for (i, &k) in set.kept.iter().enumerate() {
         truth[k] = 1e-3 * (i as f64 - 13.0);
     }
-    let plan60 = random_plan(&robot.arm, 60, 1);
-    let data = spatial_synth(&robot, &plan60, &truth, robot.sigma, 1).unwrap();
+    let truth = Errors::of(truth);
+    let plan60 = random_plan(arm, 60, 1);
+    let request = SynthRequest {
+        sigma: Some(sigma),
+        seed: 1,
+    };
+    let data = armcal::commands::synth(&robot, &plan60, &truth, &request).unwrap().data;
+    // The command as the CLI and Python call it: the fit, its summary and warnings (the
+    // warnings' reference design is computed once per robot, on the first call).
     c.bench_function("spatial identify UR5 m=60", |b| {
-        b.iter(|| spatial_identify(black_box(&robot), &data, &IterativeOptions::default(), None, 2011).unwrap())
+        b.iter(|| armcal::commands::identify(black_box(&robot), &data, &IdentifyRequest::default()).unwrap())
     });
     let model = Subset {
-        model: &robot.arm,
+        model: arm,
         kept: set.kept.clone(),
     };
-    let noise = spatial_noise(&robot, robot.sigma);
+    let noise = robot.noise(sigma);
     c.bench_function("spatial fit on the identified set (no set search) m=60", |b| {
         b.iter(|| {
             armcal::estimate::iterative::fit(
@@ -63,10 +69,10 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("spatial identified set (100 configurations, pivoted QR)", |b| {
-        b.iter(|| spatial_identified(black_box(&robot), 2011))
+        b.iter(|| identified_set(black_box(&robot), 2011))
     });
     let scales = model.scales();
-    let pool = random_plan(&robot.arm, 500, 2);
+    let pool = random_plan(arm, 500, 2);
     let zero = vec![0.0; scales.len()];
     let factors: Vec<_> = pool
         .poses()
@@ -97,19 +103,18 @@ fn bench(c: &mut Criterion) {
     g.bench_function("continuous m=30, 10 starts", |b| {
         b.iter(|| {
             one.install(|| {
-                spatial_plan(
-                    &robot,
-                    &SpatialPlanRequest {
-                        m: 30,
-                        method: SpatialPlanMethod::Optimize,
-                        criterion: Crit::D,
+                let request = PlanRequest {
+                    points: Some(30),
+                    options: DesignOptions {
+                        method: PlanMethod::Optimize,
                         starts: 10,
                         seed: 1,
-                        certificate: false,
-                        test_poses: None,
+                        certify: false,
+                        ..DesignOptions::default()
                     },
-                )
-                .unwrap()
+                    ..PlanRequest::default()
+                };
+                armcal::commands::plan(&robot, &request, &DesignHooks::default()).unwrap()
             })
         })
     });
@@ -117,12 +122,12 @@ fn bench(c: &mut Criterion) {
     g.bench_function("Monte Carlo 1000 trials m=60", |b| {
         b.iter(|| {
             one.install(|| {
-                let o = ModelSimulationOptions {
+                let o = SimulateRequest {
                     trials: 1000,
                     seed: 1,
-                    iterative: IterativeOptions::default(),
+                    ..SimulateRequest::default()
                 };
-                spatial_simulate(&robot, &plan60, &truth, robot.sigma, &o, &|_| {}, &cancel).unwrap()
+                armcal::commands::simulate(&robot, &plan60, &truth, &o, &|_| {}, &cancel).unwrap()
             })
         })
     });

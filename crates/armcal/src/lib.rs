@@ -52,3 +52,6 @@ pub use model::joint::JointRange;
 pub use model::noise::NoiseModel;
 pub use model::plan::{Measurements, Plan};
 pub use model::region::Region;
+pub use model::robot::{Errors, Robot};
+/// The linear algebra of the library's public matrices.
+pub use nalgebra;

@@ -540,7 +540,7 @@ fn generic_algorithms_on_the_planar_arm_agree_with_its_fast_paths() {
     let planar = Information::new(&arm, &plan).real_matrix();
     assert!((&generic - &planar).amax() < 1e-9 * planar.amax());
     // The generic Gauss–Newton reaches the exact estimator's global minimiser.
-    let y: Vec<f64> = data.xy.iter().flatten().copied().collect();
+    let y: Vec<f64> = data.observations.clone();
     let f = fit(&arm, &plan, &y, None, None, &IterativeOptions::default()).unwrap();
     let exact = armcal::estimate::identify_exact(&arm, &data).unwrap();
     let ge = arm.errors_from_params(&f.params);

@@ -140,7 +140,7 @@ fn standard_errors_are_sigma_hat_squared_times_inverse_jtj_at_the_estimate() {
         // σ̂² from the definition, (JᵀJ)⁻¹ from the SVD of J (independent of the QR path).
         let rss: f64 = plan
             .poses()
-            .zip(&data.xy)
+            .zip(data.xy())
             .map(|(q, xy)| {
                 let f = position(&arm, q, Some(&ex.errors));
                 (xy[0] - f[0]).powi(2) + (xy[1] - f[1]).powi(2)

@@ -220,8 +220,10 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
         joint_sigma: noise.joint_sigma.clone(),
     };
     let data = armcal::simulation::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noisier, 2).unwrap();
-    let r = identify_exact(&arm, &data).unwrap();
-    let w = armcal::estimate::warnings::calibration_warnings(&arm, Some(&data), &r, None);
+    let robot = armcal::Robot::from_arm(arm.clone());
+    let w = armcal::commands::identify(&robot, &data, &Default::default())
+        .unwrap()
+        .warnings;
     assert!(
         w.iter().any(
             |x| matches!(x, armcal::estimate::warnings::Warning::NoiseModelMismatch { scale, .. } if *scale > 1.0)
@@ -233,10 +235,9 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
         "{w:?}"
     );
     let clean = armcal::simulation::synthesize_noise(&arm, &plan, &common::paper_errors(3), &noise, 2).unwrap();
-    let r = identify_exact(&arm, &clean).unwrap();
-    assert!(
-        !armcal::estimate::warnings::calibration_warnings(&arm, Some(&clean), &r, None)
-            .iter()
-            .any(|x| matches!(x, armcal::estimate::warnings::Warning::NoiseModelMismatch { .. }))
-    );
+    assert!(!armcal::commands::identify(&robot, &clean, &Default::default())
+        .unwrap()
+        .warnings
+        .iter()
+        .any(|x| matches!(x, armcal::estimate::warnings::Warning::NoiseModelMismatch { .. })));
 }

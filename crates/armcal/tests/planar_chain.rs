@@ -7,17 +7,55 @@ use std::path::{Path, PathBuf};
 
 use armcal::error::{FileError, NotPlanar};
 use armcal::estimate::identify_exact;
-use armcal::io::spatial_robot::{parse_spatial_robot, read_spatial_robot, SpatialRobot};
 use armcal::io::urdf_file::{read_chain, ChainSelection};
-use armcal::io::urdf_out::planar_chain_urdf_text;
 use armcal::model::calibration_model::CalibrationModel;
 use armcal::model::geometric_errors::GeometricErrors;
 use armcal::model::kinematics::position;
 use armcal::model::plan::{Measurements, Plan};
 use armcal::model::planar_chain::planar_errors_as_placement;
+use armcal::model::robot::{LengthUnit, Robot};
 use armcal::model::spatial::ErrorModel;
+use armcal::model::spatial::SpatialArm;
 use armcal::Arm;
 use rand::{Rng, SeedableRng};
+
+/// A robot file with a URDF: the robot, its chain as a spatial model, and its planar
+/// arm or the condition it fails.
+#[derive(Debug)]
+struct SpatialRobot {
+    robot: Robot,
+    arm: SpatialArm,
+    planar: Result<Arm, NotPlanar>,
+}
+
+fn chain_of(robot: Robot) -> SpatialRobot {
+    SpatialRobot {
+        arm: robot.urdf().expect("a URDF robot").chain.clone(),
+        planar: robot
+            .planar()
+            .cloned()
+            .ok_or_else(|| robot.not_planar().cloned().expect("a reason")),
+        robot,
+    }
+}
+
+fn parse_spatial_robot(text: &str, path: &Path) -> Result<SpatialRobot, FileError> {
+    armcal::io::parse_robot_file(text, path).map(chain_of)
+}
+
+fn read_spatial_robot(path: &Path) -> Result<SpatialRobot, FileError> {
+    armcal::io::read_robot_file(path).map(chain_of)
+}
+
+/// The calibrated URDF of a planar chain with planar errors.
+fn planar_chain_urdf_text(robot: &SpatialRobot, errors: &GeometricErrors) -> Result<String, armcal::Error> {
+    let arm = robot.planar.as_ref().expect("planar");
+    Ok(armcal::io::urdf_out::calibrated_urdf_text(
+        &robot.robot,
+        &errors.to_params(arm),
+        LengthUnit::Mm,
+    )?)
+}
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
@@ -153,7 +191,7 @@ fn exact_estimator_recovers_errors_from_spatial_data() {
             [p[0], p[1]]
         })
         .collect();
-    let found = identify_exact(arm, &Measurements { plan, xy }).unwrap();
+    let found = identify_exact(arm, &Measurements::new(plan, xy).unwrap()).unwrap();
     for k in 0..3 {
         assert!((found.errors.dl[k] - truth.dl[k]).abs() < 1e-9);
         assert!((found.errors.dq[k] - truth.dq[k]).abs() < 1e-11);
@@ -479,14 +517,15 @@ fn opposite_senses_keep_each_joints_reading_and_offset() {
         csv.push_str(&format!("{},{:?},{:?}\n", deg.join(","), p[0], p[1]));
     }
     let data = armcal::io::parse_measurements(&csv, Path::new("data.csv"), b).unwrap();
-    let outcome = armcal::commands::identify(b, &data, &Default::default()).unwrap();
+    let outcome = armcal::commands::identify(&flipped.robot, &data, &Default::default()).unwrap();
     let doc = outcome.document();
+    let (dl, dq, dtheta) = (doc.dl.unwrap(), doc.dq.unwrap(), doc.dtheta.unwrap());
     let want_dq = [truth.dq[0], -truth.dq[1], truth.dq[2]].map(f64::to_degrees);
     let want_dtheta = truth.dtheta();
     for k in 0..3 {
-        assert!((doc.dl[k] - truth.dl[k]).abs() < 1e-9, "{doc:?}");
-        assert!((doc.dq[k] - want_dq[k]).abs() < 1e-9, "{doc:?}");
-        assert!((doc.dtheta[k] - want_dtheta[k].to_degrees()).abs() < 1e-9, "{doc:?}");
+        assert!((dl[k] - truth.dl[k]).abs() < 1e-9, "{dl:?}");
+        assert!((dq[k] - want_dq[k]).abs() < 1e-9, "{dq:?}");
+        assert!((dtheta[k] - want_dtheta[k].to_degrees()).abs() < 1e-9, "{dtheta:?}");
     }
     // The errors file in the readings' terms gives the same data on the flipped arm.
     let toml = format!("dl = {:?}\ndq = {:?}\n", truth.dl, want_dq);

@@ -36,8 +36,8 @@ fn robust_identification_survives_ten_percent_gross_outliers() {
             let k = (seed as usize * 7 + i * 10) % 60;
             let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let d = rng.random_range(2.0..10.0);
-            data.xy[k][0] += d * a.cos();
-            data.xy[k][1] += d * a.sin();
+            data.xy_mut()[k][0] += d * a.cos();
+            data.xy_mut()[k][1] += d * a.sin();
         }
         let plain = identify_exact(&arm, &data).unwrap();
         if z_max(&plain.errors, &truth, &pred) > 5.0 {
@@ -74,7 +74,7 @@ fn validation_shows_the_improvement_on_held_out_poses() {
     let id = identify_exact(&arm, &data).unwrap();
     let mut r = common::rng(4);
     let held = synthesize(&arm, &common::random_plan(&mut r, 4, 50), &truth, 0.1, 2).unwrap();
-    let v = validate(&arm, &id.errors, &held).unwrap();
+    let v = validate(&armcal::Robot::from_arm(arm.clone()), &id.errors.to_params(&arm), &held).unwrap();
     assert!(v.nominal.rms > 1.0 && v.calibrated.rms < 0.3, "{v:?}");
     assert!(v.improvement_percent > 90.0);
     assert!(v.calibrated.p95 <= v.calibrated.max && v.calibrated.rms <= v.calibrated.max);

@@ -84,7 +84,7 @@ fn plan_solver_agrees_with_the_general_estimators() {
         let solver = PlanSolver::new(&arm, &plan).unwrap();
         for seed in 0..5 {
             let data = synthesize(&arm, &plan, &truth, 0.3, seed).unwrap();
-            let u: Vec<Complex64> = data.xy.iter().map(|p| Complex64::new(p[0], p[1])).collect();
+            let u: Vec<Complex64> = data.xy().iter().map(|p| Complex64::new(p[0], p[1])).collect();
             let ex = identify_exact(&arm, &data).unwrap();
             let it = identify_iterative(&arm, &data, &IterativeOptions::default()).unwrap();
             let fe = solver.solve_exact(&u);

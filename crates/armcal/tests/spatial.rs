@@ -4,34 +4,69 @@
 
 use std::path::{Path, PathBuf};
 
-use armcal::commands::spatial::{
-    spatial_compensate, spatial_identified, spatial_identify, spatial_noise, spatial_plan, spatial_plan_for_target,
-    spatial_simulate, spatial_synth, spatial_validate, SpatialCompensateOptions, SpatialPlanMethod, SpatialPlanRequest,
-    SpatialTarget,
+use armcal::commands::{
+    identified_set, CompensateRequest, EvaluateDocument, EvaluateRequest, IdentifyOutcome, IdentifyRequest,
+    PlanOutcome, PlanRequest, SimulateRequest, SynthRequest,
 };
-use armcal::compensation::inverse_kinematics::IkOutcome;
 use armcal::compensation::orientation_weight::OrientationWeighted;
+use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::error::FileError;
-use armcal::estimate::identification::IterativeOptions;
 use armcal::information::criteria::Criterion;
-use armcal::io::spatial_robot::{parse_spatial_robot, read_spatial_robot, SpatialRobot};
 use armcal::io::urdf_file::{read_chain, ChainSelection};
 use armcal::io::urdf_out::calibrated_urdf_text;
+use armcal::io::TargetList;
 use armcal::model::calibration_model::{CalibrationModel, ParamKind};
 use armcal::model::chain::log_map;
 use armcal::model::jacobian_check::check_jacobians;
-use armcal::model::plan::Plan;
-use armcal::model::spatial::Measure;
-use armcal::simulation::model_simulation::ModelSimulationOptions;
+use armcal::model::plan::{Measurements, Plan};
+use armcal::model::robot::{Errors, LengthUnit, Robot};
+use armcal::model::spatial::{Measure, SpatialArm};
 use nalgebra::{DMatrix, Point3};
 use rand::{Rng, SeedableRng};
+
+/// A robot file of examples/ (a spatial robot).
+type SpatialRobot = Robot;
+
+fn arm(robot: &Robot) -> &SpatialArm {
+    robot.spatial().expect("a spatial robot")
+}
+
+fn sigma(robot: &Robot) -> f64 {
+    robot.sigma().expect("a spatial robot has a sigma")
+}
+
+fn synth(robot: &Robot, plan: &Plan, truth: &[f64], sigma: f64, seed: u64) -> Measurements {
+    let request = SynthRequest {
+        sigma: Some(sigma),
+        seed,
+    };
+    armcal::commands::synth(robot, plan, &Errors::of(truth.to_vec()), &request)
+        .unwrap()
+        .data
+}
+
+fn identify(robot: &Robot, data: &Measurements) -> IdentifyOutcome {
+    armcal::commands::identify(robot, data, &IdentifyRequest::default()).unwrap()
+}
+
+fn evaluate(robot: &Robot, plan: &Plan, test: Option<&Plan>) -> EvaluateDocument {
+    let request = EvaluateRequest {
+        test_poses: test.cloned(),
+        ..EvaluateRequest::default()
+    };
+    armcal::commands::evaluate(robot, plan, &request).unwrap().document()
+}
+
+fn design(robot: &Robot, request: &PlanRequest) -> PlanOutcome {
+    armcal::commands::plan(robot, request, &DesignHooks::default()).unwrap()
+}
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
 }
 
 fn ur5(file: &str) -> SpatialRobot {
-    read_spatial_robot(&examples().join(file)).expect("the example robot reads")
+    armcal::io::read_robot_file(&examples().join(file)).expect("the example robot reads")
 }
 
 fn random_plan(robot: &SpatialRobot, m: usize, seed: u64) -> Plan {
@@ -39,20 +74,20 @@ fn random_plan(robot: &SpatialRobot, m: usize, seed: u64) -> Plan {
     let rows: Vec<Vec<f64>> = (0..m)
         .map(|_| {
             robot
-                .arm
+                .model()
                 .joints()
                 .iter()
                 .map(|r| rng.random_range(r.min..r.max))
                 .collect()
         })
         .collect();
-    Plan::from_rows(robot.arm.n(), &rows).unwrap()
+    Plan::from_rows(robot.n(), &rows).unwrap()
 }
 
 /// Random errors on the identified set (fixed ones zero): 0.5 length units, 0.05°.
 fn random_truth(robot: &SpatialRobot, kept: &[usize], seed: u64) -> Vec<f64> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let layout = robot.arm.layout();
+    let layout = robot.model().layout();
     let mut truth = vec![0.0; layout.len()];
     for &k in kept {
         truth[k] = match layout.params[k].kind {
@@ -67,9 +102,9 @@ fn random_truth(robot: &SpatialRobot, kept: &[usize], seed: u64) -> Vec<f64> {
 /// the prediction (not the analytic Jacobian), column-scaled, SVD with the
 /// tolerance ε·max(rows, p)·σ_max.
 fn fd_rank(robot: &SpatialRobot, plan: &Plan) -> usize {
-    let arm = &robot.arm;
+    let arm = arm(robot);
     let (d, p) = (arm.obs_dim(), arm.param_count());
-    let noise = spatial_noise(robot, robot.sigma);
+    let noise = robot.noise(sigma(robot));
     let w_scale: Vec<f64> = (0..d).map(|c| 1.0 / noise.device[(c, c)].sqrt()).collect();
     let mut w = DMatrix::zeros(d * plan.m(), p);
     let (mut fp, mut fm, mut r) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
@@ -108,10 +143,10 @@ fn fd_rank(robot: &SpatialRobot, plan: &Plan) -> usize {
 fn ur5_identified_set_matches_theory_and_an_independent_rank() {
     for (file, expected) in [("ur5.toml", 27), ("ur5-pose.toml", 30)] {
         let robot = ur5(file);
-        let set = spatial_identified(&robot, 2011);
+        let set = identified_set(&robot, 2011);
         assert_eq!(set.kept.len(), expected, "{file}");
         assert_eq!(fd_rank(&robot, &random_plan(&robot, 100, 9)), expected, "{file}");
-        assert_eq!(set.kept.len() + set.fixed.len(), robot.arm.param_count());
+        assert_eq!(set.kept.len() + set.fixed.len(), arm(&robot).param_count());
         assert!(set.fixed.iter().all(|f| !f.absorbed_into.is_empty()), "{file}");
     }
 }
@@ -122,19 +157,19 @@ fn ur5_identified_set_matches_theory_and_an_independent_rank() {
 fn noise_free_recovery() {
     for file in ["ur5.toml", "ur5-pose.toml"] {
         let robot = ur5(file);
-        let set = spatial_identified(&robot, 2011);
+        let set = identified_set(&robot, 2011);
         let truth = random_truth(&robot, &set.kept, 4);
         let plan = random_plan(&robot, 60, 5);
-        let data = spatial_synth(&robot, &plan, &truth, 0.0, 1).unwrap();
-        let out = spatial_identify(&robot, &data, &IterativeOptions::default(), None, 2011).unwrap();
-        let scales = robot.arm.scales();
+        let data = synth(&robot, &plan, &truth, 0.0, 1);
+        let out = identify(&robot, &data);
+        let scales = arm(&robot).scales();
         for (j, (a, b)) in out.params.iter().zip(&truth).enumerate() {
             assert!(
-                (a - b).abs() * scales[j] < 1e-9 * robot.arm.length_scale(),
+                (a - b).abs() * scales[j] < 1e-9 * arm(&robot).length_scale(),
                 "{file} {j}: {a} vs {b}"
             );
         }
-        assert!(out.document.rms_residual < 1e-9);
+        assert!(out.summary.rms_residual < 1e-9);
     }
 }
 
@@ -147,20 +182,20 @@ fn noise_free_recovery() {
 fn held_out_validation_of_a_spatial_calibration() {
     for file in ["ur5.toml", "ur5-pose.toml"] {
         let robot = ur5(file);
-        let set = spatial_identified(&robot, 2011);
+        let set = identified_set(&robot, 2011);
         let truth = random_truth(&robot, &set.kept, 21);
-        let held_out = spatial_synth(&robot, &random_plan(&robot, 40, 22), &truth, 0.0, 3).unwrap();
-        let exact = spatial_validate(&robot, &truth, &held_out).unwrap();
+        let held_out = synth(&robot, &random_plan(&robot, 40, 22), &truth, 0.0, 3);
+        let exact = armcal::estimate::validation::validate(&robot, &truth, &held_out).unwrap();
         assert_eq!(exact.m, 40);
         assert!(exact.calibrated.max < 1e-9, "{file}: {:?}", exact.calibrated);
         // The nominal error at each pose, from the forward kinematics directly.
-        let d = robot.arm.obs_dim();
+        let d = arm(&robot).obs_dim();
         let zero = vec![0.0; truth.len()];
         let mut worst: f64 = 0.0;
         for q in held_out.plan.poses() {
-            let (mut a, mut b) = (vec![0.0; d], vec![0.0; d]);
-            robot.arm.predict(q, &truth, &mut a);
-            robot.arm.predict(q, &zero, &mut b);
+            let (mut a, mut b): (Vec<f64>, Vec<f64>) = (vec![0.0; d], vec![0.0; d]);
+            arm(&robot).predict(q, &truth, &mut a);
+            arm(&robot).predict(q, &zero, &mut b);
             worst = worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
         }
         assert!(
@@ -168,14 +203,15 @@ fn held_out_validation_of_a_spatial_calibration() {
             "{file}: {} vs {worst}",
             exact.nominal.max
         );
-        let data = spatial_synth(&robot, &random_plan(&robot, 60, 23), &truth, robot.sigma, 4).unwrap();
-        let noisy = spatial_synth(&robot, &random_plan(&robot, 40, 24), &truth, robot.sigma, 5).unwrap();
-        let out = spatial_identify(&robot, &data, &IterativeOptions::default(), None, 2011)
-            .unwrap()
-            .with_validation(&robot, &noisy)
-            .unwrap();
-        let v = out.document.validation.as_ref().unwrap();
-        let expected = robot.sigma * 3f64.sqrt();
+        let data = synth(&robot, &random_plan(&robot, 60, 23), &truth, sigma(&robot), 4);
+        let noisy = synth(&robot, &random_plan(&robot, 40, 24), &truth, sigma(&robot), 5);
+        let request = IdentifyRequest {
+            validate: Some(noisy),
+            ..IdentifyRequest::default()
+        };
+        let out = armcal::commands::identify(&robot, &data, &request).unwrap();
+        let v = out.validation.as_ref().unwrap();
+        let expected = sigma(&robot) * 3f64.sqrt();
         assert!(
             v.calibrated.rms > 0.6 * expected && v.calibrated.rms < 1.4 * expected,
             "{file}: calibrated RMS {} vs σ√3 = {expected}",
@@ -191,10 +227,10 @@ fn held_out_validation_of_a_spatial_calibration() {
 fn orientation_weighted_model_jacobians_match_finite_differences() {
     let robot = ur5("ur5-pose.toml");
     let weighted = OrientationWeighted {
-        model: &robot.arm,
-        length: robot.arm.length_scale(),
+        model: arm(&robot),
+        length: arm(&robot).length_scale(),
     };
-    let set = spatial_identified(&robot, 2011);
+    let set = identified_set(&robot, 2011);
     let truth = random_truth(&robot, &set.kept, 31);
     for q in random_plan(&robot, 5, 32).poses() {
         let c = check_jacobians(&weighted, q, &truth);
@@ -208,41 +244,45 @@ fn orientation_weighted_model_jacobians_match_finite_differences() {
 #[test]
 fn pose_compensation_meets_its_tolerance() {
     let robot = ur5("ur5-pose.toml");
-    let set = spatial_identified(&robot, 2011);
+    let set = identified_set(&robot, 2011);
     let truth = random_truth(&robot, &set.kept, 33);
-    let length = robot.arm.length_scale();
+    let length = arm(&robot).length_scale();
     let plan = random_plan(&robot, 6, 34);
     let targets: Vec<Vec<f64>> = plan
         .poses()
         .map(|q| {
             let mut f = vec![0.0; 6];
-            robot.arm.predict(q, &truth, &mut f);
+            arm(&robot).predict(q, &truth, &mut f);
             f
         })
         .collect();
     for (tolerance, bound) in [(Some(1e-3), 1e-3), (None, f64::EPSILON.powf(0.75) * length)] {
-        let options = SpatialCompensateOptions {
+        let request = CompensateRequest {
+            targets: TargetList {
+                targets: targets.clone(),
+                seeds: None,
+            },
             tolerance,
-            ..Default::default()
         };
-        let outcomes = spatial_compensate(&robot, &truth, &targets, &options).unwrap();
-        for (o, t) in outcomes.iter().zip(&targets) {
-            let IkOutcome::Reached { q, .. } = o else {
-                panic!("unreached: {o:?}");
-            };
+        let out = armcal::commands::compensate(&robot, &Errors::of(truth.clone()), &request).unwrap();
+        for (c, t) in out.commands.iter().zip(&targets) {
+            let q = c.q.as_ref().unwrap_or_else(|| panic!("unreached: {c:?}"));
             let (mut f, mut r) = (vec![0.0; 6], vec![0.0; 6]);
-            robot.arm.predict(q, &truth, &mut f);
-            robot.arm.residual(t, &f, &mut r);
-            let dt = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-            let dr = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();
+            arm(&robot).predict(q, &truth, &mut f);
+            arm(&robot).residual(t, &f, &mut r);
+            let dt: f64 = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+            let dr: f64 = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();
             assert!(dt <= bound && length * dr <= bound, "{dt} mm, {dr} rad against {bound}");
         }
     }
-    let bad = SpatialCompensateOptions {
+    let bad = CompensateRequest {
+        targets: TargetList {
+            targets: targets.clone(),
+            seeds: None,
+        },
         tolerance: Some(-1.0),
-        ..Default::default()
     };
-    assert!(spatial_compensate(&robot, &truth, &targets, &bad).is_err());
+    assert!(armcal::commands::compensate(&robot, &Errors::of(truth), &bad).is_err());
 }
 
 /// `plan --target-*` on a spatial robot: the plan found predicts every length
@@ -251,38 +291,40 @@ fn pose_compensation_meets_its_tolerance() {
 #[test]
 fn target_accuracy_gives_the_least_poses_that_reach_it() {
     let robot = ur5("ur5.toml");
-    let request = SpatialPlanRequest {
-        m: 0,
-        method: SpatialPlanMethod::Optimize,
-        criterion: Criterion::D,
-        starts: 2,
-        seed: 3,
-        certificate: false,
-        test_poses: None,
-    };
-    let target = SpatialTarget {
-        length_std: Some(0.04),
-        angle_std_deg: Some(0.016),
-        sigma: None,
+    let request = PlanRequest {
+        options: DesignOptions {
+            method: PlanMethod::Optimize,
+            criterion: Criterion::D,
+            starts: 2,
+            seed: 3,
+            certify: false,
+            ..DesignOptions::default()
+        },
+        target_dl_std: Some(0.04),
+        target_dtheta_std_deg: Some(0.016),
+        ..PlanRequest::default()
     };
     let reaches = |plan: &Plan| {
-        let doc = armcal::commands::spatial::spatial_evaluate(&robot, plan, robot.sigma, None, 3).unwrap();
+        let doc = evaluate(&robot, plan, None);
         doc.predicted
+            .unwrap()
             .parameters
             .iter()
             .all(|p| p.std <= if p.name.contains("_phi") { 0.016 } else { 0.04 })
     };
-    let out = spatial_plan_for_target(&robot, &request, &target).unwrap();
+    let out = design(&robot, &request);
     let m = out.plan.m();
+    assert_eq!(out.chosen_m, Some(m));
     assert!(reaches(&out.plan), "{m} poses");
-    let fewer = spatial_plan(
+    let fewer = design(
         &robot,
-        &SpatialPlanRequest {
-            m: m - 1,
+        &PlanRequest {
+            points: Some(m - 1),
+            target_dl_std: None,
+            target_dtheta_std_deg: None,
             ..request.clone()
         },
-    )
-    .unwrap();
+    );
     assert!(!reaches(&fewer.plan), "{} poses reach it too", m - 1);
 }
 
@@ -292,15 +334,15 @@ fn target_accuracy_gives_the_least_poses_that_reach_it() {
 fn calibrated_urdf_round_trip() {
     for file in ["ur5.toml", "ur5-pose.toml"] {
         let robot = ur5(file);
-        let set = spatial_identified(&robot, 2011);
+        let set = identified_set(&robot, 2011);
         let truth = random_truth(&robot, &set.kept, 8);
         // Include parameters that are not identified too: the URDF carries any vector.
         let mut params = truth.clone();
         for f in &set.fixed {
             params[f.index] = 1e-3 * (f.index as f64 + 1.0);
         }
-        let text = calibrated_urdf_text(&robot, &params).unwrap();
-        let tip = if robot.arm.measure == Measure::Pose {
+        let text = calibrated_urdf_text(&robot, &params, LengthUnit::Mm).unwrap();
+        let tip = if arm(&robot).measure == Measure::Pose {
             "armcal_tool"
         } else {
             "armcal_marker1"
@@ -311,14 +353,14 @@ fn calibrated_urdf_round_trip() {
             &ChainSelection {
                 base_link: Some("base_link".into()),
                 tip_link: Some(tip.into()),
-                per_metre: robot.unit.per_metre(),
+                per_metre: robot.unit().unwrap().per_metre(),
             },
         )
         .unwrap();
-        let d = robot.arm.obs_dim();
+        let d = arm(&robot).obs_dim();
         for q in random_plan(&robot, 20, 3).poses() {
             let mut f = vec![0.0; d];
-            robot.arm.predict(q, &params, &mut f);
+            arm(&robot).predict(q, &params, &mut f);
             let frame = back.chain.forward(q);
             let p = frame * Point3::origin();
             for c in 0..3 {
@@ -341,17 +383,19 @@ fn calibrated_urdf_round_trip() {
 #[test]
 fn monte_carlo_spread_matches_prediction() {
     let robot = ur5("ur5.toml");
-    let set = spatial_identified(&robot, 2011);
+    let set = identified_set(&robot, 2011);
     let truth = random_truth(&robot, &set.kept, 12);
     let plan = random_plan(&robot, 40, 13);
     let trials = 400;
-    let opts = ModelSimulationOptions {
+    let request = SimulateRequest {
         trials,
         seed: 2011,
-        iterative: IterativeOptions::default(),
+        ..SimulateRequest::default()
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);
-    let doc = spatial_simulate(&robot, &plan, &truth, robot.sigma, &opts, &|_| {}, &cancel).unwrap();
+    let doc = armcal::commands::simulate(&robot, &plan, &Errors::of(truth), &request, &|_| {}, &cancel)
+        .unwrap()
+        .document();
     assert_eq!(doc.failed, 0);
     let tol = 5.0 / (2.0 * (trials as f64 - 1.0)).sqrt() + 0.02;
     for p in &doc.parameters {
@@ -373,23 +417,37 @@ fn monte_carlo_spread_matches_prediction() {
 fn pool_design_is_certified() {
     let robot = ur5("ur5.toml");
     let pool = random_plan(&robot, 200, 21);
-    let out = spatial_plan(
+    let out = design(
         &robot,
-        &SpatialPlanRequest {
-            m: 30,
-            method: SpatialPlanMethod::Candidates(pool.clone()),
-            criterion: Criterion::D,
-            starts: 2,
-            seed: 1,
-            certificate: true,
-            test_poses: None,
+        &PlanRequest {
+            points: Some(30),
+            options: DesignOptions {
+                starts: 2,
+                seed: 1,
+                ..DesignOptions::default()
+            },
+            candidates: Some(pool.clone()),
+            ..PlanRequest::default()
         },
     )
-    .unwrap();
-    assert_eq!(out.efficiency_bound_kind, "certified");
+    .document();
+    assert_eq!(out.efficiency_bound_kind, Some("certified"));
     let (eff, bound) = (out.d_efficiency.unwrap(), out.efficiency_bound.unwrap());
     assert!(bound <= eff + 1e-12 && eff <= 1.0 + 1e-9, "{bound} {eff}");
     assert!(eff > 0.9, "{eff}");
+    // evaluate measures against the same reference: the same efficiency.
+    let request = EvaluateRequest {
+        candidates: Some(pool),
+        seed: 1,
+        ..EvaluateRequest::default()
+    };
+    let plan = robot.plan_from_rows(&out.poses.concat()).unwrap();
+    let e = armcal::commands::evaluate(&robot, &plan, &request).unwrap().document();
+    assert!(
+        (e.d_efficiency.unwrap() - eff).abs() < 1e-9 * eff,
+        "{:?} vs {eff}",
+        e.d_efficiency
+    );
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -402,7 +460,7 @@ fn robot_with(urdf: &str, extra: &str) -> Result<SpatialRobot, FileError> {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "r.urdf", urdf);
     let toml = format!("urdf = \"r.urdf\"\n{extra}");
-    parse_spatial_robot(&toml, &write(dir.path(), "r.toml", &toml))
+    armcal::io::parse_robot_file(&toml, &write(dir.path(), "r.toml", &toml))
 }
 
 const TWO_LINK: &str = r#"<robot name="t">
@@ -461,8 +519,8 @@ fn bad_urdfs_are_refused_clearly() {
     assert!(e.to_string().contains("r.urdf:10:"), "{e}");
     // A good file reads, with its limits and its prismatic joint.
     let r = robot_with(&two_link("prismatic", "1 0 0"), "").unwrap();
-    assert_eq!(r.arm.n(), 2);
-    assert!((r.arm.chain.ranges[1].max - 1000.0).abs() < 1e-9);
+    assert_eq!(arm(&r).n(), 2);
+    assert!((arm(&r).chain.ranges[1].max - 1000.0).abs() < 1e-9);
 }
 
 /// The independent count of FIGAROH (23 base parameters for the position of tool0,
@@ -485,17 +543,17 @@ fn figaroh_parameterisation_gives_figaroh_counts() {
             "urdf = {:?}\ntip_link = \"tool0\"\n[measure]\n{measure}\n",
             urdf.display().to_string()
         );
-        let robot = parse_spatial_robot(&toml, &write(dir.path(), "r.toml", &toml)).unwrap();
-        let names = robot.arm.layout().names();
+        let robot = armcal::io::parse_robot_file(&toml, &write(dir.path(), "r.toml", &toml)).unwrap();
+        let names = arm(&robot).layout().names();
         let joints_only: Vec<usize> = (0..names.len())
             .filter(|&k| !names[k].ends_with("_base") && !names[k].ends_with("_tool") && !names[k].contains("_marker"))
             .collect();
         assert_eq!(joints_only.len(), 36);
         let model = Subset {
-            model: &robot.arm,
+            model: arm(&robot),
             kept: joints_only,
         };
-        let noise = spatial_noise(&robot, robot.sigma);
+        let noise = robot.noise(sigma(&robot));
         let set = identifiable_set(&model, Some(&noise), &IdentifiabilityOptions::default());
         assert_eq!(set.kept.len(), expected, "{measure}");
     }
@@ -506,7 +564,6 @@ fn figaroh_parameterisation_gives_figaroh_counts() {
 /// 1e-9 at `armcal_marker1`, in the plane z = 0.
 #[test]
 fn planar_urdf_reproduces_the_planar_model() {
-    use armcal::io::urdf_out::planar_urdf_text;
     use armcal::model::kinematics::position;
     use armcal::{Arm, ArmSpec, GeometricErrors};
     let d = 150f64.to_radians();
@@ -523,7 +580,7 @@ fn planar_urdf_reproduces_the_planar_model() {
         dq: [0.5f64, -0.5, 0.7, -0.3].iter().map(|v| v.to_radians()).collect(),
         base: Some([3.0, -2.0]),
     };
-    let text = planar_urdf_text(&arm, &errors, 1000.0).unwrap();
+    let text = calibrated_urdf_text(&Robot::from_arm(arm.clone()), &errors.to_params(&arm), LengthUnit::Mm).unwrap();
     let back = read_chain(
         &text,
         Path::new("planar.urdf"),
@@ -555,18 +612,17 @@ fn planar_urdf_reproduces_the_planar_model() {
 /// and noise-free pose data written as CSV identify the errors exactly.
 #[test]
 fn pose_measurements_round_trip_through_csv() {
-    use armcal::io::spatial_robot::{parse_spatial_measurements, spatial_measurements_to_csv};
     let robot = ur5("ur5-pose.toml");
-    let set = spatial_identified(&robot, 2011);
+    let set = identified_set(&robot, 2011);
     let truth = random_truth(&robot, &set.kept, 31);
     let plan = random_plan(&robot, 50, 32);
-    let data = spatial_synth(&robot, &plan, &truth, 0.0, 1).unwrap();
-    let text = spatial_measurements_to_csv(&robot.arm, &data);
-    let back = parse_spatial_measurements(&text, Path::new("m.csv"), &robot.arm).unwrap();
+    let data = synth(&robot, &plan, &truth, 0.0, 1);
+    let text = armcal::io::robot_measurements_csv(&robot, &data);
+    let back = armcal::io::parse_robot_measurements(&text, Path::new("m.csv"), &robot).unwrap();
     let mut r = [0.0; 6];
     let mut worst: f64 = 0.0;
     for i in 0..plan.m() {
-        robot.arm.residual(
+        arm(&robot).residual(
             &back.observations[6 * i..6 * i + 6],
             &data.observations[6 * i..6 * i + 6],
             &mut r,
@@ -584,8 +640,8 @@ fn pose_measurements_round_trip_through_csv() {
         angles.iter().any(|&a| a > 2.5),
         "no large rotation in the plan: {angles:?}"
     );
-    let out = spatial_identify(&robot, &back, &IterativeOptions::default(), None, 2011).unwrap();
-    let scales = robot.arm.scales();
+    let out = identify(&robot, &back);
+    let scales = arm(&robot).scales();
     for (j, (a, b)) in out.params.iter().zip(&truth).enumerate() {
         assert!((a - b).abs() * scales[j] < 1e-7, "{j}: {a} vs {b}");
     }
@@ -596,13 +652,12 @@ fn pose_measurements_round_trip_through_csv() {
 /// Σ_i σ_i² = σ²·p/3 (σ_i² = tr(J_i·C·J_iᵀ)/3).
 #[test]
 fn predicted_error_at_the_plan_poses_sums_to_p() {
-    use armcal::commands::spatial::spatial_evaluate;
     let robot = ur5("ur5.toml");
     let plan = random_plan(&robot, 40, 17);
-    let doc = spatial_evaluate(&robot, &plan, robot.sigma, Some(&plan), 2011).unwrap();
+    let doc = evaluate(&robot, &plan, Some(&plan));
     let tp = doc.test_poses.unwrap();
     let total: f64 = tp.std.iter().map(|s| s * s).sum();
-    let expected = robot.sigma * robot.sigma * doc.p as f64 / 3.0;
+    let expected = sigma(&robot) * sigma(&robot) * doc.p as f64 / 3.0;
     assert!((total - expected).abs() < 1e-9 * expected, "{total} vs {expected}");
     assert!(tp.worst >= tp.rms && tp.m == 40);
 }
@@ -612,16 +667,15 @@ fn predicted_error_at_the_plan_poses_sums_to_p() {
 /// exchange), and on this UR5 it is strictly smaller.
 #[test]
 fn test_pose_plan_beats_the_d_plan_at_its_test_poses() {
-    use armcal::commands::spatial::spatial_evaluate;
     use armcal::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
     use armcal::model::subset::Subset;
     let robot = ur5("ur5.toml");
-    let set = spatial_identified(&robot, 2011);
+    let set = identified_set(&robot, 2011);
     let model = Subset {
-        model: &robot.arm,
+        model: arm(&robot),
         kept: set.kept.clone(),
     };
-    let noise = spatial_noise(&robot, robot.sigma);
+    let noise = robot.noise(sigma(&robot));
     // Test poses in a corner of the workspace: the first three joints near their limits.
     let test = Plan::from_rows(
         6,
@@ -640,13 +694,7 @@ fn test_pose_plan_beats_the_d_plan_at_its_test_poses() {
     };
     let d = exchange(&model, 30, Some(&noise), &opts).unwrap();
     let t = exchange_for_test_poses(&model, 30, Some(&noise), &test, &opts).unwrap();
-    let worst = |plan: &Plan| {
-        spatial_evaluate(&robot, plan, robot.sigma, Some(&test), 2011)
-            .unwrap()
-            .test_poses
-            .unwrap()
-            .worst
-    };
+    let worst = |plan: &Plan| evaluate(&robot, plan, Some(&test)).test_poses.unwrap().worst;
     let (wd, wt) = (worst(&d.plan), worst(&t.plan));
     assert!(wt <= wd * (1.0 + 1e-9), "test plan {wt} vs D plan {wd}");
     assert!(wt < 0.99 * wd, "no gain at the test poses: {wt} vs {wd}");

@@ -1,100 +1,435 @@
-//! `identify`: calibrate from measurements, and its JSON document.
+//! `identify`: calibrate any robot from measurements, and its JSON document.
+//!
+//! A planar arm is identified by its exact complex estimator (docs/theory.md §2), the
+//! paper's Steps 1–5, or robust IRLS on the exact estimator; every other robot by
+//! Gauss–Newton on its identified set, rows whitened by its noise (GLS), optionally
+//! robust. Whatever the estimator, the residual summary, σ̂, the condition number, the
+//! warnings and the validation are computed here once, with one definition for every
+//! robot (`estimate::report`, `estimate::warnings`, docs/theory.md §9).
 
+use nalgebra::DMatrix;
 use serde::Serialize;
 use serde_json::Value;
 
+use super::evaluate::equilibrated_condition;
+use super::identified::{fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 use super::json::{deg, to_value};
-use crate::error::Result;
-use crate::estimate::robust::{identify_robust, RobustIdentification, RobustLoss};
+use super::prediction::{reported_covariance, reported_indices};
+use crate::error::{OptionsError, Result};
+use crate::estimate::diagnostics::ParameterRow;
+use crate::estimate::iterative::fit;
+use crate::estimate::report::FitSummary;
+use crate::estimate::robust::{fit_robust, identify_robust, RobustLoss};
 use crate::estimate::validation::{validate, ErrorStats, Validation};
-use crate::estimate::{IterativeOptions, Method};
-use crate::{Arm, Identification, Measurements};
+use crate::estimate::warnings::{calibration_warnings, Warning, WarningInput};
+use crate::estimate::{Identification, IterativeOptions, Method};
+use crate::information::identifiable_set::IdentifiableSet;
+use crate::model::plan::Measurements;
+use crate::model::robot::{Errors, ParamCovariance, Robot};
+use crate::model::subset::Subset;
 
 /// How to identify, and what to check the result against.
 #[derive(Debug, Clone, Default)]
 pub struct IdentifyRequest {
-    /// The estimator: exact (complex linear least squares) or the paper's Steps 1–5.
-    pub method: Method,
+    /// The estimator; `None`: the exact estimator for a planar arm, Gauss–Newton
+    /// (iterative) for every other robot.
+    pub method: Option<Method>,
     /// Options of the iterative estimator.
     pub iterative: IterativeOptions,
-    /// Robust identification (IRLS with a median-based scale) with this loss; it starts
-    /// from, and weights, the exact estimator.
+    /// Robust identification (IRLS with a median-based scale) with this loss.
     pub robust: Option<RobustLoss>,
     /// Held-out measurements: the nominal and the calibrated model's errors on them.
     pub validate: Option<Measurements>,
 }
 
-/// An identification with its robust weights, validation and warnings.
-#[derive(Debug, Clone)]
-pub struct IdentifyOutcome {
-    /// The arm identified.
-    pub arm: Arm,
-    /// The estimate, its covariance, residuals and termination report.
-    pub result: Identification,
-    /// The robust weights, when robust identification was asked for.
-    pub robust: Option<RobustIdentification>,
-    /// The validation on held-out poses, when asked for.
-    pub validation: Option<Validation>,
-    /// What a calibration engineer should check ([`crate::estimate::warnings::calibration_warnings`]).
-    pub warnings: Vec<crate::estimate::warnings::Warning>,
+impl IdentifyRequest {
+    /// Checks the request against the robot: the exact estimator is the planar arm's
+    /// (model (1) is linear in its complex link vectors; no other model is).
+    pub fn validate(&self, robot: &Robot) -> Result<(), OptionsError> {
+        self.iterative.validate()?;
+        if self.method == Some(Method::Exact) && robot.planar().is_none() {
+            return Err(OptionsError::Conflict(
+                "--method exact is the planar arm's estimator; this robot is identified by Gauss–Newton (--method iterative, the default)",
+            ));
+        }
+        if self.robust.is_some() && self.method == Some(Method::Iterative) && robot.planar().is_some() {
+            return Err(OptionsError::Conflict(
+                "a planar arm's robust identification reweights the exact estimator: leave out --method iterative",
+            ));
+        }
+        Ok(())
+    }
 }
 
-/// Identifies the geometric errors from `data` ([`crate::identify`] or
-/// [`identify_robust`]), validates them on held-out poses, and collects the warnings.
+/// What a robust identification did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustSummary {
+    /// The loss.
+    pub loss: RobustLoss,
+    /// The robust scale of the residuals (length unit).
+    pub scale: f64,
+    /// Reweightings run.
+    pub iterations: usize,
+    /// Each pose's final weight in [0, 1].
+    pub weights: Vec<f64>,
+}
+
+/// An identification with its residual summary, robust weights, validation and
+/// warnings.
+#[derive(Debug, Clone)]
+pub struct IdentifyOutcome {
+    /// The robot identified.
+    pub robot: Robot,
+    /// The data.
+    pub data: Measurements,
+    /// The estimator's name: `exact`, `iterative`, with `-robust` for a robust fit.
+    pub method: String,
+    /// The estimate: the model's full parameter vector (library units).
+    pub params: Vec<f64>,
+    /// The identified set: the parameters estimated, and those held at zero.
+    pub set: IdentifiableSet,
+    /// The covariance of the identified parameters (library units).
+    pub covariance: Option<DMatrix<f64>>,
+    /// Iterations (0 for the exact estimator).
+    pub iterations: usize,
+    /// Whether the estimator converged.
+    pub converged: bool,
+    /// Residuals, σ̂ and the nominal residual.
+    pub summary: FitSummary,
+    /// λ_max/λ_min of the equilibrated information of the data's poses.
+    pub condition_number: f64,
+    /// The planar estimator's result (Δθ, residual vectors), for a planar arm.
+    pub planar: Option<Identification>,
+    /// The robust weights, when robust identification was asked for.
+    pub robust: Option<RobustSummary>,
+    /// The validation on held-out poses, when asked for.
+    pub validation: Option<Validation>,
+    /// What a calibration engineer should check ([`calibration_warnings`]).
+    pub warnings: Vec<Warning>,
+    /// The measurement σ of the robot, if known.
+    pub sigma: Option<f64>,
+}
+
+/// Identifies the errors of `robot` from `data` (module docs), validates them on
+/// held-out poses, and collects the warnings.
 ///
 /// Errors: the estimator's ([`crate::Error::NotIdentifiable`],
-/// [`crate::Error::NotConverged`], …) and bad held-out data.
-pub fn identify(arm: &Arm, data: &Measurements, request: &IdentifyRequest) -> Result<IdentifyOutcome> {
-    let (result, robust) = match request.robust {
-        Some(loss) => {
-            let r = identify_robust(arm, data, loss)?;
-            (r.result.clone(), Some(r))
-        }
-        None => (crate::identify(arm, data, request.method, &request.iterative)?, None),
-    };
-    let validation = match &request.validate {
-        Some(held) => Some(validate(arm, &result.errors, held)?),
+/// [`crate::Error::RankDeficient`], [`crate::Error::NotConverged`], …) and bad
+/// held-out data.
+pub fn identify(robot: &Robot, data: &Measurements, request: &IdentifyRequest) -> Result<IdentifyOutcome> {
+    request.validate(robot)?;
+    let sigma = robot.sigma();
+    let set = identified_set(robot, IDENTIFIABILITY_SEED);
+    let planar_fit = match robot.planar() {
+        Some(arm) => Some(match request.robust {
+            Some(loss) => {
+                let r = identify_robust(arm, data, loss)?;
+                let robust = RobustSummary {
+                    loss,
+                    scale: r.scale,
+                    iterations: r.iterations,
+                    weights: r.weights.clone(),
+                };
+                (r.result, Some(robust))
+            }
+            None => (
+                crate::identify(arm, data, request.method.unwrap_or(Method::Exact), &request.iterative)?,
+                None,
+            ),
+        }),
         None => None,
     };
-    let warnings = crate::estimate::warnings::calibration_warnings(arm, Some(data), &result, arm.sigma());
+    let (params, covariance, iterations, converged, method, robust, planar, condition_number) = match planar_fit {
+        Some((r, robust)) => {
+            let arm = robot.planar().expect("a planar fit is of a planar arm");
+            let method = match &robust {
+                Some(_) => format!("{}-robust", r.method.name()),
+                None => r.method.name().to_string(),
+            };
+            (
+                r.errors.to_params(arm),
+                r.covariance.as_ref().map(|c| c.matrix.clone()),
+                r.iterations(),
+                r.report.as_ref().is_none_or(|rep| rep.was_successful()),
+                method,
+                robust,
+                Some(r.clone()),
+                r.condition_number,
+            )
+        }
+        None => {
+            let model = Subset {
+                model: robot.model(),
+                kept: set.kept.clone(),
+            };
+            let s = sigma.unwrap_or(1.0);
+            let noise = robot.noise(s);
+            let (f, robust) = match request.robust {
+                None => (
+                    fit(
+                        &model,
+                        &data.plan,
+                        &data.observations,
+                        Some(&noise),
+                        None,
+                        &request.iterative,
+                    )?,
+                    None,
+                ),
+                Some(loss) => {
+                    let r = fit_robust(
+                        &model,
+                        &data.plan,
+                        &data.observations,
+                        Some(&noise),
+                        loss,
+                        &request.iterative,
+                    )?;
+                    let robust = RobustSummary {
+                        loss,
+                        scale: r.scale * s,
+                        iterations: r.iterations,
+                        weights: r.weights.clone(),
+                    };
+                    (r.fit, Some(robust))
+                }
+            };
+            let method = if robust.is_some() {
+                "iterative-robust"
+            } else {
+                "iterative"
+            };
+            (
+                model.expand(&f.params),
+                f.covariance.clone(),
+                f.report.iterations,
+                f.report.was_successful(),
+                method.to_string(),
+                robust,
+                None,
+                equilibrated_condition(&model, &data.plan, &noise),
+            )
+        }
+    };
+    let mut summary = FitSummary::new(robot, data, &params, set.kept.len(), sigma);
+    if let Some(rb) = &robust {
+        // A robust fit's σ̂ is its robust scale, which outliers do not inflate.
+        summary.sigma_hat = Some(rb.scale);
+        summary.sigma_scale = sigma.map(|s| rb.scale / s);
+    }
+    let validation = match &request.validate {
+        Some(held) => Some(validate(robot, &params, held)?),
+        None => None,
+    };
+    let reference_std = reference_std(robot, &set.kept, &summary, sigma)?;
+    let warnings = calibration_warnings(&WarningInput {
+        robot,
+        summary: &summary,
+        sigma,
+        kept: &set.kept,
+        params: &params,
+        covariance: covariance.as_ref(),
+        reference_std: reference_std.as_deref(),
+    });
     Ok(IdentifyOutcome {
-        arm: arm.clone(),
-        result,
+        robot: robot.clone(),
+        data: data.clone(),
+        method,
+        params,
+        set,
+        covariance,
+        iterations,
+        converged,
+        summary,
+        condition_number,
+        planar,
         robust,
         validation,
         warnings,
+        sigma,
     })
 }
 
+/// The standard error of each identified parameter under an optimal plan of the data's
+/// size at σ̂ (`estimate::warnings`): the Hadamard optimum σ̂/(√m·s_j) of a planar arm,
+/// else the D-optimal approximate design over the joint box (the reference of
+/// `plan`'s efficiency, seed 1).
+fn reference_std(robot: &Robot, kept: &[usize], s: &FitSummary, sigma: Option<f64>) -> Result<Option<Vec<f64>>> {
+    let Some(sh) = s.sigma_hat else {
+        return Ok(None);
+    };
+    let root_m = (s.m as f64).sqrt();
+    let scales = robot.model().scales();
+    if robot.planar().is_some() {
+        return Ok(Some(kept.iter().map(|&j| sh / (root_m * scales[j])).collect()));
+    }
+    let sg = sigma.unwrap_or(sh);
+    let model = Subset {
+        model: robot.model(),
+        kept: kept.to_vec(),
+    };
+    let c = super::efficiency::optimal_covariance(&model, &robot.noise(sg), 1)?;
+    Ok(c.map(|c| {
+        (0..kept.len())
+            .map(|a| sh / sg * (c[(a, a)].max(0.0) / s.m as f64).sqrt())
+            .collect()
+    }))
+}
+
+/// One identified parameter of `identify --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EstimateDocument {
+    /// The name ([`Robot::parameters`]).
+    pub name: String,
+    /// The estimate (its unit).
+    pub estimate: f64,
+    /// Its standard error.
+    pub std: Option<f64>,
+    /// "deg", the length unit ("length" when the robot file names none), or "1".
+    pub unit: &'static str,
+    /// The lower end of the 95 % interval, estimate − 1.96·std.
+    pub lower: Option<f64>,
+    /// The upper end, estimate + 1.96·std.
+    pub upper: Option<f64>,
+}
+
+/// The z of a two-sided 95 % normal interval.
+pub const Z_95: f64 = 1.96;
+
 impl IdentifyOutcome {
-    /// The estimator's name as reported: `exact`, `iterative`, or `exact-robust`.
-    pub fn method_name(&self) -> String {
-        match &self.robust {
-            Some(_) => format!("{}-robust", self.result.method.name()),
-            None => self.result.method.name().to_string(),
+    /// The identified errors as an errors file's contents ([`Errors`]): π, σ̂ and the
+    /// covariance of the identified parameters.
+    pub fn errors(&self) -> Errors {
+        Errors {
+            params: self.params.clone(),
+            sigma_hat: self.summary.sigma_hat,
+            covariance: self.covariance.as_ref().map(|c| ParamCovariance {
+                indices: self.set.kept.clone(),
+                matrix: c.clone(),
+            }),
         }
     }
 
     /// The identified errors as an errors file (`identify --output`), with σ̂ and the
     /// covariance, and a comment naming the estimator and `source` (the data's name).
     pub fn errors_toml(&self, source: Option<&str>) -> String {
-        let r = &self.result;
         let mut comment = format!(
             "identified by armcal {} ({} estimator) from {} poses",
             env!("CARGO_PKG_VERSION"),
-            r.method.name(),
-            r.m
+            self.method,
+            self.data.m()
         );
         if let Some(src) = source {
             comment.push_str(&format!(" of {src}"));
         }
-        crate::io::errors_to_toml_with_covariance(
-            &self.arm,
-            &r.errors,
-            r.sigma_hat,
-            r.covariance.as_ref(),
-            Some(&comment),
+        crate::io::errors_file::errors_file_text(&self.robot, &self.errors(), Some(&comment))
+    }
+
+    /// The reported parameters ([`Robot::parameters`]) the identified set determines,
+    /// with their estimates, standard errors and 95 % intervals, in output units.
+    pub fn parameters(&self) -> Vec<EstimateDocument> {
+        let params = self.robot.parameters();
+        let values = self.robot.reported(&self.params);
+        let (indices, cov) = match &self.covariance {
+            Some(c) => {
+                let (i, c) = reported_covariance(&self.robot, &self.set.kept, c);
+                (i, Some(c))
+            }
+            None => (reported_indices(&self.robot, &self.set.kept), None),
+        };
+        indices
+            .iter()
+            .enumerate()
+            .map(|(a, &i)| {
+                let kind = params[i].kind;
+                let estimate = Robot::shown(kind, values[i]);
+                let std = cov.as_ref().map(|c| Robot::shown(kind, c[(a, a)].max(0.0).sqrt()));
+                EstimateDocument {
+                    name: params[i].name.clone(),
+                    estimate,
+                    std,
+                    unit: self.robot.unit_of(kind),
+                    lower: std.map(|s| estimate - Z_95 * s),
+                    upper: std.map(|s| estimate + Z_95 * s),
+                }
+            })
+            .collect()
+    }
+
+    /// The covariance of [`IdentifyOutcome::parameters`], in their order and output
+    /// units (degrees for angles).
+    pub fn reported_covariance(&self) -> Option<Vec<Vec<f64>>> {
+        let c = self.covariance.as_ref()?;
+        let (indices, cov) = reported_covariance(&self.robot, &self.set.kept, c);
+        let params = self.robot.parameters();
+        let unit = |a: usize| Robot::shown(params[indices[a]].kind, 1.0);
+        Some(
+            (0..indices.len())
+                .map(|a| (0..indices.len()).map(|b| cov[(a, b)] * unit(a) * unit(b)).collect())
+                .collect(),
         )
+    }
+
+    /// The rows of the table of identified errors, the one table of the CLI and the
+    /// report: a planar arm's Δl_k, Δθ_k, Δq_k and base; every other robot's
+    /// identified parameters, each with its unit.
+    pub fn table_rows(&self) -> Vec<ParameterRow> {
+        if let (Some(arm), Some(r)) = (self.robot.planar(), &self.planar) {
+            return crate::estimate::diagnostics::parameter_rows(arm, r);
+        }
+        self.parameters()
+            .into_iter()
+            .map(|p| ParameterRow {
+                label: format!("{} ({})", p.name, p.unit),
+                estimate: p.estimate,
+                std: p.std,
+            })
+            .collect()
+    }
+
+    /// The calibrated URDF (`identify --urdf-out`), lengths of a planar robot file in
+    /// `planar_unit` ([`crate::io::urdf_out::calibrated_urdf_text`]).
+    pub fn urdf(&self, planar_unit: crate::model::robot::LengthUnit) -> Result<String> {
+        Ok(crate::io::urdf_out::calibrated_urdf_text(
+            &self.robot,
+            &self.params,
+            planar_unit,
+        )?)
+    }
+
+    /// The self-contained HTML calibration report (`identify --report`), `data_name`
+    /// naming the measurements.
+    #[cfg(feature = "render")]
+    pub fn report_html(&self, data_name: &str) -> Result<String, crate::render::plot::PlotError> {
+        use crate::render::report::{calibration_html, CalibrationReport};
+        let rows = self.table_rows();
+        let layout = self.robot.model().layout();
+        let names: Vec<String> = self.set.kept.iter().map(|&k| layout.params[k].name.clone()).collect();
+        let correlation = self.covariance.as_ref().map(|c| {
+            let d: Vec<f64> = (0..c.nrows())
+                .map(|i| c[(i, i)].max(f64::MIN_POSITIVE).sqrt())
+                .collect();
+            DMatrix::from_fn(c.nrows(), c.ncols(), |i, j| c[(i, j)] / (d[i] * d[j]))
+        });
+        let fixed: Vec<(String, Vec<String>)> = fixed_documents(&layout, &self.set)
+            .into_iter()
+            .map(|f| (f.name, f.absorbed_into))
+            .collect();
+        calibration_html(&CalibrationReport {
+            robot: &self.robot,
+            data: &self.data,
+            data_name,
+            method: &self.method,
+            iterations: self.iterations,
+            sigma: self.sigma,
+            params: &self.params,
+            summary: &self.summary,
+            rows: &rows,
+            correlation: correlation.as_ref().map(|c| (names.as_slice(), c)),
+            fixed: &fixed,
+            warnings: &self.warnings,
+            condition_number: self.condition_number,
+        })
     }
 
     /// The document of `identify --json` (docs/formats.md).
@@ -104,41 +439,63 @@ impl IdentifyOutcome {
 
     /// The document of `identify --json`.
     pub fn document(&self) -> IdentifyDocument {
-        let r = &self.result;
-        let cov = r.covariance.as_ref();
+        let robot = &self.robot;
+        let s = &self.summary;
+        let planar = robot.planar().zip(self.planar.as_ref());
+        let cov = planar.and_then(|(_, r)| r.covariance.as_ref());
         // Under a joint map the angles are the URDF readings' (`model::joint_map`); no
         // standard deviation changes.
-        let errors = r.errors.file_convention(&self.arm);
+        let errors = planar.map(|(arm, r)| r.errors.file_convention(arm));
         IdentifyDocument {
-            model: "planar",
-            n: r.n,
-            m: r.m,
-            method: self.method_name(),
-            iterations: r.iterations(),
-            dl: errors.dl.clone(),
+            model: robot.kind(),
+            n: robot.n(),
+            m: self.data.m(),
+            method: self.method.clone(),
+            iterations: self.iterations,
+            dl: errors.as_ref().map(|e| e.dl.clone()),
             dl_std: cov.map(|c| c.dl_std()),
-            dtheta: deg(&self.arm.orientations_in_readings(&r.dtheta)),
+            dtheta: planar.map(|(arm, r)| deg(&arm.orientations_in_readings(&r.dtheta))),
             dtheta_std: cov.map(|c| deg(&c.dtheta_std())),
-            dq: deg(&errors.dq),
+            dq: errors.as_ref().map(|e| deg(&e.dq)),
             dq_std: cov.map(|c| deg(&c.dq_std())),
-            base: errors.base,
+            base: errors.as_ref().and_then(|e| e.base),
             base_std: cov.and_then(|c| c.base_std()),
-            sigma_hat: r.sigma_hat,
-            rms_residual: r.rms_residual,
-            max_residual: r.max_residual,
-            condition_number: r.condition_number,
-            converged: r.report.as_ref().is_none_or(|rep| rep.was_successful()),
-            warnings: self.warnings.iter().map(|w| w.to_string()).collect(),
+            parameters: self.parameters(),
+            fixed: fixed_documents(&robot.model().layout(), &self.set),
+            sigma_hat: s.sigma_hat,
+            sigma_scale: s.sigma_scale,
+            rms_residual: s.rms_residual,
+            max_residual: s.max_residual,
+            max_angle_residual: s.max_angle_residual.map(f64::to_degrees),
+            nominal_rms_residual: s.nominal_rms_residual,
+            condition_number: self.condition_number,
+            converged: self.converged,
+            warnings: self
+                .warnings
+                .iter()
+                .map(|w| WarningDocument {
+                    kind: w.kind(),
+                    message: w.to_string(),
+                })
+                .collect(),
+            covariance: self.reported_covariance(),
             robust: self.robust.as_ref().map(|rb| RobustDocument {
+                loss: match rb.loss {
+                    RobustLoss::Huber => "huber",
+                    RobustLoss::Tukey => "tukey",
+                },
                 scale: rb.scale,
                 iterations: rb.iterations,
+                reweightings: rb.iterations,
                 weights: rb.weights.clone(),
                 downweighted: rb
-                    .downweighted
+                    .weights
                     .iter()
-                    .map(|&(i, residual, weight)| DownweightedDocument {
+                    .enumerate()
+                    .filter(|(_, &w)| w < 0.5)
+                    .map(|(i, &weight)| DownweightedDocument {
                         pose: i + 1,
-                        residual,
+                        residual: s.pose_residuals[i],
                         weight,
                     })
                     .collect(),
@@ -148,13 +505,23 @@ impl IdentifyOutcome {
     }
 }
 
-/// The document of `identify --json` (docs/formats.md): the identified errors with their
-/// standard errors from σ̂²(JᵀJ)⁻¹ (16), the fit, and the warnings. Angles in degrees.
+/// One warning of `identify --json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WarningDocument {
+    /// Its kind ([`Warning::kind`]).
+    pub kind: &'static str,
+    /// The sentence the CLI prints.
+    pub message: String,
+}
+
+/// The document of `identify --json` (docs/formats.md): the identified errors with
+/// their standard errors and intervals, the fit and the warnings. The same keys for
+/// every robot, `null` where a key does not apply.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IdentifyDocument {
-    /// "planar": the planar arm of model (1) (a robot file or a planar URDF chain).
+    /// "planar" or "spatial".
     pub model: &'static str,
-    /// Links n.
+    /// Joints n.
     pub n: usize,
     /// Poses m.
     pub m: usize,
@@ -162,49 +529,63 @@ pub struct IdentifyDocument {
     pub method: String,
     /// Iterations (0 for the exact estimator).
     pub iterations: usize,
-    /// Δl_k.
-    pub dl: Vec<f64>,
-    /// σ(Δl_k), with redundancy.
+    /// Δl_k (planar arms).
+    pub dl: Option<Vec<f64>>,
+    /// σ(Δl_k).
     pub dl_std: Option<Vec<f64>>,
     /// Δθ_k (deg).
-    pub dtheta: Vec<f64>,
+    pub dtheta: Option<Vec<f64>>,
     /// σ(Δθ_k) (deg).
     pub dtheta_std: Option<Vec<f64>>,
     /// Δq_k (deg).
-    pub dq: Vec<f64>,
+    pub dq: Option<Vec<f64>>,
     /// σ(Δq_k) (deg).
     pub dq_std: Option<Vec<f64>>,
     /// (x₀, y₀), when identified.
     pub base: Option<[f64; 2]>,
     /// σ(x₀), σ(y₀).
     pub base_std: Option<[f64; 2]>,
-    /// σ̂ = √(RSS/(2m − p)).
+    /// Every identified parameter, with its unit and 95 % interval.
+    pub parameters: Vec<EstimateDocument>,
+    /// The parameters held at zero and what absorbs them.
+    pub fixed: Vec<FixedDocument>,
+    /// σ̂ = `sigma_scale`·σ (length unit; docs/theory.md §9).
     pub sigma_hat: Option<f64>,
-    /// RMS residual vector length.
+    /// √(Σ‖r̃_i‖²/(d·m − p)) of the whitened residuals.
+    pub sigma_scale: Option<f64>,
+    /// RMS over the observed points of the position residual.
     pub rms_residual: f64,
-    /// Largest residual vector length.
+    /// Largest position residual of a point.
     pub max_residual: f64,
-    /// cond(G).
+    /// Largest orientation residual (degrees), for a pose measurement.
+    pub max_angle_residual: Option<f64>,
+    /// `rms_residual` of the nominal model on the same data.
+    pub nominal_rms_residual: f64,
+    /// λ_max/λ_min of the equilibrated information of the data's poses.
     pub condition_number: f64,
     /// Whether the estimator converged.
     pub converged: bool,
-    /// The calibration warnings, as sentences.
-    pub warnings: Vec<String>,
+    /// The calibration warnings.
+    pub warnings: Vec<WarningDocument>,
+    /// The covariance of `parameters`, in their order (output units).
+    pub covariance: Option<Vec<Vec<f64>>>,
     /// The robust fit, with `--robust`.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub robust: Option<RobustDocument>,
     /// The held-out validation, with `--validate`.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub validation: Option<ValidationDocument>,
 }
 
 /// The robust part of `identify --json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RobustDocument {
-    /// The robust scale s.
+    /// "huber" or "tukey".
+    pub loss: &'static str,
+    /// The robust scale of the residuals (length unit).
     pub scale: f64,
     /// IRLS iterations.
     pub iterations: usize,
+    /// The same (the name spatial documents used).
+    pub reweightings: usize,
     /// Weight of each pose.
     pub weights: Vec<f64>,
     /// Poses with weight below 0.5.
@@ -216,7 +597,7 @@ pub struct RobustDocument {
 pub struct DownweightedDocument {
     /// 1-based pose.
     pub pose: usize,
-    /// Its residual vector length.
+    /// Its position residual.
     pub residual: f64,
     /// Its weight.
     pub weight: f64,
@@ -235,8 +616,8 @@ pub struct ValidationDocument {
     pub improvement_percent: f64,
 }
 
-impl From<&crate::estimate::validation::Validation> for ValidationDocument {
-    fn from(val: &crate::estimate::validation::Validation) -> ValidationDocument {
+impl From<&Validation> for ValidationDocument {
+    fn from(val: &Validation) -> ValidationDocument {
         let stats = |s: &ErrorStats| ErrorStatsDocument {
             rms: s.rms,
             max: s.max,

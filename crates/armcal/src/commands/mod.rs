@@ -1,12 +1,15 @@
 //! The commands, as library calls: what `armcal plan`, `evaluate`, `synth`, `identify`,
-//! `simulate` and `compensate` compute, with their options policy, verdicts and JSON
-//! documents.
+//! `simulate` and `compensate` compute for any [`Robot`](crate::model::robot::Robot),
+//! with their options policy, verdicts and JSON documents.
 //!
 //! The command-line tool and the Python package are both thin layers over this module:
-//! they convert their inputs (flags, files, numpy arrays) into an arm, a request with
+//! they convert their inputs (flags, files, numpy arrays) into a robot, a request with
 //! named fields and data, call one function here, and print or return the outcome. So
 //! the two give the same numbers to the last bit, and the JSON keys of
-//! `docs/formats.md` are written in one place: each outcome's `to_json`.
+//! `docs/formats.md` are written in one place: each outcome's `document`. Every
+//! request is checked against the robot once, by its `validate`; every document has
+//! the same keys for every robot, `null` where a key does not apply. The planar fast
+//! paths are chosen here, by the capability [`Robot::planar`](crate::model::robot::Robot::planar).
 //!
 //! | command | request | function | outcome |
 //! |---|---|---|---|
@@ -18,25 +21,31 @@
 //! | `compensate` | [`CompensateRequest`] | [`compensate()`] | [`CompensateOutcome`] |
 
 mod compensate;
+mod efficiency;
 mod evaluate;
+mod identified;
 mod identify;
 mod json;
 mod noise;
 mod plan;
+mod prediction;
 mod simulate;
-pub mod spatial;
 mod synth;
 
-pub use compensate::{compensate, CommandDocument, CompensateDocument, CompensateOutcome, CompensateRequest};
-pub use evaluate::{
-    evaluate, EvaluateDocument, EvaluateOutcome, EvaluateRequest, PredictedDocument, TestPosesDocument,
+pub use compensate::{
+    compensate, CommandDocument, CompensateDocument, CompensateOutcome, CompensateRequest, TargetCommand,
 };
+pub use efficiency::{BoundKind, Efficiency};
+pub use evaluate::{evaluate, EvaluateDocument, EvaluateOutcome, EvaluateRequest, ObservabilityDocument};
+pub use identified::{fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 pub use identify::{
-    identify, DownweightedDocument, ErrorStatsDocument, IdentifyDocument, IdentifyOutcome, IdentifyRequest,
-    RobustDocument, ValidationDocument,
+    identify, DownweightedDocument, ErrorStatsDocument, EstimateDocument, IdentifyDocument, IdentifyOutcome,
+    IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument, WarningDocument,
 };
-pub use json::StdDocument;
 pub use noise::{noise_document, optional_sigma, resolve_sigma, NoiseDocument, SigmaUse};
-pub use plan::{plan, CertificateDocument, PlanDocument, PlanOutcome, PlanPrediction, PlanRequest};
-pub use simulate::{simulate, SimulateDocument, SimulateOutcome, SimulateRequest};
+pub use plan::{plan, CertificateDocument, PlanDocument, PlanOutcome, PlanRequest};
+pub use prediction::{ParamStd, PredictedDocument, Prediction, TestPosesDocument};
+pub use simulate::{
+    simulate, PredictedStdDocument, SimulateDocument, SimulateOutcome, SimulateRequest, SpreadDocument, MAX_TRIALS,
+};
 pub use synth::{synth, SynthDocument, SynthOutcome, SynthRequest};

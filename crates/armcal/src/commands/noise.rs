@@ -1,11 +1,10 @@
 //! The one place that decides the measurement sigma in force and describes the noise
-//! model behind a prediction.
+//! model behind a prediction, for every robot.
 
 use serde::Serialize;
 
-use super::json::deg;
 use crate::error::{DataError, Error, Result};
-use crate::Arm;
+use crate::model::robot::Robot;
 
 /// Whether a sigma of 0 is admissible: only for noise-free synthesis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,60 +15,74 @@ pub enum SigmaUse {
     NoiseFreeAllowed,
 }
 
-/// The arm and the measurement sigma in force: `sigma` if given (under a `[noise]`
-/// table it scales the device covariance to that per-coordinate RMS σ,
-/// [`Arm::with_sigma`]), else the robot's ([`Arm::effective_sigma`]).
+/// The robot and the measurement sigma in force: `sigma` if given (under a planar
+/// `[noise]` table it scales the device covariance to that per-coordinate RMS σ,
+/// [`Robot::with_sigma`]), else the robot's ([`Robot::sigma`]).
 ///
 /// Errors: no sigma anywhere ([`DataError::NoSigma`]), or one that is not finite and
 /// positive (or zero under [`SigmaUse::NoiseFreeAllowed`]).
-pub fn resolve_sigma(sigma: Option<f64>, arm: &Arm, usage: SigmaUse) -> Result<(Arm, f64)> {
-    let s = sigma.or(arm.effective_sigma()).ok_or(Error::Data(DataError::NoSigma))?;
+pub fn resolve_sigma(sigma: Option<f64>, robot: &Robot, usage: SigmaUse) -> Result<(Robot, f64)> {
+    let s = sigma.or(robot.sigma()).ok_or(Error::Data(DataError::NoSigma))?;
     let zero_ok = usage == SigmaUse::NoiseFreeAllowed;
     if !(s.is_finite() && (s > 0.0 || (zero_ok && s == 0.0))) {
         return Err(DataError::BadSigma { value: s }.into());
     }
-    let arm = match sigma {
-        Some(v) if v > 0.0 => arm.with_sigma(v)?,
-        _ => arm.clone(),
+    let robot = match sigma {
+        Some(v) if v > 0.0 => robot.with_sigma(v)?,
+        _ => robot.clone(),
     };
-    Ok((arm, s))
+    Ok((robot, s))
 }
 
 /// [`resolve_sigma`] when a sigma is optional: the criteria are scale-free, so a plan
 /// can be designed or scored without one; only the predicted accuracy needs it.
-pub fn optional_sigma(sigma: Option<f64>, arm: &Arm) -> Result<(Arm, Option<f64>)> {
-    match sigma.or(arm.effective_sigma()) {
+pub fn optional_sigma(sigma: Option<f64>, robot: &Robot) -> Result<(Robot, Option<f64>)> {
+    match sigma.or(robot.sigma()) {
         Some(_) => {
-            let (arm, s) = resolve_sigma(sigma, arm, SigmaUse::Positive)?;
-            Ok((arm, Some(s)))
+            let (robot, s) = resolve_sigma(sigma, robot, SigmaUse::Positive)?;
+            Ok((robot, Some(s)))
         }
-        None => Ok((arm.clone(), None)),
+        None => Ok((robot.clone(), None)),
     }
 }
 
 /// The noise model behind a prediction, as the JSON documents report it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NoiseDocument {
-    /// `"iid"` (σ²·I and perfect encoders) or `"noise-table"` (the robot's `[noise]`).
+    /// `"iid"` (σ²·I on every position coordinate and perfect encoders),
+    /// `"noise-table"` (a planar robot's `[noise]`), or `"pose"` (σ² on the position
+    /// and σ_angle² on the orientation of a pose measurement).
     pub kind: &'static str,
-    /// The device covariance of (x, y), length unit².
-    pub covariance: [[f64; 2]; 2],
-    /// Encoder noise per joint (degrees).
+    /// The device covariance of one observation (d × d; length², degrees² on
+    /// orientation angles).
+    pub covariance: Vec<Vec<f64>>,
+    /// Encoder noise per joint (degrees; the length unit for a prismatic joint).
     pub joint_sigma: Vec<f64>,
 }
 
-/// The noise model in force for `arm` at `sigma` (docs/formats.md).
-pub fn noise_document(arm: &Arm, sigma: f64) -> NoiseDocument {
-    match arm.weighted_noise() {
-        Some(nm) => NoiseDocument {
-            kind: "noise-table",
-            covariance: nm.covariance,
-            joint_sigma: deg(&nm.joint_sigma),
-        },
-        None => NoiseDocument {
-            kind: "iid",
-            covariance: [[sigma * sigma, 0.0], [0.0, sigma * sigma]],
-            joint_sigma: vec![0.0; arm.n()],
-        },
+/// The noise model in force for `robot` at `sigma` (docs/formats.md).
+pub fn noise_document(robot: &Robot, sigma: f64) -> NoiseDocument {
+    let noise = robot.noise(sigma);
+    let d = noise.device.nrows();
+    let angle_row = |i: usize| robot.sigma_angle().is_some() && i >= 3;
+    let unit = |i: usize| if angle_row(i) { 1f64.to_degrees() } else { 1.0 };
+    let kind = if robot.weighted_noise() {
+        "noise-table"
+    } else if robot.sigma_angle().is_some() {
+        "pose"
+    } else {
+        "iid"
+    };
+    NoiseDocument {
+        kind,
+        covariance: (0..d)
+            .map(|i| (0..d).map(|j| noise.device[(i, j)] * unit(i) * unit(j)).collect())
+            .collect(),
+        joint_sigma: noise
+            .joint_sigma
+            .iter()
+            .enumerate()
+            .map(|(j, &s)| robot.shown_joint(j, s))
+            .collect(),
     }
 }

@@ -193,6 +193,18 @@ pub enum DataError {
         /// The region's `[y_min, y_max]`.
         y: [f64; 2],
     },
+    /// A pose puts a measured point outside the `[region]` box of a spatial robot.
+    #[error("pose {pose}: a measured point is outside the [region] box x ∈ [{}, {}], y ∈ [{}, {}], z ∈ [{}, {}] that the measuring device sees", x[0], x[1], y[0], y[1], z[0], z[1])]
+    OutsideBox {
+        /// The 1-based pose (data row).
+        pose: usize,
+        /// The box's `[x_min, x_max]`.
+        x: [f64; 2],
+        /// The box's `[y_min, y_max]`.
+        y: [f64; 2],
+        /// The box's `[z_min, z_max]`.
+        z: [f64; 2],
+    },
     /// An errors value is physically impossible for the arm.
     #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
     ImplausibleErrors {

@@ -1,11 +1,10 @@
-//! Diagnostics of an identification: is σ̂ consistent with the measuring device's σ,
-//! which poses are outliers, which parameters are poorly identified.
+//! The statistics behind the warnings of `estimate::warnings`: σ̂ against the measuring
+//! device's σ by the χ² distribution, the normal and χ² quantiles, and the numbers of
+//! the table of identified errors.
 //!
-//! Under the model, (2m − p)·σ̂²/σ² ~ χ²(2m − p), and each pose's residual vector has
-//! |r_i|² ≈ σ²·χ²(2) (leverage neglected), so P(|r_i| > c·σ) = e^{−c²/2}.
+//! Under the model, (d·m − p)·σ̂²/σ² ~ χ²(d·m − p).
 
 use crate::estimate::Identification;
-use crate::model::arm::Arm;
 
 /// The standard normal quantile at 0.995 (two-sided 99%).
 const Z_995: f64 = 2.575_829_303_548_901;
@@ -101,68 +100,115 @@ pub fn sigma_consistency(sigma_hat: f64, sigma: f64, dof: usize) -> Option<Sigma
     })
 }
 
-/// The outlier threshold c for m poses: a pose is flagged when |r_i| > c·σ, with
-/// c = √(2·ln(100·m)) so that a clean data set flags any pose with probability ≈ 1%.
-pub fn outlier_threshold(m: usize) -> f64 {
-    (2.0 * (100.0 * m.max(1) as f64).ln()).sqrt()
+/// erfc(x), the complementary error function, by the Chebyshev fit of Numerical
+/// Recipes (§6.2, `erfcc`): fractional error below 1.2e-7 everywhere.
+pub fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let r = t * poly.exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
 }
 
-/// Poses whose residual exceeds the outlier threshold: (0-based pose, |r_i|, |r_i|/σ).
-pub fn outliers(res: &Identification, sigma: f64) -> Vec<(usize, f64, f64)> {
-    let c = outlier_threshold(res.m);
-    res.residuals
-        .iter()
-        .enumerate()
-        .map(|(i, r)| (i, r[0].hypot(r[1])))
-        .filter(|&(_, d)| d > c * sigma)
-        .map(|(i, d)| (i, d, d / sigma))
-        .collect()
-}
-
-/// A parameter whose standard error is much larger than an optimal plan of the same
-/// size would give (σ/√m for Δl_k, σ/(√m·l_k) for Δθ_k, formula (25)).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PoorParameter {
-    /// Name, e.g. "Δθ3".
-    pub name: String,
-    /// Standard error, in the output unit: degrees for Δθ, the length unit for Δl.
-    pub std: f64,
-    /// The unit of `std`: "°" or "" (the length unit).
-    pub unit: &'static str,
-    /// Ratio to the optimal plan's.
-    pub ratio: f64,
-}
-
-/// Parameters with standard errors more than `factor` times the optimal plan's.
-pub fn poorly_identified(arm: &Arm, res: &Identification, factor: f64) -> Vec<PoorParameter> {
-    let (Some(cov), Some(s)) = (&res.covariance, res.sigma_hat) else {
-        return Vec::new();
+/// P(χ²(d) > x) for a whole number of degrees of freedom d ≥ 1: the regularised upper
+/// incomplete gamma function Q(d/2, x/2), from Q(½, y) = erfc(√y) or Q(1, y) = e^{−y}
+/// by Q(a + 1, y) = Q(a, y) + yᵃ·e^{−y}/Γ(a + 1).
+pub fn chi2_upper_tail(d: usize, x: f64) -> f64 {
+    let y = (x / 2.0).max(0.0);
+    // `gamma` is Γ(a + 1) as a steps by 1 (Γ(a + 1) = a·Γ(a), Γ(3/2) = √π/2).
+    let (mut a, mut q, mut gamma) = if d.is_multiple_of(2) {
+        (1.0, (-y).exp(), 1.0)
+    } else {
+        (0.5, erfc(y.sqrt()), std::f64::consts::PI.sqrt() / 2.0)
     };
-    let base = s / (res.m as f64).sqrt();
-    let mut out = Vec::new();
-    for (k, (&sd, &l)) in cov.dtheta_std().iter().zip(arm.lengths()).enumerate() {
-        let ratio = sd / (base / l);
-        if ratio > factor {
-            out.push(PoorParameter {
-                name: format!("Δθ{}", k + 1),
-                std: sd.to_degrees(),
-                unit: "°",
-                ratio,
-            });
+    while 2.0 * a < d as f64 {
+        q += y.powf(a) * (-y).exp() / gamma;
+        a += 1.0;
+        gamma *= a;
+    }
+    q.clamp(0.0, 1.0)
+}
+
+/// The χ²(d) upper quantile: the x with P(χ²(d) > x) = p, 0 < p < 1, by bisection on
+/// [`chi2_upper_tail`] (to 1e-12 relative).
+pub fn chi2_upper_quantile(d: usize, p: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 10.0 * d as f64 + 100.0);
+    while chi2_upper_tail(d, hi) > p {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if chi2_upper_tail(d, mid) > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
         }
     }
-    for (k, &sd) in cov.dl_std().iter().enumerate() {
-        let ratio = sd / base;
-        if ratio > factor {
-            out.push(PoorParameter {
-                name: format!("Δl{}", k + 1),
-                std: sd,
-                unit: "",
-                ratio,
-            });
-        }
+    0.5 * (lo + hi)
+}
+
+/// The standard normal quantile Φ⁻¹(p), 0 < p < 1, by Acklam's rational
+/// approximation (relative error below 1.2e-9 over (0, 1)).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383_577_518_672_69e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if !(p > 0.0 && p < 1.0) {
+        return if p <= 0.0 { f64::NEG_INFINITY } else { f64::INFINITY };
     }
-    out
+    if p < 0.02425 {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - 0.02425 {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
 }
 
 /// One row of the table of identified errors, the one table of the CLI and the report.

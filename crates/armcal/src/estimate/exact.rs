@@ -46,7 +46,7 @@ pub fn estimate_exact(arm: &Arm, data: &Measurements) -> Result<Estimate> {
     let p = arm.complex_params();
     let mut acc = LsAccumulator::<Complex64>::with_rows_hint(p, m);
     let mut row = vec![Complex64::new(0.0, 0.0); p];
-    for (q, xy) in data.plan.poses().zip(&data.xy) {
+    for (q, xy) in data.plan.poses().zip(data.xy()) {
         design_row(arm, q, &mut row);
         acc.push_row(&row, Complex64::new(xy[0], xy[1]));
     }

@@ -44,7 +44,7 @@ pub fn estimate_gls(
     let mut out = None;
     for _ in 0..passes {
         let mut acc = LsAccumulator::<f64>::with_rows_hint(2 * pc, 2 * m);
-        for (q, xy) in data.plan.poses().zip(&data.xy) {
+        for (q, xy) in data.plan.poses().zip(data.xy()) {
             design_row(arm, q, &mut row);
             let w = NoiseModel::whitener(crate::model::kinematics::position_covariance(
                 noise,

@@ -220,7 +220,7 @@ pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOpt
     let info = check_inputs(arm, data)?;
     let n = arm.n();
     let noise = arm.weighted_noise().map(ObservationNoise::from);
-    let observations: Vec<f64> = data.xy.iter().flatten().copied().collect();
+    let observations: Vec<f64> = data.observations.clone();
     // The rank verdict is the planar one of check_inputs, with its own message.
     let fit = gauss_newton(arm, &data.plan, &observations, noise.as_ref(), None, options)?;
     let errors = arm.errors_from_params(&fit.params);

@@ -14,6 +14,7 @@ pub mod gls;
 pub mod identification;
 pub mod iterative;
 pub(crate) mod preconditioned;
+pub mod report;
 pub mod robust;
 pub mod validation;
 pub mod warnings;

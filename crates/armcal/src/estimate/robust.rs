@@ -49,7 +49,7 @@ fn weighted_exact(arm: &Arm, data: &Measurements, w: &[f64]) -> Result<(Vec<Comp
     let p = arm.complex_params();
     let mut acc = LsAccumulator::<Complex64>::with_rows_hint(p, data.m());
     let mut row = vec![Complex64::new(0.0, 0.0); p];
-    for ((q, xy), &wi) in data.plan.poses().zip(&data.xy).zip(w) {
+    for ((q, xy), &wi) in data.plan.poses().zip(data.xy()).zip(w) {
         design_row(arm, q, &mut row);
         let s = wi.sqrt();
         for v in row.iter_mut() {

@@ -3,9 +3,9 @@
 //! max, 95th percentile), and the improvement in %.
 
 use crate::error::Result;
-use crate::model::arm::Arm;
-use crate::model::geometric_errors::GeometricErrors;
+use crate::estimate::report::{point_errors, residuals};
 use crate::model::plan::Measurements;
+use crate::model::robot::Robot;
 
 /// Position error statistics of one model on a set of poses.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,13 +43,18 @@ fn stats(mut d: Vec<f64>) -> ErrorStats {
     }
 }
 
-/// Errors of the nominal and the calibrated models on held-out measurements.
-pub fn validate(arm: &Arm, errors: &GeometricErrors, held_out: &Measurements) -> Result<Validation> {
-    held_out.plan.check(arm)?;
-    let err = |e: Option<&GeometricErrors>| -> Vec<f64> {
-        held_out.residuals(arm, e).iter().map(|r| r[0].hypot(r[1])).collect()
+/// Errors of the nominal (π = 0) and the calibrated model `params` (the model's full
+/// parameter vector) of `robot` on held-out measurements: the position error at every
+/// observed point (the planar end-effector, each marker, or a pose's position).
+pub fn validate(robot: &Robot, params: &[f64], held_out: &Measurements) -> Result<Validation> {
+    robot.check_plan(&held_out.plan)?;
+    let model = robot.model();
+    let d = model.obs_dim();
+    let errors = |at: &[f64]| -> Vec<f64> {
+        let r = residuals(model, held_out, at);
+        r.chunks_exact(d).flat_map(|c| point_errors(robot, c)).collect()
     };
-    Ok(compare(held_out.m(), err(None), err(Some(errors))))
+    Ok(compare(held_out.m(), errors(&vec![0.0; params.len()]), errors(params)))
 }
 
 /// The validation of `m` held-out poses from the position errors of the nominal and of
@@ -63,5 +68,21 @@ pub fn compare(m: usize, nominal: Vec<f64>, calibrated: Vec<f64>) -> Validation 
         nominal,
         calibrated,
         improvement_percent,
+    }
+}
+
+impl Validation {
+    /// The verdict in words: how much lower (or higher) the calibrated model's RMS
+    /// error is than the nominal's.
+    pub fn verdict(&self) -> String {
+        let p = self.improvement_percent;
+        if p >= 0.0 {
+            format!("the calibrated model's RMS error is {p:.1}% lower than the nominal model's")
+        } else {
+            let worse = self.calibrated.rms / self.nominal.rms.max(f64::MIN_POSITIVE);
+            format!(
+                "the calibrated model is worse than the nominal one on these poses: its RMS error is {worse:.3}× the nominal's (check that the held-out data belong to the same arm, unit and frames)"
+            )
+        }
     }
 }

@@ -1,53 +1,119 @@
-//! The warnings of a calibration, typed: what an engineer should check before trusting
-//! identified errors. Each variant carries its numbers; its `Display` is the message the
-//! CLI prints and the JSON `warnings` array holds.
+//! The warnings of a calibration, typed and the same for every robot: what an
+//! engineer should check before trusting identified errors. Each variant carries its
+//! numbers; its `Display` is the message the CLI prints, and the JSON `warnings` array
+//! holds `{ kind, message }` ([`Warning::kind`]).
+//!
+//! On the whitened residuals r̃_i of [`FitSummary`] (docs/theory.md §9):
+//! - σ: (d·m − p)·s² ~ χ²(d·m − p) for the scale s = `sigma_scale`, so s outside its
+//!   two-sided 99 % interval says that σ (or the noise model) does not describe the
+//!   data ([`Warning::SigmaInconsistent`], [`Warning::NoiseModelMismatch`]);
+//! - outliers: ‖r̃_i‖² ≈ s²·χ²(d) (leverage neglected), and a pose is flagged when
+//!   ‖r̃_i‖ > c_d·s with P(χ²(d) > c_d²) = 1/(100·m), so that a clean data set flags
+//!   any pose with probability ≈ 1 % (c_2 = √(2·ln(100·m)) exactly; the χ² tail of
+//!   `estimate::diagnostics` otherwise);
+//! - a parameter is poorly identified when its standard error exceeds 3× that of an
+//!   optimal plan of the same size, at the same σ̂: for a planar arm σ̂/(√m·l_k) for
+//!   Δθ_k and σ̂/√m for a length (formula (25) of the paper, the Hadamard optimum); for
+//!   every other robot σ̂·√((M*⁻¹)_jj/m)/σ with M* the information per pose of the
+//!   D-optimal approximate design over the joint box (`commands::efficiency`);
+//! - an estimate is large when a length error exceeds 5 % of the arm's length scale
+//!   or an angle 5°: geometric errors are small, and large ones are usually a unit, a
+//!   convention or a frame mistake (the base's placement in the device's frame is
+//!   exempt: it is as large as the device is far away).
 
 use std::fmt;
 
-use crate::estimate::diagnostics::{
-    outlier_threshold, outliers, poorly_identified, sigma_consistency, significant, PoorParameter, SigmaWarning,
-};
-use crate::estimate::Identification;
-use crate::model::arm::Arm;
-use crate::model::plan::Measurements;
+use nalgebra::DMatrix;
+
+use crate::estimate::diagnostics::{chi2_upper_quantile, sigma_consistency, significant, SigmaWarning};
+use crate::estimate::report::FitSummary;
+use crate::model::calibration_model::ParamKind;
+use crate::model::robot::Robot;
+
+/// A length error above this fraction of the arm's length scale is large.
+pub const LARGE_LENGTH: f64 = 0.05;
+/// An angle error above this (rad, 5°) is large.
+pub const LARGE_ANGLE: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// A parameter whose standard error is much larger than a plan of the same size in
+/// which each pose measured its full effect would give (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoorParameter {
+    /// The parameter's name in the model, e.g. "Δθ3" or "d_phiy_joint_2".
+    pub name: String,
+    /// Its standard error in output units (degrees for an angle).
+    pub std: f64,
+    /// The unit of `std`: "°" for an angle, "" for a length.
+    pub unit: &'static str,
+    /// Ratio to the reference standard error.
+    pub ratio: f64,
+}
 
 /// One warning about a calibration.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Warning {
-    /// Under a `[noise]` model the whitened residuals should have unit scale; their
-    /// scale is outside its 99% χ² interval around 1.
+    /// Under a noise model that is not iid σ (a `[noise]` table, or σ and σ_angle of
+    /// a pose measurement) the whitened residuals should have unit scale; their scale
+    /// is outside its 99 % χ² interval around 1.
     NoiseModelMismatch {
         /// The whitened residual scale.
         scale: f64,
-        /// The 99% interval around 1.
+        /// The 99 % interval around 1.
         interval: (f64, f64),
+        /// Which noise model: "the \[noise\] model" or "σ and σ_angle".
+        model: &'static str,
     },
-    /// σ̂ is outside its 99% χ² interval for the expected σ (iid noise).
+    /// σ̂ is outside its 99 % χ² interval for the expected σ (iid noise).
     SigmaInconsistent(SigmaWarning),
-    /// A pose's residual exceeds the outlier threshold c·σ, c = √(2·ln(100·m)).
+    /// A pose's whitened residual exceeds the outlier threshold c_d·s.
     Outlier {
         /// The pose, 0-based.
         pose: usize,
-        /// |r_i| (length unit).
+        /// Its position residual (length unit).
         residual: f64,
-        /// |r_i|/σ.
+        /// ‖r̃_i‖/s.
         z: f64,
-        /// The threshold c.
+        /// The threshold c_d.
         threshold: f64,
     },
-    /// A parameter's standard error is far above that of an optimal plan of the same
-    /// size (docs/theory.md §3).
+    /// A parameter's standard error is far above the reference (module docs).
     PoorlyIdentified(PoorParameter),
-    /// 2m = p: σ̂ and the standard errors cannot be estimated.
+    /// An estimate is large for the arm (module docs).
+    LargeError {
+        /// The parameter's name in the model.
+        name: String,
+        /// The estimate in output units (degrees for an angle).
+        value: f64,
+        /// The bound it exceeds, in the same units.
+        bound: f64,
+        /// True for an angle.
+        angle: bool,
+    },
+    /// d·m = p: σ̂ and the standard errors cannot be estimated.
     NoRedundancy,
+}
+
+impl Warning {
+    /// The warning's kind, as JSON names it: `noise_model`, `sigma`, `outlier`,
+    /// `poorly_identified`, `large_error`, `no_redundancy`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Warning::NoiseModelMismatch { .. } => "noise_model",
+            Warning::SigmaInconsistent(_) => "sigma",
+            Warning::Outlier { .. } => "outlier",
+            Warning::PoorlyIdentified(_) => "poorly_identified",
+            Warning::LargeError { .. } => "large_error",
+            Warning::NoRedundancy => "no_redundancy",
+        }
+    }
 }
 
 impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Warning::NoiseModelMismatch { scale, interval } => write!(
+            Warning::NoiseModelMismatch { scale, interval, model } => write!(
                 f,
-                "under the [noise] model the whitened residual scale {scale:.3} is outside the 99% interval [{:.3}, {:.3}] around 1: the noise model does not describe these data",
+                "under {model} the whitened residual scale {scale:.3} is outside the 99% interval [{:.3}, {:.3}] around 1: the noise model does not describe these data",
                 interval.0, interval.1
             ),
             Warning::SigmaInconsistent(w) => write!(f, "{w}"),
@@ -70,58 +136,159 @@ impl fmt::Display for Warning {
                 p.unit,
                 p.ratio
             ),
+            Warning::LargeError {
+                name,
+                value,
+                bound,
+                angle,
+            } => {
+                if *angle {
+                    write!(
+                        f,
+                        "{name} = {}° is a large angle error (above {}°): check the angle unit of the joint readings (degrees), the joints' zero and sense conventions, and the base frame",
+                        significant(*value, 4),
+                        significant(*bound, 3)
+                    )
+                } else {
+                    write!(
+                        f,
+                        "{name} = {} is a large length error (above {}, 5% of the arm's size): check that the data and the robot file use the same length unit, the marker positions and order, and the base frame",
+                        significant(*value, 4),
+                        significant(*bound, 3)
+                    )
+                }
+            }
             Warning::NoRedundancy => write!(
                 f,
-                "2m = p: no redundancy, so σ̂ and the standard errors cannot be estimated"
+                "d·m = p: no redundancy, so σ̂ and the standard errors cannot be estimated"
             ),
         }
     }
 }
 
-/// The warnings of a calibration: the whitened scale under a `[noise]` model, σ̂
-/// against σ (χ², 99%), outlier poses, poorly identified parameters (standard error
-/// above 3× the optimal plan's), and no redundancy.
-pub fn calibration_warnings(
-    arm: &Arm,
-    data: Option<&Measurements>,
-    r: &Identification,
-    sigma: Option<f64>,
-) -> Vec<Warning> {
+/// The outlier threshold c_d for m poses of d coordinates (module docs).
+pub fn outlier_threshold(m: usize, d: usize) -> f64 {
+    let m = m.max(1) as f64;
+    if d == 2 {
+        return (2.0 * (100.0 * m).ln()).sqrt();
+    }
+    chi2_upper_quantile(d, 1.0 / (100.0 * m)).sqrt()
+}
+
+/// What the warnings are computed from.
+#[derive(Debug, Clone, Copy)]
+pub struct WarningInput<'a> {
+    /// The robot.
+    pub robot: &'a Robot,
+    /// The residual summary.
+    pub summary: &'a FitSummary,
+    /// The measurement σ in force (length unit), if any.
+    pub sigma: Option<f64>,
+    /// The identified parameters, by index in the model's layout.
+    pub kept: &'a [usize],
+    /// The estimate: the model's full parameter vector.
+    pub params: &'a [f64],
+    /// The covariance of the identified parameters (library units).
+    pub covariance: Option<&'a DMatrix<f64>>,
+    /// The standard error of each identified parameter under an optimal plan of the
+    /// same size at the same σ̂ (module docs), when known.
+    pub reference_std: Option<&'a [f64]>,
+}
+
+/// The warnings of a calibration (module docs), in this order: σ or the noise model,
+/// outliers, poorly identified parameters, large errors, no redundancy.
+pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
+    let WarningInput {
+        robot,
+        summary: s,
+        sigma,
+        kept,
+        params,
+        covariance,
+        ..
+    } = *input;
     let mut w = Vec::new();
-    let dof = (2 * r.m).saturating_sub(arm.params());
-    let gls = arm.weighted_noise();
-    if let (Some(nm), Some(data)) = (gls, data) {
-        // Under GLS the whitened residuals have unit variance if the model is right.
-        if let Some(scale) = crate::estimate::gls::whitened_scale(arm, data, &r.errors, &r.residuals, nm) {
-            if let Some(x) = sigma_consistency(scale, 1.0, dof) {
+    let layout = robot.model().layout();
+    let noise_model = if robot.weighted_noise() {
+        Some("the [noise] model")
+    } else if robot.sigma_angle().is_some() {
+        Some("σ and σ_angle")
+    } else {
+        None
+    };
+    match (noise_model, s.sigma_scale, s.sigma_hat, sigma) {
+        (Some(model), Some(scale), _, _) => {
+            if let Some(x) = sigma_consistency(scale, 1.0, s.dof) {
                 w.push(Warning::NoiseModelMismatch {
                     scale,
                     interval: x.interval,
+                    model,
+                });
+            }
+        }
+        (None, _, Some(sh), Some(sg)) => {
+            if let Some(x) = sigma_consistency(sh, sg, s.dof) {
+                w.push(Warning::SigmaInconsistent(x));
+            }
+        }
+        _ => {}
+    }
+    // The unit of the whitened norms: the scale s (≈ 1), or σ̂ of unwhitened residuals.
+    let unit = match (s.sigma_scale, sigma) {
+        (Some(k), _) => Some(k),
+        (None, Some(_)) => Some(1.0),
+        (None, None) => s.sigma_hat,
+    };
+    if let Some(k) = unit.filter(|k| *k > 0.0) {
+        let c = outlier_threshold(s.m, s.d);
+        for (i, &z) in s.whitened_norms.iter().enumerate() {
+            if z > c * k {
+                w.push(Warning::Outlier {
+                    pose: i,
+                    residual: s.pose_residuals[i],
+                    z: z / k,
+                    threshold: c,
                 });
             }
         }
     }
-    if let (Some(sh), Some(s), true) = (r.sigma_hat, sigma, gls.is_none()) {
-        if let Some(x) = sigma_consistency(sh, s, dof) {
-            w.push(Warning::SigmaInconsistent(x));
+    if let (Some(cov), Some(reference)) = (covariance, input.reference_std) {
+        for (a, &j) in kept.iter().enumerate() {
+            let prm = &layout.params[j];
+            let sd = cov[(a, a)].max(0.0).sqrt();
+            let ratio = sd / reference[a];
+            if ratio.is_finite() && ratio > 3.0 {
+                let angle = prm.kind == ParamKind::Angle;
+                w.push(Warning::PoorlyIdentified(PoorParameter {
+                    name: prm.name.clone(),
+                    std: if angle { sd.to_degrees() } else { sd },
+                    unit: if angle { "°" } else { "" },
+                    ratio,
+                }));
+            }
         }
     }
-    if let Some(s) = r.sigma_hat.or(sigma) {
-        for (pose, residual, z) in outliers(r, s) {
-            w.push(Warning::Outlier {
-                pose,
-                residual,
-                z,
-                threshold: outlier_threshold(r.m),
-            });
+    let size = robot.model().length_scale();
+    for &j in kept.iter().filter(|&&j| !robot.is_base_parameter(j)) {
+        let prm = &layout.params[j];
+        let v = params[j];
+        match prm.kind {
+            ParamKind::Length if v.abs() > LARGE_LENGTH * size => w.push(Warning::LargeError {
+                name: prm.name.clone(),
+                value: v,
+                bound: LARGE_LENGTH * size,
+                angle: false,
+            }),
+            ParamKind::Angle if v.abs() > LARGE_ANGLE => w.push(Warning::LargeError {
+                name: prm.name.clone(),
+                value: v.to_degrees(),
+                bound: LARGE_ANGLE.to_degrees(),
+                angle: true,
+            }),
+            _ => {}
         }
     }
-    w.extend(
-        poorly_identified(arm, r, 3.0)
-            .into_iter()
-            .map(Warning::PoorlyIdentified),
-    );
-    if r.sigma_hat.is_none() {
+    if s.dof == 0 {
         w.push(Warning::NoRedundancy);
     }
     w

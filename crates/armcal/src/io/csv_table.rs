@@ -1,17 +1,24 @@
-//! Plans, measurements and targets (CSV, docs/formats.md): headers, rows of finite
-//! numbers in range (angles in degrees), each error with the file, the line and the
-//! column; and plans and measurements written back.
+//! Plans, measurements and targets (CSV, docs/formats.md) for every robot: one reader
+//! driven by the robot's columns ([`Robot::plan_header`], [`Robot::measurement_header`],
+//! [`Robot::target_header`]), rows of finite numbers in range, each error with the
+//! file, the line and the column; and plans and measurements written back.
+//!
+//! Files hold readings in file units (degrees; the length unit for prismatic joints);
+//! the robot converts them to the model's coordinates ([`Robot::readings_to_model`]).
+//! A joint column's header is `q1..qn`, or the URDF's joint name.
 
 use std::path::Path;
 
 use crate::error::{DataError, FileError};
 use crate::io::text::*;
 use crate::model::arm::Arm;
+use crate::model::calibration_model::JointKind;
 use crate::model::plan::{Measurements, Plan};
+use crate::model::robot::Robot;
 
 /// Largest admissible |joint angle| in a CSV file, in degrees (ten turns).
 pub const MAX_ANGLE_DEG: f64 = 3600.0;
-/// Largest admissible |coordinate| in a measurement file, in the length unit.
+/// Largest admissible |coordinate| in a CSV file, in the length unit.
 pub const MAX_COORDINATE: f64 = 1e15;
 
 /// The column names of a plan: `q1..qn`.
@@ -19,7 +26,7 @@ pub fn plan_header(n: usize) -> Vec<String> {
     (1..=n).map(|j| format!("q{j}")).collect()
 }
 
-/// The column names of measurements: `q1..qn,x,y`.
+/// The column names of a planar arm's measurements: `q1..qn,x,y`.
 pub fn measurements_header(n: usize) -> Vec<String> {
     let mut h = plan_header(n);
     h.push("x".into());
@@ -27,32 +34,25 @@ pub fn measurements_header(n: usize) -> Vec<String> {
     h
 }
 
-/// Parses a CSV table of numbers with the given header. Blank lines and lines starting
-/// with `#` are skipped; CRLF and spaces around fields are accepted. Returns the rows
-/// (flat, row-major) and the line number of each row.
-pub(crate) fn parse_table(text: &str, path: &Path, expected: &[String]) -> Result<(Vec<f64>, Vec<usize>), FileError> {
-    let n_angles = if expected.last().is_some_and(|h| h == "y") {
-        expected.len() - 2
-    } else {
-        expected.len()
-    };
-    parse_table_with(text, path, expected, n_angles)
+/// What a column holds, for its plausibility bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Column {
+    /// A joint angle in degrees: |q| ≤ [`MAX_ANGLE_DEG`].
+    Angle,
+    /// A coordinate, a length or another number: |v| ≤ [`MAX_COORDINATE`].
+    Value,
 }
 
-/// A table of plain numbers (no angle columns).
-pub(crate) fn parse_table_plain(
+/// Parses a CSV table of numbers whose header is `expected` (or, where `alternative`
+/// is given, that one: the URDF's joint names), case-insensitively. Blank lines and
+/// lines starting with `#` are skipped; CRLF and spaces around fields are accepted.
+/// Returns the rows (flat, row-major, in file units) and the line number of each row.
+pub(crate) fn parse_columns(
     text: &str,
     path: &Path,
     expected: &[String],
-) -> Result<(Vec<f64>, Vec<usize>), FileError> {
-    parse_table_with(text, path, expected, 0)
-}
-
-pub(crate) fn parse_table_with(
-    text: &str,
-    path: &Path,
-    expected: &[String],
-    n_angles: usize,
+    alternative: Option<&[String]>,
+    kinds: &[Column],
 ) -> Result<(Vec<f64>, Vec<usize>), FileError> {
     let width = expected.len();
     let header_text = expected.join(",");
@@ -66,7 +66,6 @@ pub(crate) fn parse_table_with(
     let mut values = Vec::with_capacity(text.len() / 8);
     let mut lines = Vec::new();
     let mut have_header = false;
-    // The first `n_angles` columns are joint angles in degrees.
     let csv_err = |e: csv::Error| {
         let line = e.position().map_or(0, |p| p.line() as usize);
         FileError::Csv {
@@ -82,13 +81,18 @@ pub(crate) fn parse_table_with(
         }
         if !have_header {
             let found: Vec<String> = rec.iter().map(|f| String::from_utf8_lossy(f).to_string()).collect();
-            let ok = found.len() == width && found.iter().zip(expected).all(|(a, b)| a.eq_ignore_ascii_case(b));
-            if !ok {
+            let matches = |names: &[String]| {
+                found.len() == names.len() && found.iter().zip(names).all(|(a, b)| a.eq_ignore_ascii_case(b))
+            };
+            if !(matches(expected) || alternative.is_some_and(matches)) {
                 return Err(FileError::BadHeader {
                     path: path.to_path_buf(),
                     line,
                     found: found.join(","),
-                    expected: header_text,
+                    expected: match alternative {
+                        Some(_) => format!("{header_text} (or the URDF joint names)"),
+                        None => header_text,
+                    },
                 });
             }
             have_header = true;
@@ -116,18 +120,20 @@ pub(crate) fn parse_table_with(
             if !v.is_finite() {
                 return Err(bad(format!("`{s}` is not a finite number")));
             }
-            let is_angle = c < n_angles;
-            if is_angle && v.abs() > MAX_ANGLE_DEG {
-                return Err(bad(format!(
-                    "`{s}`° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"
-                )));
+            match kinds[c] {
+                Column::Angle if v.abs() > MAX_ANGLE_DEG => {
+                    return Err(bad(format!(
+                        "`{s}`° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"
+                    )));
+                }
+                Column::Value if v.abs() > MAX_COORDINATE => {
+                    return Err(bad(format!(
+                        "`{s}` is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"
+                    )));
+                }
+                _ => {}
             }
-            if !is_angle && v.abs() > MAX_COORDINATE {
-                return Err(bad(format!(
-                    "`{s}` is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"
-                )));
-            }
-            values.push(if is_angle { v.to_radians() } else { v });
+            values.push(v);
         }
         lines.push(line);
     }
@@ -140,187 +146,241 @@ pub(crate) fn parse_table_with(
     Ok((values, lines))
 }
 
-pub(crate) fn check_against(path: &Path, plan: &Plan, arm: &Arm, lines: &[usize]) -> Result<(), FileError> {
-    plan.check(arm).map_err(|e| {
-        let line = match &e {
-            DataError::OutsideLimits { pose, .. }
-            | DataError::NotFinite { pose, .. }
-            | DataError::PoseWidth { pose, .. } => lines.get(pose.saturating_sub(1)).copied(),
-            _ => None,
-        };
-        match line {
-            Some(line) => FileError::BadField {
-                path: path.to_path_buf(),
-                line,
-                column: match &e {
-                    DataError::OutsideLimits { joint, .. } => *joint,
-                    _ => 1,
-                },
-                field: match &e {
-                    DataError::OutsideLimits { joint, .. } => format!("q{joint}"),
-                    _ => "q".into(),
-                },
-                problem: e.to_string(),
-            },
-            None => FileError::Data {
-                path: path.to_path_buf(),
-                source: e,
-            },
-        }
-    })
+/// The kinds of the joint columns, then `rest` plain values.
+fn joint_kinds(robot: &Robot, rest: usize) -> Vec<Column> {
+    (0..robot.n())
+        .map(|j| match robot.joint_kind(j) {
+            JointKind::Revolute => Column::Angle,
+            JointKind::Prismatic => Column::Value,
+        })
+        .chain(std::iter::repeat_n(Column::Value, rest))
+        .collect()
 }
 
-/// Parses a plan CSV (`q1..qn`, degrees) and checks it against the arm's joint limits.
-pub fn parse_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
-    let (values, lines) = parse_table(text, path, &plan_header(arm.n()))?;
-    let plan = Plan::from_flat(arm.n(), values)
-        .map_err(|e| FileError::Data {
+/// A table whose first n columns are the robot's joints (`q1..qn`, or the URDF's
+/// joint names), then `rest`.
+fn parse_joint_table(
+    text: &str,
+    path: &Path,
+    robot: &Robot,
+    rest: &[String],
+) -> Result<(Vec<f64>, Vec<usize>), FileError> {
+    let numbered: Vec<String> = robot.plan_header().into_iter().chain(rest.iter().cloned()).collect();
+    let named: Option<Vec<String>> = robot
+        .urdf()
+        .map(|_| robot.joint_names().into_iter().chain(rest.iter().cloned()).collect());
+    parse_columns(text, path, &numbered, named.as_deref(), &joint_kinds(robot, rest.len()))
+}
+
+/// A data error of pose i located at its file line (and joint column).
+fn located(path: &Path, lines: &[usize], e: DataError) -> FileError {
+    let at = match &e {
+        DataError::OutsideLimits { pose, joint, .. } => Some((*pose, *joint, format!("q{joint}"))),
+        DataError::PoseWidth { pose, .. } | DataError::NotFinite { pose, .. } => Some((*pose, 1, "q".into())),
+        DataError::OutsideRegion { pose, .. } | DataError::OutsideBox { pose, .. } => Some((*pose, 1, "q".into())),
+        _ => None,
+    };
+    match at.and_then(|(pose, joint, field)| lines.get(pose.wrapping_sub(1)).map(|&l| (l, joint, field))) {
+        Some((line, column, field)) => FileError::BadField {
+            path: path.to_path_buf(),
+            line,
+            column,
+            field,
+            problem: e.to_string(),
+        },
+        None => FileError::Data {
             path: path.to_path_buf(),
             source: e,
-        })?
-        .from_file(arm);
-    check_against(path, &plan, arm, &lines)?;
-    Ok(plan)
-}
-
-/// Reads a plan CSV.
-pub fn read_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
-    parse_plan(&read_text(path)?, path, arm)
-}
-
-/// Parses a plan CSV that is to be measured: [`parse_plan`], and every pose's nominal
-/// end-effector inside the robot's `[region]`, when it has one (an error names the line).
-pub fn parse_measurable_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
-    let plan = parse_plan(text, path, arm)?;
-    if let Err(e @ DataError::OutsideRegion { pose, .. }) = plan.check_measurable(arm) {
-        let (_, lines) = parse_table(text, path, &plan_header(arm.n()))?;
-        return Err(FileError::BadField {
-            path: path.to_path_buf(),
-            line: lines.get(pose - 1).copied().unwrap_or(0),
-            column: 1,
-            field: "q".into(),
-            problem: e.to_string(),
-        });
+        },
     }
+}
+
+/// Parses a plan CSV of `robot` (`q1..qn`, readings in degrees) and checks it against
+/// the joint limits.
+pub fn parse_robot_plan(text: &str, path: &Path, robot: &Robot) -> Result<Plan, FileError> {
+    let (values, lines) = parse_joint_table(text, path, robot, &[])?;
+    robot.plan_from_rows(&values).map_err(|e| located(path, &lines, e))
+}
+
+/// Reads a plan CSV of `robot` ([`parse_robot_plan`]).
+pub fn read_robot_plan(path: &Path, robot: &Robot) -> Result<Plan, FileError> {
+    parse_robot_plan(&read_text(path)?, path, robot)
+}
+
+/// Parses a plan CSV that is to be measured: [`parse_robot_plan`], and every pose
+/// inside the robot's `[region]` (an error names the line).
+pub fn parse_robot_measurable_plan(text: &str, path: &Path, robot: &Robot) -> Result<Plan, FileError> {
+    let (values, lines) = parse_joint_table(text, path, robot, &[])?;
+    let plan = robot.plan_from_rows(&values).map_err(|e| located(path, &lines, e))?;
+    robot.check_measurable(&plan).map_err(|e| located(path, &lines, e))?;
     Ok(plan)
 }
 
-/// Reads a plan CSV that is to be measured ([`parse_measurable_plan`]).
-pub fn read_measurable_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
-    parse_measurable_plan(&read_text(path)?, path, arm)
+/// Reads a plan CSV that is to be measured ([`parse_robot_measurable_plan`]).
+pub fn read_robot_measurable_plan(path: &Path, robot: &Robot) -> Result<Plan, FileError> {
+    parse_robot_measurable_plan(&read_text(path)?, path, robot)
 }
 
-/// Parses a measurement CSV (`q1..qn,x,y`). Joint limits are not enforced here: the
-/// joint values are what the arm reported.
-pub fn parse_measurements(text: &str, path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
-    let n = arm.n();
-    let (values, _lines) = parse_table(text, path, &measurements_header(n))?;
-    let rows = values.len() / (n + 2);
-    if rows == 0 {
+/// Parses a measurement CSV of `robot` ([`Robot::measurement_header`]). Joint limits
+/// are not enforced: the joint values are what the arm reported.
+pub fn parse_robot_measurements(text: &str, path: &Path, robot: &Robot) -> Result<Measurements, FileError> {
+    let (values, lines) = parse_joint_table(text, path, robot, &robot.observation_header())?;
+    if values.is_empty() {
         return Err(FileError::Data {
             path: path.to_path_buf(),
             source: DataError::Empty,
         });
     }
-    let mut q = Vec::with_capacity(rows * n);
-    let mut xy = Vec::with_capacity(rows);
-    for r in values.chunks_exact(n + 2) {
-        q.extend_from_slice(&r[..n]);
-        xy.push([r[n], r[n + 1]]);
-    }
-    let plan = Plan::from_flat(n, q)
-        .map_err(|e| FileError::Data {
-            path: path.to_path_buf(),
-            source: e,
-        })?
-        .from_file(arm);
-    Measurements::new(plan, xy).map_err(|e| FileError::Data {
-        path: path.to_path_buf(),
-        source: e,
-    })
+    robot
+        .measurements_from_rows(&values)
+        .map_err(|e| located(path, &lines, e))
 }
 
-/// Reads a measurement CSV.
-pub fn read_measurements(path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
-    parse_measurements(&read_text(path)?, path, arm)
+/// Reads a measurement CSV of `robot` ([`parse_robot_measurements`]).
+pub fn read_robot_measurements(path: &Path, robot: &Robot) -> Result<Measurements, FileError> {
+    parse_robot_measurements(&read_text(path)?, path, robot)
 }
 
-pub(crate) fn fmt_num(v: f64) -> String {
-    let s = format!("{v:.12}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
-    }
+/// Compensation targets: the points (or poses) to reach, in the model's terms, and
+/// optionally one seed posture per target (model coordinates).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TargetList {
+    /// One target per row: x, y (planar), x, y, z, or x, y, z and a rotation vector.
+    pub targets: Vec<Vec<f64>>,
+    /// Seed postures, one per target.
+    pub seeds: Option<Vec<Vec<f64>>>,
 }
 
-/// Formats a plan of `arm` as CSV in degrees, as the URDF's readings under a joint map
-/// ([`Plan::to_file`]).
-pub fn plan_to_csv(arm: &Arm, plan: &Plan) -> String {
-    let mut s = plan_header(plan.n()).join(",");
-    s.push('\n');
-    for q in plan.to_file(arm).poses() {
-        let row: Vec<String> = q.iter().map(|a| fmt_num(a.to_degrees())).collect();
-        s.push_str(&row.join(","));
-        s.push('\n');
-    }
-    s
-}
-
-/// Formats measurements of `arm` as CSV (angles in degrees, as the URDF's readings
-/// under a joint map; positions with full precision).
-pub fn measurements_to_csv(arm: &Arm, data: &Measurements) -> String {
-    let mut s = measurements_header(data.plan.n()).join(",");
-    s.push('\n');
-    for (q, p) in data.plan.to_file(arm).poses().zip(&data.xy) {
-        let mut row: Vec<String> = q.iter().map(|a| fmt_num(a.to_degrees())).collect();
-        row.push(format!("{:?}", p[0]));
-        row.push(format!("{:?}", p[1]));
-        s.push_str(&row.join(","));
-        s.push('\n');
-    }
-    s
-}
-
-/// Targets (x, y) and, optionally, one seed posture (rad) per target.
-pub type Targets = (Vec<[f64; 2]>, Option<Vec<Vec<f64>>>);
-
-/// Parses a targets CSV: header `x,y`, or `x,y,q1..qn` with seed postures in degrees
-/// (the URDF's readings under a joint map; returned as model angles).
-pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, FileError> {
-    let n = arm.n();
+/// Parses a targets CSV of `robot`: [`Robot::target_header`], optionally followed by
+/// the seed posture `q1..qn` of each target (readings in degrees).
+pub fn parse_robot_targets(text: &str, path: &Path, robot: &Robot) -> Result<TargetList, FileError> {
+    let coords = robot.target_header();
     let first = text
         .lines()
         .map(|l| l.trim_start_matches('\u{feff}').trim())
         .find(|l| !l.is_empty() && !l.starts_with('#'))
         .unwrap_or("");
-    let with_seeds = first.split(',').count() > 2;
-    let mut hdr = vec!["x".to_string(), "y".to_string()];
+    let with_seeds = first.split(',').count() > coords.len();
+    let mut header = coords.clone();
+    let mut kinds = vec![Column::Value; coords.len()];
     if with_seeds {
-        hdr.extend(plan_header(n));
+        header.extend(robot.plan_header());
+        kinds.extend(joint_kinds(robot, 0));
     }
-    // parse_table reads angle columns first; read the coordinates as plain numbers and
-    // convert the seed columns here.
-    let (values, _) = parse_table_plain(text, path, &hdr)?;
-    let w = hdr.len();
-    let targets: Vec<[f64; 2]> = values.chunks_exact(w).map(|r| [r[0], r[1]]).collect();
-    if targets.is_empty() {
+    let (values, _) = parse_columns(text, path, &header, None, &kinds)?;
+    let w = header.len();
+    if values.is_empty() {
         return Err(FileError::Data {
             path: path.to_path_buf(),
             source: DataError::Empty,
         });
     }
+    let c = coords.len();
+    let targets = values
+        .chunks_exact(w)
+        .map(|r| robot.observation_from_file(&r[..c]))
+        .collect();
     let seeds = with_seeds.then(|| {
         values
             .chunks_exact(w)
-            .map(|r| arm.angles_of_readings(r[2..].iter().map(|d| d.to_radians()).collect()))
+            .map(|r| robot.readings_to_model(&r[c..]))
             .collect()
     });
-    Ok((targets, seeds))
+    Ok(TargetList { targets, seeds })
 }
 
-/// Reads a targets CSV.
+/// Reads a targets CSV of `robot` ([`parse_robot_targets`]).
+pub fn read_robot_targets(path: &Path, robot: &Robot) -> Result<TargetList, FileError> {
+    parse_robot_targets(&read_text(path)?, path, robot)
+}
+
+/// A number as files write it: the shortest text that reads back to the same `f64`
+/// (Rust's round-trip formatting), without a trailing `.0`, and `0` for −0.
+pub(crate) fn fmt_num(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let s = format!("{v}");
+    s.strip_suffix(".0").map_or(s.clone(), str::to_string)
+}
+
+/// A plan of `robot` as CSV: readings in file units, every digit that round-trips.
+pub fn robot_plan_csv(robot: &Robot, plan: &Plan) -> String {
+    let mut s = robot.plan_header().join(",");
+    s.push('\n');
+    for row in robot.plan_rows(plan) {
+        let cells: Vec<String> = row.iter().map(|&v| fmt_num(v)).collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Measurements of `robot` as CSV ([`Robot::measurement_header`]), every digit that
+/// round-trips.
+pub fn robot_measurements_csv(robot: &Robot, data: &Measurements) -> String {
+    let mut s = robot.measurement_header().join(",");
+    s.push('\n');
+    for row in robot.measurement_rows(data) {
+        let cells: Vec<String> = row.iter().map(|&v| fmt_num(v)).collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Parses a plan CSV of a planar arm ([`parse_robot_plan`]).
+pub fn parse_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    parse_robot_plan(text, path, &Robot::from_arm(arm.clone()))
+}
+
+/// Reads a plan CSV of a planar arm.
+pub fn read_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    parse_plan(&read_text(path)?, path, arm)
+}
+
+/// Parses a plan CSV of a planar arm that is to be measured
+/// ([`parse_robot_measurable_plan`]).
+pub fn parse_measurable_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    parse_robot_measurable_plan(text, path, &Robot::from_arm(arm.clone()))
+}
+
+/// Reads a plan CSV of a planar arm that is to be measured.
+pub fn read_measurable_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+    parse_measurable_plan(&read_text(path)?, path, arm)
+}
+
+/// Parses a measurement CSV of a planar arm (`q1..qn,x,y`, [`parse_robot_measurements`]).
+pub fn parse_measurements(text: &str, path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
+    parse_robot_measurements(text, path, &Robot::from_arm(arm.clone()))
+}
+
+/// Reads a measurement CSV of a planar arm.
+pub fn read_measurements(path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
+    parse_measurements(&read_text(path)?, path, arm)
+}
+
+/// A plan of a planar arm as CSV ([`robot_plan_csv`]).
+pub fn plan_to_csv(arm: &Arm, plan: &Plan) -> String {
+    robot_plan_csv(&Robot::from_arm(arm.clone()), plan)
+}
+
+/// Measurements of a planar arm as CSV ([`robot_measurements_csv`]).
+pub fn measurements_to_csv(arm: &Arm, data: &Measurements) -> String {
+    robot_measurements_csv(&Robot::from_arm(arm.clone()), data)
+}
+
+/// Targets (x, y) and, optionally, one seed posture (rad) per target.
+pub type Targets = (Vec<[f64; 2]>, Option<Vec<Vec<f64>>>);
+
+/// Parses a targets CSV of a planar arm: `x,y`, or `x,y,q1..qn` with seed postures
+/// ([`parse_robot_targets`]).
+pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, FileError> {
+    let t = parse_robot_targets(text, path, &Robot::from_arm(arm.clone()))?;
+    Ok((t.targets.iter().map(|p| [p[0], p[1]]).collect(), t.seeds))
+}
+
+/// Reads a targets CSV of a planar arm.
 pub fn read_targets(path: &Path, arm: &Arm) -> Result<Targets, FileError> {
     parse_targets(&read_text(path)?, path, arm)
 }

@@ -44,13 +44,8 @@ pub(crate) struct RegionToml {
     y: [f64; 2],
 }
 
-/// Parses a robot file (docs/formats.md "Robot file") from its text. `path` names it in errors.
-/// A file with `urdf` names a URDF chain: its planar arm when the chain is model (1)
-/// ([`crate::model::planar_chain`]), else [`FileError::Spatial`].
-pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
-    if crate::io::spatial_robot::is_spatial(text) {
-        return crate::io::spatial_robot::planar_robot(text, path);
-    }
+/// A planar robot file (`lengths = […]`, no `urdf`) from its text.
+pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
     let raw: RobotToml = from_toml(text, path)?;
     let deg = |v: &Option<Spanned<Vec<f64>>>| v.as_ref().map(|s| s.get_ref().iter().map(|d| d.to_radians()).collect());
     let spec = ArmSpec {
@@ -132,11 +127,6 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
             },
         }
     })
-}
-
-/// Reads and validates a robot file.
-pub fn read_robot(path: &Path) -> Result<Arm, FileError> {
-    parse_robot(&read_text(path)?, path)
 }
 
 #[derive(Deserialize, Serialize)]
@@ -238,10 +228,28 @@ pub fn read_errors_with_covariance(
     arm: &Arm,
 ) -> Result<(GeometricErrors, Option<crate::information::Covariance>), FileError> {
     let text = read_text(path)?;
-    let errors = parse_errors(&text, path, arm)?;
-    let raw: ErrorsToml = from_toml(&text, path)?;
+    let (errors, _, cov) = parse_errors_with_covariance(&text, path, arm)?;
+    Ok((errors, cov))
+}
+
+/// An errors file's errors, σ̂ and covariance ([`read_errors_with_covariance`]).
+pub(crate) fn parse_errors_with_covariance(
+    text: &str,
+    path: &Path,
+    arm: &Arm,
+) -> Result<(GeometricErrors, Option<f64>, Option<crate::information::Covariance>), FileError> {
+    let errors = parse_errors(text, path, arm)?;
+    let raw: ErrorsToml = from_toml(text, path)?;
+    let text = text.to_string();
+    let sigma_hat = raw.sigma_hat;
+    if let Some(s) = sigma_hat.filter(|s| !(s.is_finite() && *s >= 0.0)) {
+        return Err(FileError::Data {
+            path: path.to_path_buf(),
+            source: DataError::BadSigma { value: s },
+        });
+    }
     let Some(c) = raw.covariance else {
-        return Ok((errors, None));
+        return Ok((errors, sigma_hat, None));
     };
     let p = arm.params();
     let m = c.get_ref();
@@ -288,7 +296,11 @@ pub fn read_errors_with_covariance(
     let sign = |i: usize| arm.joint_map().map_or(1.0, |map| map.param_sign(i));
     let scale = |i: usize| if i < n { 1f64.to_radians() * sign(i) } else { 1.0 };
     let mat = nalgebra::DMatrix::from_fn(p, p, |i, j| m[i][j] * scale(i) * scale(j));
-    Ok((errors, Some(crate::information::Covariance::from_real(n, mat))))
+    Ok((
+        errors,
+        sigma_hat,
+        Some(crate::information::Covariance::from_real(n, mat)),
+    ))
 }
 
 /// Formats errors of `arm` as TOML with the identification's σ̂ and covariance (degrees

@@ -11,14 +11,9 @@
 //! `armcal_tool` at E(δ_tool). Numbers are written by Rust's shortest round-trip
 //! formatting (17 significant digits at most, never fewer than needed).
 
-use std::path::Path;
-
 use crate::error::FileError;
-use crate::io::spatial_robot::{is_spatial, parse_spatial_robot, SpatialRobot};
-use crate::io::text::read_text;
-use crate::model::arm::Arm;
-use crate::model::geometric_errors::GeometricErrors;
 use crate::model::planar_chain::planar_errors_as_placement;
+use crate::model::robot::{LengthUnit, Robot, UrdfSource};
 use nalgebra::{Rotation3, Vector3};
 
 use crate::model::chain::{placement, placement_of, Frame};
@@ -62,10 +57,10 @@ fn link(name: &str) -> urdf_rs::Link {
 }
 
 /// The calibrated robot (module docs) for the full parameter vector `params`.
-pub fn calibrated_urdf(robot: &SpatialRobot, params: &[f64]) -> urdf_rs::Robot {
-    let per_metre = robot.unit.per_metre();
-    let arm = &robot.arm;
-    let mut out = robot.urdf.robot.clone();
+pub fn calibrated_urdf(source: &UrdfSource, unit: LengthUnit, params: &[f64]) -> urdf_rs::Robot {
+    let per_metre = unit.per_metre();
+    let arm = &source.chain;
+    let mut out = source.document.clone();
     let origin = |j: &urdf_rs::Joint| crate::io::urdf_file::origin_frame(&j.origin, per_metre);
     for (k, joint) in arm.chain.joints.iter().enumerate() {
         let Some(u) = out.joints.iter_mut().find(|u| u.name == joint.name) else {
@@ -80,7 +75,7 @@ pub fn calibrated_urdf(robot: &SpatialRobot, params: &[f64]) -> urdf_rs::Robot {
     }
     let placement_errors = arm.errors == ErrorModel::Placement;
     if placement_errors {
-        if let Some(&first) = robot.urdf.path.first() {
+        if let Some(&first) = source.path.first() {
             let o = origin(&out.joints[first]);
             out.joints[first].origin = pose_of(&(placement(&params[0..6]) * o), per_metre);
         }
@@ -121,13 +116,45 @@ pub fn calibrated_urdf(robot: &SpatialRobot, params: &[f64]) -> urdf_rs::Robot {
     out
 }
 
-/// The calibrated URDF as text.
-pub fn calibrated_urdf_text(robot: &SpatialRobot, params: &[f64]) -> Result<String, crate::error::FileError> {
-    urdf_rs::write_to_string(&calibrated_urdf(robot, params)).map_err(|e| crate::error::FileError::Urdf {
-        path: robot.urdf_path.clone(),
+/// A URDF document as text (`file` names it in an error).
+fn urdf_text(document: &urdf_rs::Robot, file: &std::path::Path) -> Result<String, FileError> {
+    urdf_rs::write_to_string(document).map_err(|e| FileError::Urdf {
+        path: file.to_path_buf(),
         line: 1,
         source: crate::error::urdf::UrdfError::Parse(e.to_string()),
     })
+}
+
+/// The calibrated URDF of `robot` with errors `params` (the model's full parameter
+/// vector), as text: the robot's own URDF with the errors on its joint origins; for
+/// a planar arm read from a URDF its planar errors as placement errors
+/// ([`planar_errors_as_placement`]), so that links, names and meshes stay as the user
+/// wrote them; for a planar robot file the chain built from the arm ([`planar_urdf`]),
+/// its lengths in `planar_unit` (the unit a planar robot file does not state).
+pub fn calibrated_urdf_text(robot: &Robot, params: &[f64], planar_unit: LengthUnit) -> Result<String, FileError> {
+    let unit = robot.unit().unwrap_or(planar_unit);
+    match (robot.planar(), robot.urdf()) {
+        (Some(arm), Some(source)) => {
+            let errors = arm.errors_from_params(params);
+            let mut placed = source.clone();
+            placed.chain.errors = crate::model::spatial::ErrorModel::Placement;
+            let full = planar_errors_as_placement(&placed.chain, &errors).map_err(|reason| FileError::Spatial {
+                path: source.file.clone(),
+                reason,
+            })?;
+            urdf_text(&calibrated_urdf(&placed, unit, &full), &source.file)
+        }
+        (Some(arm), None) => urdf_text(
+            &planar_urdf(arm, &arm.errors_from_params(params), unit.per_metre()),
+            std::path::Path::new("calibrated.urdf"),
+        ),
+        (None, Some(source)) => urdf_text(&calibrated_urdf(source, unit, params), &source.file),
+        (None, None) => Err(FileError::Urdf {
+            path: "calibrated.urdf".into(),
+            line: 1,
+            source: crate::error::urdf::UrdfError::Parse("the robot has no URDF".into()),
+        }),
+    }
 }
 
 /// The calibrated planar arm as URDF (SPEC `identify --urdf-out` for planar arms): a
@@ -195,47 +222,4 @@ pub fn planar_urdf(
         joints,
         materials: vec![],
     }
-}
-
-/// [`planar_urdf`] as text.
-pub fn planar_urdf_text(
-    arm: &crate::model::arm::Arm,
-    errors: &crate::model::geometric_errors::GeometricErrors,
-    per_metre: f64,
-) -> Result<String, crate::error::FileError> {
-    urdf_rs::write_to_string(&planar_urdf(arm, errors, per_metre)).map_err(|e| crate::error::FileError::Urdf {
-        path: std::path::PathBuf::from("calibrated.urdf"),
-        line: 1,
-        source: crate::error::urdf::UrdfError::Parse(e.to_string()),
-    })
-}
-
-/// The calibrated URDF of a planar URDF chain (the robot file's `urdf` is the planar arm
-/// of model (1)): the robot's own URDF with the planar errors applied as the placement
-/// errors of [`planar_errors_as_placement`], so that links, names and meshes stay as
-/// the user wrote them.
-pub fn planar_chain_urdf_text(robot: &SpatialRobot, errors: &GeometricErrors) -> Result<String, FileError> {
-    let mut placed = robot.clone();
-    placed.arm.errors = ErrorModel::Placement;
-    let params = planar_errors_as_placement(&placed.arm, errors).map_err(|reason| FileError::Spatial {
-        path: robot.urdf_path.clone(),
-        reason,
-    })?;
-    calibrated_urdf_text(&placed, &params)
-}
-
-/// The calibrated URDF of a planar robot read from `robot_path`: its own URDF
-/// ([`planar_chain_urdf_text`]) when the file names one, else the chain built from the
-/// arm ([`planar_urdf_text`], lengths in `per_metre` units per metre).
-pub fn planar_robot_urdf_text(
-    robot_path: &Path,
-    arm: &Arm,
-    errors: &GeometricErrors,
-    per_metre: f64,
-) -> Result<String, FileError> {
-    let text = read_text(robot_path)?;
-    if is_spatial(&text) {
-        return planar_chain_urdf_text(&parse_spatial_robot(&text, robot_path)?, errors);
-    }
-    planar_urdf_text(arm, errors, per_metre)
 }

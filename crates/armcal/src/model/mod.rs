@@ -19,6 +19,7 @@ pub mod planar;
 pub mod planar_chain;
 pub mod reach;
 pub mod region;
+pub mod robot;
 pub mod spatial;
 pub mod subset;
 pub(crate) mod trig_bound;

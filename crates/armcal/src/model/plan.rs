@@ -124,23 +124,24 @@ impl Plan {
     }
 }
 
-/// Measurements: the plan's poses (commanded or encoder joint angles) and the measured
-/// end-effector positions P_i = (x_i, y_i).
+/// Measurements: the plan's poses (commanded or encoder joint angles) and what the
+/// device observed at each, d values per pose (the end-effector's (x, y) for a planar
+/// arm, P_i of eq. (3); marker points or a pose for a spatial one).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Measurements {
     /// The poses at which the arm was measured.
     pub plan: Plan,
-    /// Measured positions, one per pose.
-    pub xy: Vec<[f64; 2]>,
+    /// m·d observations, pose by pose.
+    pub observations: Vec<f64>,
 }
 
 impl Measurements {
-    /// The residual vectors P_i − f(Q_i) of eq. (3): the measured positions minus model
-    /// (1) of `arm` with `errors` (the nominal arm with `None`). The one residual loop.
+    /// The residual vectors P_i − f(Q_i) of eq. (3) of a planar arm: the measured
+    /// positions minus model (1) of `arm` with `errors` (the nominal arm with `None`).
     pub fn residuals(&self, arm: &Arm, errors: Option<&GeometricErrors>) -> Vec<[f64; 2]> {
         self.plan
             .poses()
-            .zip(&self.xy)
+            .zip(self.xy())
             .map(|(q, xy)| {
                 let f = crate::model::kinematics::position(arm, q, errors);
                 [xy[0] - f[0], xy[1] - f[1]]
@@ -148,7 +149,7 @@ impl Measurements {
             .collect()
     }
 
-    /// Pairs a plan with its measured positions.
+    /// Pairs a plan with its measured planar positions.
     pub fn new(plan: Plan, xy: Vec<[f64; 2]>) -> Result<Measurements, DataError> {
         if plan.m() != xy.len() {
             return Err(DataError::PoseWidth {
@@ -157,21 +158,63 @@ impl Measurements {
                 found: xy.len(),
             });
         }
-        for (i, p) in xy.iter().enumerate() {
-            for (c, name) in p.iter().zip(["x", "y"]) {
-                if !c.is_finite() {
-                    return Err(DataError::NotFinite {
-                        pose: i + 1,
-                        field: name.into(),
-                        value: *c,
-                    });
-                }
-            }
-        }
-        Ok(Measurements { plan, xy })
+        Measurements::from_observations(plan, xy.into_iter().flatten().collect())
     }
+
+    /// Pairs a plan with its observations, m·d values pose by pose, every one finite.
+    pub fn from_observations(plan: Plan, observations: Vec<f64>) -> Result<Measurements, DataError> {
+        let m = plan.m();
+        if m == 0 {
+            return Err(DataError::Empty);
+        }
+        if !observations.len().is_multiple_of(m) || observations.is_empty() {
+            return Err(DataError::Length {
+                field: "observations",
+                expected: m * (observations.len() / m).max(1),
+                found: observations.len(),
+            });
+        }
+        let d = observations.len() / m;
+        if let Some(k) = observations.iter().position(|v| !v.is_finite()) {
+            let field = if d == 2 {
+                ["x", "y"][k % 2].to_string()
+            } else {
+                format!("observation {}", k % d + 1)
+            };
+            return Err(DataError::NotFinite {
+                pose: k / d + 1,
+                field,
+                value: observations[k],
+            });
+        }
+        Ok(Measurements { plan, observations })
+    }
+
     /// Number of poses m.
     pub fn m(&self) -> usize {
-        self.xy.len()
+        self.plan.m()
+    }
+
+    /// The size d of one observation.
+    pub fn dim(&self) -> usize {
+        self.observations.len() / self.m().max(1)
+    }
+
+    /// Pose i's observation (0-based).
+    pub fn observation(&self, i: usize) -> &[f64] {
+        let d = self.dim();
+        &self.observations[i * d..(i + 1) * d]
+    }
+
+    /// The measured positions P_i = (x_i, y_i) of a planar arm (d = 2).
+    pub fn xy(&self) -> &[[f64; 2]] {
+        debug_assert_eq!(self.dim(), 2);
+        self.observations.as_chunks::<2>().0
+    }
+
+    /// The measured positions of a planar arm, to change in place (d = 2).
+    pub fn xy_mut(&mut self) -> &mut [[f64; 2]] {
+        debug_assert_eq!(self.dim(), 2);
+        self.observations.as_chunks_mut::<2>().0
     }
 }

@@ -197,75 +197,94 @@ pub fn reproduce_html(study: &Study, fig1_svg: &str, fig2_svg: &str) -> String {
     h
 }
 
-use crate::estimate::Identification;
-use crate::information::Information;
-use crate::model::arm::Arm;
+use nalgebra::DMatrix;
+
+use crate::estimate::diagnostics::ParameterRow;
+use crate::estimate::report::FitSummary;
+use crate::estimate::warnings::Warning;
 use crate::model::plan::Measurements;
+use crate::model::robot::Robot;
 use crate::render::plot::PlotError;
 
-/// What a calibration report shows.
+/// What a calibration report shows: the robot and its data, and what the
+/// identification computed (the report draws; it computes nothing).
 #[derive(Debug, Clone, Copy)]
 pub struct CalibrationReport<'a> {
-    /// The arm.
-    pub arm: &'a Arm,
+    /// The robot.
+    pub robot: &'a Robot,
     /// The measurements.
     pub data: &'a Measurements,
-    /// The identification.
-    pub result: &'a Identification,
     /// Name of the measurement file.
     pub data_name: &'a str,
+    /// The estimator's name.
+    pub method: &'a str,
+    /// Its iterations.
+    pub iterations: usize,
     /// The expected measurement sigma (robot file), if known.
     pub sigma: Option<f64>,
+    /// The estimate: the model's full parameter vector.
+    pub params: &'a [f64],
+    /// The residual summary.
+    pub summary: &'a FitSummary,
+    /// The table of identified errors.
+    pub rows: &'a [ParameterRow],
+    /// The names of the covariance's parameters, and their correlation matrix.
+    pub correlation: Option<(&'a [String], &'a DMatrix<f64>)>,
+    /// The parameters held at zero, and what absorbs each.
+    pub fixed: &'a [(String, Vec<String>)],
+    /// The warnings.
+    pub warnings: &'a [Warning],
+    /// λ_max/λ_min of the equilibrated information of the data's poses.
+    pub condition_number: f64,
 }
 
-pub use crate::estimate::warnings::{calibration_warnings, Warning};
-
-/// A self-contained HTML calibration report (inline SVG and CSS, no network): the
-/// robot and data, the identified errors with standard errors and 95% intervals, the
-/// correlation matrix, the residuals on the workspace and against N(0, σ̂²), the
-/// position errors per pose before and after calibration, the plan's efficiency and
-/// the warnings.
+/// A self-contained HTML calibration report for any robot (inline SVG and CSS, no
+/// network): the robot and data, the warnings, the identified errors with standard
+/// errors and 95 % intervals, the correlation matrix, the parameters held at zero, the
+/// residuals (a planar arm's on its workspace and against N(0, σ̂²); every robot's per
+/// pose), the position errors per pose before and after calibration, and the poses.
 pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError> {
-    let (arm, data, r) = (rep.arm, rep.data, rep.result);
-    let info = Information::new(arm, &data.plan);
+    let (robot, data, s) = (rep.robot, rep.data, rep.summary);
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/>");
     h.push_str(&format!(
         "<title>armcal calibration report: {}</title>",
-        esc(arm.name().unwrap_or("robot"))
+        esc(robot.name())
     ));
     h.push_str(&format!("<style>{CSS}</style></head><body>"));
-    h.push_str(&format!(
-        "<h1>Calibration report — {}</h1>",
-        esc(arm.name().unwrap_or("robot"))
-    ));
+    h.push_str(&format!("<h1>Calibration report — {}</h1>", esc(robot.name())));
     h.push_str("<h2>Robot and data</h2><table>");
-    let lengths: Vec<String> = arm.lengths().iter().map(|l| format!("{l}")).collect();
-    let rows = [
-        ("links", arm.n().to_string()),
-        ("nominal lengths", lengths.join(", ")),
-        ("base offset identified", arm.base_offset().to_string()),
-        ("measurements", format!("{} poses from {}", r.m, esc(rep.data_name))),
+    let mut rows: Vec<(&str, String)> = vec![("model", robot.kind().to_string()), ("joints", robot.n().to_string())];
+    if let Some(arm) = robot.planar() {
+        let lengths: Vec<String> = arm.lengths().iter().map(|l| format!("{l}")).collect();
+        rows.push(("nominal lengths", lengths.join(", ")));
+        rows.push(("base offset identified", arm.base_offset().to_string()));
+    }
+    if let Some(arm) = robot.spatial() {
+        rows.push((
+            "chain",
+            format!("{} to {}", esc(&arm.chain.base_link), esc(&arm.chain.tip_link)),
+        ));
+    }
+    let opt = |v: Option<f64>| v.map_or("n/a".into(), |v| crate::estimate::diagnostics::significant(v, 5));
+    rows.extend([
         (
-            "estimator",
-            format!(
-                "{}{}",
-                r.method.name(),
-                r.report.as_ref().map_or(String::new(), |x| format!(" ({x})"))
-            ),
+            "measurements",
+            format!("{} poses from {}", data.m(), esc(rep.data_name)),
         ),
+        ("estimator", format!("{} ({} iterations)", rep.method, rep.iterations)),
         (
             "expected σ (robot file)",
             rep.sigma.map_or("not given".into(), |s| format!("{s}")),
         ),
-        ("σ̂", r.sigma_hat.map_or("n/a".into(), |s| format!("{s:.5}"))),
+        ("σ̂", opt(s.sigma_hat)),
         (
             "RMS / max residual",
-            format!("{:.5} / {:.5}", r.rms_residual, r.max_residual),
+            format!("{:.5} / {:.5}", s.rms_residual, s.max_residual),
         ),
-        ("plan D-efficiency", format!("{:.4}", info.d_efficiency())),
-        ("condition number of G", format!("{:.3}", info.condition_number())),
-    ];
+        ("nominal RMS residual", format!("{:.5}", s.nominal_rms_residual)),
+        ("condition number", format!("{:.4}", rep.condition_number)),
+    ]);
     for (k, v) in rows {
         h.push_str(&format!(
             "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>",
@@ -274,19 +293,18 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
         ));
     }
     h.push_str("</table>");
-    let warnings = calibration_warnings(arm, Some(data), r, rep.sigma);
     h.push_str("<h2>Warnings</h2>");
-    if warnings.is_empty() {
+    if rep.warnings.is_empty() {
         h.push_str("<p class=\"ok\">None: σ̂ agrees with σ, no outlier poses, every parameter well identified.</p>");
     } else {
         h.push_str("<ul>");
-        for w in &warnings {
+        for w in rep.warnings {
             h.push_str(&format!("<li class=\"bad\">{}</li>", esc(&w.to_string())));
         }
         h.push_str("</ul>");
     }
     h.push_str("<h2>Identified errors</h2><table><tr><th class=\"l\">parameter</th><th>estimate</th><th>standard error</th><th>95% interval</th></tr>");
-    for row in crate::estimate::diagnostics::parameter_rows(arm, r) {
+    for row in rep.rows {
         let [est, se, ci] = row.cells("—");
         h.push_str(&format!(
             "<tr><td class=\"l\">{}</td><td>{est}</td><td>{se}</td><td>{ci}</td></tr>",
@@ -294,38 +312,78 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
         ));
     }
     h.push_str("</table>");
-    if let Some(c) = r.covariance.as_ref() {
+    if let Some((names, corr)) = rep.correlation {
         h.push_str("<h2>Correlation matrix</h2><figure>");
-        h.push_str(&crate::render::plot::correlation_svg(
-            &arm.param_names(),
-            &c.correlation(),
-        )?);
-        h.push_str("<figcaption>Correlations from σ̂²(JᵀJ)⁻¹. Strong correlations mean the poses do not separate those parameters.</figcaption></figure>");
+        h.push_str(&crate::render::plot::correlation_svg(names, corr)?);
+        h.push_str("<figcaption>Correlations of the identified errors. Strong correlations mean the poses do not separate those parameters.</figcaption></figure>");
+    }
+    if !rep.fixed.is_empty() {
+        h.push_str("<h2>Held at zero (not identifiable)</h2><table><tr><th class=\"l\">parameter</th><th class=\"l\">absorbed into</th></tr>");
+        for (name, into) in rep.fixed {
+            let into = if into.is_empty() {
+                "nothing (no effect on the measurements)".to_string()
+            } else {
+                into.join(", ")
+            };
+            h.push_str(&format!(
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
+                esc(name),
+                esc(&into)
+            ));
+        }
+        h.push_str("</table>");
     }
     h.push_str("<h2>Residuals</h2><figure>");
-    h.push_str(&crate::render::plot::residuals_svg(
-        arm,
-        &data.plan,
-        &r.residuals,
-        &r.errors,
-    )?);
-    h.push_str("<figcaption>Residual vector (measured − calibrated model) at each pose, drawn from the measured position; the bar gives the scale.</figcaption></figure>");
-    if let Some(sh) = r.sigma_hat {
-        h.push_str("<figure>");
-        h.push_str(&crate::render::plot::residual_histogram_svg(&r.residuals, sh)?);
-        h.push_str("</figure>");
+    match robot.planar() {
+        Some(arm) => {
+            let xy: Vec<[f64; 2]> = s.residuals.as_chunks::<2>().0.to_vec();
+            h.push_str(&crate::render::plot::residuals_svg(
+                arm,
+                &data.plan,
+                &xy,
+                &arm.errors_from_params(rep.params),
+            )?);
+            h.push_str("<figcaption>Residual vector (measured − calibrated model) at each pose, drawn from the measured position; the bar gives the scale.</figcaption></figure>");
+            if let Some(sh) = s.sigma_hat {
+                h.push_str("<figure>");
+                h.push_str(&crate::render::plot::residual_histogram_svg(&xy, sh)?);
+                h.push_str("</figure>");
+            }
+        }
+        None => {
+            h.push_str(&crate::render::spatial_plot::pose_residuals_svg(
+                &s.pose_residuals,
+                s.sigma_hat,
+            )?);
+            h.push_str("<figcaption>The position residual of each pose (the RMS over its observed points).</figcaption></figure>");
+        }
     }
-    let nominal: Vec<f64> = data.residuals(arm, None).iter().map(|v| v[0].hypot(v[1])).collect();
-    let calibrated: Vec<f64> = r.residuals.iter().map(|v| v[0].hypot(v[1])).collect();
+    let nominal = crate::estimate::report::residuals(robot.model(), data, &vec![0.0; rep.params.len()]);
+    let d = robot.model().obs_dim();
+    let nominal: Vec<f64> = nominal
+        .chunks_exact(d)
+        .map(|r| {
+            let e: Vec<f64> = crate::estimate::report::point_errors(robot, r).collect();
+            (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt()
+        })
+        .collect();
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
     h.push_str("<h2>Before and after calibration</h2><figure>");
-    h.push_str(&crate::render::plot::pose_errors_svg(&nominal, &calibrated)?);
+    h.push_str(&crate::render::plot::pose_errors_svg(&nominal, &s.pose_residuals)?);
     h.push_str(&format!(
-        "<figcaption>RMS position error: nominal model {:.4}, calibrated model {:.4} ({:.1}% lower).</figcaption></figure>",
+        "<figcaption>RMS position error per pose: nominal model {:.4}, calibrated model {:.4} ({:.1}% lower).</figcaption></figure>",
         rms(&nominal),
-        rms(&calibrated),
-        100.0 * (1.0 - rms(&calibrated) / rms(&nominal).max(1e-300))
+        rms(&s.pose_residuals),
+        100.0 * (1.0 - rms(&s.pose_residuals) / rms(&nominal).max(1e-300))
     ));
+    if robot.spatial().is_some() {
+        h.push_str("<h2>The measured poses</h2>");
+        h.push_str(&crate::render::plan_picture(
+            robot,
+            &data.plan,
+            "Observed points of the nominal arm",
+        )?);
+    }
     h.push_str(&format!(
         "<p class=\"note\">Generated by armcal {}.</p></body></html>\n",
         env!("CARGO_PKG_VERSION")

@@ -9,7 +9,6 @@ use crate::model::calibration_model::CalibrationModel;
 use crate::model::plan::Plan;
 use crate::model::spatial::{Box3, SpatialArm};
 use crate::render::plot::{PlotError, PALETTE};
-use crate::render::report::esc;
 
 fn perr<E: std::fmt::Display>(e: E) -> PlotError {
     PlotError::Backend(e.to_string())
@@ -148,100 +147,4 @@ pub fn pose_residuals_svg(residuals: &[f64], sigma_hat: Option<f64>) -> Result<S
         root.present().map_err(perr)?;
     }
     Ok(buf)
-}
-
-/// One row of the parameter table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParameterRow {
-    /// The name.
-    pub name: String,
-    /// The estimate (length unit, or degrees).
-    pub estimate: f64,
-    /// Its standard deviation.
-    pub std: Option<f64>,
-}
-
-/// What the spatial calibration report shows.
-#[derive(Debug, Clone)]
-pub struct SpatialReport<'a> {
-    /// The robot's name.
-    pub name: &'a str,
-    /// The model.
-    pub arm: &'a SpatialArm,
-    /// The measured poses.
-    pub plan: &'a Plan,
-    /// Where the data came from.
-    pub data_name: &'a str,
-    /// The identified parameters.
-    pub parameters: Vec<ParameterRow>,
-    /// The parameters held at zero and what absorbs them.
-    pub fixed: Vec<(String, Vec<String>)>,
-    /// Each pose's position residual (length unit).
-    pub residuals: Vec<f64>,
-    /// σ̂.
-    pub sigma_hat: Option<f64>,
-    /// Gauss–Newton iterations.
-    pub iterations: usize,
-}
-
-/// The self-contained HTML report of a spatial calibration.
-pub fn spatial_report_html(r: &SpatialReport<'_>) -> Result<String, PlotError> {
-    let mut h = String::new();
-    h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/>");
-    h.push_str(&format!("<title>armcal calibration report: {}</title>", esc(r.name)));
-    h.push_str(
-        "<style>body{font-family:system-ui,sans-serif;max-width:1280px;margin:2em auto;padding:0 1em;color:#222}\
-table{border-collapse:collapse;font-size:.92em}th,td{border:1px solid #bbb;padding:.25em .6em;text-align:right}\
-th{background:#eef4fa}td.l{text-align:left}h2{border-bottom:2px solid #0072b2}</style></head><body>",
-    );
-    h.push_str(&format!("<h1>Calibration report — {}</h1>", esc(r.name)));
-    h.push_str(&format!(
-        "<p>{} joints from <code>{}</code> to <code>{}</code>; {} poses from {}; Gauss–Newton (GLS) in {} iterations; \
-σ̂ = {}.</p>",
-        r.arm.n(),
-        esc(&r.arm.chain.base_link),
-        esc(&r.arm.chain.tip_link),
-        r.plan.m(),
-        esc(r.data_name),
-        r.iterations,
-        r.sigma_hat.map_or("n/a".into(), |s| format!("{s:.4}"))
-    ));
-    h.push_str("<h2>Identified parameters</h2><table><tr><th class=\"l\">parameter</th><th>estimate</th><th>std error</th><th>95% interval</th></tr>");
-    for p in &r.parameters {
-        let (se, ci) = match p.std {
-            Some(s) => (
-                format!("{s:.4e}"),
-                format!("[{:.4e}, {:.4e}]", p.estimate - 1.96 * s, p.estimate + 1.96 * s),
-            ),
-            None => ("n/a".into(), "n/a".into()),
-        };
-        h.push_str(&format!(
-            "<tr><td class=\"l\">{}</td><td>{:.6e}</td><td>{se}</td><td>{ci}</td></tr>",
-            esc(&p.name),
-            p.estimate
-        ));
-    }
-    h.push_str("</table><p>Lengths in the robot's unit, angles in degrees.</p>");
-    if !r.fixed.is_empty() {
-        h.push_str("<h2>Held at zero (not identifiable)</h2><table><tr><th class=\"l\">parameter</th><th class=\"l\">absorbed into</th></tr>");
-        for (name, into) in &r.fixed {
-            let into = if into.is_empty() {
-                "nothing (no effect on the measurements)".to_string()
-            } else {
-                into.join(", ")
-            };
-            h.push_str(&format!(
-                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td></tr>",
-                esc(name),
-                esc(&into)
-            ));
-        }
-        h.push_str("</table>");
-    }
-    h.push_str("<h2>Residuals</h2>");
-    h.push_str(&pose_residuals_svg(&r.residuals, r.sigma_hat)?);
-    h.push_str("<h2>The measured poses</h2>");
-    h.push_str(&spatial_plan_svg(r.arm, r.plan, "Observed points of the nominal arm")?);
-    h.push_str("</body></html>\n");
-    Ok(h)
 }

@@ -81,6 +81,8 @@ pub struct SimulationResult {
     pub dq_bias: Vec<f64>,
     /// Standard deviation of (x₀, y₀), when identified.
     pub base_std: Option<[f64; 2]>,
+    /// Mean of (x̂₀, ŷ₀) − (x₀, y₀), when identified.
+    pub base_bias: Option<[f64; 2]>,
     /// Trials in which the iterative estimator did not converge.
     pub not_converged: usize,
     /// Mean iterations per trial.
@@ -157,6 +159,7 @@ impl Sums {
             dtheta_bias: mean[n..2 * n].to_vec(),
             dq_bias: mean[2 * n..3 * n].to_vec(),
             base_std: base.then(|| [std[3 * n], std[3 * n + 1]]),
+            base_bias: base.then(|| [mean[3 * n], mean[3 * n + 1]]),
             not_converged: self.not_converged,
             mean_iterations: self.iterations as f64 / nt,
             predicted,

@@ -74,5 +74,8 @@ pub fn synth_rng<R: Rng>(
         }
     }
     let plan = Plan::from_flat(arm.n(), q_read).expect("n angles per pose");
-    Measurements { plan, xy }
+    Measurements {
+        plan,
+        observations: xy.into_iter().flatten().collect(),
+    }
 }

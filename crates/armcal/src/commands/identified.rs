@@ -1,51 +1,45 @@
-//! What every spatial command starts from: the robot's observation noise, its
-//! identified set, pose factors on that set, and seeded random poses.
+//! What every command starts from: the robot's identified set, the parameters held at
+//! zero and what absorbs them, pose factors on that set, and seeded random poses.
+//!
+//! Model (1) identifies every one of its parameters from enough poses (docs/theory.md
+//! §1), so a planar arm's identified set is its whole layout. A spatial arm's is the
+//! set that column-pivoted QR of the regressor over seeded random configurations keeps
+//! ([`identifiable_set`]); the others are held at zero.
+
+use nalgebra::DMatrix;
+use rand::SeedableRng;
+use serde::Serialize;
 
 use crate::design::model_exchange::sample_allowed;
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, Result};
 use crate::information::identifiable_set::{identifiable_set, IdentifiabilityOptions, IdentifiableSet};
 use crate::information::model_information::pose_rows;
-use crate::io::spatial_robot::SpatialRobot;
 use crate::linalg::log_det_spd;
-use crate::model::calibration_model::{CalibrationModel, ParamKind, ParamLayout};
+use crate::model::calibration_model::{CalibrationModel, ParamLayout};
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
-use crate::model::spatial::Measure;
-use nalgebra::DMatrix;
-use rand::SeedableRng;
-use serde::Serialize;
+use crate::model::robot::Robot;
 
-/// The observation noise of a spatial robot: σ² on every position coordinate and
-/// σ_angle² on every orientation angle (diagonal).
-pub fn spatial_noise(robot: &SpatialRobot, sigma: f64) -> ObservationNoise {
-    let arm = &robot.arm;
-    let d = arm.obs_dim();
-    let mut device = DMatrix::identity(d, d) * (sigma * sigma);
-    if arm.measure == Measure::Pose {
-        for c in 3..6 {
-            device[(c, c)] = robot.sigma_angle * robot.sigma_angle;
-        }
-    }
-    ObservationNoise {
-        device,
-        joint_sigma: vec![0.0; arm.n()],
-    }
-}
+/// The seed of the identified set's configurations, unless a command is given one.
+pub const IDENTIFIABILITY_SEED: u64 = 2011;
 
-/// The identified set of a spatial robot (module docs), under its noise.
-pub fn spatial_identified(robot: &SpatialRobot, seed: u64) -> IdentifiableSet {
-    let noise = spatial_noise(robot, robot.sigma);
-    identifiable_set(&robot.arm, Some(&noise), &IdentifiabilityOptions { samples: 100, seed })
-}
-
-/// A parameter's value in output units: degrees for angles.
-pub(super) fn shown(kind: ParamKind, v: f64) -> f64 {
-    if kind == ParamKind::Angle {
-        v.to_degrees()
-    } else {
-        v
+/// The identified set of `robot` (module docs), under its noise at σ.
+pub fn identified_set(robot: &Robot, seed: u64) -> IdentifiableSet {
+    let p = robot.model().param_count();
+    if robot.planar().is_some() {
+        return IdentifiableSet {
+            kept: (0..p).collect(),
+            fixed: vec![],
+            tolerance: 0.0,
+        };
     }
+    let noise = robot.noise(robot.sigma().unwrap_or(1.0));
+    identifiable_set(
+        robot.model(),
+        Some(&noise),
+        &IdentifiabilityOptions { samples: 100, seed },
+    )
 }
 
 /// A parameter held at zero and what absorbs it.
@@ -77,7 +71,7 @@ pub fn fixed_documents(layout: &ParamLayout, set: &IdentifiableSet) -> Vec<Fixed
                     .iter()
                     .map(|(k, c)| {
                         // c converts π_f into π_k in internal units (rad, length).
-                        shown(layout.params[*k].kind, 1.0) * c / shown(kf, 1.0)
+                        Robot::shown(layout.params[*k].kind, 1.0) * c / Robot::shown(kf, 1.0)
                     })
                     .collect(),
             }
@@ -85,8 +79,9 @@ pub fn fixed_documents(layout: &ParamLayout, set: &IdentifiableSet) -> Vec<Fixed
         .collect()
 }
 
-/// Pose factors F = L⁻¹·J·S (k × p) of the identified set at the nominal parameters.
-pub(super) fn factors<M: CalibrationModel + ?Sized>(
+/// Pose factors F = L⁻¹·J·S (k × p) of `model` at its nominal parameters: the whitened
+/// rows with the columns scaled by the layout's scales.
+pub(crate) fn factors<M: CalibrationModel + ?Sized>(
     model: &M,
     poses: &Plan,
     noise: &ObservationNoise,
@@ -105,14 +100,15 @@ pub(super) fn factors<M: CalibrationModel + ?Sized>(
         .collect()
 }
 
-pub(super) fn plan_log_det(factors: &[DMatrix<f64>]) -> Option<f64> {
+/// log det Σ FᵢᵀFᵢ of a plan's pose factors.
+pub(crate) fn plan_log_det(factors: &[DMatrix<f64>]) -> Option<f64> {
     let p = factors.first()?.ncols();
     let m = factors.iter().fold(DMatrix::zeros(p, p), |a, f| a + f.transpose() * f);
     log_det_spd(&m)
 }
 
-/// Random allowed poses (seeded), for the estimated optimum over the joint box.
-pub(super) fn random_pool<M: CalibrationModel + ?Sized>(model: &M, count: usize, seed: u64) -> Result<Plan> {
+/// Random allowed poses (seeded).
+pub(crate) fn random_pool<M: CalibrationModel + ?Sized>(model: &M, count: usize, seed: u64) -> Result<Plan> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(31);
     let rows: Vec<Vec<f64>> = (0..count)

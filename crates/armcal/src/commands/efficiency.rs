@@ -1,0 +1,147 @@
+//! The D-efficiency of a plan and its bound, one definition for `plan` and `evaluate`
+//! (docs/theory.md §9): d_efficiency = (det M(plan)/(mᵖ·det M_ref))^{1/p} with M the
+//! information of the identified parameters, scaled by the layout's scales, and M_ref
+//! a reference design's information per pose:
+//!
+//! - a planar arm: the Hadamard bound, M_ref = I per complex parameter (NOTES §3 of the
+//!   paper): (det G/mⁿ)^{1/n}, attained without limits;
+//! - any other arm: the D-optimal approximate design over a pool, found by the
+//!   multiplicative algorithm. The pool is the `--candidates` one (the bound is then
+//!   certified by the Kiefer–Wolfowitz equivalence theorem), else 1000 seeded random
+//!   poses of the joint box joined with the plan's own (the bound is then estimated:
+//!   the box is not a finite design space).
+//!
+//! The reference depends only on the robot file, the design space, the pool and the
+//! seed, which `plan` and `evaluate` share, so the plan that `plan` wrote gets the same
+//! `d_efficiency` from `evaluate`.
+
+use nalgebra::DMatrix;
+
+use super::identified::{factors, plan_log_det, random_pool};
+use crate::design::pool::{approximate_design, ApproximateDesign, PoolOptions};
+use crate::error::Result;
+use crate::information::Information;
+use crate::model::calibration_model::CalibrationModel;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::Plan;
+use crate::model::robot::Robot;
+
+/// How sure an efficiency bound is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoundKind {
+    /// Proven: the branch-and-bound certificate of a planar arm, or the equivalence
+    /// theorem over a finite pool.
+    Certified,
+    /// Against the optimum over a random pool of the joint box.
+    Estimated,
+}
+
+impl BoundKind {
+    /// "certified" or "estimated", as the documents say.
+    pub fn name(self) -> &'static str {
+        match self {
+            BoundKind::Certified => "certified",
+            BoundKind::Estimated => "estimated",
+        }
+    }
+}
+
+/// A plan's D-efficiency and its lower bound against the best plan (module docs).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Efficiency {
+    /// (det M(plan)/(mᵖ·det M_ref))^{1/p}.
+    pub d_efficiency: Option<f64>,
+    /// A lower bound on the D-efficiency against the best design of the space.
+    pub bound: Option<f64>,
+    /// How sure the bound is.
+    pub kind: Option<BoundKind>,
+    /// The approximate design behind a pool reference.
+    pub approximate: Option<ApproximateDesign>,
+}
+
+/// The random poses of a box reference.
+pub const REFERENCE_POOL: usize = 1000;
+
+/// The efficiency of `plan` on `model` (the identified set) under `noise` against the
+/// approximate design over `pool` (module docs; `known` when the caller has it
+/// already), or over the seeded random pool of the box joined with the plan when
+/// `pool` is `None`; `None` values when the plan or the pool does not identify the set.
+pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
+    model: &M,
+    noise: &ObservationNoise,
+    plan: &Plan,
+    pool: Option<&Plan>,
+    seed: u64,
+    known: Option<ApproximateDesign>,
+) -> Result<Efficiency> {
+    let p = model.param_count();
+    let options = PoolOptions::default();
+    let (approximate, kind) = match pool {
+        Some(_) if known.is_some() => (known, BoundKind::Certified),
+        Some(pool) => {
+            let f: Vec<DMatrix<f64>> = factors(model, pool, noise)
+                .into_iter()
+                .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
+                .collect();
+            (approximate_design(&f, &options)?, BoundKind::Certified)
+        }
+        None => {
+            let random = random_pool(model, REFERENCE_POOL, seed)?;
+            let joined = Plan::from_flat(model.dof(), [random.as_flat(), plan.as_flat()].concat())?;
+            let f: Vec<DMatrix<f64>> = factors(model, &joined, noise).into_iter().flatten().collect();
+            (approximate_design(&f, &options)?, BoundKind::Estimated)
+        }
+    };
+    let plan_f: Vec<DMatrix<f64>> = factors(model, plan, noise).into_iter().flatten().collect();
+    let per_pose = |ld: f64| ld - p as f64 * (plan.m() as f64).ln();
+    Ok(match (plan_log_det(&plan_f), &approximate) {
+        (Some(ld), Some(a)) => Efficiency {
+            d_efficiency: Some(((per_pose(ld) - a.log_det) / p as f64).exp()),
+            bound: Some(((per_pose(ld) - a.log_det_bound(p)) / p as f64).exp()),
+            kind: Some(kind),
+            approximate,
+        },
+        _ => Efficiency::default(),
+    })
+}
+
+/// The Hadamard-relative D-efficiency (det G/mⁿ)^{1/n} of a planar arm's plan.
+pub(crate) fn planar_efficiency(robot: &Robot, plan: &Plan) -> Option<f64> {
+    robot.planar().map(|arm| Information::new(arm, plan).d_efficiency())
+}
+
+/// What a robot's D-efficiency is measured against (module docs), in words.
+pub fn reference_name(robot: &Robot, pool: bool) -> &'static str {
+    match (robot.planar().is_some(), pool) {
+        (true, _) => "the Hadamard bound",
+        (false, true) => "the best approximate design over the pool",
+        (false, false) => "the best approximate design over the joint box",
+    }
+}
+
+/// The covariance per pose of the identified parameters under the D-optimal
+/// approximate design over the joint box (module docs): S·M*⁻¹·S with M* the design's
+/// information of the scaled, whitened factors and S the layout's scales, so that a
+/// plan of m poses at that design has the covariance S·M*⁻¹·S/m (at the σ of `noise`).
+/// `None` when the random pool does not identify the set.
+pub(crate) fn optimal_covariance<M: CalibrationModel + ?Sized>(
+    model: &M,
+    noise: &ObservationNoise,
+    seed: u64,
+) -> Result<Option<DMatrix<f64>>> {
+    let p = model.param_count();
+    let random = random_pool(model, REFERENCE_POOL, seed)?;
+    let f: Vec<DMatrix<f64>> = factors(model, &random, noise).into_iter().flatten().collect();
+    let Some(a) = approximate_design(&f, &PoolOptions::default())? else {
+        return Ok(None);
+    };
+    let m = f
+        .iter()
+        .zip(&a.weights)
+        .fold(DMatrix::zeros(p, p), |acc, (f, w)| acc + f.transpose() * f * *w);
+    let Some(inv) = m.cholesky().map(|c| c.inverse()) else {
+        return Ok(None);
+    };
+    let s = model.scales();
+    Ok(Some(DMatrix::from_fn(p, p, |i, j| s[i] * inv[(i, j)] * s[j])))
+}
