@@ -196,3 +196,22 @@ fn interrupted_certificate_exits_130_with_no_output() {
         "no output, no temporary file"
     );
 }
+
+#[test]
+fn interrupted_spatial_design_exits_130_with_no_output() {
+    // The UR5's continuous design with many starts runs for seconds; Ctrl-C ends the
+    // exchange (it polls the flag at every pose of every sweep).
+    let d = tempfile::tempdir().unwrap();
+    let robot = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/ur5.toml");
+    let mut cmd = Proc::new(cargo_bin("armcal"));
+    cmd.current_dir(d.path())
+        .args(["plan", "--robot"])
+        .arg(&robot)
+        .args(["--points", "300", "--starts", "40", "--output", "p.csv"]);
+    assert_eq!(sigint_after(cmd, Duration::from_millis(1500)), 130);
+    assert_eq!(
+        fs::read_dir(d.path()).unwrap().count(),
+        0,
+        "no output, no temporary file"
+    );
+}

@@ -19,10 +19,13 @@ CHILD = textwrap.dedent("""
     # it here, so that the test measures armcal and not how it was started.
     signal.signal(signal.SIGINT, signal.default_int_handler)
     arm = armcal.Arm.from_toml(sys.argv[1])
-    poses = armcal.plan(arm, m=8)["poses"]
     print("ready", flush=True)
     try:
-        armcal.simulate(arm, poses, errors={"dl": [0, 0, 0, 0], "dq": [0, 0, 0, 0]}, trials=10**8)
+        if arm.model == "planar":
+            poses = armcal.plan(arm, m=8)["poses"]
+            armcal.simulate(arm, poses, errors={"dl": [0, 0, 0, 0], "dq": [0, 0, 0, 0]}, trials=10**8)
+        else:
+            armcal.plan(arm, m=300, starts=40)
     except KeyboardInterrupt:
         print("interrupted", flush=True)
         sys.exit(3)
@@ -37,12 +40,10 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def test_ctrl_c_interrupts_a_long_simulate():
-    """10^8 trials (the most armcal runs) would take minutes; SIGINT once the call is computing ends it at once.
-    The signal is sent when the child has spent 1.5 s of CPU time after saying it is
-    about to call (its start-up takes a fraction of that), so the signal lands inside
-    simulate: no sleep decides the outcome."""
-    robot = os.path.join(ROOT, "examples", "paper-4link.toml")
+def interrupted(robot):
+    """Runs the child on `robot` and sends SIGINT once it has spent 1.5 s of CPU time
+    after saying it is about to call (its start-up takes a fraction of that), so the
+    signal lands inside the call: no sleep decides the outcome."""
     child = subprocess.Popen([sys.executable, "-c", CHILD, robot], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert child.stdout.readline().strip() == "ready"
@@ -56,6 +57,16 @@ def test_ctrl_c_interrupts_a_long_simulate():
         child.kill()
     assert child.returncode == 3, (out, err)
     assert out.strip() == "interrupted", (out, err)
+
+
+def test_ctrl_c_interrupts_a_long_simulate():
+    """10^8 trials (the most armcal runs) would take minutes; Ctrl-C ends them at once."""
+    interrupted(os.path.join(ROOT, "examples", "paper-4link.toml"))
+
+
+def test_ctrl_c_interrupts_a_spatial_design():
+    """The UR5's continuous design with 40 starts takes a while; Ctrl-C ends it."""
+    interrupted(os.path.join(ROOT, "examples", "ur5.toml"))
 
 
 def test_two_threads_simulate_concurrently(examples):

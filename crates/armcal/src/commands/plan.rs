@@ -19,6 +19,7 @@ use super::noise::optional_sigma;
 use super::prediction::{predict, PredictedDocument, Prediction};
 use crate::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
 use crate::design::model_refine::{refine, RefineCriterion, RefineOptions};
+use crate::design::options::CancelFlag;
 use crate::design::pool::{approximate_design, select_from_pool, PoolOptions};
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, AccuracyTarget, DesignHooks, DesignOptions,
@@ -205,8 +206,8 @@ pub fn plan(robot: &Robot, request: &PlanRequest, hooks: &DesignHooks) -> Result
                 robot: robot.clone(),
             }
         }
-        _ if request.targeted() => plan_for_target(&robot, &set.kept, request, sigma)?,
-        _ => design_model(&robot, &set.kept, request, request.points.unwrap_or(0), sigma)?,
+        _ if request.targeted() => plan_for_target(&robot, &set.kept, request, sigma, hooks)?,
+        _ => design_model(&robot, &set.kept, request, request.points.unwrap_or(0), sigma, hooks)?,
     };
     out.prediction = sigma.and_then(|s| predict(&out.robot, &out.kept, &out.plan, s));
     Ok(out)
@@ -220,7 +221,13 @@ fn design_model(
     request: &PlanRequest,
     m: usize,
     sigma: Option<f64>,
+    hooks: &DesignHooks,
 ) -> Result<PlanOutcome> {
+    let cancel = CancelFlag(hooks.cancel);
+    let refine_options = RefineOptions {
+        cancel,
+        ..RefineOptions::default()
+    };
     let model = Subset {
         model: robot.model(),
         kept: kept.to_vec(),
@@ -264,6 +271,7 @@ fn design_model(
                 starts: opts.starts,
                 sweeps: 8,
                 seed: opts.seed,
+                cancel,
             };
             let exchanged = exchange_for_test_poses(&model, m, Some(&noise), test, &options)?.plan;
             // Polished on the test-pose criterion itself, which never rises.
@@ -272,7 +280,7 @@ fn design_model(
                 &exchanged,
                 Some(&noise),
                 &RefineCriterion::Test(test),
-                &RefineOptions::default(),
+                &refine_options,
             )
             .map_or(exchanged, |r| r.0);
             (plan, "optimize", None)
@@ -290,6 +298,7 @@ fn design_model(
                     // the refinement below polishes it to 0.9996.
                     sweeps: 8,
                     seed: opts.seed,
+                    cancel,
                 },
             )?;
             // The exchange finds the basin; a gradient step on all poses together
@@ -313,6 +322,9 @@ fn design_model(
             (plan, "optimize", None)
         }
     };
+    if cancel.is_set() {
+        return Err(Error::Cancelled);
+    }
     if let Some(verdict) = rank_deficiency(&model, &plan, &vec![0.0; p], Some(&noise)) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
@@ -372,7 +384,13 @@ fn worst_ratio(robot: &Robot, kept: &[usize], plan: &Plan, sigma: f64, request: 
 /// bisects between the largest m that missed and the smallest that reached, designing
 /// each (a designed plan is not exactly monotone in m; the answer is the least m found
 /// to reach the target).
-fn plan_for_target(robot: &Robot, kept: &[usize], request: &PlanRequest, sigma: Option<f64>) -> Result<PlanOutcome> {
+fn plan_for_target(
+    robot: &Robot,
+    kept: &[usize],
+    request: &PlanRequest,
+    sigma: Option<f64>,
+    hooks: &DesignHooks,
+) -> Result<PlanOutcome> {
     let s = sigma.ok_or(Error::Data(DataError::NoSigma))?;
     let model = Subset {
         model: robot.model(),
@@ -380,7 +398,7 @@ fn plan_for_target(robot: &Robot, kept: &[usize], request: &PlanRequest, sigma: 
     };
     let (p, d) = (model.param_count(), model.obs_dim());
     let design = |m: usize| -> Result<(PlanOutcome, f64)> {
-        let out = design_model(robot, kept, request, m, sigma)?;
+        let out = design_model(robot, kept, request, m, sigma, hooks)?;
         let r = worst_ratio(robot, kept, &out.plan, s, request);
         Ok((out, r))
     };
@@ -393,7 +411,7 @@ fn plan_for_target(robot: &Robot, kept: &[usize], request: &PlanRequest, sigma: 
     for _ in 0..MAX_DESIGNS {
         let (out, r) = match design(m) {
             Ok(v) => v,
-            Err(Error::RankDeficient(_)) => (design_model(robot, kept, request, m + 1, sigma)?, f64::INFINITY),
+            Err(Error::RankDeficient(_)) => (design_model(robot, kept, request, m + 1, sigma, hooks)?, f64::INFINITY),
             Err(e) => return Err(e),
         };
         if r <= 1.0 {

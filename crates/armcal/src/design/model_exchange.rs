@@ -16,6 +16,7 @@ use nalgebra::DMatrix;
 use rand::{Rng, RngCore, SeedableRng};
 use rayon::prelude::*;
 
+use crate::design::options::CancelFlag;
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, OptionsError, Result};
 use crate::information::criteria::Criterion;
@@ -28,7 +29,7 @@ use crate::model::plan::Plan;
 
 /// Options of the coordinate exchange.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ExchangeOptions {
+pub struct ExchangeOptions<'a> {
     /// D, A or E.
     pub criterion: Criterion,
     /// Random starting plans, run in parallel; the best is kept.
@@ -37,20 +38,24 @@ pub struct ExchangeOptions {
     pub sweeps: usize,
     /// Seed of the starting plans and the grid's jitter.
     pub seed: u64,
+    /// Polled at every pose of every sweep: when set, the exchange returns
+    /// [`Error::Cancelled`].
+    pub cancel: CancelFlag<'a>,
 }
 
-impl Default for ExchangeOptions {
+impl Default for ExchangeOptions<'_> {
     fn default() -> Self {
         ExchangeOptions {
             criterion: Criterion::D,
             starts: 8,
             sweeps: 30,
             seed: 2011,
+            cancel: CancelFlag::default(),
         }
     }
 }
 
-impl ExchangeOptions {
+impl ExchangeOptions<'_> {
     /// D, A or E; at least one start and one sweep.
     pub fn validate(&self) -> Result<(), OptionsError> {
         if matches!(self.criterion, Criterion::G | Criterion::Test) {
@@ -109,6 +114,8 @@ pub(crate) struct ExchangeProblem<'a> {
     pub value: &'a (dyn Fn(&DMatrix<f64>) -> f64 + Sync),
     /// `Some(c)` when `value` is (log det)/c: the rank-k update applies.
     pub log_det: Option<f64>,
+    /// Polled at every pose: a set flag ends the sweeps with no plan.
+    pub cancel: CancelFlag<'a>,
 }
 
 /// log det(M + FᵀF) from log det M and M⁻¹ by the matrix determinant lemma:
@@ -138,6 +145,9 @@ fn sweep(
     for _ in 0..sweeps {
         let before = val;
         for i in 0..m {
+            if pb.cancel.is_set() {
+                return None;
+            }
             for j in 0..pb.joints.len() {
                 let cur = q[i][j];
                 let rest = &total - gram(&f[i]);
@@ -290,6 +300,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         pose: &pose,
         value,
         log_det: log_det.then_some(p),
+        cancel: options.cancel,
     };
     let warm = ExchangeProblem {
         joints: model.joints(),
@@ -299,6 +310,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         pose: &pose,
         value: &d_value,
         log_det: Some(p),
+        cancel: options.cancel,
     };
     let (v, rows) = exchange_core(
         &pb,
@@ -309,7 +321,11 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         options.seed,
         7000,
     )
-    .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
+    .ok_or(if options.cancel.is_set() {
+        Error::Cancelled
+    } else {
+        Error::Infeasible(Infeasibility::NoFeasiblePose)
+    })?;
     Ok((v, Plan::from_rows(model.dof(), &rows)?))
 }
 

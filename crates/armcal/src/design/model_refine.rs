@@ -20,6 +20,7 @@
 //! basin, this polishes it: coordinate moves alone stall where the optimum couples the
 //! joints.
 
+use crate::design::options::CancelFlag;
 use nalgebra::DMatrix;
 
 use crate::information::model_information::pose_rows;
@@ -30,18 +31,21 @@ use crate::model::plan::Plan;
 
 /// Options of the refinement.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RefineOptions {
+pub struct RefineOptions<'a> {
     /// Most gradient steps.
     pub max_iterations: usize,
     /// Stop when a step raises (1/p)·log det M by less than this.
     pub tolerance: f64,
+    /// Polled at every gradient step: when set, the refinement stops where it is.
+    pub cancel: CancelFlag<'a>,
 }
 
-impl Default for RefineOptions {
+impl Default for RefineOptions<'_> {
     fn default() -> Self {
         RefineOptions {
             max_iterations: 200,
             tolerance: f64::EPSILON.sqrt(),
+            cancel: CancelFlag::default(),
         }
     }
 }
@@ -290,6 +294,9 @@ fn ascend<M: CalibrationModel + ?Sized>(
     let mut value = objective.value(&information(f, p))?;
     let mut step = 0.05;
     for _ in 0..options.max_iterations {
+        if options.cancel.is_set() {
+            break;
+        }
         let w = objective.weight(&information(f, p))?;
         let grad = gradient(model, q, scales, noise, &w);
         let gmax = grad.iter().flatten().fold(0.0f64, |a, g| a.max(g.abs()));

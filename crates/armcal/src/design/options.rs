@@ -184,3 +184,25 @@ pub struct DesignHooks<'a> {
     /// Called with the fraction of the certificate's budget used (0..=1).
     pub progress: Option<&'a (dyn Fn(f64) + Sync)>,
 }
+
+/// A cancel flag that a long design polls (Ctrl-C sets it): `None` never cancels.
+/// Two flags are equal when they are the same flag.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CancelFlag<'a>(pub Option<&'a AtomicBool>);
+
+impl CancelFlag<'_> {
+    /// True once the flag is set.
+    pub fn is_set(&self) -> bool {
+        self.0.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+impl PartialEq for CancelFlag<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        match (self.0, other.0) {
+            (Some(a), Some(b)) => std::ptr::eq(a, b),
+            (None, None) => true,
+            _ => false,
+        }
+    }
+}

@@ -47,6 +47,7 @@ pub fn optimize_weighted(arm: &Arm, m: usize, noise: &NoiseModel, options: &Weig
         pose: &pose,
         value: &value,
         log_det: matches!(criterion, Criterion::D).then_some(1.0),
+        cancel: crate::design::options::CancelFlag::default(),
     };
     let best = exchange_core(&pb, None, m, options.starts, options.sweeps, options.seed, 5000)
         .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
