@@ -2,15 +2,15 @@
 #![no_main]
 use std::path::Path;
 
-use armcal::{Arm, ArmSpec};
+use armcal::{PlanarArm, PlanarArmSpec};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![1.0, 2.0, 3.0],
         joint_min: Some(vec![-3.0, -1.5, -1.5]),
         joint_max: Some(vec![3.0, 1.5, 1.5]),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let p = Path::new("fuzz-plan.csv");

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use armcal::commands::{PlanDocument, PlanOutcome, PlanRequest, PredictedDocument};
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
-use armcal::information::criteria::Criterion;
+use armcal::information::criterion::Criterion;
 use armcal::Error;
 
 use crate::common::{count, describe, emit, noise_label, positive, print_json, robot, Outputs};

@@ -1,4 +1,4 @@
-//! The spatial commands from the command line (SPEC "Extension 2"): plan (box and
+//! The spatial commands from the command line (docs/spatial.md): plan (box and
 //! pool), evaluate, synth, identify with a calibrated URDF, simulate, compensate,
 //! their JSON keys, and exit code 2 with the file and line for a bad URDF.
 
@@ -298,7 +298,7 @@ fn planar_identify_writes_a_calibrated_urdf() {
     assert!(text.contains("joint4") && text.contains("armcal_marker1"), "{text}");
 }
 
-/// A URDF chain that is model (1) runs the planar way (SPEC: "planar" in the table,
+/// A URDF chain that is model (1) runs the planar way (docs/spatial.md: "planar" in the table,
 /// `"model": "planar"` in JSON, the planar files): a closed-form plan, noise-free
 /// measurements `q1..q3,x,y`, exact identification of the errors, and a calibrated
 /// URDF that is the user's own with the errors applied.
@@ -361,7 +361,7 @@ fn planar_urdf_chain_runs_the_planar_way() {
 }
 
 /// `identify --validate` on a spatial robot: the held-out errors of the nominal and the
-/// calibrated model (SPEC keys of the planar `validation`), in the JSON and the table.
+/// calibrated model (the keys of `validation`, docs/formats.md), in the JSON and the table.
 #[test]
 fn spatial_identify_validates_on_held_out_poses() {
     let dir = tempfile::tempdir().unwrap();

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use armcal::{ArmSpec, Region};
+use armcal::{PlanarArmSpec, Region};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -70,7 +70,7 @@ impl PyArm {
             }
             None => None,
         };
-        let spec = ArmSpec {
+        let spec = PlanarArmSpec {
             name,
             lengths,
             joint_min: limits(joint_min, "joint_min")?,
@@ -82,7 +82,7 @@ impl PyArm {
             joint_map: None,
         };
         Ok(PyArm {
-            robot: Robot::from_arm(armcal::Arm::new(spec).py()?),
+            robot: Robot::from_arm(armcal::PlanarArm::new(spec).py()?),
         })
     }
 
@@ -160,10 +160,10 @@ impl PyArm {
     #[getter]
     fn markers(&self) -> Option<Vec<[f64; 3]>> {
         match &self.robot.spatial()?.measure {
-            armcal::model::spatial::Measure::Position { markers } => {
+            armcal::model::spatial::arm::Measure::Position { markers } => {
                 Some(markers.iter().map(|p| [p.x, p.y, p.z]).collect())
             }
-            armcal::model::spatial::Measure::Pose => None,
+            armcal::model::spatial::arm::Measure::Pose => None,
         }
     }
     /// The region {"x": [min, max], "y": [min, max]} a planar arm's device sees

@@ -14,7 +14,7 @@ use armcal::commands::{
 };
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::estimate::robust::RobustLoss;
-use armcal::information::criteria::Criterion;
+use armcal::information::criterion::Criterion;
 use armcal::model::robot::LengthUnit;
 use armcal::Method;
 use numpy::PyArray2;

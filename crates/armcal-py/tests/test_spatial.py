@@ -1,4 +1,4 @@
-"""Spatial arms from URDF in Python: the same numbers as the CLI, the SPEC keys, and
+"""Spatial arms from URDF in Python: the same numbers as the CLI, the keys of docs/formats.md, and
 noise-free recovery through numpy arrays."""
 
 import numpy as np

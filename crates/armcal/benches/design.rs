@@ -5,28 +5,28 @@
 use std::hint::black_box;
 
 use armcal::design::{certify, design, fourier, optimize, two_level, DesignOptions, PlanMethod};
-use armcal::{Arm, ArmSpec, Region};
+use armcal::{PlanarArm, PlanarArmSpec, Region};
 use criterion::{criterion_group, criterion_main, Criterion};
 
-fn limited() -> Arm {
+fn limited() -> PlanarArm {
     let d = 60f64.to_radians();
     let pi = std::f64::consts::PI;
-    Arm::new(ArmSpec {
+    PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         joint_min: Some(vec![-pi, -d, -d, -d]),
         joint_max: Some(vec![pi, d, d, d]),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap()
 }
 
 fn bench(c: &mut Criterion) {
     let lengths: Vec<f64> = (0..50).map(|k| 100.0 + k as f64).collect();
-    let arm50 = Arm::with_lengths(&lengths).unwrap();
+    let arm50 = PlanarArm::with_lengths(&lengths).unwrap();
     c.bench_function("fourier n=50 m=1000", |b| {
         b.iter(|| fourier(black_box(&arm50), 1000, 1).unwrap())
     });
-    let arm8 = Arm::with_lengths(&[1.0; 8]).unwrap();
+    let arm8 = PlanarArm::with_lengths(&[1.0; 8]).unwrap();
     c.bench_function("two-level n=8 m=1024", |b| {
         b.iter(|| two_level(black_box(&arm8), 1024).unwrap())
     });
@@ -48,7 +48,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| certify(black_box(&arm), &plan, 1))
     });
     let r = 120f64.to_radians();
-    let boxed = Arm::new(ArmSpec {
+    let boxed = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         joint_min: Some(vec![-r; 4]),
         joint_max: Some(vec![r; 4]),
@@ -56,20 +56,20 @@ fn bench(c: &mut Criterion) {
             x: [400.0, 600.0],
             y: [-100.0, 100.0],
         }),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     g.bench_function("plan n=4 m=12 ±120° small box, defaults with certificate", |b| {
         b.iter(|| design(black_box(&boxed), 12, &DesignOptions::default()).unwrap())
     });
-    let based = Arm::new(ArmSpec {
+    let based = PlanarArm::new(PlanarArmSpec {
         lengths: vec![300.0, 200.0],
         base_offset: true,
         region: Some(Region {
             x: [100.0, 500.0],
             y: [100.0, 500.0],
         }),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     g.bench_function("plan n=2 m=20 base offset, box, defaults with certificate", |b| {

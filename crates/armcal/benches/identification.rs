@@ -4,13 +4,13 @@ use std::hint::black_box;
 
 use armcal::estimate::{estimate_exact, identify_exact, identify_iterative, IterativeOptions};
 use armcal::simulation::synthesize;
-use armcal::{Arm, GeometricErrors, Plan};
+use armcal::{GeometricErrors, Plan, PlanarArm};
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
 
-fn data(n: usize, m: usize) -> (Arm, armcal::Measurements) {
+fn data(n: usize, m: usize) -> (PlanarArm, armcal::Measurements) {
     let lengths: Vec<f64> = (0..n).map(|k| 300.0 - 30.0 * k as f64).collect();
-    let arm = Arm::with_lengths(&lengths).unwrap();
+    let arm = PlanarArm::with_lengths(&lengths).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let rows: Vec<Vec<f64>> = (0..m)
         .map(|_| (0..n).map(|_| rng.random_range(-3.0..3.0)).collect())
@@ -52,12 +52,12 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
-    let exchange = armcal::design::model_exchange::ExchangeOptions {
+    let exchange = armcal::design::exchange::ExchangeOptions {
         starts: 1,
         ..Default::default()
     };
     c.bench_function("generic exchange (trait) n=4 m=20, one start", |b| {
-        b.iter(|| armcal::design::model_exchange::exchange(black_box(&arm), 20, None, &exchange).unwrap())
+        b.iter(|| armcal::design::exchange::exchange(black_box(&arm), 20, None, &exchange).unwrap())
     });
     // The work of one `armcal.identify(arm, meas)` call from Python (and of
     // `armcal identify --json` after reading its files): the command and its JSON

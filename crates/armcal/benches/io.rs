@@ -2,11 +2,11 @@
 use std::hint::black_box;
 use std::path::Path;
 
-use armcal::Arm;
+use armcal::PlanarArm;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn bench(c: &mut Criterion) {
-    let arm = Arm::with_lengths(&[260.0, 180.0, 120.0, 100.0]).unwrap();
+    let arm = PlanarArm::with_lengths(&[260.0, 180.0, 120.0, 100.0]).unwrap();
     let mut text = String::from("q1,q2,q3,q4,x,y\n");
     for i in 0..1_000_000u64 {
         let a = (i % 3600) as f64 / 10.0 - 180.0;

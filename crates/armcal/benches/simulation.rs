@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use armcal::design::fourier;
 use armcal::estimate::{IterativeOptions, Method};
-use armcal::model::kinematics::position;
+use armcal::model::planar::kinematics::position;
 use armcal::simulation::{simulate, trial_positions, PlanSolver, SimulationOptions};
 use armcal::study::{paper_arm, paper_errors};
 use criterion::{criterion_group, criterion_main, Criterion};

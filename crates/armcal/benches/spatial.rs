@@ -11,7 +11,7 @@ use armcal::commands::{identified_set, IdentifyRequest, PlanRequest, SimulateReq
 use armcal::design::pool::{approximate_design, select_from_pool, PoolOptions};
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::estimate::identification::IterativeOptions;
-use armcal::information::model_information::pose_rows;
+use armcal::information::matrix::pose_rows;
 use armcal::model::calibration_model::CalibrationModel;
 use armcal::model::plan::Plan;
 use armcal::model::robot::Errors;

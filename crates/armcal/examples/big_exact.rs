@@ -2,14 +2,14 @@
 //! `cargo run --release -p armcal --example big_exact`.
 use armcal::estimate::estimate_exact;
 use armcal::simulation::synthesize;
-use armcal::{Arm, GeometricErrors, Plan};
+use armcal::{GeometricErrors, Plan, PlanarArm};
 use rand::{Rng, SeedableRng};
 
 fn main() {
     let n = 6;
     let m = 1_000_000;
     let lengths: Vec<f64> = (0..n).map(|k| 300.0 - 30.0 * k as f64).collect();
-    let arm = Arm::with_lengths(&lengths).expect("valid lengths");
+    let arm = PlanarArm::with_lengths(&lengths).expect("valid lengths");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let rows: Vec<Vec<f64>> = (0..m)
         .map(|_| (0..n).map(|_| rng.random_range(-3.0..3.0)).collect())

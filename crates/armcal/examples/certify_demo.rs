@@ -1,14 +1,14 @@
 //! Prints the plan and certificate for the paper's 4-link arm with ±60° limits.
 use armcal::design::{design, DesignOptions};
-use armcal::{Arm, ArmSpec};
+use armcal::{PlanarArm, PlanarArmSpec};
 fn main() {
     let d = 60f64.to_radians();
     let pi = std::f64::consts::PI;
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         joint_min: Some(vec![-pi, -d, -d, -d]),
         joint_max: Some(vec![pi, d, d, d]),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let t = std::time::Instant::now();

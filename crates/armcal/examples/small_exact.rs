@@ -1,11 +1,11 @@
 //! Profiling helper: exact identification with n = 4, m = 20, repeated.
 use armcal::estimate::estimate_exact;
 use armcal::simulation::synthesize;
-use armcal::{Arm, GeometricErrors, Plan};
+use armcal::{GeometricErrors, Plan, PlanarArm};
 use rand::{Rng, SeedableRng};
 
 fn main() {
-    let arm = Arm::with_lengths(&[300.0, 270.0, 240.0, 210.0]).expect("valid lengths");
+    let arm = PlanarArm::with_lengths(&[300.0, 270.0, 240.0, 210.0]).expect("valid lengths");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let rows: Vec<Vec<f64>> = (0..20)
         .map(|_| (0..4).map(|_| rng.random_range(-3.0..3.0)).collect())

@@ -44,14 +44,14 @@ pub mod study;
 
 pub use error::{Error, Result};
 pub use estimate::{identify, Identification, IterativeOptions, Method};
-pub use information::accuracy::Accuracy;
+pub use information::planar::accuracy::Accuracy;
 pub use information::{Covariance, Identifiability, Information};
-pub use model::arm::{Arm, ArmSpec};
-pub use model::geometric_errors::GeometricErrors;
 pub use model::joint::JointRange;
-pub use model::noise::NoiseModel;
 pub use model::plan::{Measurements, Plan};
-pub use model::region::Region;
+pub use model::planar::arm::{PlanarArm, PlanarArmSpec};
+pub use model::planar::geometric_errors::GeometricErrors;
+pub use model::planar::noise::NoiseModel;
+pub use model::planar::region::Region;
 pub use model::robot::{Errors, Robot};
 /// The linear algebra of the library's public matrices.
 pub use nalgebra;

@@ -14,17 +14,17 @@ use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 
 use armcal::compensation::inverse_kinematics::{inverse_kinematics, IkOptions, IkOutcome};
-use armcal::design::model_exchange::{exchange, sample_allowed, ExchangeOptions};
+use armcal::design::exchange::{exchange, sample_allowed, ExchangeOptions};
 use armcal::estimate::robust::{fit_robust, RobustLoss};
 use armcal::estimate::{fit, IterativeOptions};
-use armcal::information::criteria::Criterion;
-use armcal::information::model_information::{criterion_value, information_matrix, rank_deficiency, scaled};
+use armcal::information::criterion::Criterion;
+use armcal::information::matrix::{criterion_value, information_matrix, rank_deficiency, scaled};
 use armcal::model::jacobian_check::check_jacobians;
 use armcal::model::joint::JointRange;
 use armcal::model::observation_noise::ObservationNoise;
 use armcal::model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
-use armcal::simulation::model_simulation::{simulate_model, synthesize_model, ModelSimulationOptions};
-use armcal::{Arm, ArmSpec, Error, GeometricErrors, Information, Measurements, Plan};
+use armcal::simulation::monte_carlo::{simulate_model, synthesize_model, ModelSimulationOptions};
+use armcal::{Error, GeometricErrors, Information, Measurements, Plan, PlanarArm, PlanarArmSpec};
 use nalgebra::DMatrixViewMut;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -202,8 +202,8 @@ fn rpr() -> Rpr {
     Rpr::new(300.0, 250.0, 200.0)
 }
 
-fn paper_arm() -> Arm {
-    Arm::new(ArmSpec {
+fn paper_arm() -> PlanarArm {
+    PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 220.0, 180.0, 140.0],
         base_offset: true,
         ..Default::default()
@@ -562,7 +562,7 @@ fn generic_algorithms_on_the_planar_arm_agree_with_its_fast_paths() {
         assert!((a / b - 1.0).abs() < 1e-6, "dl{k}: {a} vs {b}");
     }
     // A field of view narrows the generic sampler and the exchange like the planar one.
-    let boxed = Arm::new(ArmSpec {
+    let boxed = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 220.0, 180.0, 140.0],
         region: Some(armcal::Region {
             x: [200.0, 700.0],
@@ -620,7 +620,7 @@ proptest! {
         prop_assert!(c.param < 1e-6 && c.joint < 1e-6, "{:?}", c);
         let mut f = [0.0; 2];
         arm.predict(&q, &params, &mut f);
-        let direct = armcal::model::kinematics::position(&arm, &q, Some(&e));
+        let direct = armcal::model::planar::kinematics::position(&arm, &q, Some(&e));
         prop_assert!((f[0] - direct[0]).abs() < 1e-9 * arm.reach() && (f[1] - direct[1]).abs() < 1e-9 * arm.reach());
     }
 }

@@ -5,12 +5,12 @@
 use std::f64::consts::PI;
 
 use armcal::compensation::{compensate, Command, CompensationOptions, Unreachable};
-use armcal::model::kinematics::position;
-use armcal::{Arm, ArmSpec, GeometricErrors};
+use armcal::model::planar::kinematics::position;
+use armcal::{GeometricErrors, PlanarArm, PlanarArmSpec};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn random_case(rng: &mut ChaCha8Rng, n: usize, limited: bool, base: bool) -> (Arm, GeometricErrors) {
+fn random_case(rng: &mut ChaCha8Rng, n: usize, limited: bool, base: bool) -> (PlanarArm, GeometricErrors) {
     let lengths: Vec<f64> = (0..n).map(|_| rng.random_range(40.0..300.0)).collect();
     let (joint_min, joint_max) = if limited {
         let lo: Vec<f64> = (0..n).map(|_| -rng.random_range(0.4..2.6)).collect();
@@ -19,12 +19,12 @@ fn random_case(rng: &mut ChaCha8Rng, n: usize, limited: bool, base: bool) -> (Ar
     } else {
         (None, None)
     };
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: lengths.clone(),
         joint_min,
         joint_max,
         base_offset: base,
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let errors = GeometricErrors {
@@ -78,7 +78,7 @@ fn every_target_from_a_posture_within_the_limits_is_solved() {
 #[test]
 fn the_issue_example_is_solved() {
     // An unrestricted 3-link arm, targets 202 and 320 from the base against a reach of 400.
-    let arm = Arm::with_lengths(&[150.0, 130.0, 120.0]).unwrap();
+    let arm = PlanarArm::with_lengths(&[150.0, 130.0, 120.0]).unwrap();
     let errors = GeometricErrors {
         dl: vec![0.7, 0.7, -0.8],
         dq: vec![-0.2f64.to_radians(), 0.14f64.to_radians(), 0.19f64.to_radians()],
@@ -94,7 +94,7 @@ fn the_issue_example_is_solved() {
 }
 
 /// The commands for `targets` with the default options.
-fn solve(arm: &Arm, errors: &GeometricErrors, targets: &[[f64; 2]]) -> Vec<Command> {
+fn solve(arm: &PlanarArm, errors: &GeometricErrors, targets: &[[f64; 2]]) -> Vec<Command> {
     compensate(arm, errors, targets, None, None, &CompensationOptions::default()).unwrap()
 }
 
@@ -107,13 +107,13 @@ fn reason(c: &Command) -> Option<Unreachable> {
 }
 
 /// An arm with the given lengths and joint ranges (degrees).
-fn limited(lengths: &[f64], min_deg: &[f64], max_deg: &[f64]) -> Arm {
+fn limited(lengths: &[f64], min_deg: &[f64], max_deg: &[f64]) -> PlanarArm {
     let rad = |v: &[f64]| Some(v.iter().map(|d| d.to_radians()).collect());
-    Arm::new(ArmSpec {
+    PlanarArm::new(PlanarArmSpec {
         lengths: lengths.to_vec(),
         joint_min: rad(min_deg),
         joint_max: rad(max_deg),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap()
 }
@@ -153,7 +153,7 @@ fn unreachable_targets_are_proven_with_the_true_reason() {
         c[0]
     );
     // A 1-link arm reaches only its circle: off it, the reason is the radius.
-    let one = Arm::with_lengths(&[100.0]).unwrap();
+    let one = PlanarArm::with_lengths(&[100.0]).unwrap();
     let c = solve(&one, &GeometricErrors::zero(1), &[[50.0, 0.0], [0.0, 100.0]]);
     assert!(
         matches!(reason(&c[0]), Some(Unreachable::InsideHole { .. })),
@@ -165,7 +165,7 @@ fn unreachable_targets_are_proven_with_the_true_reason() {
 
 #[test]
 fn options_are_validated() {
-    let arm = Arm::with_lengths(&[1.0, 1.0]).unwrap();
+    let arm = PlanarArm::with_lengths(&[1.0, 1.0]).unwrap();
     let bad = CompensationOptions {
         tolerance: Some(-1.0),
         ..CompensationOptions::default()

@@ -3,23 +3,23 @@
 mod common;
 
 use armcal::design::{self, certify, design, DesignOptions, PlanMethod};
-use armcal::information::criteria::{table1_sums, Criterion};
+use armcal::information::planar::criteria::{table1_sums, Criterion};
 use armcal::information::Information;
-use armcal::model::feasible::Feasible;
-use armcal::{Arm, ArmSpec, Region};
+use armcal::model::planar::feasible::Feasible;
+use armcal::{PlanarArm, PlanarArmSpec, Region};
 use proptest::prelude::*;
 
-fn limited_arm(lengths: &[f64], deg: f64) -> Arm {
+fn limited_arm(lengths: &[f64], deg: f64) -> PlanarArm {
     let n = lengths.len();
     let mut lo = vec![-deg.to_radians(); n];
     let mut hi = vec![deg.to_radians(); n];
     lo[0] = -std::f64::consts::PI;
     hi[0] = std::f64::consts::PI;
-    Arm::new(ArmSpec {
+    PlanarArm::new(PlanarArmSpec {
         lengths: lengths.to_vec(),
         joint_min: Some(lo),
         joint_max: Some(hi),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap()
 }
@@ -29,10 +29,10 @@ fn fourier_plans_have_efficiency_one_for_n_up_to_20_and_m_from_n_to_3n() {
     for n in 1..=20usize {
         let lengths: Vec<f64> = (0..n).map(|k| 100.0 + 10.0 * k as f64).collect();
         for base in [false, true] {
-            let arm = Arm::new(ArmSpec {
+            let arm = PlanarArm::new(PlanarArmSpec {
                 lengths: lengths.clone(),
                 base_offset: base,
-                ..ArmSpec::default()
+                ..PlanarArmSpec::default()
             })
             .unwrap();
             let pc = arm.complex_params();
@@ -181,12 +181,12 @@ fn other_criteria_improve_on_random_starts() {
         let gr = Information::new(&arm, &r);
         let (vd, vr) = match crit {
             Criterion::A => (
-                -armcal::information::criteria::a_value(gd.complex_matrix()),
-                -armcal::information::criteria::a_value(gr.complex_matrix()),
+                -armcal::information::planar::criteria::a_value(gd.complex_matrix()),
+                -armcal::information::planar::criteria::a_value(gr.complex_matrix()),
             ),
             Criterion::E => (
-                armcal::information::criteria::e_value(gd.complex_matrix()),
-                armcal::information::criteria::e_value(gr.complex_matrix()),
+                armcal::information::planar::criteria::e_value(gd.complex_matrix()),
+                armcal::information::planar::criteria::e_value(gr.complex_matrix()),
             ),
             _ => (gd.d_efficiency(), gr.d_efficiency()),
         };
@@ -196,10 +196,10 @@ fn other_criteria_improve_on_random_starts() {
 
 #[test]
 fn target_accuracy_gives_10000_poses_for_the_paper() {
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         sigma: Some(0.1),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let opts = DesignOptions {
@@ -217,7 +217,7 @@ fn target_accuracy_gives_10000_poses_for_the_paper() {
     assert!((t.designed.d_efficiency - 1.0).abs() < 1e-12);
 }
 
-fn region_arm(seed: u64) -> (Arm, u64) {
+fn region_arm(seed: u64) -> (PlanarArm, u64) {
     let mut r = common::rng(seed);
     use rand::Rng;
     let n = r.random_range(2..=5usize);
@@ -235,12 +235,12 @@ fn region_arm(seed: u64) -> (Arm, u64) {
         y: [y0, y0 + r.random_range(0.8..2.0) * reach],
     };
     (
-        Arm::new(ArmSpec {
+        PlanarArm::new(PlanarArmSpec {
             lengths,
             joint_min: Some(lo),
             joint_max: Some(hi),
             region: Some(region),
-            ..ArmSpec::default()
+            ..PlanarArmSpec::default()
         })
         .unwrap(),
         seed,
@@ -296,14 +296,14 @@ fn a_optimal_plan_has_the_trace_it_reports_and_beats_random() {
     };
     let d = design(&arm, 8, &opts).unwrap();
     let g = Information::new(&arm, &d.plan);
-    let a = armcal::information::criteria::a_value(g.complex_matrix());
+    let a = armcal::information::planar::criteria::a_value(g.complex_matrix());
     let inv = g.inverse().unwrap();
     let tr: f64 = (0..3).map(|k| inv[(k, k)].re).sum();
     assert!((a - tr).abs() < 1e-12 * tr);
     // Under ±70° no plan reaches tr G⁻¹ = n/m; the optimum is above it.
     assert!(a > 3.0 / 8.0);
     let r = design::random_plan(&arm, 8, 9).unwrap();
-    assert!(a < armcal::information::criteria::a_value(Information::new(&arm, &r).complex_matrix()));
+    assert!(a < armcal::information::planar::criteria::a_value(Information::new(&arm, &r).complex_matrix()));
 }
 
 #[test]
@@ -330,7 +330,7 @@ fn test_pose_criterion_beats_d_optimal_plans_at_the_test_poses() {
     let t = design::design_for_test_poses(&arm, 9, &opts, &test).unwrap();
     let worst = |p: &armcal::Plan| {
         let info = Information::new(&arm, p);
-        armcal::information::criteria::test_pose_accuracy(&arm, &info, 0.1, &test)
+        armcal::information::planar::criteria::test_pose_accuracy(&arm, &info, 0.1, &test)
             .unwrap()
             .into_iter()
             .fold(0.0, f64::max)
@@ -341,7 +341,8 @@ fn test_pose_criterion_beats_d_optimal_plans_at_the_test_poses() {
     // docs/theory.md §5 under an optimal plan: ρ₀² = 2nσ²/m at every pose.
     let arm4 = common::paper_arm(4);
     let p = design::fourier(&arm4, 20, 1).unwrap();
-    let r = armcal::information::criteria::test_pose_accuracy(&arm4, &Information::new(&arm4, &p), 0.1, &p).unwrap();
+    let r = armcal::information::planar::criteria::test_pose_accuracy(&arm4, &Information::new(&arm4, &p), 0.1, &p)
+        .unwrap();
     for v in r {
         assert!((v - (8.0 * 0.01 / 20.0f64).sqrt()).abs() < 1e-12);
     }

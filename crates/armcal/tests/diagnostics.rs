@@ -6,11 +6,11 @@ use armcal::estimate::diagnostics::{chi2_quantile, normal_quantile, sigma_consis
 use armcal::estimate::identify_exact;
 use armcal::estimate::warnings::{outlier_threshold, Warning};
 use armcal::simulation::synthesize;
-use armcal::{Arm, ArmSpec, GeometricErrors, Robot};
+use armcal::{GeometricErrors, PlanarArm, PlanarArmSpec, Robot};
 
 /// The warnings of `identify` on a planar arm with σ = `sigma`.
-fn warnings(arm: &Arm, sigma: f64, data: &armcal::Measurements) -> Vec<Warning> {
-    let arm = Arm::new(ArmSpec {
+fn warnings(arm: &PlanarArm, sigma: f64, data: &armcal::Measurements) -> Vec<Warning> {
+    let arm = PlanarArm::new(PlanarArmSpec {
         sigma: Some(sigma),
         ..arm.spec()
     })
@@ -109,7 +109,7 @@ fn a_gross_error_is_an_outlier() {
 fn poorly_identified_parameters_are_reported_in_degrees() {
     // Poses with nearly aligned links identify Δθ poorly; the warning's standard error
     // is the covariance's, in degrees (the unit of every output).
-    let arm = Arm::with_lengths(&[260.0, 180.0, 120.0, 100.0]).unwrap();
+    let arm = PlanarArm::with_lengths(&[260.0, 180.0, 120.0, 100.0]).unwrap();
     let rows: Vec<Vec<f64>> = (0..12)
         .map(|p| {
             let t = p as f64;

@@ -3,19 +3,19 @@
 mod common;
 
 use armcal::estimate::{identify_exact, identify_iterative, IterativeOptions, Termination};
-use armcal::model::kinematics::{identification_jacobian, position};
+use armcal::model::planar::kinematics::{identification_jacobian, position};
 use armcal::simulation::synthesize;
-use armcal::{Arm, ArmSpec, Error, GeometricErrors, Measurements, Plan};
+use armcal::{Error, GeometricErrors, Measurements, Plan, PlanarArm, PlanarArmSpec};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
-fn noise_free(arm: &Arm, plan: &Plan, e: &GeometricErrors) -> Measurements {
+fn noise_free(arm: &PlanarArm, plan: &Plan, e: &GeometricErrors) -> Measurements {
     synthesize(arm, plan, e, 0.0, 0).unwrap()
 }
 
 /// max over parameters of |estimate − truth| / (1 + |truth|) in length units
 /// (angles scaled by the link length).
-fn recovery_error(arm: &Arm, est: &GeometricErrors, truth: &GeometricErrors) -> f64 {
+fn recovery_error(arm: &PlanarArm, est: &GeometricErrors, truth: &GeometricErrors) -> f64 {
     let (te, tt) = (est.dtheta(), truth.dtheta());
     let mut worst: f64 = 0.0;
     for k in 0..arm.n() {
@@ -210,10 +210,10 @@ fn identical_poses_name_what_cannot_be_identified() {
 
 #[test]
 fn base_offset_needs_n_plus_one_poses_and_is_recovered() {
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0],
         base_offset: true,
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let mut truth = common::paper_errors(2);
@@ -253,7 +253,7 @@ fn iterative_options_validate() {
 #[test]
 fn one_link_and_links_of_very_different_scales() {
     for lengths in [vec![250.0], vec![1000.0, 1.0]] {
-        let arm = Arm::with_lengths(&lengths).unwrap();
+        let arm = PlanarArm::with_lengths(&lengths).unwrap();
         let n = arm.n();
         let plan = common::fourier_by_hand(n, 7, false, 0.3);
         let truth = GeometricErrors {

@@ -3,13 +3,13 @@
 mod common;
 
 use armcal::information::Information;
-use armcal::model::kinematics::identification_jacobian;
+use armcal::model::planar::kinematics::identification_jacobian;
 use armcal::Accuracy;
 use armcal::GeometricErrors;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
-fn sum_jtj(arm: &armcal::Arm, plan: &armcal::Plan) -> DMatrix<f64> {
+fn sum_jtj(arm: &armcal::PlanarArm, plan: &armcal::Plan) -> DMatrix<f64> {
     let zero = GeometricErrors::zero(arm.n());
     let p = arm.params();
     let mut a = DMatrix::zeros(p, p);
@@ -54,7 +54,7 @@ fn table_2_information_matrices_are_diagonal() {
             assert!((info.det_c_prime() - 1.0).abs() < 1e-10);
             assert!(info.det_s_prime().abs() < 1e-10);
             // The D* criterion (20) at its optimum (1, 0).
-            let d = armcal::information::criteria::d_star(&info);
+            let d = armcal::information::planar::criteria::d_star(&info);
             assert!((d.det_c - 1.0).abs() < 1e-10 && d.det_s < 1e-10);
         }
     }
@@ -71,7 +71,7 @@ proptest! {
         let mut r = common::rng(seed);
         let arm = common::random_arm(&mut r, n, false);
         let plan = common::random_plan(&mut r, n, m);
-        let d = armcal::information::criteria::d_star(&Information::new(&arm, &plan));
+        let d = armcal::information::planar::criteria::d_star(&Information::new(&arm, &plan));
         let (dc, ds) = (d.det_c, d.det_s);
         prop_assert!((0.0..=1.0 + 1e-9).contains(&dc), "|det C′| = {dc}");
         if n % 2 == 1 {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use armcal::model::kinematics::{identification_jacobian, joint_jacobian, link_points, position};
+use armcal::model::planar::kinematics::{identification_jacobian, joint_jacobian, link_points, position};
 use armcal::GeometricErrors;
 use proptest::prelude::*;
 

@@ -10,7 +10,7 @@ use std::path::Path;
 
 type Graph = BTreeMap<String, BTreeSet<String>>;
 
-/// Every module path of `src/` (`model::arm`, `estimate`, …) with its file's text.
+/// Every module path of `src/` (`model::planar::arm`, `estimate`, …) with its file's text.
 fn modules() -> BTreeMap<String, String> {
     fn walk(dir: &Path, prefix: &str, out: &mut BTreeMap<String, String>) {
         for entry in std::fs::read_dir(dir).unwrap() {
@@ -207,9 +207,9 @@ fn files_import_without_cycles() {
     let graph = file_graph();
     assert!(graph.len() > 40, "the sources were read: {:?}", graph.keys());
     assert!(
-        graph["estimate::exact"].contains("estimate::identification"),
+        graph["estimate::planar::exact"].contains("estimate::identification"),
         "{:?}",
-        graph["estimate::exact"]
+        graph["estimate::planar::exact"]
     );
     if let Some(c) = find_cycle(&graph) {
         panic!("import cycle: {}", c.join(" -> "));
@@ -264,11 +264,14 @@ fn the_cycle_finder_finds_a_cycle() {
 fn references_resolve_to_the_longest_module() {
     let mods: BTreeMap<String, String> = [
         ("model".to_string(), String::new()),
-        ("model::arm".to_string(), String::new()),
+        ("model::planar::arm".to_string(), String::new()),
     ]
     .into();
     let p = |s: &str| s.split("::").map(String::from).collect::<Vec<_>>();
-    assert_eq!(resolve(&p("model::arm::Arm"), &mods).as_deref(), Some("model::arm"));
+    assert_eq!(
+        resolve(&p("model::planar::arm::PlanarArm"), &mods).as_deref(),
+        Some("model::planar::arm")
+    );
     assert_eq!(resolve(&p("model::Plan"), &mods).as_deref(), Some("model"));
     assert_eq!(resolve(&p("nothing"), &mods), None);
 }

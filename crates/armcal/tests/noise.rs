@@ -5,20 +5,20 @@ mod common;
 
 use std::sync::atomic::AtomicBool;
 
-use armcal::estimate::gls::predicted_covariance;
+use armcal::estimate::planar::gls::predicted_covariance;
 use armcal::estimate::{estimate_exact, identify_exact, IterativeOptions, Method};
 use armcal::simulation::synth_rng;
 use armcal::simulation::{simulate, trial_rng, SimulationOptions};
-use armcal::{Arm, ArmSpec, NoiseModel};
+use armcal::{NoiseModel, PlanarArm, PlanarArmSpec};
 
-fn noisy_arm(joint_sigma_deg: f64) -> Arm {
-    Arm::new(ArmSpec {
+fn noisy_arm(joint_sigma_deg: f64) -> PlanarArm {
+    PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         noise: Some(NoiseModel {
             covariance: [[0.01, 0.006], [0.006, 0.04]],
             joint_sigma: vec![joint_sigma_deg.to_radians(); 4],
         }),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap()
 }
@@ -117,13 +117,13 @@ fn synth_draws_encoder_noise_on_the_joint_readings() {
 #[test]
 fn plans_under_encoder_noise_avoid_large_joint_jacobians() {
     // σ_q = 0.05° turns into 0.5 mm at a 600 mm radius: stretched poses are worth less.
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0],
         noise: Some(NoiseModel {
             covariance: [[0.01, 0.0], [0.0, 0.01]],
             joint_sigma: vec![0.05f64.to_radians(); 3],
         }),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let noise = arm.noise().unwrap().clone();
@@ -138,18 +138,18 @@ fn plans_under_encoder_noise_avoid_large_joint_jacobians() {
         .iter()
         .any(|f| matches!(f, armcal::design::Infeasibility::NoiseModel)));
     // The closed-form plan, optimal for iid noise, is beaten under this noise model.
-    let plain = Arm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
+    let plain = PlanarArm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
     let fourier = armcal::design::fourier(&plain, 12, 1).unwrap();
     let (lw, lf) = (
-        armcal::estimate::gls::weighted_log_det(&arm, &d.plan, &noise),
-        armcal::estimate::gls::weighted_log_det(&arm, &fourier, &noise),
+        armcal::estimate::planar::gls::weighted_log_det(&arm, &d.plan, &noise),
+        armcal::estimate::planar::gls::weighted_log_det(&arm, &fourier, &noise),
     );
     assert!(lw > lf + 0.1, "weighted plan log det {lw} vs Fourier {lf}");
     // And the optimiser moved to shorter reaches, where J_q is smaller.
     let radius = |p: &armcal::Plan| -> f64 {
         p.poses()
             .map(|q| {
-                let x = armcal::model::kinematics::position(&plain, q, None);
+                let x = armcal::model::planar::kinematics::position(&plain, q, None);
                 x[0].hypot(x[1])
             })
             .sum::<f64>()
@@ -171,26 +171,26 @@ fn plans_under_encoder_noise_avoid_large_joint_jacobians() {
 
 #[test]
 fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0],
         noise: Some(NoiseModel {
             covariance: [[0.01, 0.0], [0.0, 0.01]],
             joint_sigma: vec![0.05f64.to_radians(); 3],
         }),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let noise = arm.noise().unwrap().clone();
-    let plain = Arm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
+    let plain = PlanarArm::with_lengths(&[260.0, 180.0, 120.0]).unwrap();
     let fourier = armcal::design::fourier(&plain, 12, 1).unwrap();
     let info = |p: &armcal::Plan| {
         p.poses()
-            .map(|q| armcal::estimate::gls::pose_information(&arm, q, &noise))
+            .map(|q| armcal::estimate::planar::gls::pose_information(&arm, q, &noise))
             .fold(nalgebra::DMatrix::zeros(6, 6), |a, b| a + b)
     };
     for crit in [
-        armcal::information::criteria::Criterion::A,
-        armcal::information::criteria::Criterion::E,
+        armcal::information::criterion::Criterion::A,
+        armcal::information::criterion::Criterion::E,
     ] {
         let opts = armcal::design::DesignOptions {
             criterion: crit,
@@ -200,13 +200,13 @@ fn weighted_a_and_e_criteria_and_the_noise_model_warning() {
         };
         let d = armcal::design::design(&arm, 12, &opts).unwrap();
         let (vd, vf) = (
-            armcal::estimate::gls::weighted_value(&info(&d.plan), crit),
-            armcal::estimate::gls::weighted_value(&info(&fourier), crit),
+            armcal::estimate::planar::gls::weighted_value(&info(&d.plan), crit),
+            armcal::estimate::planar::gls::weighted_value(&info(&fourier), crit),
         );
         assert!(vd > vf, "{crit:?}: {vd} vs Fourier {vf}");
     }
     let g = armcal::design::DesignOptions {
-        criterion: armcal::information::criteria::Criterion::G,
+        criterion: armcal::information::criterion::Criterion::G,
         ..Default::default()
     };
     assert!(

@@ -9,14 +9,14 @@ use armcal::error::{FileError, NotPlanar};
 use armcal::estimate::identify_exact;
 use armcal::io::urdf_file::{read_chain, ChainSelection};
 use armcal::model::calibration_model::CalibrationModel;
-use armcal::model::geometric_errors::GeometricErrors;
-use armcal::model::kinematics::position;
 use armcal::model::plan::{Measurements, Plan};
-use armcal::model::planar_chain::planar_errors_as_placement;
+use armcal::model::planar::chain::planar_errors_as_placement;
+use armcal::model::planar::geometric_errors::GeometricErrors;
+use armcal::model::planar::kinematics::position;
 use armcal::model::robot::{LengthUnit, Robot};
-use armcal::model::spatial::ErrorModel;
-use armcal::model::spatial::SpatialArm;
-use armcal::Arm;
+use armcal::model::spatial::arm::ErrorModel;
+use armcal::model::spatial::arm::SpatialArm;
+use armcal::PlanarArm;
 use rand::{Rng, SeedableRng};
 
 /// A robot file with a URDF: the robot, its chain as a spatial model, and its planar
@@ -25,7 +25,7 @@ use rand::{Rng, SeedableRng};
 struct SpatialRobot {
     robot: Robot,
     arm: SpatialArm,
-    planar: Result<Arm, NotPlanar>,
+    planar: Result<PlanarArm, NotPlanar>,
 }
 
 fn chain_of(robot: Robot) -> SpatialRobot {
@@ -111,7 +111,7 @@ fn random_errors(n: usize, base: bool, rng: &mut impl Rng) -> GeometricErrors {
     }
 }
 
-fn random_pose(arm: &Arm, rng: &mut impl Rng) -> Vec<f64> {
+fn random_pose(arm: &PlanarArm, rng: &mut impl Rng) -> Vec<f64> {
     arm.limits().iter().map(|r| rng.random_range(r.min..r.max)).collect()
 }
 
@@ -349,7 +349,7 @@ fn mapped_variants() -> Vec<(&'static str, SpatialRobot, [f64; 3])> {
 }
 
 /// A pose of URDF readings within the reading limits.
-fn random_reading(arm: &Arm, rng: &mut impl Rng) -> Vec<f64> {
+fn random_reading(arm: &PlanarArm, rng: &mut impl Rng) -> Vec<f64> {
     arm.reading_limits()
         .iter()
         .map(|r| rng.random_range(r.min..r.max))
@@ -370,7 +370,7 @@ fn mapped_chains_are_model_1_in_their_plane() {
             .unwrap_or_else(|e| panic!("{what}: not planar: {e}"));
         let map = arm.joint_map().unwrap_or_else(|| panic!("{what}: no joint map"));
         assert_eq!(map.sense, sense, "{what}");
-        let chain = armcal::model::planar_chain::planar_chain(&robot.arm, false).unwrap();
+        let chain = armcal::model::planar::chain::planar_chain(&robot.arm, false).unwrap();
         let normal = chain.plane.normal();
         for (l, want) in arm.lengths().iter().zip([260.0, 180.0, 120.0]) {
             assert!((l - want).abs() < 1e-9, "{what}: {l} vs {want}");
@@ -404,7 +404,7 @@ fn mapped_chains_identify_from_their_files_and_write_a_calibrated_urdf() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(32);
     for (what, robot, _) in mapped_variants() {
         let arm = robot.planar.as_ref().unwrap();
-        let chain = armcal::model::planar_chain::planar_chain(&robot.arm, false).unwrap();
+        let chain = armcal::model::planar::chain::planar_chain(&robot.arm, false).unwrap();
         let truth = random_errors(3, false, &mut rng);
         let params = planar_errors_as_placement(&robot.arm, &truth).unwrap();
         let mut csv = String::from("q1,q2,q3,x,y\n");

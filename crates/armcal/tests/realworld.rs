@@ -6,7 +6,7 @@ use armcal::compensation::{compensate, Command, CompensationOptions, Unreachable
 use armcal::estimate::identify_exact;
 use armcal::estimate::robust::{identify_robust, RobustLoss};
 use armcal::estimate::validation::validate;
-use armcal::model::kinematics::position;
+use armcal::model::planar::kinematics::position;
 use armcal::simulation::synthesize;
 use rand::{Rng, SeedableRng};
 
@@ -131,7 +131,7 @@ fn compensation_lands_within_the_predicted_accuracy() {
 fn compensation_honours_limits_seeds_and_reports_unreachable_targets() {
     let d = 60f64.to_radians();
     let pi = std::f64::consts::PI;
-    let arm = armcal::Arm::new(armcal::ArmSpec {
+    let arm = armcal::PlanarArm::new(armcal::PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         joint_min: Some(vec![-pi, -d, -d, -d]),
         joint_max: Some(vec![pi, d, d, d]),

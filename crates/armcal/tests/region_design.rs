@@ -4,13 +4,13 @@
 
 use armcal::design::{design, random_plan, DesignOptions, PlanMethod};
 use armcal::information::Information;
-use armcal::{Arm, ArmSpec, Region};
+use armcal::{PlanarArm, PlanarArmSpec, Region};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn arm(lengths: &[f64], limit_deg: Option<[f64; 2]>, base: bool, x: [f64; 2], y: [f64; 2]) -> Arm {
+fn arm(lengths: &[f64], limit_deg: Option<[f64; 2]>, base: bool, x: [f64; 2], y: [f64; 2]) -> PlanarArm {
     let n = lengths.len();
-    Arm::new(ArmSpec {
+    PlanarArm::new(PlanarArmSpec {
         lengths: lengths.to_vec(),
         joint_min: limit_deg.map(|l| {
             (0..n)
@@ -24,14 +24,14 @@ fn arm(lengths: &[f64], limit_deg: Option<[f64; 2]>, base: bool, x: [f64; 2], y:
         }),
         base_offset: base,
         region: Some(Region { x, y }),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap()
 }
 
 /// The two cases of the design issue, with the best designs known for them (15 SLSQP
 /// starts on all angles: 0.720; penalty multistarts: 0.9849).
-fn cases() -> Vec<(Arm, usize, f64)> {
+fn cases() -> Vec<(PlanarArm, usize, f64)> {
     vec![
         (
             arm(&[300.0, 200.0], None, true, [100.0, 500.0], [100.0, 500.0]),

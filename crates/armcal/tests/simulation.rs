@@ -7,12 +7,12 @@ use std::sync::atomic::AtomicBool;
 
 use armcal::estimate::{identify_exact, identify_iterative, IterativeOptions, Method};
 use armcal::simulation::{simulate, synthesize, trial_positions, PlanSolver, SimulationOptions};
-use armcal::{Arm, ArmSpec, GeometricErrors};
+use armcal::{GeometricErrors, PlanarArm, PlanarArmSpec};
 use num_complex::Complex64;
 
 /// For N trials the relative standard error of a sample standard deviation is about
 /// 1/√(2N); the checks allow 4 of them. The bias must be within 4·σ/√N.
-fn check_spread(arm: &Arm, plan: &armcal::Plan, truth: &GeometricErrors, method: Method, trials: usize) {
+fn check_spread(arm: &PlanarArm, plan: &armcal::Plan, truth: &GeometricErrors, method: Method, trials: usize) {
     let sigma = 0.1;
     let opts = SimulationOptions {
         trials,
@@ -146,9 +146,9 @@ fn trial_streams_are_reproducible_and_distinct() {
 
 #[test]
 fn cancel_stops_the_run() {
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![1.0, 1.0],
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let plan = common::fourier_by_hand(2, 4, false, 0.0);

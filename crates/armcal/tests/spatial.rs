@@ -11,16 +11,16 @@ use armcal::commands::{
 use armcal::compensation::orientation_weight::OrientationWeighted;
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::error::FileError;
-use armcal::information::criteria::Criterion;
+use armcal::information::criterion::Criterion;
 use armcal::io::urdf_file::{read_chain, ChainSelection};
 use armcal::io::urdf_out::calibrated_urdf_text;
 use armcal::io::TargetList;
 use armcal::model::calibration_model::{CalibrationModel, ParamKind};
-use armcal::model::chain::log_map;
 use armcal::model::jacobian_check::check_jacobians;
 use armcal::model::plan::{Measurements, Plan};
 use armcal::model::robot::{Errors, LengthUnit, Robot};
-use armcal::model::spatial::{Measure, SpatialArm};
+use armcal::model::spatial::arm::{Measure, SpatialArm};
+use armcal::model::spatial::chain::log_map;
 use nalgebra::{DMatrix, Point3};
 use rand::{Rng, SeedableRng};
 
@@ -564,15 +564,15 @@ fn figaroh_parameterisation_gives_figaroh_counts() {
 /// 1e-9 at `armcal_marker1`, in the plane z = 0.
 #[test]
 fn planar_urdf_reproduces_the_planar_model() {
-    use armcal::model::kinematics::position;
-    use armcal::{Arm, ArmSpec, GeometricErrors};
+    use armcal::model::planar::kinematics::position;
+    use armcal::{GeometricErrors, PlanarArm, PlanarArmSpec};
     let d = 150f64.to_radians();
-    let arm = Arm::new(ArmSpec {
+    let arm = PlanarArm::new(PlanarArmSpec {
         lengths: vec![260.0, 180.0, 120.0, 100.0],
         joint_min: Some(vec![-std::f64::consts::PI, -d, -d, -d]),
         joint_max: Some(vec![std::f64::consts::PI, d, d, d]),
         base_offset: true,
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap();
     let errors = GeometricErrors {
@@ -667,7 +667,7 @@ fn predicted_error_at_the_plan_poses_sums_to_p() {
 /// exchange), and on this UR5 it is strictly smaller.
 #[test]
 fn test_pose_plan_beats_the_d_plan_at_its_test_poses() {
-    use armcal::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
+    use armcal::design::exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
     use armcal::model::subset::Subset;
     let robot = ur5("ur5.toml");
     let set = identified_set(&robot, 2011);

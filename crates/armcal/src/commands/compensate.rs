@@ -18,12 +18,12 @@ use super::json::to_value;
 use crate::compensation::inverse_kinematics::{inverse_kinematics, IkOptions, IkOutcome};
 use crate::compensation::orientation_weight::OrientationWeighted;
 use crate::compensation::{Command, CompensationOptions};
-use crate::design::model_exchange::sample_allowed;
+use crate::design::exchange::sample_allowed;
 use crate::error::{OptionsError, Result};
 use crate::io::TargetList;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::robot::{Errors, Robot};
-use crate::model::spatial::Measure;
+use crate::model::spatial::arm::Measure;
 
 /// The targets and how precisely to reach them.
 #[derive(Debug, Clone, Default)]

@@ -1,5 +1,5 @@
 //! The D-efficiency of a plan and its bound, one definition for `plan` and `evaluate`
-//! (docs/theory.md §9): d_efficiency = (det M(plan)/(mᵖ·det M_ref))^{1/p} with M the
+//! (docs/theory.md §7): d_efficiency = (det M(plan)/(mᵖ·det M_ref))^{1/p} with M the
 //! information of the identified parameters, scaled by the layout's scales, and M_ref
 //! a reference design's information per pose:
 //!

@@ -17,7 +17,7 @@ use super::noise::optional_sigma;
 use super::prediction::{predict, test_pose_rho, PredictedDocument, Prediction, TestPosesDocument};
 use crate::error::{DataError, Error, Result};
 use crate::estimate::check_identifiable;
-use crate::information::model_information::{information_matrix, rank_deficiency, scaled};
+use crate::information::matrix::{information_matrix, rank_deficiency, scaled};
 use crate::information::observability::{observability, scaled_singular_values, Observability};
 use crate::information::Information;
 use crate::linalg::log_det_spd;
@@ -73,7 +73,7 @@ pub struct EvaluateOutcome {
     pub log_det: Option<f64>,
     /// The D-efficiency and its bound.
     pub efficiency: Efficiency,
-    /// λ_max/λ_min of the equilibrated information (docs/theory.md §9).
+    /// λ_max/λ_min of the equilibrated information (docs/theory.md §7).
     pub condition_number: f64,
     /// O1–O4.
     pub observability: Observability,
@@ -167,7 +167,7 @@ pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result
 }
 
 /// λ_max/λ_min of the information with unit columns: (σ_max/σ_min)² of the whitened
-/// regressor with its columns scaled to unit length (docs/theory.md §9).
+/// regressor with its columns scaled to unit length (docs/theory.md §7).
 pub(crate) fn equilibrated_condition<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,

@@ -10,11 +10,11 @@ use nalgebra::DMatrix;
 use rand::SeedableRng;
 use serde::Serialize;
 
-use crate::design::model_exchange::sample_allowed;
+use crate::design::exchange::sample_allowed;
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, Result};
 use crate::information::identifiable_set::{identifiable_set, IdentifiabilityOptions, IdentifiableSet};
-use crate::information::model_information::pose_rows;
+use crate::information::matrix::pose_rows;
 use crate::linalg::log_det_spd;
 use crate::model::calibration_model::{CalibrationModel, ParamLayout};
 use crate::model::observation_noise::ObservationNoise;

@@ -5,7 +5,7 @@
 //! Gauss–Newton on its identified set, rows whitened by its noise (GLS), optionally
 //! robust. Whatever the estimator, the residual summary, σ̂, the condition number, the
 //! warnings and the validation are computed here once, with one definition for every
-//! robot (`estimate::report`, `estimate::warnings`, docs/theory.md §9).
+//! robot (`estimate::report`, `estimate::warnings`, docs/theory.md §7).
 
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -443,7 +443,7 @@ impl IdentifyOutcome {
         let s = &self.summary;
         let planar = robot.planar().zip(self.planar.as_ref());
         let cov = planar.and_then(|(_, r)| r.covariance.as_ref());
-        // Under a joint map the angles are the URDF readings' (`model::joint_map`); no
+        // Under a joint map the angles are the URDF readings' (`model::planar::joint_map`); no
         // standard deviation changes.
         let errors = planar.map(|(arm, r)| r.errors.file_convention(arm));
         IdentifyDocument {
@@ -549,7 +549,7 @@ pub struct IdentifyDocument {
     pub parameters: Vec<EstimateDocument>,
     /// The parameters held at zero and what absorbs them.
     pub fixed: Vec<FixedDocument>,
-    /// σ̂ = `sigma_scale`·σ (length unit; docs/theory.md §9).
+    /// σ̂ = `sigma_scale`·σ (length unit; docs/theory.md §7).
     pub sigma_hat: Option<f64>,
     /// √(Σ‖r̃_i‖²/(d·m − p)) of the whitened residuals.
     pub sigma_scale: Option<f64>,

@@ -1,11 +1,11 @@
 //! `plan`: design a calibration plan for any robot, and its JSON document.
 //!
 //! A planar arm in its joint box takes the planar designer (closed forms, the complex
-//! exchange and the certificate, `design::designer`); a pool (`--candidates`) and
+//! exchange and the certificate, `design::planar::designer`); a pool (`--candidates`) and
 //! every other arm take the generic designs of the identified set: the exact
 //! selection from the pool with its certificate (`design::pool`), or the coordinate
-//! exchange in the joint box with its continuous refinement (`design::model_exchange`,
-//! `design::model_refine`). The efficiency is [`super::efficiency`]'s, the prediction
+//! exchange in the joint box with its continuous refinement (`design::exchange`,
+//! `design::refine`). The efficiency is [`super::efficiency`]'s, the prediction
 //! [`super::prediction`]'s.
 
 use nalgebra::DMatrix;
@@ -17,18 +17,18 @@ use super::identified::{factors, identified_set, random_pool, IDENTIFIABILITY_SE
 use super::json::to_value;
 use super::noise::optional_sigma;
 use super::prediction::{predict, PredictedDocument, Prediction};
-use crate::design::model_exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
-use crate::design::model_refine::{refine, RefineCriterion, RefineOptions};
+use crate::design::exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
 use crate::design::options::CancelFlag;
 use crate::design::pool::{approximate_design, select_from_pool, PoolOptions};
+use crate::design::refine::{refine, RefineCriterion, RefineOptions};
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, AccuracyTarget, DesignHooks, DesignOptions,
     DesignedPlan, PlanMethod,
 };
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{DataError, Error, OptionsError, Result};
-use crate::information::criteria::Criterion;
-use crate::information::model_information::rank_deficiency;
+use crate::information::criterion::Criterion;
+use crate::information::matrix::rank_deficiency;
 use crate::information::Information;
 use crate::model::calibration_model::{CalibrationModel, JointKind, ParamKind};
 use crate::model::plan::Plan;

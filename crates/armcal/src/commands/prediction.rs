@@ -1,5 +1,5 @@
 //! The predicted accuracy of calibrating with a plan, for every robot (docs/theory.md
-//! §5 and §9): the covariance C = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ of the identified parameters under the
+//! §5 and §7): the covariance C = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ of the identified parameters under the
 //! noise at σ (σ²(ΣJᵀJ)⁻¹ (16) for iid noise; a planar arm computes it from the complex
 //! information G), the reported parameters' standard deviations √diag(T·C·Tᵀ), and the
 //! predicted position error of the calibrated model at a pose,
@@ -10,13 +10,13 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::noise::{noise_document, NoiseDocument};
-use crate::information::accuracy::Accuracy;
-use crate::information::model_information::information_matrix;
+use crate::information::matrix::information_matrix;
+use crate::information::planar::accuracy::Accuracy;
 use crate::information::{Covariance, Information};
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::plan::Plan;
 use crate::model::robot::Robot;
-use crate::model::spatial::Measure;
+use crate::model::spatial::arm::Measure;
 use crate::model::subset::Subset;
 
 /// The predicted accuracy of a plan (module docs).
@@ -108,13 +108,15 @@ pub(crate) fn point_width(robot: &Robot) -> usize {
 pub fn test_pose_rho(robot: &Robot, prediction: &Prediction, test: &Plan) -> Vec<f64> {
     if let (Some(arm), Some(cov)) = (robot.planar(), &prediction.planar) {
         // ρ₀ = σ·√(2·e₀·G⁻¹·e₀ᴴ) for iid noise (docs/theory.md §5), in its real form.
-        let zero = crate::model::geometric_errors::GeometricErrors::zero(arm.n());
+        let zero = crate::model::planar::geometric_errors::GeometricErrors::zero(arm.n());
         return test
             .poses()
             .map(|q| {
-                cov.endeffector_variance(&crate::model::kinematics::identification_jacobian(arm, q, &zero))
-                    .max(0.0)
-                    .sqrt()
+                cov.endeffector_variance(&crate::model::planar::kinematics::identification_jacobian(
+                    arm, q, &zero,
+                ))
+                .max(0.0)
+                .sqrt()
             })
             .collect();
     }

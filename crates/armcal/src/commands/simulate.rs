@@ -1,9 +1,9 @@
 //! `simulate`: the Monte Carlo spread of identified errors on any robot, beside the
 //! prediction, and its JSON document.
 //!
-//! A planar arm runs its fixed-plan complex solver (`simulation::planar_monte_carlo`,
+//! A planar arm runs its fixed-plan complex solver (`simulation::planar::monte_carlo`,
 //! the exact or the iterative estimator); every other robot the generic Monte Carlo of
-//! its identified set (`simulation::model_simulation`: each trial the Gauss–Newton fit
+//! its identified set (`simulation::monte_carlo`: each trial the Gauss–Newton fit
 //! to its noisy data, started at the truth).
 
 use std::sync::atomic::AtomicBool;
@@ -21,7 +21,7 @@ use crate::model::calibration_model::CalibrationModel;
 use crate::model::plan::Plan;
 use crate::model::robot::{Errors, Robot};
 use crate::model::subset::Subset;
-use crate::simulation::model_simulation::{simulate_model, ModelSimulationOptions};
+use crate::simulation::monte_carlo::{simulate_model, ModelSimulationOptions};
 use crate::simulation::{SimulationOptions, SimulationResult};
 
 /// The noise and the trials of a Monte Carlo run.
@@ -240,7 +240,7 @@ impl SimulateOutcome {
             dtheta_std: r.map(|r| deg(&r.dtheta_std)),
             dq_std: r.map(|r| deg(&r.dq_std)),
             dl_bias: r.map(|r| r.dl_bias.clone()),
-            // Under a joint map the biases are the URDF readings' (`model::joint_map`).
+            // Under a joint map the biases are the URDF readings' (`model::planar::joint_map`).
             dtheta_bias: r
                 .zip(arm)
                 .map(|(r, a)| deg(&a.orientations_in_readings(&r.dtheta_bias))),

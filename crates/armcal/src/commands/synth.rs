@@ -1,8 +1,8 @@
 //! `synth`: a virtual robot that measures a plan, and its JSON document.
 //!
 //! A planar arm draws iid N(0, σ²) noise on x and y, or its `[noise]` model (encoder
-//! noise on the readings, an anisotropic device) (`simulation::synth`); every other
-//! robot the generic virtual experiment of its model (`simulation::model_simulation`),
+//! noise on the readings, an anisotropic device) (`simulation::planar::synth`); every other
+//! robot the generic virtual experiment of its model (`simulation::monte_carlo`),
 //! σ on the position coordinates and σ_angle on a pose's orientation. σ = 0 is
 //! noise-free.
 
@@ -14,7 +14,7 @@ use super::noise::{noise_document, resolve_sigma, NoiseDocument, SigmaUse};
 use crate::error::Result;
 use crate::model::plan::{Measurements, Plan};
 use crate::model::robot::{Errors, Robot};
-use crate::simulation::model_simulation::synthesize_model;
+use crate::simulation::monte_carlo::synthesize_model;
 
 /// The noise of the virtual measurements.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,589 +1,427 @@
-//! The planar exact design by coordinate exchange on the complex information
-//! G = EᴴE: each pose's joints move in turn to the best value of a line search; moving
-//! one pose is the rank-2 change G' = G − eᴴe + e'ᴴe', so det G' and G'⁻¹ follow from
-//! the matrix determinant lemma and Sherman–Morrison at O(p²). The planar fast path of
-//! [`crate::design::model_exchange`].
-
-use std::f64::consts::PI;
-use std::sync::atomic::Ordering as AtomicOrdering;
+//! Coordinate exchange on a real information matrix, written once: for any
+//! [`CalibrationModel`] ([`exchange`]), and for the planar arm under a noise model (the
+//! weighted exchange calls `exchange_core` with its own pose information).
+//!
+//! A plan of m poses has information M = Σ_i A_i with A_i = S·J̃_iᵀJ̃_i·S the scaled,
+//! whitened information of pose i ([`crate::information::matrix`]). One
+//! sweep visits every pose i and joint j and moves q_ij to the best of a line search
+//! over candidates (a grid of the joint's range and small steps around the current
+//! value), keeping every pose allowed; sweeps repeat until the criterion stops
+//! improving. For the D criterion the candidates are ranked by the rank-d update
+//! log det(M₋ᵢ + J_cᵀJ_c) = log det M₋ᵢ + log det(I_d + J_c·M₋ᵢ⁻¹·J_cᵀ) (the matrix
+//! determinant lemma), O(d·p²) per candidate instead of a p×p factorisation; the
+//! other criteria, and a singular M₋ᵢ, recompute.
 
 use nalgebra::DMatrix;
-use num_complex::Complex64;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::{Rng, RngCore, SeedableRng};
 use rayon::prelude::*;
 
-use crate::design::model_exchange::best_start;
-use crate::design::options::*;
+use crate::design::options::CancelFlag;
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, OptionsError, Result};
-use crate::information::criteria::{a_value, e_value, g_value, log_det, Criterion};
-use crate::information::design_row;
-use crate::model::arm::Arm;
-use crate::model::feasible::Feasible;
+use crate::information::criterion::Criterion;
+use crate::information::matrix::{criterion_value, pose_rows};
+use crate::model::calibration_model::{CalibrationModel, JointKind};
 use crate::model::joint::wrap_pi;
+use crate::model::joint::JointRange;
+use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
 
-/// The coordinate-exchange state of one start.
-pub(super) struct Exchange<'a> {
-    arm: &'a Arm,
-    feas: Feasible<'a>,
-    criterion: Criterion,
-    candidates: &'a [Vec<Complex64>],
-    pc: usize,
-    q: Vec<Vec<f64>>,
-    e: Vec<Vec<Complex64>>,
-    g: DMatrix<Complex64>,
-    b: DMatrix<Complex64>,
+/// Options of the coordinate exchange.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExchangeOptions<'a> {
+    /// D, A or E.
+    pub criterion: Criterion,
+    /// Random starting plans, run in parallel; the best is kept.
+    pub starts: usize,
+    /// Most sweeps per start.
+    pub sweeps: usize,
+    /// Seed of the starting plans and the grid's jitter.
+    pub seed: u64,
+    /// Polled at every pose of every sweep: when set, the exchange returns
+    /// [`Error::Cancelled`].
+    pub cancel: CancelFlag<'a>,
 }
 
-impl<'a> Exchange<'a> {
-    fn new(arm: &'a Arm, criterion: Criterion, candidates: &'a [Vec<Complex64>], q: Vec<Vec<f64>>) -> Self {
-        let pc = arm.complex_params();
-        let e: Vec<Vec<Complex64>> = q
-            .iter()
-            .map(|qq| {
-                let mut r = vec![Complex64::new(0.0, 0.0); pc];
-                design_row(arm, qq, &mut r);
-                r
-            })
-            .collect();
-        let mut x = Exchange {
-            arm,
-            feas: Feasible::new(arm),
-            criterion,
-            candidates,
-            pc,
-            q,
-            e,
-            g: DMatrix::zeros(pc, pc),
-            b: DMatrix::zeros(pc, pc),
-        };
-        x.refresh();
-        x
-    }
-
-    /// Recomputes G and G⁻¹ from scratch (a small ridge keeps a singular start usable).
-    fn refresh(&mut self) {
-        let pc = self.pc;
-        let mut g = DMatrix::<Complex64>::zeros(pc, pc);
-        for r in &self.e {
-            for j in 0..pc {
-                for k in 0..pc {
-                    g[(j, k)] += r[j].conj() * r[k];
-                }
-            }
-        }
-        self.g = g;
-        self.b = match self.g.clone().cholesky() {
-            Some(c) => c.inverse(),
-            None => {
-                // A singular start: a small ridge keeps the updates defined until the
-                // exchange has made G regular.
-                let mut gg = self.g.clone();
-                for i in 0..pc {
-                    gg[(i, i)] += 1e-9 * self.e.len() as f64;
-                }
-                gg.cholesky()
-                    .map(|c| c.inverse())
-                    .unwrap_or_else(|| DMatrix::identity(pc, pc))
-            }
-        };
-    }
-
-    /// The criterion value to maximise for an information matrix.
-    fn value_of(&self, g: &DMatrix<Complex64>) -> f64 {
-        match self.criterion {
-            Criterion::D => log_det(g),
-            Criterion::A => -a_value(g),
-            Criterion::E => e_value(g),
-            Criterion::G | Criterion::Test => -g_value(g, self.candidates),
+impl Default for ExchangeOptions<'_> {
+    fn default() -> Self {
+        ExchangeOptions {
+            criterion: Criterion::D,
+            starts: 8,
+            sweeps: 30,
+            seed: 2011,
+            cancel: CancelFlag::default(),
         }
     }
+}
 
-    fn value(&self) -> f64 {
-        self.value_of(&self.g)
-    }
-
-    /// Is pose `q` feasible? Without a base offset only the relative joints matter and
-    /// q_1 is chosen at the end.
-    fn feasible(&self, q: &[f64]) -> bool {
-        if self.arm.base_offset() {
-            self.feas.contains(q)
-        } else {
-            self.feas.relative_feasible(q)
+impl ExchangeOptions<'_> {
+    /// D, A or E; at least one start and one sweep.
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        if matches!(self.criterion, Criterion::G | Criterion::Test) {
+            return Err(OptionsError::Conflict(
+                "the exchange of a generic model optimises the D, A or E criterion",
+            ));
         }
+        OptionsError::at_least_one("starts", self.starts)?;
+        OptionsError::at_least_one("sweeps", self.sweeps)
     }
+}
 
-    /// The new design row for pose i with joint j moved by δ: columns of links ≥ j turn
-    /// by e^{iδ}.
-    fn moved_row(&self, i: usize, j: usize, delta: f64) -> Vec<Complex64> {
-        let w = Complex64::from_polar(1.0, delta);
-        let mut r = self.e[i].clone();
-        for v in r.iter_mut().take(self.arm.n()).skip(j) {
-            *v *= w;
-        }
-        r
-    }
-
-    /// det(G')/det(G) for replacing row e by e' (rank-2 matrix determinant lemma):
-    /// (1 + e'Be'ᴴ)(1 − eBeᴴ) + |e'Beᴴ|².
-    fn det_ratio(&self, e_old: &[Complex64], e_new: &[Complex64]) -> f64 {
-        let bn = mul(&self.b, e_new);
-        let nn = dot(e_new, &bn).re;
-        let on = dot(e_old, &bn); // e·B·e′ᴴ = conj(e′·B·eᴴ)
-        let oo = dot(e_old, &mul(&self.b, e_old)).re;
-        (1.0 + nn) * (1.0 - oo) + on.norm_sqr()
-    }
-
-    /// tr(G'⁻¹) for replacing row e by e', in O(p²) by two Sherman–Morrison steps:
-    /// adding e' gives B₁ = B − (Be′ᴴ)(e′B)/(1 + e′Be′ᴴ) with
-    /// tr B₁ = tr B − ‖Be′ᴴ‖²/(1 + e′Be′ᴴ); removing e then adds
-    /// ‖B₁eᴴ‖²/(1 − eB₁eᴴ), where B₁eᴴ = Beᴴ − Be′ᴴ·(e′Beᴴ)/(1 + e′Be′ᴴ).
-    fn trace_after(&self, e_old: &[Complex64], e_new: &[Complex64]) -> f64 {
-        let bn = mul(&self.b, e_new);
-        let bo = mul(&self.b, e_old);
-        let d_nn = 1.0 + dot(e_new, &bn).re;
-        let tr_b: f64 = (0..self.pc).map(|k| self.b[(k, k)].re).sum();
-        let norm2 = |v: &[Complex64]| v.iter().map(|c| c.norm_sqr()).sum::<f64>();
-        let tr1 = tr_b - norm2(&bn) / d_nn;
-        let c = dot(e_new, &bo); // e′·B·eᴴ
-        let b1o: Vec<Complex64> = bo.iter().zip(&bn).map(|(o, nv)| o - nv * (c / d_nn)).collect();
-        let d_oo = 1.0 - (dot(e_old, &bo).re - c.norm_sqr() / d_nn);
-        if d_oo <= 1e-12 {
-            return f64::INFINITY; // removing the pose would make G singular
-        }
-        tr1 + norm2(&b1o) / d_oo
-    }
-
-    /// The closed-form best δ for D along joint j of pose i: the ratio is
-    /// const + 2·Re(e^{iδ}K), maximal at δ = −arg K.
-    fn d_optimal_delta(&self, i: usize, j: usize) -> f64 {
-        let e = &self.e[i];
-        let n = self.arm.n();
-        let mut a = e.clone();
-        let mut bvec = vec![Complex64::new(0.0, 0.0); self.pc];
-        for k in j..n {
-            bvec[k] = e[k];
-            a[k] = Complex64::new(0.0, 0.0);
-        }
-        let ba = mul(&self.b, &a);
-        let be = mul(&self.b, e);
-        let c1 = dot(&bvec, &ba); // b·B·aᴴ (as Σ conj(b)… see dot)
-        let d = dot(e, &be).re;
-        let beta0 = dot(&a, &be);
-        let beta1 = dot(&bvec, &be);
-        // With w = e^{iδ}: e'Be'ᴴ = const + 2Re(w·c1) and e'Beᴴ = β₀ + w·β₁, so the
-        // ratio is const + 2Re(w·K).
-        let k = c1 * (1.0 - d) + beta1 * beta0.conj();
-        -k.arg()
-    }
-
-    /// Applies the move: Sherman–Morrison for adding e'ᴴe' and removing eᴴe, O(p²).
-    fn apply(&mut self, i: usize, j: usize, delta: f64, new_q: f64) {
-        let e_new = self.moved_row(i, j, delta);
-        let e_old = std::mem::replace(&mut self.e[i], e_new.clone());
-        self.q[i][j] = new_q;
-        for a in 0..self.pc {
-            for c in 0..self.pc {
-                self.g[(a, c)] += e_new[a].conj() * e_new[c] - e_old[a].conj() * e_old[c];
-            }
-        }
-        sherman_morrison(&mut self.b, &e_new, 1.0);
-        sherman_morrison(&mut self.b, &e_old, -1.0);
-    }
-
-    /// One line search on joint j of pose i; returns the improvement made.
-    fn line_search(&mut self, i: usize, j: usize, rng: &mut ChaCha8Rng) -> f64 {
-        let lim = self.arm.limits()[j];
-        let cur = self.q[i][j];
-        let mut cands: Vec<f64> = Vec::with_capacity(40);
-        let grid = 24;
-        for t in 0..grid {
-            let v = if lim.is_full() {
-                -PI + 2.0 * PI * (t as f64 + rng.random::<f64>()) / grid as f64
+/// Candidate values of one joint coordinate: 16 grid points of the range (jittered for
+/// a full turn) and steps of ±0.05, ±0.01 and ±0.002 of the current value.
+fn candidates(lim: &JointRange, turns: bool, cur: f64, rng: &mut dyn RngCore) -> Vec<f64> {
+    let full = turns && lim.is_full();
+    let mut c: Vec<f64> = (0..16)
+        .map(|t| {
+            if full {
+                -std::f64::consts::PI + std::f64::consts::TAU * (t as f64 + rng.random::<f64>()) / 16.0
             } else {
-                lim.min + lim.width() * t as f64 / (grid - 1) as f64
-            };
-            cands.push(v);
-        }
-        if self.criterion == Criterion::D {
-            let star = cur + self.d_optimal_delta(i, j);
-            cands.push(if lim.is_full() {
-                wrap_pi(star)
+                lim.min + lim.width() * t as f64 / 15.0
+            }
+        })
+        .collect();
+    // Small steps: in radians for a revolute joint, in fractions of the range for a
+    // prismatic one.
+    let unit = if turns { 1.0 } else { lim.width() };
+    for h in [0.05, 0.01, 0.002] {
+        for s in [h * unit, -h * unit] {
+            c.push(if full {
+                wrap_pi(cur + s)
             } else {
-                star.clamp(lim.min, lim.max)
+                (cur + s).clamp(lim.min, lim.max)
             });
         }
-        for h in [1e-2, 1e-3] {
-            cands.push(if lim.is_full() {
-                wrap_pi(cur + h)
-            } else {
-                (cur + h).min(lim.max)
-            });
-            cands.push(if lim.is_full() {
-                wrap_pi(cur - h)
-            } else {
-                (cur - h).max(lim.min)
-            });
-        }
-        let base_val = self.value();
-        let score = |x: &Self, v: f64| -> Option<f64> {
-            let mut qq = x.q[i].clone();
-            qq[j] = v;
-            if !x.feasible(&qq) {
+    }
+    c
+}
+
+/// The pieces of an exchange: how to sample an allowed pose, a pose's information and
+/// its factor, and the value (larger is better) of a total information.
+pub(crate) struct ExchangeProblem<'a> {
+    /// The joint ranges.
+    pub joints: &'a [JointRange],
+    /// Which joints turn (revolute); the others slide.
+    pub turns: Vec<bool>,
+    /// An allowed pose, or `None` when none is found.
+    pub sample: &'a (dyn Fn(&mut dyn RngCore) -> Option<Vec<f64>> + Sync),
+    /// Whether a pose may be measured.
+    pub allowed: &'a (dyn Fn(&[f64]) -> bool + Sync),
+    /// Pose information A = FᵀF and its factor F (k × p), or `None` for a pose whose
+    /// covariance is singular.
+    pub pose: &'a (dyn Fn(&[f64]) -> Option<DMatrix<f64>> + Sync),
+    /// The value to maximise.
+    pub value: &'a (dyn Fn(&DMatrix<f64>) -> f64 + Sync),
+    /// `Some(c)` when `value` is (log det)/c: the rank-k update applies.
+    pub log_det: Option<f64>,
+    /// Polled at every pose: a set flag ends the sweeps with no plan.
+    pub cancel: CancelFlag<'a>,
+}
+
+/// log det(M + FᵀF) from log det M and M⁻¹ by the matrix determinant lemma:
+/// log det M + log det(I_k + F·M⁻¹·Fᵀ), for a k × p factor F (O(k·p²)).
+fn log_det_update(log_det: f64, inverse: &DMatrix<f64>, f: &DMatrix<f64>) -> f64 {
+    let k = f.nrows();
+    let small = DMatrix::identity(k, k) + f * inverse * f.transpose();
+    match small.cholesky() {
+        Some(c) => log_det + c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum::<f64>(),
+        None => f64::NEG_INFINITY,
+    }
+}
+
+/// Sweeps of one start from the poses `q`: the plan and its value.
+fn sweep(
+    pb: &ExchangeProblem,
+    mut q: Vec<Vec<f64>>,
+    sweeps: usize,
+    rng: &mut dyn RngCore,
+) -> Option<(f64, Vec<Vec<f64>>)> {
+    let m = q.len();
+    let mut f: Vec<DMatrix<f64>> = q.iter().map(|p| (pb.pose)(p)).collect::<Option<_>>()?;
+    let p = f[0].ncols();
+    let gram = |f: &DMatrix<f64>| f.transpose() * f;
+    let mut total = f.iter().fold(DMatrix::zeros(p, p), |a, b| a + gram(b));
+    let mut val = (pb.value)(&total);
+    for _ in 0..sweeps {
+        let before = val;
+        for i in 0..m {
+            if pb.cancel.is_set() {
                 return None;
             }
-            let e_new = x.moved_row(i, j, v - cur);
-            Some(match x.criterion {
-                Criterion::D => {
-                    let r = x.det_ratio(&x.e[i], &e_new);
-                    if r > 0.0 {
-                        base_val + r.ln()
-                    } else {
-                        f64::NEG_INFINITY
+            for j in 0..pb.joints.len() {
+                let cur = q[i][j];
+                let rest = &total - gram(&f[i]);
+                // The rank-k update needs M₋ᵢ regular; its log det and inverse serve every
+                // candidate of this coordinate.
+                let lemma = pb.log_det.and_then(|div| {
+                    rest.clone().cholesky().map(|c| {
+                        let ld: f64 = c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
+                        (ld, c.inverse(), div)
+                    })
+                });
+                let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
+                for v in candidates(&pb.joints[j], pb.turns[j], cur, rng) {
+                    let mut qq = q[i].clone();
+                    qq[j] = v;
+                    if !(pb.allowed)(&qq) {
+                        continue;
+                    }
+                    let Some(fc) = (pb.pose)(&qq) else { continue };
+                    let lv = match &lemma {
+                        Some((ld, inv, div)) => log_det_update(*ld, inv, &fc) / div,
+                        None => (pb.value)(&(&rest + gram(&fc))),
+                    };
+                    if lv > best.0 + 1e-13 * best.0.abs().max(1.0) {
+                        best = (lv, v, Some(fc));
                     }
                 }
-                Criterion::A => -x.trace_after(&x.e[i], &e_new),
-                _ => {
-                    let mut g = x.g.clone();
-                    let e_old = &x.e[i];
-                    for a in 0..x.pc {
-                        for c in 0..x.pc {
-                            g[(a, c)] += e_new[a].conj() * e_new[c] - e_old[a].conj() * e_old[c];
-                        }
-                    }
-                    x.value_of(&g)
-                }
-            })
-        };
-        let mut best = (base_val, cur);
-        for &v in &cands {
-            if let Some(s) = score(self, v) {
-                if s > best.0 + 1e-14 * best.0.abs().max(1.0) {
-                    best = (s, v);
+                if let (_, newq, Some(fc)) = best {
+                    q[i][j] = newq;
+                    total = rest + gram(&fc);
+                    f[i] = fc;
+                    // The value of the new total, so that rounding in the updates does
+                    // not accumulate.
+                    val = (pb.value)(&total);
                 }
             }
         }
-        // Golden-section refinement around the best point for the non-closed-form criteria.
-        if self.criterion != Criterion::D && best.1 != cur {
-            let span = if lim.is_full() { 2.0 * PI } else { lim.width() } / grid as f64;
-            let (mut lo, mut hi) = (best.1 - span, best.1 + span);
-            if !lim.is_full() {
-                lo = lo.max(lim.min);
-                hi = hi.min(lim.max);
-            }
-            let gr = 0.5 * (5f64.sqrt() - 1.0);
-            for _ in 0..16 {
-                let x1 = hi - gr * (hi - lo);
-                let x2 = lo + gr * (hi - lo);
-                let f1 = score(self, if lim.is_full() { wrap_pi(x1) } else { x1 }).unwrap_or(f64::NEG_INFINITY);
-                let f2 = score(self, if lim.is_full() { wrap_pi(x2) } else { x2 }).unwrap_or(f64::NEG_INFINITY);
-                if f1 > f2 {
-                    hi = x2;
-                } else {
-                    lo = x1;
-                }
-                let mid = 0.5 * (lo + hi);
-                let mid = if lim.is_full() { wrap_pi(mid) } else { mid };
-                if let Some(s) = score(self, mid) {
-                    if s > best.0 {
-                        best = (s, mid);
-                    }
-                }
-            }
-        }
-        if best.1 != cur {
-            self.apply(i, j, best.1 - cur, best.1);
-            best.0 - base_val
-        } else {
-            0.0
+        if (val - before).abs() <= 1e-10 * before.abs().max(1.0) {
+            break;
         }
     }
+    Some((val, q))
 }
 
-#[inline]
-pub(super) fn mul(b: &DMatrix<Complex64>, e: &[Complex64]) -> Vec<Complex64> {
-    // B·eᴴ as a column: (B·eᴴ)_j = Σ_k B_jk·conj(e_k).
-    let p = e.len();
-    (0..p).map(|j| (0..p).map(|k| b[(j, k)] * e[k].conj()).sum()).collect()
-}
-
-#[inline]
-pub(super) fn dot(e: &[Complex64], v: &[Complex64]) -> Complex64 {
-    // e·v = Σ_j e_j·v_j, so dot(e, mul(B, f)) = e·B·fᴴ.
-    e.iter().zip(v).map(|(a, b)| a * b).sum()
-}
-
-/// B ← (G ± eᴴe)⁻¹ from B = G⁻¹ by Sherman–Morrison: B ∓ (B eᴴ)(e B)/(1 ± e B eᴴ).
-pub(super) fn sherman_morrison(b: &mut DMatrix<Complex64>, e: &[Complex64], sign: f64) {
-    let be = mul(b, e); // B eᴴ (column)
-    let denom = 1.0 + sign * dot(e, &be).re;
-    let p = e.len();
-    // e B (row) = (B eᴴ)ᴴ since B is Hermitian.
-    for j in 0..p {
-        for k in 0..p {
-            let v = be[j] * be[k].conj() * (sign / denom);
-            b[(j, k)] -= v;
-        }
-    }
-}
-
-pub(super) fn candidates_for_g(arm: &Arm, seed: u64) -> Vec<Vec<Complex64>> {
-    let feas = Feasible::new(arm);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37);
-    let pc = arm.complex_params();
-    (0..400)
-        .filter_map(|_| feas.sample(&mut rng, 10_000))
-        .map(|q| {
-            let mut r = vec![Complex64::new(0.0, 0.0); pc];
-            design_row(arm, &q, &mut r);
-            r
-        })
-        .collect()
-}
-
-/// Numerical exact design by coordinate exchange from `opts.starts` random feasible
-/// starts (each on its own random stream, so the result does not depend on threads).
-pub fn optimize(arm: &Arm, m: usize, opts: &DesignOptions) -> Result<Plan> {
-    optimize_inner(arm, m, opts, &std::sync::atomic::AtomicUsize::new(0))
-}
-
-pub(super) fn optimize_inner(
-    arm: &Arm,
+/// Runs `starts` starts in parallel, start s on ChaCha8 stream `stream0 + s` of `seed`,
+/// and keeps the best (the earliest on ties, so the result does not depend on the
+/// thread count). With `warm`, each start first runs the exchange of `warm` (the D
+/// criterion, whose smooth surface leads a local search well) and then that of `pb`
+/// from its result: the A and E criteria are flat where eigenvalues coincide, and
+/// this way the result is never worse on them than the D design of the same seed.
+pub(crate) fn exchange_core(
+    pb: &ExchangeProblem,
+    warm: Option<&ExchangeProblem>,
     m: usize,
-    opts: &DesignOptions,
-    work: &std::sync::atomic::AtomicUsize,
-) -> Result<Plan> {
-    if opts.criterion == Criterion::Test {
-        return Err(
-            OptionsError::Conflict("the test-pose criterion needs test poses: use optimize_for_test_poses").into(),
-        );
-    }
-    let candidates = if opts.criterion == Criterion::G {
-        candidates_for_g(arm, opts.seed)
-    } else {
-        Vec::new()
-    };
-    optimize_counted(arm, m, opts, candidates, work)
-}
-
-/// Numerical exact design for the test-pose criterion (docs/theory.md §5): minimises the
-/// largest predicted end-effector variance over the test poses `test`, under the
-/// full-rank constraint (a singular G scores −∞, so every accepted plan identifies
-/// all parameters).
-pub fn optimize_for_test_poses(arm: &Arm, m: usize, opts: &DesignOptions, test: &Plan) -> Result<Plan> {
-    test.check(arm)?;
-    let pc = arm.complex_params();
-    let rows = test
-        .poses()
-        .map(|q| {
-            let mut r = vec![Complex64::new(0.0, 0.0); pc];
-            design_row(arm, q, &mut r);
-            r
-        })
-        .collect();
-    let o = DesignOptions {
-        criterion: Criterion::Test,
-        ..*opts
-    };
-    optimize_with(arm, m, &o, rows)
-}
-
-pub(super) fn optimize_with(
-    arm: &Arm,
-    m: usize,
-    opts: &DesignOptions,
-    candidates: Vec<Vec<Complex64>>,
-) -> Result<Plan> {
-    optimize_counted(arm, m, opts, candidates, &std::sync::atomic::AtomicUsize::new(0))
-}
-
-/// [`optimize_with`], adding the number of line searches done to `work` (a sum over the
-/// starts, so the same whatever the thread count).
-pub(super) fn optimize_counted(
-    arm: &Arm,
-    m: usize,
-    opts: &DesignOptions,
-    candidates: Vec<Vec<Complex64>>,
-    work: &std::sync::atomic::AtomicUsize,
-) -> Result<Plan> {
-    opts.validate()?;
-    let n = arm.n();
-    let feas = Feasible::new(arm);
-    let first = usize::from(!arm.base_offset());
-    let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..opts.starts)
+    starts: usize,
+    sweeps: usize,
+    seed: u64,
+    stream0: u64,
+) -> Option<(f64, Vec<Vec<f64>>)> {
+    let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..starts)
         .into_par_iter()
         .map(|s| {
-            let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-            rng.set_stream(1000 + s as u64);
-            let q: Option<Vec<Vec<f64>>> = (0..m).map(|_| feas.sample(&mut rng, 100_000)).collect();
-            let mut x = Exchange::new(arm, opts.criterion, &candidates, q?);
-            let mut prev = x.value();
-            for _sweep in 0..opts.max_sweeps {
-                for i in 0..m {
-                    for j in first..n {
-                        x.line_search(i, j, &mut rng);
-                    }
-                }
-                x.refresh();
-                work.fetch_add(m * (n - first), AtomicOrdering::Relaxed);
-                let v = x.value();
-                if (v - prev).abs() <= opts.tolerance * prev.abs().max(1.0) {
-                    prev = v;
-                    break;
-                }
-                prev = v;
-            }
-            let mut rows = x.q;
-            for q in rows.iter_mut() {
-                for (j, a) in q.iter_mut().enumerate() {
-                    if arm.limits()[j].is_full() {
-                        *a = wrap_pi(*a);
-                    }
-                }
-            }
-            if !arm.base_offset() {
-                spread_first_joint(arm, &mut rows).ok()?;
-            }
-            // All poses at once, the limits and the region kept exactly; the better
-            // of the exchange's plan and the refined one is kept.
-            if opts.refine {
-                if let Some(r) = crate::design::refine::refine(arm, &rows, opts.criterion) {
-                    prev = Exchange::new(arm, opts.criterion, &candidates, r.clone()).value();
-                    rows = r;
-                }
-            }
-            Some((prev, rows))
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(stream0 + s as u64);
+            let q: Vec<Vec<f64>> = (0..m).map(|_| (pb.sample)(&mut rng)).collect::<Option<_>>()?;
+            let q = match warm {
+                Some(w) => sweep(w, q, sweeps, &mut rng)?.1,
+                None => q,
+            };
+            sweep(pb, q, sweeps, &mut rng)
         })
         .collect();
-    let best = best_start(results).ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
-    Ok(Plan::from_rows(n, &best.1)?)
+    best_start(results)
 }
 
-/// Chooses q_1 for every pose (it does not change G without a base offset): poses that
-/// repeat the same relative configuration get rotations spread over the admissible
-/// range, so that the measuring device sees distinct positions.
-pub(super) fn spread_first_joint(arm: &Arm, rows: &mut [Vec<f64>]) -> Result<()> {
-    let feas = Feasible::new(arm);
-    let key = |q: &[f64]| -> Vec<i64> { q[1..].iter().map(|a| (a * 1e6).round() as i64).collect() };
-    let mut groups: std::collections::BTreeMap<Vec<i64>, Vec<usize>> = std::collections::BTreeMap::new();
-    for (i, q) in rows.iter().enumerate() {
-        groups.entry(key(q)).or_default().push(i);
+/// The best of several starts: the highest value, the earliest start on ties (so the
+/// result does not depend on how the starts were scheduled).
+pub(crate) fn best_start<T>(results: Vec<Option<(f64, T)>>) -> Option<(f64, T)> {
+    results
+        .into_iter()
+        .flatten()
+        .fold(None, |acc: Option<(f64, T)>, r| match acc {
+            Some(a) if a.0 >= r.0 => Some(a),
+            _ => Some(r),
+        })
+}
+
+/// A plan designed for a generic model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDesign {
+    /// The plan.
+    pub plan: Plan,
+    /// The criterion's value on the scaled information M_s (D: (1/p) log det, A:
+    /// (1/p) tr M_s⁻¹, E: λ_min).
+    pub value: f64,
+}
+
+/// An allowed pose drawn uniformly from the joint ranges (rejection, 10⁵ tries).
+pub fn sample_allowed<M: CalibrationModel + ?Sized>(model: &M, rng: &mut dyn RngCore) -> Option<Vec<f64>> {
+    (0..100_000).find_map(|_| {
+        let q: Vec<f64> = model
+            .joints()
+            .iter()
+            .map(|r| r.min + (r.max - r.min) * rng.random::<f64>())
+            .collect();
+        model.pose_allowed(&q).then_some(q)
+    })
+}
+
+/// J·S: a Jacobian with its columns multiplied by the layout's scales.
+fn scale_columns(mut j: DMatrix<f64>, scales: &[f64]) -> DMatrix<f64> {
+    for (c, s) in scales.iter().enumerate() {
+        j.column_mut(c).scale_mut(*s);
     }
-    let lim = arm.limits()[0];
-    for members in groups.values() {
-        let k = members.len();
-        for (r, &i) in members.iter().enumerate() {
-            let t = (r as f64 + 0.5) / k as f64;
-            let q = &mut rows[i];
-            q[0] = match arm.region() {
-                Some(_) => feas
-                    .choose_q1(q, t)
-                    .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?,
-                None if lim.is_full() => wrap_pi(2.0 * PI * (t - 0.5) * (1.0 - 1.0 / k as f64)),
-                None => lim.min + t * lim.width(),
-            };
+    j
+}
+
+/// The exchange of a generic model for the criterion `value` (larger is better) of the
+/// scaled information: `log_det` when `value` is (1/p)·log det (the rank-k update
+/// applies), and with each start first running the D exchange when `warm_d`.
+fn model_exchange_core<M: CalibrationModel + ?Sized>(
+    model: &M,
+    m: usize,
+    noise: Option<&ObservationNoise>,
+    options: &ExchangeOptions,
+    value: &(dyn Fn(&DMatrix<f64>) -> f64 + Sync),
+    log_det: bool,
+    warm_d: bool,
+) -> Result<(f64, Plan)> {
+    let scales = model.layout().scales();
+    let p = scales.len() as f64;
+    let zero = vec![0.0; scales.len()];
+    let pose = |q: &[f64]| {
+        Some(scale_columns(
+            pose_rows(model, q, &zero, None, noise)?.jacobian,
+            &scales,
+        ))
+    };
+    let d_value = |mat: &DMatrix<f64>| criterion_value(Criterion::D, mat).unwrap_or(f64::NEG_INFINITY);
+    let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
+    let allowed = |q: &[f64]| model.pose_allowed(q);
+    let turns: Vec<bool> = (0..model.dof())
+        .map(|j| model.joint_kind(j) == JointKind::Revolute)
+        .collect();
+    let pb = ExchangeProblem {
+        joints: model.joints(),
+        turns: turns.clone(),
+        sample: &sample,
+        allowed: &allowed,
+        pose: &pose,
+        value,
+        log_det: log_det.then_some(p),
+        cancel: options.cancel,
+    };
+    let warm = ExchangeProblem {
+        joints: model.joints(),
+        turns,
+        sample: &sample,
+        allowed: &allowed,
+        pose: &pose,
+        value: &d_value,
+        log_det: Some(p),
+        cancel: options.cancel,
+    };
+    let (v, rows) = exchange_core(
+        &pb,
+        warm_d.then_some(&warm),
+        m,
+        options.starts,
+        options.sweeps,
+        options.seed,
+        7000,
+    )
+    .ok_or(if options.cancel.is_set() {
+        Error::Cancelled
+    } else {
+        Error::Infeasible(Infeasibility::NoFeasiblePose)
+    })?;
+    Ok((v, Plan::from_rows(model.dof(), &rows)?))
+}
+
+/// Designs m poses for any [`CalibrationModel`] by coordinate exchange (module docs)
+/// on the scaled information at the nominal parameters, whitened by `noise` when given.
+pub fn exchange<M: CalibrationModel + ?Sized>(
+    model: &M,
+    m: usize,
+    noise: Option<&ObservationNoise>,
+    options: &ExchangeOptions,
+) -> Result<ModelDesign> {
+    options.validate()?;
+    let criterion = options.criterion;
+    let value = |mat: &DMatrix<f64>| {
+        let v = criterion_value(criterion, mat);
+        match criterion {
+            Criterion::A => v.map_or(f64::NEG_INFINITY, |a| -a),
+            _ => v.unwrap_or(f64::NEG_INFINITY),
         }
+    };
+    let d = criterion == Criterion::D;
+    let (value, plan) = model_exchange_core(model, m, noise, options, &value, d, !d)?;
+    Ok(ModelDesign {
+        plan,
+        value: if criterion == Criterion::A { -value } else { value },
+    })
+}
+
+/// Designs m poses that minimise the worst predicted error at the test poses (the
+/// test-pose criterion): max_t tr(G_t·M_s⁻¹·G_tᵀ), with G_t = J(t)·S the scaled
+/// Jacobian of test pose t (unwhitened: the error of the calibrated model's
+/// prediction there) and M_s the scaled, whitened information of the plan. Each start
+/// first runs the D exchange, then this criterion from its result, so a test-pose plan
+/// is never worse at the test poses than the D plan of the same seed. `value` is the
+/// worst predicted variance (length², per test pose, summed over its coordinates).
+pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
+    model: &M,
+    m: usize,
+    noise: Option<&ObservationNoise>,
+    test_poses: &Plan,
+    options: &ExchangeOptions,
+) -> Result<ModelDesign> {
+    ExchangeOptions {
+        criterion: Criterion::D,
+        ..*options
     }
-    Ok(())
+    .validate()?;
+    let scales = model.layout().scales();
+    let zero = vec![0.0; scales.len()];
+    let tests: Vec<DMatrix<f64>> = test_poses
+        .poses()
+        .map(|q| {
+            let mut j = DMatrix::zeros(model.obs_dim(), scales.len());
+            model.param_jacobian(q, &zero, j.as_view_mut());
+            scale_columns(j, &scales)
+        })
+        .collect();
+    let worst = |mat: &DMatrix<f64>| -> f64 {
+        let Some(chol) = mat.clone().cholesky() else {
+            return f64::NEG_INFINITY;
+        };
+        let l = chol.l();
+        -tests
+            .iter()
+            .map(|g| {
+                l.solve_lower_triangular(&g.transpose())
+                    .map_or(f64::INFINITY, |u| u.norm_squared())
+            })
+            .fold(0.0, f64::max)
+    };
+    let (value, plan) = model_exchange_core(model, m, noise, options, &worst, false, true)?;
+    Ok(ModelDesign { plan, value: -value })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::information::Information;
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-    use std::f64::consts::PI;
+    use rand::SeedableRng;
 
-    /// A 4-link arm and m random poses.
-    fn random_poses(seed: u64, m: usize) -> (Arm, Vec<Vec<f64>>, ChaCha8Rng) {
-        let arm = Arm::with_lengths(&[3.0, 2.0, 1.5, 1.0]).unwrap();
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let q: Vec<Vec<f64>> = (0..m)
-            .map(|_| (0..4).map(|_| rng.random_range(-PI..PI)).collect())
-            .collect();
-        (arm, q, rng)
-    }
-
-    fn max_abs_diff(a: &DMatrix<Complex64>, b: &DMatrix<Complex64>) -> f64 {
-        (a - b).iter().map(|c| c.norm()).fold(0.0, f64::max)
-    }
-
-    /// The rank-1 Sherman–Morrison step, both signs, against the inverse from scratch.
+    /// The rank-k update of the log-determinant equals a factorisation of M + FᵀF, for
+    /// k = 1, 2 and 3 (planar points, spatial points) on random positive definite M.
     #[test]
-    fn sherman_morrison_matches_the_inverse_of_the_updated_matrix() {
-        let (arm, q, mut rng) = random_poses(11, 7);
-        let x = Exchange::new(&arm, Criterion::A, &[], q);
-        for sign in [1.0, -1.0] {
-            for _ in 0..5 {
-                // A row small enough that G − eᴴe stays positive definite.
-                let e: Vec<Complex64> = (0..4)
-                    .map(|_| Complex64::new(rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3)))
-                    .collect();
-                let mut g = x.g.clone();
-                for a in 0..4 {
-                    for c in 0..4 {
-                        g[(a, c)] += e[a].conj() * e[c] * sign;
-                    }
-                }
-                let mut b = x.b.clone();
-                sherman_morrison(&mut b, &e, sign);
-                let exact = g.clone().try_inverse().unwrap();
-                let scale = exact.iter().map(|c| c.norm()).fold(0.0, f64::max);
-                assert!(max_abs_diff(&b, &exact) < 1e-10 * scale, "sign {sign}");
-            }
-        }
-    }
-
-    /// A sequence of applied moves keeps G and B = G⁻¹ equal to their recomputation.
-    #[test]
-    fn applied_moves_keep_g_and_its_inverse_exact() {
-        let (arm, q, mut rng) = random_poses(12, 9);
-        let mut x = Exchange::new(&arm, Criterion::A, &[], q);
-        for _ in 0..40 {
-            let i = rng.random_range(0..9);
-            let j = rng.random_range(0..4);
-            let delta = rng.random_range(-1.0..1.0);
-            let new_q = x.q[i][j] + delta;
-            x.apply(i, j, delta, new_q);
-        }
-        let plan = Plan::from_rows(4, &x.q).unwrap();
-        let g = Information::new(&arm, &plan).complex_matrix().clone();
-        let scale_g = g.iter().map(|c| c.norm()).fold(0.0, f64::max);
-        assert!(max_abs_diff(&x.g, &g) < 1e-10 * scale_g);
-        let exact = g.try_inverse().unwrap();
-        let scale_b = exact.iter().map(|c| c.norm()).fold(0.0, f64::max);
-        assert!(max_abs_diff(&x.b, &exact) < 1e-8 * scale_b);
-    }
-
-    /// The O(p²) rank-2 formulas against recomputation from scratch.
-    #[test]
-    fn rank_two_updates_match_recomputation() {
-        let arm = Arm::with_lengths(&[3.0, 2.0, 1.5, 1.0]).unwrap();
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let q: Vec<Vec<f64>> = (0..9)
-            .map(|_| (0..4).map(|_| rng.random_range(-PI..PI)).collect())
-            .collect();
-        let x = Exchange::new(&arm, Criterion::A, &[], q);
-        for i in 0..9 {
-            for j in 1..4 {
-                let delta = rng.random_range(-2.0..2.0);
-                let e_new = x.moved_row(i, j, delta);
-                let mut g = x.g.clone();
-                for a in 0..4 {
-                    for c in 0..4 {
-                        g[(a, c)] += e_new[a].conj() * e_new[c] - x.e[i][a].conj() * x.e[i][c];
-                    }
-                }
-                let tr = a_value(&g);
-                let fast = x.trace_after(&x.e[i], &e_new);
-                assert!((fast - tr).abs() < 1e-9 * tr, "trace {fast} vs {tr}");
-                let ratio = (log_det(&g) - log_det(&x.g)).exp();
-                let fast = x.det_ratio(&x.e[i], &e_new);
-                assert!((fast - ratio).abs() < 1e-9 * ratio, "det ratio {fast} vs {ratio}");
-            }
+    fn rank_k_log_det_update_matches_recomputation() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (p, k) in [(6, 1), (8, 2), (12, 3), (30, 6)] {
+            let a = DMatrix::from_fn(p + 3, p, |_, _| rng.random_range(-1.0f64..1.0));
+            let m = a.transpose() * &a;
+            let f = DMatrix::from_fn(k, p, |_, _| rng.random_range(-2.0f64..2.0));
+            let c = m.clone().cholesky().unwrap();
+            let ld: f64 = c.l_dirty().diagonal().iter().map(|v: &f64| 2.0 * v.ln()).sum();
+            let updated = log_det_update(ld, &c.inverse(), &f);
+            let direct = criterion_value(Criterion::D, &(&m + f.transpose() * &f)).unwrap() * p as f64;
+            assert!(
+                (updated - direct).abs() < 1e-10 * direct.abs().max(1.0),
+                "p={p} k={k}: {updated} vs {direct}"
+            );
         }
     }
 }

@@ -8,9 +8,9 @@ use std::sync::atomic::AtomicBool;
 
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{OptionsError, Result};
-use crate::information::criteria::Criterion;
-use crate::model::arm::Arm;
+use crate::information::criterion::Criterion;
 use crate::model::plan::Plan;
+use crate::model::planar::arm::PlanarArm;
 
 /// How to design the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -62,7 +62,7 @@ impl fmt::Display for Limitation {
 
 /// The joints whose ranges make efficiency 1 impossible: j ≥ 2 (and j = 1 with a base
 /// offset) with a range narrower than π.
-pub fn efficiency_limitations(arm: &Arm) -> Vec<Limitation> {
+pub fn efficiency_limitations(arm: &PlanarArm) -> Vec<Limitation> {
     let first = usize::from(!arm.base_offset());
     arm.limits()
         .iter()

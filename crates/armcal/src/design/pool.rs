@@ -303,7 +303,7 @@ pub fn select_from_pool(
             fedorov(factors, &ft, &rows, start, options.sweeps).map(|sel| (sel.log_det, sel))
         })
         .collect();
-    Ok(crate::design::model_exchange::best_start(results).map(|(_, s)| s))
+    Ok(crate::design::exchange::best_start(results).map(|(_, s)| s))
 }
 
 #[cfg(test)]

@@ -1,403 +1,468 @@
-//! Continuous refinement of a plan: every joint angle of every pose moves at once, by
-//! L-BFGS (argmin) on an augmented Lagrangian that keeps the joint limits and the
-//! measuring device's field of view exactly.
+//! Continuous local refinement of a plan for any [`CalibrationModel`]: all m·n joint
+//! coordinates together, by projected gradient ascent on the D, A or test-pose
+//! criterion.
 //!
-//! The coordinate exchange moves one joint of one pose at a time; near a constrained
-//! optimum, where several poses sit on the edge of the region, such moves stall. Here
-//! the plan's criterion is optimised over all m·n angles together with its exact
-//! gradient:
+//! With M(Q) = Σ_i A(q_i), A(q) = F(q)ᵀF(q) the scaled, whitened pose information, each
+//! criterion φ(M) to maximise has the differential dφ = tr(W·dM) for a symmetric W:
+//! - D, φ = log det M: W = M⁻¹;
+//! - A, φ = −tr M⁻¹: W = M⁻² (d M⁻¹ = −M⁻¹·dM·M⁻¹);
+//! - test poses: the worst predicted variance max_t v_t, v_t = tr(G_t·M⁻¹·G_tᵀ) with G_t
+//!   the scaled Jacobian of test pose t, is not differentiable where the worst pose
+//!   changes, so φ = −(1/β)·log Σ_t e^{β·v_t}, which bounds the maximum within
+//!   log T/β, with W = M⁻¹·(Σ_t π_t·G_tᵀG_t)·M⁻¹ and π = softmax(β·v), in stages of
+//!   growing β (β·max_t v_t = 10, 30, 100, 300). The plan given is kept if the true maximum did not fall.
 //!
-//! - **D:** with G = Σ_p e_pᴴe_p and e_pk = e^{iθ_pk},
-//!   d log det G = Σ_p 2·Re(de_p·G⁻¹e_pᴴ), so ∂ log det G/∂θ_pk = −2·Im(e_pk·(G⁻¹e_pᴴ)_k).
-//! - **A:** d tr G⁻¹ = −tr(G⁻¹·dG·G⁻¹), so ∂(−tr G⁻¹)/∂θ_pk = −2·Im(e_pk·(G⁻²e_pᴴ)_k).
-//! - θ_pk = q_p1 + … + q_pk, so ∂/∂q_pj = Σ_{k≥j} ∂/∂θ_pk.
-//!
-//! **Joint limits** are removed by the substitution q = c + h·sin u (c the middle, h the
-//! half-width of the range), which keeps every q in its range for every u; a full joint
-//! is its own variable. **The region** gives four smooth constraints per pose on the
-//! nominal end-effector (x, y) = Σ_k l_k (cos θ_k, sin θ_k), shrunk by 1e-7 of the
-//! region's size so that the converged plan lies strictly inside; the augmented
-//! Lagrangian (Powell–Hestenes–Rockafellar) adds
-//! (ρ/2)·Σ [max(0, c_i + λ_i/ρ)² − (λ_i/ρ)²] for constraints c_i ≤ 0, updates
-//! λ_i ← max(0, λ_i + ρ·c_i) and raises ρ while the violation does not fall. A refined
-//! plan is returned only if every pose is feasible exactly.
+//! So ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij), with ∂A taken by central differences (step
+//! h = ε^{1/3} rad). A step moves every coordinate along the gradient, clamped into the
+//! joint ranges; it is accepted when φ increases by Armijo's condition (c = 10⁻⁴) and
+//! every pose stays allowed, else halved, so φ never decreases (nor, for the test
+//! poses, the true maximum, by the check at the end). The exchange finds the
+//! basin, this polishes it: coordinate moves alone stall where the optimum couples the
+//! joints.
 
-use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
-use argmin::solver::linesearch::MoreThuenteLineSearch;
-use argmin::solver::quasinewton::LBFGS;
+use crate::design::options::CancelFlag;
 use nalgebra::DMatrix;
-use num_complex::Complex64;
 
-use crate::information::criteria::Criterion;
-use crate::model::arm::Arm;
-use crate::model::feasible::Feasible;
-use crate::model::joint::wrap_pi;
+use crate::information::matrix::pose_rows;
+use crate::linalg::log_det_spd;
+use crate::model::calibration_model::CalibrationModel;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::Plan;
 
-/// Relative shrink of the region in the refinement, so that the result is strictly
-/// inside it.
-const REGION_MARGIN: f64 = 1e-7;
-
-/// The refinement problem: the arm, the criterion, the constraint state.
-struct Problem<'a> {
-    arm: &'a Arm,
-    criterion: Criterion,
-    /// Shrunk region [x_min, x_max, y_min, y_max], and its scale.
-    region: Option<([f64; 4], f64)>,
-    /// Multipliers, four per pose.
-    lambda: Vec<f64>,
-    rho: f64,
-    /// Evaluations so far; past [`MAX_EVALUATIONS`] the solver is stopped.
-    evaluations: std::cell::Cell<usize>,
+/// Options of the refinement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineOptions<'a> {
+    /// Most gradient steps.
+    pub max_iterations: usize,
+    /// Stop when a step raises (1/p)·log det M by less than this.
+    pub tolerance: f64,
+    /// Polled at every gradient step: when set, the refinement stops where it is.
+    pub cancel: CancelFlag<'a>,
 }
 
-/// Evaluations of the Lagrangian one refinement may make: a line search that cannot
-/// make progress (at a singular G, say) is stopped rather than left to loop.
-const MAX_EVALUATIONS: usize = 20_000;
-
-impl Problem<'_> {
-    fn n(&self) -> usize {
-        self.arm.n()
-    }
-
-    /// The joint angles for the variables u.
-    fn angles(&self, u: &[f64]) -> Vec<f64> {
-        let n = self.n();
-        u.iter()
-            .enumerate()
-            .map(|(i, &v)| {
-                let l = self.arm.limits()[i % n];
-                if l.is_full() {
-                    v
-                } else {
-                    l.middle() + 0.5 * l.width() * v.sin()
-                }
-            })
-            .collect()
-    }
-
-    /// dq/du per variable.
-    fn dq_du(&self, u: &[f64]) -> Vec<f64> {
-        let n = self.n();
-        u.iter()
-            .enumerate()
-            .map(|(i, &v)| {
-                let l = self.arm.limits()[i % n];
-                if l.is_full() {
-                    1.0
-                } else {
-                    0.5 * l.width() * v.cos()
-                }
-            })
-            .collect()
-    }
-
-    /// The variables for the joint angles q (the inverse of [`Problem::angles`]).
-    fn variables(&self, q: &[f64]) -> Vec<f64> {
-        let n = self.n();
-        q.iter()
-            .enumerate()
-            .map(|(i, &a)| {
-                let l = self.arm.limits()[i % n];
-                if l.is_full() || l.width() <= 0.0 {
-                    a
-                } else {
-                    ((a - l.middle()) / (0.5 * l.width())).clamp(-1.0, 1.0).asin()
-                }
-            })
-            .collect()
-    }
-
-    /// The rows e_p of the plan q (flat, m × n).
-    fn rows(&self, q: &[f64]) -> Vec<Vec<Complex64>> {
-        let n = self.n();
-        let pc = self.arm.complex_params();
-        q.chunks(n)
-            .map(|qp| {
-                let mut r = vec![Complex64::new(0.0, 0.0); pc];
-                crate::information::design_row(self.arm, qp, &mut r);
-                r
-            })
-            .collect()
-    }
-
-    /// The criterion to maximise, and its gradient with respect to q (None when G is
-    /// singular).
-    fn criterion_grad(&self, q: &[f64]) -> Option<(f64, Vec<f64>)> {
-        let n = self.n();
-        let pc = self.arm.complex_params();
-        let rows = self.rows(q);
-        let mut g = DMatrix::<Complex64>::zeros(pc, pc);
-        for r in &rows {
-            for j in 0..pc {
-                for k in 0..pc {
-                    g[(j, k)] += r[j].conj() * r[k];
-                }
-            }
+impl Default for RefineOptions<'_> {
+    fn default() -> Self {
+        RefineOptions {
+            max_iterations: 200,
+            tolerance: f64::EPSILON.sqrt(),
+            cancel: CancelFlag::default(),
         }
-        let chol = g.cholesky()?;
-        let ginv = chol.inverse();
-        let (value, w) = match self.criterion {
-            Criterion::A => (-ginv.diagonal().iter().map(|v| v.re).sum::<f64>(), &ginv * &ginv),
-            _ => {
-                let l = chol.l_dirty();
-                ((0..pc).map(|i| 2.0 * l[(i, i)].re.ln()).sum(), ginv)
+    }
+}
+
+fn factor<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    scales: &[f64],
+    noise: Option<&ObservationNoise>,
+) -> Option<DMatrix<f64>> {
+    let zero = vec![0.0; scales.len()];
+    let mut f = pose_rows(model, q, &zero, None, noise)?.jacobian;
+    for (j, s) in scales.iter().enumerate() {
+        f.column_mut(j).scale_mut(*s);
+    }
+    Some(f)
+}
+
+/// The test-pose criterion's smoothing stages: β·max_t v_t in the log-sum-exp
+/// max_t v_t ≤ (1/β)·log Σ_t e^{β·v_t} ≤ max_t v_t·(1 + log T/(β·max_t v_t)). A smooth
+/// objective lets all poses move together where the worst test pose changes; each
+/// stage sharpens it towards the maximum (measured on the UR5, 10 test poses: the
+/// worst variance falls 35 % beyond the exchange, against 0.01 % for the subgradient
+/// of the maximum itself).
+const SHARPNESS: [f64; 4] = [10.0, 30.0, 100.0, 300.0];
+
+fn information(factors: &[DMatrix<f64>], p: usize) -> DMatrix<f64> {
+    factors.iter().fold(DMatrix::zeros(p, p), |a, f| a + f.transpose() * f)
+}
+
+/// The criterion a refinement improves (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RefineCriterion<'a> {
+    /// Maximise det M.
+    D,
+    /// Minimise tr M⁻¹.
+    A,
+    /// Minimise the worst tr(G_t·M⁻¹·G_tᵀ) over these test poses (G_t the scaled
+    /// parameter Jacobian at test pose t, at the nominal parameters, not whitened).
+    Test(&'a Plan),
+}
+
+/// φ(M) to maximise and its weight W (module docs), for one criterion (and one stage
+/// of the test-pose smoothing).
+struct Objective {
+    kind: Kind,
+    tests: Vec<DMatrix<f64>>,
+    /// The test-pose stage's β·max_t v_t ([`SHARPNESS`]).
+    sharpness: f64,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    D,
+    A,
+    Test,
+}
+
+impl Objective {
+    fn new<M: CalibrationModel + ?Sized>(model: &M, criterion: &RefineCriterion<'_>, scales: &[f64]) -> Objective {
+        let (kind, tests) = match criterion {
+            RefineCriterion::D => (Kind::D, vec![]),
+            RefineCriterion::A => (Kind::A, vec![]),
+            RefineCriterion::Test(poses) => {
+                let zero = vec![0.0; scales.len()];
+                let tests = poses
+                    .poses()
+                    .map(|q| {
+                        let mut g = DMatrix::zeros(model.obs_dim(), scales.len());
+                        model.param_jacobian(q, &zero, g.as_view_mut());
+                        for (c, s) in scales.iter().enumerate() {
+                            g.column_mut(c).scale_mut(*s);
+                        }
+                        g
+                    })
+                    .collect();
+                (Kind::Test, tests)
             }
         };
-        let mut grad = vec![0.0; q.len()];
-        for (p, e) in rows.iter().enumerate() {
-            // dθ_pk = −2·Im(e_pk·(W·e_pᴴ)_k), then the suffix sums over k ≥ j.
-            let mut tail = 0.0;
-            for k in (0..n).rev() {
-                let wk: Complex64 = (0..pc).map(|l| w[(k, l)] * e[l].conj()).sum();
-                tail += -2.0 * (e[k] * wk).im;
-                grad[p * n + k] = tail;
+        Objective {
+            kind,
+            tests,
+            sharpness: SHARPNESS[SHARPNESS.len() - 1],
+        }
+    }
+
+    /// φ(M), or `None` when M is not positive definite.
+    fn value(&self, m: &DMatrix<f64>) -> Option<f64> {
+        match self.kind {
+            Kind::D => log_det_spd(m),
+            Kind::A => Some(-m.clone().cholesky()?.inverse().trace()),
+            Kind::Test => {
+                let l = m.clone().cholesky()?.l();
+                let mut v = vec![];
+                for g in &self.tests {
+                    v.push(l.solve_lower_triangular(&g.transpose())?.norm_squared());
+                }
+                let worst = v.iter().copied().fold(0.0f64, f64::max);
+                let beta = self.sharpness / worst;
+                let lse = worst + v.iter().map(|x| (beta * (x - worst)).exp()).sum::<f64>().ln() / beta;
+                Some(-lse)
             }
         }
-        Some((value, grad))
     }
 
-    /// The constraints c ≤ 0 of every pose (four each) and their gradients with
-    /// respect to the pose's angles.
-    fn constraints(&self, q: &[f64]) -> Vec<([f64; 4], Vec<[f64; 4]>)> {
-        let Some((b, s)) = self.region else {
-            return Vec::new();
-        };
-        let n = self.n();
-        q.chunks(n)
-            .map(|qp| {
-                let (mut x, mut y, mut th) = (0.0, 0.0, 0.0);
-                let mut dxy = vec![(0.0, 0.0); n];
-                let l = self.arm.lengths();
-                for k in 0..n {
-                    th += qp[k];
-                    x += l[k] * th.cos();
-                    y += l[k] * th.sin();
-                    dxy[k] = (-l[k] * th.sin(), l[k] * th.cos());
+    /// W at M.
+    fn weight(&self, m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+        let inv = m.clone().cholesky()?.inverse();
+        Some(match self.kind {
+            Kind::D => inv,
+            Kind::A => &inv * &inv,
+            Kind::Test => {
+                let v: Vec<f64> = self.tests.iter().map(|g| (g * &inv * g.transpose()).trace()).collect();
+                let worst = v.iter().copied().fold(0.0f64, f64::max);
+                let beta = self.sharpness / worst;
+                let e: Vec<f64> = v.iter().map(|x| (beta * (x - worst)).exp()).collect();
+                let z: f64 = e.iter().sum();
+                let mut sum = DMatrix::zeros(inv.nrows(), inv.ncols());
+                for (g, ei) in self.tests.iter().zip(&e) {
+                    sum += g.transpose() * g * (ei / z);
                 }
-                // Suffix sums: ∂x/∂q_j = Σ_{k≥j} ∂x/∂θ_k.
-                let mut grads = vec![[0.0; 4]; n];
-                let (mut sx, mut sy) = (0.0, 0.0);
-                for k in (0..n).rev() {
-                    sx += dxy[k].0;
-                    sy += dxy[k].1;
-                    grads[k] = [-sx / s, sx / s, -sy / s, sy / s];
-                }
-                ([(b[0] - x) / s, (x - b[1]) / s, (b[2] - y) / s, (y - b[3]) / s], grads)
-            })
-            .collect()
-    }
-
-    /// The augmented Lagrangian to minimise, and its gradient with respect to u.
-    fn evaluate(&self, u: &[f64]) -> (f64, Vec<f64>) {
-        let q = self.angles(u);
-        let Some((value, mut gq)) = self.criterion_grad(&q) else {
-            return (f64::INFINITY, vec![0.0; u.len()]);
-        };
-        let mut f = -value;
-        for g in gq.iter_mut() {
-            *g = -*g;
-        }
-        let n = self.n();
-        for (p, (c, grads)) in self.constraints(&q).iter().enumerate() {
-            for i in 0..4 {
-                let lam = self.lambda[4 * p + i];
-                let t = (c[i] + lam / self.rho).max(0.0);
-                f += 0.5 * self.rho * (t * t - (lam / self.rho).powi(2));
-                if t > 0.0 {
-                    for j in 0..n {
-                        gq[p * n + j] += self.rho * t * grads[j][i];
-                    }
-                }
+                &inv * sum * &inv
             }
+        })
+    }
+
+    /// The worst tr(G_t·M⁻¹·G_tᵀ) over the test poses.
+    fn worst(&self, m: &DMatrix<f64>) -> Option<f64> {
+        let l = m.clone().cholesky()?.l();
+        let mut worst = 0.0f64;
+        for g in &self.tests {
+            worst = worst.max(l.solve_lower_triangular(&g.transpose())?.norm_squared());
         }
-        let d = self.dq_du(u);
-        (f, gq.iter().zip(&d).map(|(g, d)| g * d).collect())
+        Some(worst)
     }
-}
 
-/// The cost function argmin sees.
-struct Lagrangian<'a, 'b>(&'a Problem<'b>);
-
-impl Lagrangian<'_, '_> {
-    /// The value and gradient, or an error that stops the solver: a singular G (the
-    /// Lagrangian is +∞ there) or the evaluation budget spent.
-    fn checked(&self, u: &[f64]) -> Result<(f64, Vec<f64>), ArgminError> {
-        let k = self.0.evaluations.get() + 1;
-        self.0.evaluations.set(k);
-        let (f, g) = self.0.evaluate(u);
-        if k > MAX_EVALUATIONS || !f.is_finite() || g.iter().any(|x| !x.is_finite()) {
-            return Err(ArgminError::msg(
-                "refinement stopped: singular plan or evaluation budget spent",
-            ));
+    /// The criterion's own number at M: (1/p)·log det M, tr M⁻¹/p, or the worst
+    /// variance at the test poses.
+    fn reported(&self, m: &DMatrix<f64>, p: usize) -> Option<f64> {
+        match self.kind {
+            Kind::D => Some(log_det_spd(m)? / p as f64),
+            Kind::A => Some(m.clone().cholesky()?.inverse().trace() / p as f64),
+            Kind::Test => self.worst(m),
         }
-        Ok((f, g))
+    }
+
+    /// The improvement from φ₀ to φ₁ as a fraction: per parameter of log det for D
+    /// (a relative change of det^{1/p}), relative for A and the test poses.
+    fn gain(&self, before: f64, after: f64, p: usize) -> f64 {
+        match self.kind {
+            Kind::D => (after - before) / p as f64,
+            _ => (after - before) / before.abs().max(f64::MIN_POSITIVE),
+        }
     }
 }
 
-impl CostFunction for Lagrangian<'_, '_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, u: &Self::Param) -> Result<f64, ArgminError> {
-        Ok(self.checked(u)?.0)
+/// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) for every pose i and joint j (module docs), ∂A by
+/// central differences with step ε^{1/3}; zero where a side of the difference is not
+/// a valid pose.
+fn gradient<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[Vec<f64>],
+    scales: &[f64],
+    noise: Option<&ObservationNoise>,
+    w: &DMatrix<f64>,
+) -> Vec<Vec<f64>> {
+    let h = f64::EPSILON.cbrt();
+    let n = model.dof();
+    let mut grad = vec![vec![0.0; n]; q.len()];
+    for (i, qi) in q.iter().enumerate() {
+        for j in 0..n {
+            let (mut a, mut b) = (qi.clone(), qi.clone());
+            a[j] += h;
+            b[j] -= h;
+            let (Some(fa), Some(fb)) = (factor(model, &a, scales, noise), factor(model, &b, scales, noise)) else {
+                continue;
+            };
+            let da = fa.transpose() * fa - fb.transpose() * fb;
+            grad[i][j] = w.component_mul(&da).sum() / (2.0 * h);
+        }
     }
+    grad
 }
 
-impl Gradient for Lagrangian<'_, '_> {
-    type Param = Vec<f64>;
-    type Gradient = Vec<f64>;
-    fn gradient(&self, u: &Self::Param) -> Result<Vec<f64>, ArgminError> {
-        Ok(self.checked(u)?.1)
-    }
+/// The refined plan for the D criterion and its (1/p)·log det M_s
+/// ([`refine`] with [`RefineCriterion::D`]).
+pub fn refine_d<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    noise: Option<&ObservationNoise>,
+    options: &RefineOptions,
+) -> Option<(Plan, f64)> {
+    refine(model, plan, noise, &RefineCriterion::D, options)
 }
 
-/// Refines the plan `rows` (rad, each pose feasible) for `criterion` (D or A; the
-/// others are returned unchanged as `None`). Returns the refined poses when they are
-/// feasible and better, else `None`.
-pub(crate) fn refine(arm: &Arm, rows: &[Vec<f64>], criterion: Criterion) -> Option<Vec<Vec<f64>>> {
-    if !matches!(criterion, Criterion::D | Criterion::A) || rows.is_empty() {
-        return None;
-    }
-    let n = arm.n();
-    let m = rows.len();
-    let region = arm.region().map(|r| {
-        let s = (r.x[1] - r.x[0]).max(r.y[1] - r.y[0]);
-        let d = REGION_MARGIN * s;
-        ([r.x[0] + d, r.x[1] - d, r.y[0] + d, r.y[1] - d], s)
-    });
-    let mut prob = Problem {
-        arm,
-        criterion,
-        region,
-        lambda: vec![0.0; 4 * m],
-        rho: 10.0,
-        evaluations: std::cell::Cell::new(0),
+/// The refined plan (module docs) and its criterion value — (1/p)·log det M_s for D,
+/// tr M_s⁻¹/p for A, the worst tr(G_t·M_s⁻¹·G_tᵀ) for the test poses; the plan is
+/// returned unchanged when no step improves it. `None` when the plan's information is
+/// singular.
+pub fn refine<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    noise: Option<&ObservationNoise>,
+    criterion: &RefineCriterion<'_>,
+    options: &RefineOptions,
+) -> Option<(Plan, f64)> {
+    let scales = model.scales();
+    let p = scales.len();
+    let mut objective = Objective::new(model, criterion, &scales);
+    let mut q: Vec<Vec<f64>> = plan.poses().map(|r| r.to_vec()).collect();
+    let mut f: Vec<DMatrix<f64>> = q
+        .iter()
+        .map(|r| factor(model, r, &scales, noise))
+        .collect::<Option<_>>()?;
+    let start = objective.reported(&information(&f, p), p)?;
+    let stages: &[f64] = if objective.kind == Kind::Test {
+        &SHARPNESS
+    } else {
+        &[1.0]
     };
-    let q0: Vec<f64> = rows.iter().flatten().copied().collect();
-    let start = prob.criterion_grad(&q0)?.0;
-    let mut u = prob.variables(&q0);
-    let mut prev_violation = f64::INFINITY;
-    for _outer in 0..15 {
-        let linesearch = MoreThuenteLineSearch::new();
-        let solver = LBFGS::new(linesearch, 8);
-        let res = Executor::new(Lagrangian(&prob), solver)
-            .configure(|s| s.param(u.clone()).max_iters(200))
-            .run();
-        match res {
-            Ok(r) => {
-                if let Some(best) = r.state().get_best_param() {
-                    u = best.clone();
-                }
-            }
-            // Stopped (budget, or a singular step): keep the last accepted point.
-            Err(_) => {
-                if prob.evaluations.get() > MAX_EVALUATIONS {
+    for &sharpness in stages {
+        objective.sharpness = sharpness;
+        ascend(model, noise, &objective, &scales, options, &mut q, &mut f)?;
+    }
+    let value = objective.reported(&information(&f, p), p)?;
+    // The smoothed test-pose objective could end at a worse true maximum (by at most
+    // the factor 1 + log T/β of its last stage): keep the plan given then.
+    if value > start && objective.kind == Kind::Test {
+        return Some((plan.clone(), start));
+    }
+    Some((Plan::from_rows(model.dof(), &q).ok()?, value))
+}
+
+/// Projected gradient ascent on φ from the poses `q` (with factors `f`), in place
+/// (module docs).
+fn ascend<M: CalibrationModel + ?Sized>(
+    model: &M,
+    noise: Option<&ObservationNoise>,
+    objective: &Objective,
+    scales: &[f64],
+    options: &RefineOptions,
+    q: &mut Vec<Vec<f64>>,
+    f: &mut Vec<DMatrix<f64>>,
+) -> Option<()> {
+    let p = scales.len();
+    let mut value = objective.value(&information(f, p))?;
+    let mut step = 0.05;
+    for _ in 0..options.max_iterations {
+        if options.cancel.is_set() {
+            break;
+        }
+        let w = objective.weight(&information(f, p))?;
+        let grad = gradient(model, q, scales, noise, &w);
+        let gmax = grad.iter().flatten().fold(0.0f64, |a, g| a.max(g.abs()));
+        if gmax == 0.0 {
+            break;
+        }
+        let g2: f64 = grad.iter().flatten().map(|g| g * g).sum();
+        let mut accepted = false;
+        while step > 1e-9 {
+            let t = step / gmax;
+            let trial: Vec<Vec<f64>> = q
+                .iter()
+                .zip(&grad)
+                .map(|(qi, gi)| {
+                    qi.iter()
+                        .zip(gi)
+                        .zip(model.joints())
+                        .map(|((a, g), r)| (a + t * g).clamp(r.min, r.max))
+                        .collect()
+                })
+                .collect();
+            let ok = trial.iter().all(|r| model.pose_allowed(r));
+            let tf: Option<Vec<DMatrix<f64>>> = if ok {
+                trial.iter().map(|r| factor(model, r, scales, noise)).collect()
+            } else {
+                None
+            };
+            if let Some(v) = tf.as_ref().and_then(|tf| objective.value(&information(tf, p))) {
+                if v >= value + 1e-4 * t * g2 {
+                    let gain = objective.gain(value, v, p);
+                    *q = trial;
+                    if let Some(tf) = tf {
+                        *f = tf;
+                    }
+                    value = v;
+                    accepted = true;
+                    step *= 2.0;
+                    if gain < options.tolerance {
+                        return Some(());
+                    }
                     break;
                 }
             }
+            step /= 2.0;
         }
-        let q = prob.angles(&u);
-        let cons = prob.constraints(&q);
-        let violation = cons.iter().flat_map(|(c, _)| c.iter()).fold(0.0f64, |a, &c| a.max(c));
-        for (p, (c, _)) in cons.iter().enumerate() {
-            for i in 0..4 {
-                let l = &mut prob.lambda[4 * p + i];
-                *l = (*l + prob.rho * c[i]).max(0.0);
-            }
-        }
-        if violation <= 0.0 {
+        if !accepted {
             break;
         }
-        if violation > 0.25 * prev_violation {
-            prob.rho *= 10.0;
-        }
-        prev_violation = violation;
     }
-    let q = prob.angles(&u);
-    let refined: Vec<Vec<f64>> = q
-        .chunks(n)
-        .map(|qp| {
-            qp.iter()
-                .zip(arm.limits())
-                .map(|(&a, l)| if l.is_full() { wrap_pi(a) } else { a.clamp(l.min, l.max) })
-                .collect()
-        })
-        .collect();
-    let feas = Feasible::new(arm);
-    if !refined.iter().all(|qp| feas.contains(qp)) {
-        return None;
-    }
-    let flat: Vec<f64> = refined.iter().flatten().copied().collect();
-    let value = prob.criterion_grad(&flat)?.0;
-    (value > start).then_some(refined)
+    Some(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::arm::{ArmSpec, Region};
-    use rand::{Rng, SeedableRng};
+    use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
 
-    fn problem(arm: &Arm, m: usize, criterion: Criterion) -> Problem<'_> {
-        Problem {
-            arm,
-            criterion,
-            region: arm.region().map(|r| ([r.x[0], r.x[1], r.y[0], r.y[1]], 400.0)),
-            lambda: (0..4 * m).map(|i| 0.1 * (i % 3) as f64).collect(),
-            rho: 3.0,
-            evaluations: std::cell::Cell::new(0),
-        }
+    /// Refinement never lowers log det, and it raises it from a random plan of the
+    /// planar arm, staying within the joint ranges.
+    #[test]
+    fn refinement_improves_and_respects_limits() {
+        let d = 60f64.to_radians();
+        let arm = PlanarArm::new(PlanarArmSpec {
+            lengths: vec![260.0, 180.0, 120.0],
+            joint_min: Some(vec![-d; 3]),
+            joint_max: Some(vec![d; 3]),
+            ..PlanarArmSpec::default()
+        })
+        .unwrap();
+        let rows: Vec<Vec<f64>> = (0..8)
+            .map(|i| (0..3).map(|j| ((i * 3 + j) as f64 * 0.37).sin() * d * 0.9).collect())
+            .collect();
+        let plan = Plan::from_rows(3, &rows).unwrap();
+        let scales = arm.scales();
+        let before: Vec<DMatrix<f64>> = plan.poses().map(|q| factor(&arm, q, &scales, None).unwrap()).collect();
+        let v0 = log_det_spd(&information(&before, scales.len())).unwrap() / scales.len() as f64;
+        let (refined, v1) = refine_d(&arm, &plan, None, &RefineOptions::default()).unwrap();
+        assert!(v1 > v0 + 1e-3, "{v0} -> {v1}");
+        assert!(refined.poses().all(|q| arm.pose_allowed(q)));
     }
 
-    /// The gradient of the augmented Lagrangian against central finite differences,
-    /// for D and A, with limits, a region and a base offset.
-    #[test]
-    fn gradient_matches_finite_differences() {
-        let arm = Arm::new(ArmSpec {
-            lengths: vec![300.0, 200.0, 100.0],
-            joint_min: Some(vec![-3.0, -1.5, -2.0]),
-            joint_max: Some(vec![3.0, 1.5, 2.0]),
+    fn limited_arm() -> PlanarArm {
+        let d = 60f64.to_radians();
+        PlanarArm::new(PlanarArmSpec {
+            lengths: vec![260.0, 180.0, 120.0],
+            joint_min: Some(vec![-d; 3]),
+            joint_max: Some(vec![d; 3]),
             base_offset: true,
-            region: Some(Region {
-                x: [100.0, 500.0],
-                y: [100.0, 500.0],
-            }),
-            ..ArmSpec::default()
+            ..PlanarArmSpec::default()
         })
-        .unwrap();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-        for criterion in [Criterion::D, Criterion::A] {
-            let prob = problem(&arm, 7, criterion);
-            let u: Vec<f64> = (0..21).map(|_| rng.random_range(-1.2..1.2)).collect();
-            let (_, g) = prob.evaluate(&u);
-            for i in 0..u.len() {
-                let h = 1e-6;
-                let mut up = u.clone();
-                up[i] += h;
-                let mut um = u.clone();
-                um[i] -= h;
-                let fd = (prob.evaluate(&up).0 - prob.evaluate(&um).0) / (2.0 * h);
-                assert!(
-                    (fd - g[i]).abs() < 1e-5 * (1.0 + g[i].abs()),
-                    "{criterion:?} u{i}: {} vs {fd}",
-                    g[i]
-                );
-            }
+        .unwrap()
+    }
+
+    fn wavy_plan(m: usize, phase: f64) -> Plan {
+        let d = 60f64.to_radians();
+        let rows: Vec<Vec<f64>> = (0..m)
+            .map(|i| {
+                (0..3)
+                    .map(|j| ((i * 3 + j) as f64 * 0.37 + phase).sin() * d * 0.9)
+                    .collect()
+            })
+            .collect();
+        Plan::from_rows(3, &rows).unwrap()
+    }
+
+    /// The gradient tr(W·∂A) of every criterion against central differences of φ
+    /// itself along a random direction of all m·n coordinates.
+    #[test]
+    fn criterion_gradients_match_finite_differences() {
+        let arm = limited_arm();
+        let scales = arm.scales();
+        let p = scales.len();
+        let plan = wavy_plan(9, 0.0);
+        let tests = wavy_plan(4, 1.3);
+        let q: Vec<Vec<f64>> = plan.poses().map(|r| r.to_vec()).collect();
+        let direction: Vec<Vec<f64>> = (0..q.len())
+            .map(|i| (0..3).map(|j| ((i * 7 + j * 3) as f64).cos()).collect())
+            .collect();
+        let phi = |objective: &Objective, t: f64| {
+            let moved: Vec<DMatrix<f64>> = q
+                .iter()
+                .zip(&direction)
+                .map(|(qi, di)| {
+                    let r: Vec<f64> = qi.iter().zip(di).map(|(a, d)| a + t * d).collect();
+                    factor(&arm, &r, &scales, None).unwrap()
+                })
+                .collect();
+            objective.value(&information(&moved, p)).unwrap()
+        };
+        for criterion in [RefineCriterion::D, RefineCriterion::A, RefineCriterion::Test(&tests)] {
+            let objective = Objective::new(&arm, &criterion, &scales);
+            let f: Vec<DMatrix<f64>> = q.iter().map(|r| factor(&arm, r, &scales, None).unwrap()).collect();
+            let w = objective.weight(&information(&f, p)).unwrap();
+            let grad = gradient(&arm, &q, &scales, None, &w);
+            let analytic: f64 = grad
+                .iter()
+                .flatten()
+                .zip(direction.iter().flatten())
+                .map(|(g, d)| g * d)
+                .sum();
+            let h = 1e-5;
+            let numeric = (phi(&objective, h) - phi(&objective, -h)) / (2.0 * h);
+            assert!(
+                (analytic - numeric).abs() <= 1e-5 * numeric.abs().max(1e-12),
+                "{criterion:?}: {analytic} vs {numeric}"
+            );
         }
     }
 
-    /// The variables invert the angles.
+    /// The A and test-pose refinements lower their criterion from a poor plan and keep
+    /// the poses within the limits.
     #[test]
-    fn variables_invert_angles() {
-        let arm = Arm::new(ArmSpec {
-            lengths: vec![1.0, 1.0],
-            joint_min: Some(vec![-0.5, -2.0]),
-            joint_max: Some(vec![1.5, 2.0]),
-            ..ArmSpec::default()
-        })
-        .unwrap();
-        let prob = problem(&arm, 1, Criterion::D);
-        let q = vec![0.7, -1.9];
-        let back = prob.angles(&prob.variables(&q));
-        assert!((back[0] - 0.7).abs() < 1e-12 && (back[1] + 1.9).abs() < 1e-12);
+    fn a_and_test_refinements_improve_their_criterion() {
+        let arm = limited_arm();
+        let scales = arm.scales();
+        let plan = wavy_plan(10, 0.4);
+        let tests = wavy_plan(5, 2.1);
+        for criterion in [RefineCriterion::A, RefineCriterion::Test(&tests)] {
+            let objective = Objective::new(&arm, &criterion, &scales);
+            let f: Vec<DMatrix<f64>> = plan.poses().map(|r| factor(&arm, r, &scales, None).unwrap()).collect();
+            let before = objective
+                .reported(&information(&f, scales.len()), scales.len())
+                .unwrap();
+            let (refined, after) = refine(&arm, &plan, None, &criterion, &RefineOptions::default()).unwrap();
+            assert!(after < 0.99 * before, "{criterion:?}: {before} -> {after}");
+            assert!(refined.poses().all(|q| arm.pose_allowed(q)));
+        }
     }
 }

@@ -261,7 +261,7 @@ pub enum FileError {
     },
     /// A planar robot was asked for, and the file describes a spatial one.
     #[error(
-        "{path}: a spatial robot ({reason}), not the planar arm of model (1); the commands and `armcal.Arm.from_toml` take it as it is"
+        "{path}: a spatial robot ({reason}), not the planar arm of model (1); the commands and `armcal.PlanarArm.from_toml` take it as it is"
     )]
     Spatial {
         /// The robot file.
@@ -271,7 +271,7 @@ pub enum FileError {
     },
     /// The TOML parsed but a value is not acceptable.
     #[error("{path}: {source}")]
-    Arm {
+    PlanarArm {
         /// The file.
         path: PathBuf,
         /// The underlying error.
@@ -408,7 +408,7 @@ impl OptionsError {
 pub enum Error {
     /// The arm description is invalid.
     #[error(transparent)]
-    Arm(#[from] ArmError),
+    PlanarArm(#[from] ArmError),
     /// A plan, measurements or errors do not fit the arm.
     #[error(transparent)]
     Data(#[from] DataError),
@@ -480,7 +480,7 @@ impl Error {
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
-            Error::Arm(_) | Error::Data(_) | Error::File(_) | Error::Options(_)
+            Error::PlanarArm(_) | Error::Data(_) | Error::File(_) | Error::Options(_)
         )
     }
 }

@@ -1,7 +1,7 @@
 //! Why a URDF chain is not the planar arm of model (1), and a region that misses its
 //! plane. A leaf of the library.
 
-/// Which condition of model (1) a URDF chain fails (`model::planar_chain`).
+/// Which condition of model (1) a URDF chain fails (`model::planar::chain`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum NotPlanar {
     /// The device measures the pose, or more than one marker.

@@ -241,8 +241,8 @@ impl ParameterRow {
 
 /// The identified errors as table rows: Δl_k (length), Δθ_k and Δq_k (deg), then the
 /// base (x₀, y₀) when identified, each with its standard error from the covariance (16).
-/// Under `arm`'s joint map the angles are the URDF readings' (`model::joint_map`).
-pub fn parameter_rows(arm: &crate::model::arm::Arm, r: &Identification) -> Vec<ParameterRow> {
+/// Under `arm`'s joint map the angles are the URDF readings' (`model::planar::joint_map`).
+pub fn parameter_rows(arm: &crate::model::planar::arm::PlanarArm, r: &Identification) -> Vec<ParameterRow> {
     let cov = r.covariance.as_ref();
 
     let row = |label: String, estimate: f64, std: Option<f64>| ParameterRow { label, estimate, std };

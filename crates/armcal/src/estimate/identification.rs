@@ -7,9 +7,9 @@ pub use crate::information::MAX_CONDITION;
 
 use crate::error::{Error, OptionsError, Result};
 use crate::information::{Covariance, Information};
-use crate::model::arm::Arm;
-use crate::model::geometric_errors::GeometricErrors;
 use crate::model::plan::Measurements;
+use crate::model::planar::arm::PlanarArm;
+use crate::model::planar::geometric_errors::GeometricErrors;
 
 /// Which estimator to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -96,7 +96,7 @@ impl Identification {
     }
 }
 
-pub(crate) fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information> {
+pub(crate) fn check_inputs(arm: &PlanarArm, data: &Measurements) -> Result<Information> {
     data.plan.check(arm)?;
     check_identifiable(arm, &data.plan)
 }
@@ -104,7 +104,7 @@ pub(crate) fn check_inputs(arm: &Arm, data: &Measurements) -> Result<Information
 /// The plan's information, or why it cannot be used: not identifiable (with the
 /// combinations it cannot see) or nearly singular (cond(G) above [`MAX_CONDITION`]).
 /// The one verdict of `identify`, `evaluate` and `plan`.
-pub fn check_identifiable(arm: &Arm, plan: &crate::model::plan::Plan) -> Result<Information> {
+pub fn check_identifiable(arm: &PlanarArm, plan: &crate::model::plan::Plan) -> Result<Information> {
     let info = Information::new(arm, plan);
     let id = info.identifiability();
     if !id.identifiable() {
@@ -124,7 +124,7 @@ pub fn check_identifiable(arm: &Arm, plan: &crate::model::plan::Plan) -> Result<
 /// Rejects estimates with |Δl_k| ≥ l_k/2: a link half or one and a half times its
 /// nominal length is not a manufacturing error but a sign that the data belong to
 /// another arm, unit or frame.
-pub(crate) fn check_plausible(arm: &Arm, dl: impl Iterator<Item = f64>) -> Result<()> {
+pub(crate) fn check_plausible(arm: &PlanarArm, dl: impl Iterator<Item = f64>) -> Result<()> {
     for (k, (d, &l)) in dl.zip(arm.lengths()).enumerate() {
         if !d.is_finite() || d.abs() >= 0.5 * l {
             return Err(Error::Implausible {
@@ -139,7 +139,7 @@ pub(crate) fn check_plausible(arm: &Arm, dl: impl Iterator<Item = f64>) -> Resul
 
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn finish(
-    arm: &Arm,
+    arm: &PlanarArm,
     data: &Measurements,
     method: Method,
     errors: GeometricErrors,

@@ -10,13 +10,13 @@ use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
-use crate::information::model_information::{rank_deficiency, WhitenedSystem};
+use crate::information::matrix::{rank_deficiency, WhitenedSystem};
 use crate::information::Covariance;
 use crate::linalg::LsAccumulator;
-use crate::model::arm::Arm;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
+use crate::model::planar::arm::PlanarArm;
 
 /// The generic least-squares fit of a [`CalibrationModel`] to observations.
 #[derive(Debug, Clone, PartialEq)]
@@ -215,7 +215,7 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
 /// arm as its model (J of (8) evaluated at the corrected model, rows whitened under
 /// the robot file's noise model), then the planar diagnostics: plausibility, the
 /// residual vectors, σ̂ and the covariance σ̂²(JᵀJ)⁻¹ at the estimate.
-pub fn identify_iterative(arm: &Arm, data: &Measurements, options: &IterativeOptions) -> Result<Identification> {
+pub fn identify_iterative(arm: &PlanarArm, data: &Measurements, options: &IterativeOptions) -> Result<Identification> {
     options.validate()?;
     let info = check_inputs(arm, data)?;
     let n = arm.n();

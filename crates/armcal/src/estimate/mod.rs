@@ -9,28 +9,32 @@
 //! current estimate and repeats the linear solve (11) until the step is negligible.
 
 pub mod diagnostics;
-pub mod exact;
-pub mod gls;
 pub mod identification;
 pub mod iterative;
+pub mod planar;
 pub(crate) mod preconditioned;
 pub mod report;
 pub mod robust;
 pub mod validation;
 pub mod warnings;
 
-pub use exact::{estimate_exact, identify_exact, Estimate};
 pub use identification::{
     check_identifiable, Identification, IterativeOptions, Method, Termination, TerminationReport, MAX_CONDITION,
 };
 pub use iterative::{fit, identify_iterative, Fit};
+pub use planar::exact::{estimate_exact, identify_exact, Estimate};
 
 use crate::error::{Error, Result};
-use crate::model::arm::Arm;
 use crate::model::plan::Measurements;
+use crate::model::planar::arm::PlanarArm;
 
 /// Identifies the errors with the chosen method.
-pub fn identify(arm: &Arm, data: &Measurements, method: Method, options: &IterativeOptions) -> Result<Identification> {
+pub fn identify(
+    arm: &PlanarArm,
+    data: &Measurements,
+    method: Method,
+    options: &IterativeOptions,
+) -> Result<Identification> {
     match method {
         Method::Exact => identify_exact(arm, data),
         // Gauss–Newton from the nominal arm can fail on large errors where the exact

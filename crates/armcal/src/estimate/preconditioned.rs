@@ -30,7 +30,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{IterativeOptions, Termination, TerminationReport};
-use crate::information::model_information::WhitenedSystem;
+use crate::information::matrix::WhitenedSystem;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
@@ -214,7 +214,7 @@ pub(crate) fn iterate_preconditioned<M: CalibrationModel + ?Sized>(
 mod tests {
     use super::*;
     use crate::estimate::iterative::iterate;
-    use crate::model::arm::{Arm, ArmSpec};
+    use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
 
@@ -225,9 +225,9 @@ mod tests {
     /// parameters (slow CGLS, the QR fallback).
     #[test]
     fn trial_estimate_is_the_nominal_start_estimate() {
-        let arm = Arm::new(ArmSpec {
+        let arm = PlanarArm::new(PlanarArmSpec {
             lengths: vec![260.0, 180.0, 120.0],
-            ..ArmSpec::default()
+            ..PlanarArmSpec::default()
         })
         .unwrap();
         let rows: Vec<Vec<f64>> = (0..30)

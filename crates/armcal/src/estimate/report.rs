@@ -2,7 +2,7 @@
 //! the estimate and at the nominal model, σ̂ from whitened residuals, the condition of
 //! the plan, and the per-pose numbers the warnings and the report read.
 //!
-//! # Definitions (docs/theory.md §9)
+//! # Definitions (docs/theory.md §7)
 //! - A pose's residual is r_i = y_i ⊖ f(q_i, π̂) (`CalibrationModel::residual`); its
 //!   observed points are the planar end-effector (x, y), each marker's x, y, z, or a
 //!   pose's position. `rms_residual` is the RMS over all observed points of ‖r_point‖,
@@ -17,7 +17,7 @@ use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
 use crate::model::robot::Robot;
-use crate::model::spatial::Measure;
+use crate::model::spatial::arm::Measure;
 
 /// The residual summary of an identification (module docs).
 #[derive(Debug, Clone, PartialEq)]

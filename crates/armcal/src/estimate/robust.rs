@@ -9,16 +9,16 @@
 use num_complex::Complex64;
 
 use crate::error::{Error, Result};
-use crate::estimate::exact::identify_exact;
 use crate::estimate::identification::{Identification, IterativeOptions};
 use crate::estimate::iterative::{fit, Fit};
+use crate::estimate::planar::exact::identify_exact;
 use crate::information::{design_row, Covariance, Information};
 use crate::linalg::LsAccumulator;
-use crate::model::arm::Arm;
 use crate::model::calibration_model::CalibrationModel;
-use crate::model::geometric_errors::{link_orientations, GeometricErrors};
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
+use crate::model::planar::arm::PlanarArm;
+use crate::model::planar::geometric_errors::{link_orientations, GeometricErrors};
 
 /// The robust loss.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,7 +45,11 @@ pub struct RobustIdentification {
     pub iterations: usize,
 }
 
-fn weighted_exact(arm: &Arm, data: &Measurements, w: &[f64]) -> Result<(Vec<Complex64>, nalgebra::DMatrix<Complex64>)> {
+fn weighted_exact(
+    arm: &PlanarArm,
+    data: &Measurements,
+    w: &[f64],
+) -> Result<(Vec<Complex64>, nalgebra::DMatrix<Complex64>)> {
     let p = arm.complex_params();
     let mut acc = LsAccumulator::<Complex64>::with_rows_hint(p, data.m());
     let mut row = vec![Complex64::new(0.0, 0.0); p];
@@ -129,7 +133,7 @@ const WEIGHT_TOLERANCE: f64 = 1e-10;
 const MAX_REWEIGHTS: usize = 100;
 
 /// Robust identification by IRLS (module documentation).
-pub fn identify_robust(arm: &Arm, data: &Measurements, loss: RobustLoss) -> Result<RobustIdentification> {
+pub fn identify_robust(arm: &PlanarArm, data: &Measurements, loss: RobustLoss) -> Result<RobustIdentification> {
     let mut result = identify_exact(arm, data)?;
     let m = data.m();
     let n = arm.n();
@@ -268,12 +272,12 @@ mod tests {
     /// norms (the code before this test) it came out σ² = 10⁻⁴ times too small.
     #[test]
     fn robust_covariance_under_a_noise_model_matches_the_plain_fit() {
-        use crate::model::arm::ArmSpec;
+        use crate::model::planar::arm::PlanarArmSpec;
         use rand::SeedableRng;
         use rand_distr::{Distribution, StandardNormal};
-        let arm = Arm::new(ArmSpec {
+        let arm = PlanarArm::new(PlanarArmSpec {
             lengths: vec![260.0, 180.0, 120.0],
-            ..ArmSpec::default()
+            ..PlanarArmSpec::default()
         })
         .unwrap();
         let sigma = 0.01;

@@ -3,7 +3,7 @@
 //! numbers; its `Display` is the message the CLI prints, and the JSON `warnings` array
 //! holds `{ kind, message }` ([`Warning::kind`]).
 //!
-//! On the whitened residuals r̃_i of [`FitSummary`] (docs/theory.md §9):
+//! On the whitened residuals r̃_i of [`FitSummary`] (docs/theory.md §7):
 //! - σ: (d·m − p)·s² ~ χ²(d·m − p) for the scale s = `sigma_scale`, so s outside its
 //!   two-sided 99 % interval says that σ (or the noise model) does not describe the
 //!   data ([`Warning::SigmaInconsistent`], [`Warning::NoiseModelMismatch`]);

@@ -16,7 +16,7 @@
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 
-use crate::information::model_information::pose_rows;
+use crate::information::matrix::pose_rows;
 use crate::linalg::pivoted_qr;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
@@ -147,15 +147,15 @@ pub fn identifiable_set<M: CalibrationModel + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::arm::{Arm, ArmSpec};
+    use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
 
     /// The planar arm without a base offset identifies all 2n parameters; the SVD
     /// agrees on the rank.
     #[test]
     fn planar_arm_is_fully_identifiable() {
-        let arm = Arm::new(ArmSpec {
+        let arm = PlanarArm::new(PlanarArmSpec {
             lengths: vec![260.0, 180.0, 120.0],
-            ..ArmSpec::default()
+            ..PlanarArmSpec::default()
         })
         .unwrap();
         let set = identifiable_set(&arm, None, &IdentifiabilityOptions::default());

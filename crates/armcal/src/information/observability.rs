@@ -9,7 +9,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::information::model_information::pose_rows;
+use crate::information::matrix::pose_rows;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;

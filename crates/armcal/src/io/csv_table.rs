@@ -11,9 +11,9 @@ use std::path::Path;
 
 use crate::error::{DataError, FileError};
 use crate::io::text::*;
-use crate::model::arm::Arm;
 use crate::model::calibration_model::JointKind;
 use crate::model::plan::{Measurements, Plan};
+use crate::model::planar::arm::PlanarArm;
 use crate::model::robot::Robot;
 
 /// Largest admissible |joint angle| in a CSV file, in degrees (ten turns).
@@ -330,43 +330,43 @@ pub fn robot_measurements_csv(robot: &Robot, data: &Measurements) -> String {
 }
 
 /// Parses a plan CSV of a planar arm ([`parse_robot_plan`]).
-pub fn parse_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+pub fn parse_plan(text: &str, path: &Path, arm: &PlanarArm) -> Result<Plan, FileError> {
     parse_robot_plan(text, path, &Robot::from_arm(arm.clone()))
 }
 
 /// Reads a plan CSV of a planar arm.
-pub fn read_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+pub fn read_plan(path: &Path, arm: &PlanarArm) -> Result<Plan, FileError> {
     parse_plan(&read_text(path)?, path, arm)
 }
 
 /// Parses a plan CSV of a planar arm that is to be measured
 /// ([`parse_robot_measurable_plan`]).
-pub fn parse_measurable_plan(text: &str, path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+pub fn parse_measurable_plan(text: &str, path: &Path, arm: &PlanarArm) -> Result<Plan, FileError> {
     parse_robot_measurable_plan(text, path, &Robot::from_arm(arm.clone()))
 }
 
 /// Reads a plan CSV of a planar arm that is to be measured.
-pub fn read_measurable_plan(path: &Path, arm: &Arm) -> Result<Plan, FileError> {
+pub fn read_measurable_plan(path: &Path, arm: &PlanarArm) -> Result<Plan, FileError> {
     parse_measurable_plan(&read_text(path)?, path, arm)
 }
 
 /// Parses a measurement CSV of a planar arm (`q1..qn,x,y`, [`parse_robot_measurements`]).
-pub fn parse_measurements(text: &str, path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
+pub fn parse_measurements(text: &str, path: &Path, arm: &PlanarArm) -> Result<Measurements, FileError> {
     parse_robot_measurements(text, path, &Robot::from_arm(arm.clone()))
 }
 
 /// Reads a measurement CSV of a planar arm.
-pub fn read_measurements(path: &Path, arm: &Arm) -> Result<Measurements, FileError> {
+pub fn read_measurements(path: &Path, arm: &PlanarArm) -> Result<Measurements, FileError> {
     parse_measurements(&read_text(path)?, path, arm)
 }
 
 /// A plan of a planar arm as CSV ([`robot_plan_csv`]).
-pub fn plan_to_csv(arm: &Arm, plan: &Plan) -> String {
+pub fn plan_to_csv(arm: &PlanarArm, plan: &Plan) -> String {
     robot_plan_csv(&Robot::from_arm(arm.clone()), plan)
 }
 
 /// Measurements of a planar arm as CSV ([`robot_measurements_csv`]).
-pub fn measurements_to_csv(arm: &Arm, data: &Measurements) -> String {
+pub fn measurements_to_csv(arm: &PlanarArm, data: &Measurements) -> String {
     robot_measurements_csv(&Robot::from_arm(arm.clone()), data)
 }
 
@@ -375,12 +375,12 @@ pub type Targets = (Vec<[f64; 2]>, Option<Vec<Vec<f64>>>);
 
 /// Parses a targets CSV of a planar arm: `x,y`, or `x,y,q1..qn` with seed postures
 /// ([`parse_robot_targets`]).
-pub fn parse_targets(text: &str, path: &Path, arm: &Arm) -> Result<Targets, FileError> {
+pub fn parse_targets(text: &str, path: &Path, arm: &PlanarArm) -> Result<Targets, FileError> {
     let t = parse_robot_targets(text, path, &Robot::from_arm(arm.clone()))?;
     Ok((t.targets.iter().map(|p| [p[0], p[1]]).collect(), t.seeds))
 }
 
 /// Reads a targets CSV of a planar arm.
-pub fn read_targets(path: &Path, arm: &Arm) -> Result<Targets, FileError> {
+pub fn read_targets(path: &Path, arm: &PlanarArm) -> Result<Targets, FileError> {
     parse_targets(&read_text(path)?, path, arm)
 }

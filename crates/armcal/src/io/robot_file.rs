@@ -1,7 +1,7 @@
 //! The robot file (TOML, docs/formats.md): every kind, one reader. A file with
 //! `lengths` is a planar arm (`io::toml_file`); a file with `urdf` names a URDF chain
 //! (docs/spatial.md), which is the planar arm of model (1) when its joints turn about
-//! parallel axes (`model::planar_chain`) and a spatial serial arm otherwise.
+//! parallel axes (`model::planar::chain`) and a spatial serial arm otherwise.
 //!
 //! Units in files: lengths in the robot's `unit` ("mm" by default for URDF robots, or
 //! "m"), angles in degrees, prismatic joints in the length unit. Inside the library:
@@ -16,11 +16,11 @@ use toml::Spanned;
 use crate::error::FileError;
 use crate::io::text::{at, from_toml, read_text};
 use crate::io::urdf_file::{check_ranges, read_chain, ChainSelection};
-use crate::model::arm::{Arm, ArmSpec, Region};
 use crate::model::calibration_model::JointKind;
-use crate::model::planar_chain::{planar_chain, PlanarChain};
+use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
+use crate::model::planar::chain::{planar_chain, PlanarChain};
 use crate::model::robot::{LengthUnit, Robot, RobotModel, UrdfSource};
-use crate::model::spatial::{Box3, ErrorModel, Measure, SpatialArm};
+use crate::model::spatial::arm::{Box3, ErrorModel, Measure, SpatialArm};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -79,9 +79,9 @@ pub fn read_robot_file(path: &Path) -> Result<Robot, FileError> {
 
 /// The planar arm of a robot file (docs/formats.md "Robot file") from its text; `path`
 /// names it in errors. A file with `urdf` names a URDF chain: its planar arm when the
-/// chain is model (1) ([`crate::model::planar_chain`]), else [`FileError::Spatial`]
+/// chain is model (1) ([`crate::model::planar::chain`]), else [`FileError::Spatial`]
 /// (every kind of robot: [`parse_robot_file`]).
-pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
+pub fn parse_robot(text: &str, path: &Path) -> Result<PlanarArm, FileError> {
     let robot = parse_robot_file(text, path)?;
     match (robot.planar(), robot.not_planar()) {
         (Some(arm), _) => Ok(arm.clone()),
@@ -93,7 +93,7 @@ pub fn parse_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
 }
 
 /// Reads the planar arm of a robot file ([`parse_robot`]).
-pub fn read_robot(path: &Path) -> Result<Arm, FileError> {
+pub fn read_robot(path: &Path) -> Result<PlanarArm, FileError> {
     parse_robot(&read_text(path)?, path)
 }
 
@@ -262,11 +262,12 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
                     )
                 })?),
             };
-            let arm =
-                planar_arm(&chain, &name, raw.base_offset, sigma, plane_region).map_err(|source| FileError::Arm {
+            let arm = planar_arm(&chain, &name, raw.base_offset, sigma, plane_region).map_err(|source| {
+                FileError::PlanarArm {
                     path: path.to_path_buf(),
                     source,
-                })?;
+                }
+            })?;
             (RobotModel::Planar(arm), None)
         }
         Err(reason) => (
@@ -290,9 +291,9 @@ fn planar_arm(
     base_offset: bool,
     sigma: f64,
     region: Option<Region>,
-) -> Result<Arm, crate::error::ArmError> {
+) -> Result<PlanarArm, crate::error::ArmError> {
     let limited = chain.ranges.iter().any(|r| !r.is_full());
-    Arm::new(ArmSpec {
+    PlanarArm::new(PlanarArmSpec {
         name: Some(name.to_string()),
         lengths: chain.lengths.clone(),
         joint_min: limited.then(|| chain.ranges.iter().map(|r| r.min).collect()),

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{ArmError, DataError, FileError};
 use crate::io::text::*;
-use crate::model::arm::{Arm, ArmSpec, Region};
-use crate::model::geometric_errors::GeometricErrors;
+use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
+use crate::model::planar::geometric_errors::GeometricErrors;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -45,10 +45,10 @@ pub(crate) struct RegionToml {
 }
 
 /// A planar robot file (`lengths = […]`, no `urdf`) from its text.
-pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<Arm, FileError> {
+pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<PlanarArm, FileError> {
     let raw: RobotToml = from_toml(text, path)?;
     let deg = |v: &Option<Spanned<Vec<f64>>>| v.as_ref().map(|s| s.get_ref().iter().map(|d| d.to_radians()).collect());
-    let spec = ArmSpec {
+    let spec = PlanarArmSpec {
         name: raw.name.clone(),
         lengths: raw.lengths.get_ref().clone(),
         joint_min: deg(&raw.joint_min),
@@ -94,7 +94,7 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<Arm, FileErr
                 ));
             }
         };
-        spec.noise = Some(crate::model::noise::NoiseModel {
+        spec.noise = Some(crate::model::planar::noise::NoiseModel {
             covariance: cov,
             joint_sigma: t
                 .joint_sigma
@@ -102,7 +102,7 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<Arm, FileErr
                 .map_or(vec![0.0; n], |v| v.iter().map(|d| d.to_radians()).collect()),
         });
     }
-    Arm::new(spec).map_err(|e| {
+    PlanarArm::new(spec).map_err(|e| {
         let span = match &e {
             ArmError::NoLinks | ArmError::TooManyLinks { .. } | ArmError::BadLength { .. } => Some(raw.lengths.span()),
             ArmError::LimitCount { field, .. } | ArmError::BadLimit { field, .. } => {
@@ -121,7 +121,7 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<Arm, FileErr
         };
         match span {
             Some(span) => at(path, text, span, e.to_string()),
-            None => FileError::Arm {
+            None => FileError::PlanarArm {
                 path: path.to_path_buf(),
                 source: e,
             },
@@ -145,7 +145,7 @@ pub(crate) struct ErrorsToml {
 /// optional `base`. The counts must match the arm's n. Under a joint map the file's `dq`
 /// are offsets of the URDF's readings, returned in model (1)'s convention
 /// ([`GeometricErrors::file_convention`]).
-pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError> {
+pub fn parse_errors(text: &str, path: &Path, arm: &PlanarArm) -> Result<GeometricErrors, FileError> {
     let raw: ErrorsToml = from_toml(text, path)?;
     for (field, v) in [("dl", &raw.dl), ("dq", &raw.dq)] {
         if v.get_ref().len() != arm.n() {
@@ -217,7 +217,7 @@ pub fn parse_errors(text: &str, path: &Path, arm: &Arm) -> Result<GeometricError
 }
 
 /// Reads a geometric errors file.
-pub fn read_errors(path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError> {
+pub fn read_errors(path: &Path, arm: &PlanarArm) -> Result<GeometricErrors, FileError> {
     parse_errors(&read_text(path)?, path, arm)
 }
 
@@ -225,7 +225,7 @@ pub fn read_errors(path: &Path, arm: &Arm) -> Result<GeometricErrors, FileError>
 /// the matrix is p×p in the order (Δθ_1..Δθ_n in degrees, Δl_1..Δl_n, x₀, y₀).
 pub fn read_errors_with_covariance(
     path: &Path,
-    arm: &Arm,
+    arm: &PlanarArm,
 ) -> Result<(GeometricErrors, Option<crate::information::Covariance>), FileError> {
     let text = read_text(path)?;
     let (errors, _, cov) = parse_errors_with_covariance(&text, path, arm)?;
@@ -236,7 +236,7 @@ pub fn read_errors_with_covariance(
 pub(crate) fn parse_errors_with_covariance(
     text: &str,
     path: &Path,
-    arm: &Arm,
+    arm: &PlanarArm,
 ) -> Result<(GeometricErrors, Option<f64>, Option<crate::information::Covariance>), FileError> {
     let errors = parse_errors(text, path, arm)?;
     let raw: ErrorsToml = from_toml(text, path)?;
@@ -307,7 +307,7 @@ pub(crate) fn parse_errors_with_covariance(
 /// for the Δθ rows and columns; in the URDF readings' convention under a joint map, S·C·S
 /// with S = diag(s on the angles, 1 elsewhere)).
 pub fn errors_to_toml_with_covariance(
-    arm: &Arm,
+    arm: &PlanarArm,
     errors: &GeometricErrors,
     sigma_hat: Option<f64>,
     cov: Option<&crate::information::Covariance>,
@@ -336,7 +336,7 @@ pub fn errors_to_toml_with_covariance(
 
 /// Formats errors of `arm` (model (1)'s convention) as the TOML of docs/formats.md
 /// (degrees for `dq`; offsets of the URDF's readings under a joint map).
-pub fn errors_to_toml(arm: &Arm, errors: &GeometricErrors, comment: Option<&str>) -> String {
+pub fn errors_to_toml(arm: &PlanarArm, errors: &GeometricErrors, comment: Option<&str>) -> String {
     let errors = &errors.file_convention(arm);
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut s = String::new();

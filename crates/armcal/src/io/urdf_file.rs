@@ -15,8 +15,8 @@ use nalgebra::{Unit, Vector3};
 use crate::error::urdf::UrdfError;
 use crate::error::FileError;
 use crate::model::calibration_model::JointKind;
-use crate::model::chain::{placement, Chain, ChainJoint, Frame};
 use crate::model::joint::JointRange;
+use crate::model::spatial::chain::{placement, Chain, ChainJoint, Frame};
 
 /// Which chain to take from a URDF, and in which unit.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -1,4 +1,4 @@
-//! The calibrated URDF (SPEC `identify --urdf-out`): the nominal URDF with every
+//! The calibrated URDF (`identify --urdf-out`, docs/formats.md): the nominal URDF with every
 //! identified error applied to the joint origins, so that any URDF tool computes the
 //! calibrated forward kinematics.
 //!
@@ -12,12 +12,12 @@
 //! formatting (17 significant digits at most, never fewer than needed).
 
 use crate::error::FileError;
-use crate::model::planar_chain::planar_errors_as_placement;
+use crate::model::planar::chain::planar_errors_as_placement;
 use crate::model::robot::{LengthUnit, Robot, UrdfSource};
 use nalgebra::{Rotation3, Vector3};
 
-use crate::model::chain::{placement, placement_of, Frame};
-use crate::model::spatial::{ErrorModel, Measure};
+use crate::model::spatial::arm::{ErrorModel, Measure};
+use crate::model::spatial::chain::{placement, placement_of, Frame};
 
 fn pose_of(frame: &Frame, per_metre: f64) -> urdf_rs::Pose {
     let v = placement_of(frame);
@@ -137,7 +137,7 @@ pub fn calibrated_urdf_text(robot: &Robot, params: &[f64], planar_unit: LengthUn
         (Some(arm), Some(source)) => {
             let errors = arm.errors_from_params(params);
             let mut placed = source.clone();
-            placed.chain.errors = crate::model::spatial::ErrorModel::Placement;
+            placed.chain.errors = crate::model::spatial::arm::ErrorModel::Placement;
             let full = planar_errors_as_placement(&placed.chain, &errors).map_err(|reason| FileError::Spatial {
                 path: source.file.clone(),
                 reason,
@@ -157,7 +157,7 @@ pub fn calibrated_urdf_text(robot: &Robot, params: &[f64], planar_unit: LengthUn
     }
 }
 
-/// The calibrated planar arm as URDF (SPEC `identify --urdf-out` for planar arms): a
+/// The calibrated planar arm as URDF (`identify --urdf-out` for planar arms): a
 /// chain of revolute joints about z, `joint1`…`jointn` between `base_link`, `link1`…
 /// `linkn`, with the planar model (1) built into the origins: joint 1 at the base
 /// position (x₀, y₀) turned by Δq_1, joint k + 1 at (l_k + Δl_k, 0, 0) of link k turned
@@ -166,8 +166,8 @@ pub fn calibrated_urdf_text(robot: &Robot, params: &[f64], planar_unit: LengthUn
 /// Σ_k (l_k + Δl_k)·e^{iθ_k} + (x₀, y₀), the calibrated position, in any URDF tool.
 /// Lengths are converted to metres with `per_metre` length units per metre.
 pub fn planar_urdf(
-    arm: &crate::model::arm::Arm,
-    errors: &crate::model::geometric_errors::GeometricErrors,
+    arm: &crate::model::planar::arm::PlanarArm,
+    errors: &crate::model::planar::geometric_errors::GeometricErrors,
     per_metre: f64,
 ) -> urdf_rs::Robot {
     let n = arm.n();

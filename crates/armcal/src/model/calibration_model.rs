@@ -8,7 +8,7 @@
 //! joint Jacobian ∂f/∂q carries encoder noise into the observation. Written once against
 //! this trait: the iterative, weighted and robust estimators, the real information
 //! matrix and its D, A and E criteria, coordinate exchange, Monte Carlo and inverse
-//! kinematics. The planar [`Arm`](crate::model::arm::Arm) implements it (in
+//! kinematics. The planar [`PlanarArm`](crate::model::planar::arm::PlanarArm) implements it (in
 //! `planar.rs`) beside its own fast paths.
 
 use nalgebra::DMatrixViewMut;

@@ -10,7 +10,7 @@
 use nalgebra::{DMatrix, DMatrixViewMut, DVector, DVectorViewMut};
 
 use crate::model::calibration_model::CalibrationModel;
-use crate::model::noise::NoiseModel;
+use crate::model::planar::noise::NoiseModel;
 
 /// Per-observation noise: the device covariance and the encoder noise (module docs).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,8 +1,8 @@
 //! Calibration plans (the m poses Q_i of the paper, §II) and measurements (Q_i, P_i).
 
 use crate::error::DataError;
-use crate::model::arm::Arm;
-use crate::model::geometric_errors::GeometricErrors;
+use crate::model::planar::arm::PlanarArm;
+use crate::model::planar::geometric_errors::GeometricErrors;
 
 /// A calibration plan: m poses of n joint angles (rad), stored row by row.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,9 +58,9 @@ impl Plan {
         self.q.chunks_exact(self.n)
     }
     /// The plan in the readings of `arm`'s URDF joints, q = s·(θ − c)
-    /// ([`crate::model::joint_map`]); unchanged for an arm without a joint map. What
+    /// ([`crate::model::planar::joint_map`]); unchanged for an arm without a joint map. What
     /// every file, document and array that users see holds.
-    pub fn to_file(&self, arm: &Arm) -> Plan {
+    pub fn to_file(&self, arm: &PlanarArm) -> Plan {
         Plan {
             n: self.n,
             q: self.poses().flat_map(|t| arm.readings_of_angles(t)).collect(),
@@ -69,7 +69,7 @@ impl Plan {
 
     /// The plan of URDF joint readings `self` in model (1)'s angles θ = s·q + c, the
     /// inverse of [`Plan::to_file`].
-    pub fn from_file(self, arm: &Arm) -> Plan {
+    pub fn from_file(self, arm: &PlanarArm) -> Plan {
         if arm.joint_map().is_none() {
             return self;
         }
@@ -86,7 +86,7 @@ impl Plan {
 
     /// Checks the plan against the arm: n angles per pose, finite, within the limits,
     /// and at least one pose.
-    pub fn check(&self, arm: &Arm) -> Result<(), DataError> {
+    pub fn check(&self, arm: &PlanarArm) -> Result<(), DataError> {
         if self.m() == 0 {
             return Err(DataError::Empty);
         }
@@ -98,11 +98,11 @@ impl Plan {
 
     /// Checks a plan that is to be measured: [`Plan::check`], and every pose's nominal
     /// end-effector inside the arm's region (the field of view), when it has one.
-    pub fn check_measurable(&self, arm: &Arm) -> Result<(), DataError> {
+    pub fn check_measurable(&self, arm: &PlanarArm) -> Result<(), DataError> {
         self.check(arm)?;
         if let Some(region) = arm.region() {
             for (i, q) in self.poses().enumerate() {
-                let point = crate::model::kinematics::position(arm, q, None);
+                let point = crate::model::planar::kinematics::position(arm, q, None);
                 if !region.contains(point) {
                     return Err(DataError::OutsideRegion {
                         pose: i + 1,
@@ -138,12 +138,12 @@ pub struct Measurements {
 impl Measurements {
     /// The residual vectors P_i − f(Q_i) of eq. (3) of a planar arm: the measured
     /// positions minus model (1) of `arm` with `errors` (the nominal arm with `None`).
-    pub fn residuals(&self, arm: &Arm, errors: Option<&GeometricErrors>) -> Vec<[f64; 2]> {
+    pub fn residuals(&self, arm: &PlanarArm, errors: Option<&GeometricErrors>) -> Vec<[f64; 2]> {
         self.plan
             .poses()
             .zip(self.xy())
             .map(|(q, xy)| {
-                let f = crate::model::kinematics::position(arm, q, errors);
+                let f = crate::model::planar::kinematics::position(arm, q, errors);
                 [xy[0] - f[0], xy[1] - f[1]]
             })
             .collect()

@@ -3,8 +3,8 @@
 //! parameters its results report.
 //!
 //! A robot file is a planar arm of the paper's model (1) (`lengths = […]`, or a URDF
-//! chain whose joints turn about parallel axes, `model::planar_chain`), or a spatial
-//! serial arm from URDF (`model::spatial`). Both are a [`Robot`]: the commands take
+//! chain whose joints turn about parallel axes, `model::planar::chain`), or a spatial
+//! serial arm from URDF (`model::spatial::arm`). Both are a [`Robot`]: the commands take
 //! it and ask the capability [`Robot::planar`] for the planar fast paths (the exact
 //! complex estimator, the closed-form plans, D*, the certificate); everything else
 //! runs on the [`CalibrationModel`] of [`Robot::model`] (docs/architecture.md).
@@ -13,10 +13,10 @@
 //! Every file, document and array that users see holds the controller's joint
 //! readings in degrees (the length unit for prismatic joints); the library works in
 //! the model's coordinates (radians, and model (1)'s angles θ = s·q + c for a planar
-//! URDF chain, `model::joint_map`). [`Robot::readings_to_model`] and
+//! URDF chain, `model::planar::joint_map`). [`Robot::readings_to_model`] and
 //! [`Robot::model_to_readings`] are the one conversion at every boundary; the
 //! observation columns convert through [`Robot::observation_from_file`] (a pose's
-//! roll, pitch and yaw in degrees become the rotation vector of `model::spatial`).
+//! roll, pitch and yaw in degrees become the rotation vector of `model::spatial::arm`).
 //!
 //! # Reported parameters
 //! Results name their parameters as the errors file does ([`Robot::parameters`]): a
@@ -25,7 +25,7 @@
 //! link orientations (Δθ, Δl, base). Reported values are r = T·π with T of
 //! [`Robot::report_matrix`] (for a planar arm Δq_k = s_k·(Δθ_k − Δθ_{k−1}), the
 //! offsets of the readings; the identity for a spatial arm), so a covariance C of π
-//! reports as T·C·Tᵀ (docs/theory.md §9).
+//! reports as T·C·Tᵀ (docs/theory.md §7).
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -33,13 +33,13 @@ use std::sync::{Arc, Mutex};
 use nalgebra::{DMatrix, Rotation3, Vector3};
 
 use crate::error::{ArmError, DataError, NotPlanar};
-use crate::model::arm::Arm;
 use crate::model::calibration_model::{CalibrationModel, JointKind, Param, ParamKind};
-use crate::model::chain::log_map;
-use crate::model::geometric_errors::GeometricErrors;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
-use crate::model::spatial::{Measure, SpatialArm};
+use crate::model::planar::arm::PlanarArm;
+use crate::model::planar::geometric_errors::GeometricErrors;
+use crate::model::spatial::arm::{Measure, SpatialArm};
+use crate::model::spatial::chain::log_map;
 
 /// The length unit of a robot's files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -87,7 +87,7 @@ pub struct UrdfSource {
 #[derive(Debug, Clone)]
 pub enum RobotModel {
     /// The planar arm of model (1): a planar robot file or a planar URDF chain.
-    Planar(Arm),
+    Planar(PlanarArm),
     /// A spatial serial arm from URDF.
     Spatial {
         /// The model.
@@ -149,7 +149,7 @@ impl Memo {
 
 impl Robot {
     /// A planar arm given directly (no file, no URDF).
-    pub fn from_arm(arm: Arm) -> Robot {
+    pub fn from_arm(arm: PlanarArm) -> Robot {
         Robot {
             name: arm.name().map(str::to_string),
             model: RobotModel::Planar(arm),
@@ -199,7 +199,7 @@ impl Robot {
 
     /// The planar arm of model (1), when the robot is one: the capability the planar
     /// fast paths ask for.
-    pub fn planar(&self) -> Option<&Arm> {
+    pub fn planar(&self) -> Option<&PlanarArm> {
         match &self.model {
             RobotModel::Planar(arm) => Some(arm),
             RobotModel::Spatial { .. } => None,
@@ -249,7 +249,7 @@ impl Robot {
     }
 
     /// The measurement σ per position coordinate: a planar arm's `sigma` (the device
-    /// σ of its `[noise]` table, [`Arm::effective_sigma`]), a spatial robot's `sigma`.
+    /// σ of its `[noise]` table, [`PlanarArm::effective_sigma`]), a spatial robot's `sigma`.
     pub fn sigma(&self) -> Option<f64> {
         match &self.model {
             RobotModel::Planar(arm) => arm.effective_sigma(),
@@ -267,7 +267,7 @@ impl Robot {
 
     /// The robot with measurement σ `sigma` (finite, > 0): under a planar `[noise]`
     /// table the device covariance is scaled to that per-coordinate RMS
-    /// ([`Arm::with_sigma`]); the orientation σ of a pose measurement is kept.
+    /// ([`PlanarArm::with_sigma`]); the orientation σ of a pose measurement is kept.
     pub fn with_sigma(&self, sigma: f64) -> Result<Robot, ArmError> {
         let mut r = self.clone();
         match &mut r.model {
@@ -385,7 +385,7 @@ impl Robot {
     /// [`Robot::readings_to_model`] in place, for one pose or many back to back.
     pub fn readings_to_model_in(&self, values: &mut [f64]) {
         let n = self.n().max(1);
-        let map = self.planar().and_then(Arm::joint_map);
+        let map = self.planar().and_then(PlanarArm::joint_map);
         for row in values.chunks_mut(n) {
             for (j, v) in row.iter_mut().enumerate() {
                 if self.joint_kind(j) == JointKind::Revolute {
@@ -786,7 +786,7 @@ impl Robot {
     pub fn is_base_parameter(&self, j: usize) -> bool {
         match &self.model {
             RobotModel::Planar(arm) => j >= 2 * arm.n(),
-            RobotModel::Spatial { arm, .. } => arm.errors == crate::model::spatial::ErrorModel::Placement && j < 6,
+            RobotModel::Spatial { arm, .. } => arm.errors == crate::model::spatial::arm::ErrorModel::Placement && j < 6,
         }
     }
 

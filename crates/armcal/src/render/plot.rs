@@ -336,14 +336,14 @@ fn bounds(v: &[f64]) -> (f64, f64) {
 // Drawings of the arm: plans, accuracy maps, calibration results.
 // ---------------------------------------------------------------------------------
 
-use crate::model::arm::Arm;
+use crate::model::planar::arm::PlanarArm;
 
-use crate::model::geometric_errors::GeometricErrors;
-use crate::model::kinematics::link_points;
 use crate::model::plan::Plan;
+use crate::model::planar::geometric_errors::GeometricErrors;
+use crate::model::planar::kinematics::link_points;
 
 /// The closed outline of a `[region]` box.
-fn region_outline(reg: &crate::model::arm::Region) -> Vec<(f64, f64)> {
+fn region_outline(reg: &crate::model::planar::arm::Region) -> Vec<(f64, f64)> {
     vec![
         (reg.x[0], reg.y[0]),
         (reg.x[1], reg.y[0]),
@@ -356,8 +356,8 @@ fn region_outline(reg: &crate::model::arm::Region) -> Vec<(f64, f64)> {
 /// The reachable annulus of the nominal arm: without joint limits
 /// r_max = Σ l_k, r_min = max(0, 2·max l_k − Σ l_k); with limits on joints 2..n, the
 /// extreme radii over 20000 configurations sampled within them (q_1 only rotates).
-pub fn reachable_annulus(arm: &Arm) -> (f64, f64) {
-    let r = crate::model::reach::radii(arm, None);
+pub fn reachable_annulus(arm: &PlanarArm) -> (f64, f64) {
+    let r = crate::model::planar::reach::radii(arm, None);
     (r.inner, r.outer)
 }
 
@@ -384,7 +384,7 @@ fn circle_points(r: f64, c: (f64, f64)) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn workspace_box(arm: &Arm) -> (f64, f64, f64, f64) {
+fn workspace_box(arm: &PlanarArm) -> (f64, f64, f64, f64) {
     let r = arm.reach() * 1.08;
     let (mut x0, mut x1, mut y0, mut y1) = (-r, r, -r, r);
     if let Some(reg) = arm.region() {
@@ -403,7 +403,7 @@ fn workspace_box(arm: &Arm) -> (f64, f64, f64, f64) {
 /// numbered at its end-effector; the base; the reachable annulus; the `[region]` box;
 /// the end-effector points. Lines thin out and labels shrink as m grows, so that 100
 /// poses stay legible.
-pub fn plan_svg(arm: &Arm, plan: &Plan, title: &str) -> Result<String, PlotError> {
+pub fn plan_svg(arm: &PlanarArm, plan: &Plan, title: &str) -> Result<String, PlotError> {
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, (900, 960)).into_drawing_area();
@@ -589,7 +589,13 @@ pub fn plan_svg(arm: &Arm, plan: &Plan, title: &str) -> Result<String, PlotError
 /// end-effector falls in it (the arm is redundant for n ≥ 3). The plan's end-effector
 /// points are marked. `samples` configurations are drawn uniformly within the joint
 /// limits.
-pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed: u64) -> Result<String, PlotError> {
+pub fn accuracy_map_svg(
+    arm: &PlanarArm,
+    plan: &Plan,
+    sigma: f64,
+    samples: usize,
+    seed: u64,
+) -> Result<String, PlotError> {
     use num_complex::Complex64;
     use rand::SeedableRng;
 
@@ -606,16 +612,19 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
     let mut q = vec![0.0; arm.n()];
     for _ in 0..samples {
         for (a, l) in q.iter_mut().zip(arm.limits()) {
-            *a = crate::model::feasible::sample_range(&mut rng, l);
+            *a = crate::model::planar::feasible::sample_range(&mut rng, l);
         }
-        let p = crate::model::kinematics::position(arm, &q, None);
+        let p = crate::model::planar::kinematics::position(arm, &q, None);
         let ix = ((p[0] - x0) / (x1 - x0) * cells as f64).floor();
         let iy = ((p[1] - y0) / (y1 - y0) * cells as f64).floor();
         if ix < 0.0 || iy < 0.0 || ix >= cells as f64 || iy >= cells as f64 {
             continue;
         }
         design_row(arm, &q, &mut row);
-        let v = sigma * (2.0 * crate::information::criteria::quad(&h, &row)).max(0.0).sqrt();
+        let v = sigma
+            * (2.0 * crate::information::planar::criteria::quad(&h, &row))
+                .max(0.0)
+                .sqrt();
         let k = iy as usize * cells + ix as usize;
         if worst[k].is_nan() || v > worst[k] {
             worst[k] = v;
@@ -667,7 +676,7 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
         let tips: Vec<(f64, f64)> = shown
             .iter()
             .map(|&i| {
-                let p = crate::model::kinematics::position(arm, poses[i], None);
+                let p = crate::model::planar::kinematics::position(arm, poses[i], None);
                 (p[0], p[1])
             })
             .collect();
@@ -753,7 +762,7 @@ pub fn accuracy_map_svg(arm: &Arm, plan: &Plan, sigma: f64, samples: usize, seed
 /// The residual vectors of a calibration drawn on the workspace: an arrow from each
 /// measured end-effector position, scaled by `scale` (a scale bar gives the true length).
 pub fn residuals_svg(
-    arm: &Arm,
+    arm: &PlanarArm,
     plan: &Plan,
     residuals: &[[f64; 2]],
     errors: &GeometricErrors,
@@ -812,7 +821,7 @@ pub fn residuals_svg(
         }
         for &i in &shown {
             let (q, res) = (poses[i], &residuals[i]);
-            let p = crate::model::kinematics::position(arm, q, Some(errors));
+            let p = crate::model::planar::kinematics::position(arm, q, Some(errors));
             let tip = (p[0] + scale * res[0], p[1] + scale * res[1]);
             chart
                 .draw_series(std::iter::once(PathElement::new(

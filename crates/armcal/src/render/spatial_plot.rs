@@ -7,7 +7,7 @@ use plotters::prelude::*;
 
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::plan::Plan;
-use crate::model::spatial::{Box3, SpatialArm};
+use crate::model::spatial::arm::{Box3, SpatialArm};
 use crate::render::plot::{PlotError, PALETTE};
 
 fn perr<E: std::fmt::Display>(e: E) -> PlotError {

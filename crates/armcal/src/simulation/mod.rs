@@ -1,27 +1,16 @@
-//! Simulation: a virtual robot (`synthesize`) and the Monte Carlo engine that measures
-//! the spread of identified errors over repeated noisy experiments (paper §VI).
-//!
-//! Every trial draws iid N(0, σ²) noise on x and y of the true arm's positions and runs
-//! the chosen estimator in full. For a fixed plan both estimators share one factored
-//! solution operator P = R⁻¹Qᴴ of the complex design E = QR (docs/theory.md §2):
-//! - exact: z = P·u;
-//! - iterative (Steps 1–5): the Jacobian of (8) at the current estimate is J_ab·T, with
-//!   J_ab the constant real form of E and T the 2×2 block map (δl, δθ) ↦ δz per link,
-//!   so the Gauss–Newton step is T⁻¹·(P·residual): the same step as a QR solve of (11)
-//!   with J at the corrected model, at O(m·p) per iteration and n sin/cos.
-//!
-//! Trial t draws its noise from PCG64 (128-bit LCG with XSL-RR output) whose state comes
-//! from the seed and whose stream (increment) is t: each trial has its own sequence,
-//! so results do not depend on the number of threads or on how trials are scheduled.
+//! Virtual experiments: measurements of a true robot with noise, and the Monte Carlo
+//! engine that measures the spread of identified errors over repeated experiments
+//! (paper §VI). For every model: synthesis and Monte Carlo (`monte_carlo`) on the one
+//! loop of seeded trials (`trials`, `streams`: the result does not depend on the thread
+//! count). For the planar arm its fast paths (`planar/`): one factored solution
+//! operator for every trial of a plan.
 
-pub mod model_simulation;
 pub mod monte_carlo;
-pub mod plan_solver;
-pub mod planar_monte_carlo;
+pub mod planar;
 pub mod streams;
-pub mod synth;
+pub mod trials;
 
-pub use plan_solver::{PlanSolver, TrialEstimate, Workspace};
-pub use planar_monte_carlo::{simulate, SimulationOptions, SimulationResult};
+pub use planar::monte_carlo::{simulate, SimulationOptions, SimulationResult};
+pub use planar::plan_solver::{PlanSolver, TrialEstimate, Workspace};
+pub use planar::synth::{synth_rng, synthesize, synthesize_noise};
 pub use streams::{trial_positions, trial_rng};
-pub use synth::{synth_rng, synthesize, synthesize_noise};

@@ -1,54 +1,221 @@
-//! The one Monte Carlo loop: N trials in fixed chunks of [`CHUNK`] run in parallel
-//! (rayon), each chunk with its own sums and scratch, merged in chunk order. Trial t
-//! draws from its own stream, so the result does not depend on the thread count or the
-//! schedule. A cancel flag, polled per chunk, stops the run with [`Error::Cancelled`].
+//! Synthesis and Monte Carlo for any [`CalibrationModel`], on the one loop of
+//! [`monte_carlo`](crate::simulation::trials).
+//!
+//! A virtual experiment: the robot with parameters π* goes to the commanded poses q_i;
+//! the encoders report q_i + ε_q (ε_q ~ N(0, diag σ_q²)); the device measures
+//! f(q_i, π*) ⊕ ε with ε ~ N(0, Σ_dev) (by its Cholesky factor). Each trial runs the
+//! generic Gauss–Newton iteration with the rows whitened by the noise model, and the
+//! spread of π̂ − π* is set beside the prediction M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ (16) at π*.
+//!
+//! The plan's rank is checked once, before the trials, by the QR factor R* of the
+//! whitened Jacobian at π*, which also gives M⁻¹ = R*⁻¹R*⁻ᵀ and preconditions every
+//! trial's linear steps (`estimate/preconditioned.rs`). Each trial starts from
+//! π*: the least-squares optimum it converges to is the one a fit from the nominal
+//! model finds (it is unique within O(σ) of π*; a test checks the two agree), and the
+//! start saves the iterations that cover the distance from nominal to π*. The spread
+//! is that of the estimator, not of its starting point.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-use rayon::prelude::*;
+use nalgebra::DMatrix;
+use rand::Rng;
+use rand_distr::StandardNormal;
 
-use crate::error::{Error, Result};
+use crate::error::{DataError, Error, Result};
+use crate::estimate::identification::IterativeOptions;
+use crate::estimate::preconditioned::{iterate_preconditioned, Preconditioner};
+use crate::information::matrix::rank_deficiency;
+use crate::model::calibration_model::CalibrationModel;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::Plan;
+use crate::simulation::streams::trial_rng;
+use crate::simulation::trials::run_trials;
 
-/// Trials per parallel work unit (fixed, so that sums are added in the same order
-/// whatever the thread count).
-pub const CHUNK: usize = 512;
+/// Options of a generic Monte Carlo run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelSimulationOptions {
+    /// Trials N (at least 2).
+    pub trials: usize,
+    /// Seed of the per-trial streams.
+    pub seed: u64,
+    /// The estimator's options.
+    pub iterative: IterativeOptions,
+}
 
-/// Runs trials 0..`trials`: `state` makes a chunk's sums and scratch, `trial(state, t)`
-/// runs trial t, and `merge(acc, state)` folds the chunks' states into `init` in chunk
-/// order. `progress` is called with the number of trials each finished chunk ran.
-pub fn run_trials<St: Send, Acc>(
-    trials: usize,
-    progress: &(dyn Fn(usize) + Sync),
-    cancel: &AtomicBool,
-    state: impl Fn() -> St + Sync,
-    trial: impl Fn(&mut St, usize) + Sync,
-    merge: impl Fn(Acc, &St) -> Acc,
-    init: Acc,
-) -> Result<Acc> {
-    let chunks: Vec<(usize, usize)> = (0..trials)
-        .step_by(CHUNK)
-        .map(|s| (s, (s + CHUNK).min(trials)))
-        .collect();
-    let partial: Vec<Option<St>> = chunks
-        .par_iter()
-        .map(|&(a, b)| {
-            if cancel.load(Ordering::Relaxed) {
-                return None;
-            }
-            let mut st = state();
-            for t in a..b {
-                trial(&mut st, t);
-            }
-            progress(b - a);
-            Some(st)
-        })
-        .collect();
-    let mut acc = init;
-    for p in &partial {
-        match p {
-            Some(s) => acc = merge(acc, s),
-            None => return Err(Error::Cancelled),
+impl Default for ModelSimulationOptions {
+    fn default() -> Self {
+        ModelSimulationOptions {
+            trials: 1000,
+            seed: 2011,
+            iterative: IterativeOptions::default(),
         }
     }
-    Ok(acc)
+}
+
+/// Empirical statistics of π̂ − π* beside the prediction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSimulation {
+    /// Trials whose fit succeeded.
+    pub trials: usize,
+    /// Trials whose fit failed (not converged or rank deficient).
+    pub failed: usize,
+    /// Mean of π̂_j − π*_j.
+    pub bias: Vec<f64>,
+    /// Standard deviation of π̂_j over the trials.
+    pub std: Vec<f64>,
+    /// The predicted standard deviation √(M⁻¹)_jj.
+    pub predicted_std: Vec<f64>,
+}
+
+/// One virtual experiment (module docs) drawn from `rng`: the reported poses and the
+/// m·d observations.
+pub fn synthesize_model<M: CalibrationModel + ?Sized, R: Rng + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    truth: &[f64],
+    noise: &ObservationNoise,
+    rng: &mut R,
+) -> Result<(Plan, Vec<f64>)> {
+    let exact = exact_observations(model, plan, truth);
+    synthesize_from(model, plan, &exact, &device_factor(noise)?, noise, rng)
+}
+
+/// f(q_i, π*) at every commanded pose: the noise-free experiment, the same in every
+/// trial.
+fn exact_observations<M: CalibrationModel + ?Sized>(model: &M, plan: &Plan, truth: &[f64]) -> Vec<f64> {
+    let d = model.obs_dim();
+    let mut exact = vec![0.0; plan.m() * d];
+    for (i, q) in plan.poses().enumerate() {
+        model.predict(q, truth, &mut exact[i * d..(i + 1) * d]);
+    }
+    exact
+}
+
+/// The Cholesky factor L of Σ_dev = L·Lᵀ that colours the standard normal draws;
+/// Σ_dev = 0 (a noise-free experiment) is its own factor.
+fn device_factor(noise: &ObservationNoise) -> Result<DMatrix<f64>> {
+    if noise.device.iter().all(|&v| v == 0.0) {
+        return Ok(noise.device.clone());
+    }
+    Ok(noise
+        .device
+        .clone()
+        .cholesky()
+        .ok_or(DataError::BadCovariance { pose: 1 })?
+        .l())
+}
+
+/// The noise of one experiment around its noise-free observations `exact`: per pose,
+/// d device draws coloured by `l`, then one encoder draw per joint.
+fn synthesize_from<M: CalibrationModel + ?Sized, R: Rng + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    exact: &[f64],
+    l: &DMatrix<f64>,
+    noise: &ObservationNoise,
+    rng: &mut R,
+) -> Result<(Plan, Vec<f64>)> {
+    let d = model.obs_dim();
+    let mut reported = Vec::with_capacity(plan.as_flat().len());
+    let mut obs = vec![0.0; plan.m() * d];
+    let (mut e, mut delta) = (vec![0.0; d], vec![0.0; d]);
+    for (i, q) in plan.poses().enumerate() {
+        for v in e.iter_mut() {
+            *v = rng.sample(StandardNormal);
+        }
+        for k in 0..d {
+            delta[k] = (0..=k).map(|c| l[(k, c)] * e[c]).sum::<f64>();
+        }
+        model.displace(&exact[i * d..(i + 1) * d], &delta, &mut obs[i * d..(i + 1) * d]);
+        for (j, &a) in q.iter().enumerate() {
+            let s = noise.joint_sigma.get(j).copied().unwrap_or(0.0);
+            let eq: f64 = rng.sample(StandardNormal);
+            reported.push(a + s * eq);
+        }
+    }
+    Ok((Plan::from_flat(plan.n(), reported)?, obs))
+}
+
+/// Monte Carlo for any model (module docs): N trials on [`trial_rng`] streams, so the
+/// result does not depend on the thread count.
+pub fn simulate_model<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    truth: &[f64],
+    noise: &ObservationNoise,
+    options: &ModelSimulationOptions,
+    progress: &(dyn Fn(usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<ModelSimulation> {
+    options.iterative.validate()?;
+    let p = model.layout().len();
+    if truth.len() != p {
+        return Err(DataError::Length {
+            field: "truth",
+            expected: p,
+            found: truth.len(),
+        }
+        .into());
+    }
+    if options.trials < 2 {
+        return Err(crate::error::OptionsError::OutOfRange {
+            name: "trials",
+            value: options.trials as f64,
+            requirement: "at least 2",
+        }
+        .into());
+    }
+    if let Some(verdict) = rank_deficiency(model, plan, truth, Some(noise)) {
+        return Err(Error::RankDeficient(Box::new(verdict)));
+    }
+    let singular = || Error::Data(DataError::BadCovariance { pose: 1 });
+    let pre = Preconditioner::at(model, plan, truth, Some(noise))?.ok_or_else(singular)?;
+    let predicted = pre.inverse_gram().ok_or_else(singular)?;
+    let (exact, l) = (exact_observations(model, plan, truth), device_factor(noise)?);
+    let predicted_std = (0..p).map(|j| predicted[(j, j)].max(0.0).sqrt()).collect();
+    // Per chunk: Σ(π̂ − π*), Σ(π̂ − π*)², successes, failures.
+    let new_state = || (vec![0.0; p], vec![0.0; p], 0usize, 0usize);
+    let (s1, s2, ok, failed) = run_trials(
+        options.trials,
+        progress,
+        cancel,
+        new_state,
+        |(s1, s2, ok, failed), t| {
+            let mut rng = trial_rng(options.seed, t as u64);
+            let fitted = synthesize_from(model, plan, &exact, &l, noise, &mut rng).and_then(|(reported, obs)| {
+                iterate_preconditioned(model, &reported, &obs, Some(noise), &options.iterative, truth, &pre)
+            });
+            match fitted {
+                Ok((estimate, _)) => {
+                    for j in 0..p {
+                        let e = estimate[j] - truth[j];
+                        s1[j] += e;
+                        s2[j] += e * e;
+                    }
+                    *ok += 1;
+                }
+                Err(_) => *failed += 1,
+            }
+        },
+        |(mut a1, mut a2, aok, af), (s1, s2, ok, failed)| {
+            for j in 0..p {
+                a1[j] += s1[j];
+                a2[j] += s2[j];
+            }
+            (a1, a2, aok + ok, af + failed)
+        },
+        new_state(),
+    )?;
+    let nt = ok.max(2) as f64;
+    let bias: Vec<f64> = s1.iter().map(|s| s / nt).collect();
+    let std = (0..p)
+        .map(|j| ((s2[j] - nt * bias[j] * bias[j]) / (nt - 1.0)).max(0.0).sqrt())
+        .collect();
+    Ok(ModelSimulation {
+        trials: ok,
+        failed,
+        bias,
+        std,
+        predicted_std,
+    })
 }

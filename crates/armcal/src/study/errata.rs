@@ -2,7 +2,7 @@
 //! computed value (docs/theory.md §6).
 
 use crate::information::Information;
-use crate::model::arm::{Arm, ArmSpec};
+use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
 
 use crate::study::figures::*;
 use crate::study::paper::*;
@@ -201,10 +201,10 @@ fn model_errata() -> Vec<Erratum> {
     let plan = paper_plan(&arm, 20);
     let info = Information::new(&arm, &plan);
     // Base frame.
-    let arm_b = Arm::new(ArmSpec {
+    let arm_b = PlanarArm::new(PlanarArmSpec {
         lengths: PAPER_LENGTHS.to_vec(),
         base_offset: true,
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .expect("valid arm");
     let info_b = Information::new(&arm_b, &plan);

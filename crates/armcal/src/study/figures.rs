@@ -10,9 +10,9 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::estimate::{IterativeOptions, Method};
 use crate::information::Information;
-use crate::model::arm::Arm;
-use crate::model::feasible::Feasible;
 use crate::model::plan::Plan;
+use crate::model::planar::arm::PlanarArm;
+use crate::model::planar::feasible::Feasible;
 use crate::simulation::{simulate, SimulationOptions};
 
 use crate::study::paper::*;
@@ -53,7 +53,7 @@ pub(crate) fn histogram(v: &[f64], lo: f64, hi: f64, bins: usize) -> Histogram {
     }
 }
 
-pub(crate) fn random_plan_stream(arm: &Arm, m: usize, seed: u64, stream: u64) -> Plan {
+pub(crate) fn random_plan_stream(arm: &PlanarArm, m: usize, seed: u64, stream: u64) -> Plan {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(stream);
     let feas = Feasible::new(arm);

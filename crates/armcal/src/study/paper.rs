@@ -1,9 +1,9 @@
 //! The paper's arms, errors and noise, and its printed figures kept as data beside the
 //! code that checks them (Table III, §VI).
 
-use crate::model::arm::{Arm, ArmSpec};
+use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
 
-use crate::model::geometric_errors::GeometricErrors;
+use crate::model::planar::geometric_errors::GeometricErrors;
 
 /// The paper's link lengths (mm), §V and §VI.
 pub const PAPER_LENGTHS: [f64; 4] = [260.0, 180.0, 120.0, 100.0];
@@ -81,12 +81,12 @@ pub(crate) const SEC6_PRINTED_REDUCTION_MM: (f64, f64) = (0.022, 0.005);
 pub(crate) const SEC6_PRINTED_REDUCTION_M: (usize, usize) = (4, 20);
 
 /// The paper's arm with n links.
-pub fn paper_arm(n: usize) -> Arm {
-    Arm::new(ArmSpec {
+pub fn paper_arm(n: usize) -> PlanarArm {
+    PlanarArm::new(PlanarArmSpec {
         name: Some(format!("paper-{n}link")),
         lengths: PAPER_LENGTHS[..n].to_vec(),
         sigma: Some(PAPER_SIGMA),
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .expect("the paper's lengths are valid")
 }

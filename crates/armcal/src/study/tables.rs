@@ -9,8 +9,8 @@ use crate::design::{fourier, poses_for_target, AccuracyTarget, DesignOptions};
 use crate::error::{Error, Result};
 use crate::estimate::{IterativeOptions, Method};
 use crate::information::Information;
-use crate::model::arm::Arm;
 use crate::model::plan::Plan;
+use crate::model::planar::arm::PlanarArm;
 use crate::simulation::{simulate, SimulationOptions};
 
 use crate::study::paper::*;
@@ -24,7 +24,7 @@ pub(crate) fn stds_from_cov(c: &crate::information::Covariance) -> Stds {
     }
 }
 
-pub(crate) fn formula_25(arm: &Arm, m: usize, sigma: f64) -> Stds {
+pub(crate) fn formula_25(arm: &PlanarArm, m: usize, sigma: f64) -> Stds {
     let s = sigma / (m as f64).sqrt();
     let l = arm.lengths();
     Stds {
@@ -46,7 +46,7 @@ pub(crate) fn formula_25(arm: &Arm, m: usize, sigma: f64) -> Stds {
 
 /// An optimal plan of the paper's kind for (n, m): a Fourier plan when m ≥ n, else the
 /// same construction with m poses (not identifiable: too few poses).
-pub(crate) fn paper_plan(arm: &Arm, m: usize) -> Plan {
+pub(crate) fn paper_plan(arm: &PlanarArm, m: usize) -> Plan {
     match fourier(arm, m, 1) {
         Ok(p) => p,
         Err(_) => {

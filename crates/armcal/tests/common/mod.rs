@@ -3,13 +3,13 @@
 
 use std::f64::consts::PI;
 
-use armcal::{Arm, ArmSpec, GeometricErrors, Plan};
+use armcal::{GeometricErrors, Plan, PlanarArm, PlanarArmSpec};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// The paper's arms: l = 260, 180, 120, 100 mm, truncated to n links.
-pub fn paper_arm(n: usize) -> Arm {
-    Arm::with_lengths(&[260.0, 180.0, 120.0, 100.0][..n]).unwrap()
+pub fn paper_arm(n: usize) -> PlanarArm {
+    PlanarArm::with_lengths(&[260.0, 180.0, 120.0, 100.0][..n]).unwrap()
 }
 
 /// The paper's errors: Δl = 1.5, −0.6, −0.4, 0.7 mm; Δq = 0.5°, −0.5°, 0.7°, −0.3°.
@@ -51,12 +51,12 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
 }
 
 /// A random arm with n links of lengths in [10, 500].
-pub fn random_arm(rng: &mut ChaCha8Rng, n: usize, base: bool) -> Arm {
+pub fn random_arm(rng: &mut ChaCha8Rng, n: usize, base: bool) -> PlanarArm {
     let lengths = (0..n).map(|_| rng.random_range(10.0..500.0)).collect();
-    Arm::new(ArmSpec {
+    PlanarArm::new(PlanarArmSpec {
         lengths,
         base_offset: base,
-        ..ArmSpec::default()
+        ..PlanarArmSpec::default()
     })
     .unwrap()
 }
@@ -70,7 +70,7 @@ pub fn random_plan(rng: &mut ChaCha8Rng, n: usize, m: usize) -> Plan {
 }
 
 /// Random errors: Δl up to 1% of the length, Δq up to 1°.
-pub fn random_errors(rng: &mut ChaCha8Rng, arm: &Arm) -> GeometricErrors {
+pub fn random_errors(rng: &mut ChaCha8Rng, arm: &PlanarArm) -> GeometricErrors {
     GeometricErrors {
         dl: arm
             .lengths()

@@ -1,0 +1,244 @@
+//! The information of a plan for any [`CalibrationModel`]: the whitened rows of one
+//! pose, the real information matrix M = Σ_i J̃_iᵀJ̃_i of eqs. (17)–(19), its scaled form
+//! and the D, A and E criteria, and the verdict on rank deficiency.
+//!
+//! J̃_i = L_i⁻¹·J_i is pose i's identification Jacobian whitened by its observation
+//! covariance Σ_i = L_i·L_iᵀ ([`ObservationNoise`]); without a noise model J̃_i = J_i
+//! and the covariance of the estimate is σ²·M⁻¹ (16). The criteria are taken on the
+//! scaled matrix M_s = S·M·S with S = diag(s_j) of the layout, so that they do not
+//! depend on units:
+//! - D: (1/p)·log det M_s, maximise;
+//! - A: (1/p)·tr M_s⁻¹, minimise;
+//! - E: λ_min(M_s), maximise.
+
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+
+use crate::error::identifiability::{Combination, RankDeficiency};
+use crate::error::DataError;
+use crate::information::criterion::Criterion;
+use crate::model::calibration_model::CalibrationModel;
+use crate::model::observation_noise::ObservationNoise;
+use crate::model::plan::Plan;
+
+/// One pose's whitened Jacobian rows J̃ (d × p) and whitened residual r̃ (d).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseRows {
+    /// J̃ = L⁻¹·∂f/∂π.
+    pub jacobian: DMatrix<f64>,
+    /// r̃ = L⁻¹·(y − f(q, π)); zeros when no observation is given.
+    pub residual: DVector<f64>,
+}
+
+/// The rows of pose `q` at parameters `params`: the one residual routine (y − f) and
+/// the one whitening step of the generic algorithms. `None` when the observation
+/// covariance is not positive definite.
+pub fn pose_rows<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    params: &[f64],
+    observed: Option<&[f64]>,
+    noise: Option<&ObservationNoise>,
+) -> Option<PoseRows> {
+    let d = model.obs_dim();
+    let mut rows = PoseRows {
+        jacobian: DMatrix::zeros(d, params.len()),
+        residual: DVector::zeros(d),
+    };
+    let mut f = vec![0.0; d];
+    pose_rows_into(model, q, params, observed, noise, &mut rows, &mut f).then_some(rows)
+}
+
+/// [`pose_rows`] into reused buffers (`rows` d × p and d, `f` d), for the loops over
+/// poses; false when the observation covariance is not positive definite.
+pub fn pose_rows_into<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    params: &[f64],
+    observed: Option<&[f64]>,
+    noise: Option<&ObservationNoise>,
+    rows: &mut PoseRows,
+    f: &mut [f64],
+) -> bool {
+    match observed {
+        Some(y) => {
+            model.predict_with_jacobian(q, params, f, rows.jacobian.as_view_mut());
+            model.residual(y, f, rows.residual.as_mut_slice());
+        }
+        None => {
+            model.param_jacobian(q, params, rows.jacobian.as_view_mut());
+            rows.residual.fill(0.0);
+        }
+    }
+    match noise {
+        Some(nm) => nm.whiten(model, q, params, &mut rows.jacobian, &mut rows.residual),
+        None => true,
+    }
+}
+
+/// The whitened Jacobian J̃ (m·d × p) and residual r̃ (m·d) of a whole plan at π, pose
+/// i in rows i·d…, from one [`CalibrationModel::predict_many_with_jacobian`] call (so
+/// a model's work that depends on π alone is done once); reused across iterations.
+pub(crate) struct WhitenedSystem {
+    /// J̃.
+    pub jacobian: DMatrix<f64>,
+    /// r̃.
+    pub residual: DVector<f64>,
+    predicted: Vec<f64>,
+}
+
+impl WhitenedSystem {
+    /// A system of `rows` = m·d rows and p columns.
+    pub fn new(rows: usize, p: usize) -> WhitenedSystem {
+        WhitenedSystem {
+            jacobian: DMatrix::zeros(rows, p),
+            residual: DVector::zeros(rows),
+            predicted: vec![0.0; rows],
+        }
+    }
+
+    /// Fills J̃ and r̃ = L⁻¹(y ⊖ f) at `params` (r̃ = 0 without observations).
+    pub fn fill<M: CalibrationModel + ?Sized>(
+        &mut self,
+        model: &M,
+        plan: &Plan,
+        params: &[f64],
+        observations: Option<&[f64]>,
+        noise: Option<&ObservationNoise>,
+    ) -> Result<(), DataError> {
+        let d = model.obs_dim();
+        model.predict_many_with_jacobian(plan.as_flat(), params, &mut self.predicted, self.jacobian.as_view_mut());
+        // A noise the same at every pose is a scaling of rows, applied column by column.
+        let uniform = noise.and_then(ObservationNoise::row_scales);
+        if let Some(scales) = &uniform {
+            let w = scales.as_ref().ok_or(DataError::BadCovariance { pose: 1 })?;
+            for mut column in self.jacobian.column_iter_mut() {
+                for (v, s) in column.iter_mut().zip(w.iter().cycle()) {
+                    *v *= s;
+                }
+            }
+        }
+        for (i, q) in plan.poses().enumerate() {
+            let rows = i * d..(i + 1) * d;
+            let r = &mut self.residual.as_mut_slice()[rows.clone()];
+            match observations {
+                Some(y) => model.residual(&y[rows.clone()], &self.predicted[rows], r),
+                None => r.fill(0.0),
+            }
+            match (&uniform, noise) {
+                (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
+                (None, Some(nm)) if !nm.whiten_rows(model, q, params, self.jacobian.rows_mut(i * d, d), r) => {
+                    return Err(DataError::BadCovariance { pose: i + 1 });
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// M = Σ_i J̃_iᵀJ̃_i over the plan's poses at `params` (the real information matrix of
+/// (17)–(19), whitened under a noise model). `None` when some pose's covariance is not
+/// positive definite.
+pub fn information_matrix<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    params: &[f64],
+    noise: Option<&ObservationNoise>,
+) -> Option<DMatrix<f64>> {
+    let p = params.len();
+    let mut info = DMatrix::zeros(p, p);
+    for q in plan.poses() {
+        let rows = pose_rows(model, q, params, None, noise)?;
+        info.gemm_tr(1.0, &rows.jacobian, &rows.jacobian, 1.0);
+    }
+    Some(info)
+}
+
+/// M_s = S·M·S with S = diag of the layout's scales.
+pub fn scaled(info: &DMatrix<f64>, scales: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(info.nrows(), info.ncols(), |i, j| scales[i] * info[(i, j)] * scales[j])
+}
+
+/// The value of a D, A or E criterion on a scaled information matrix (module docs):
+/// larger is better for D and E, smaller for A. `None` for the G and test criteria,
+/// which need candidate poses, and for A on a singular matrix.
+pub fn criterion_value(criterion: Criterion, scaled_info: &DMatrix<f64>) -> Option<f64> {
+    let p = scaled_info.nrows() as f64;
+    match criterion {
+        Criterion::D => Some(match scaled_info.clone().cholesky() {
+            Some(c) => c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum::<f64>() / p,
+            None => f64::NEG_INFINITY,
+        }),
+        Criterion::A => scaled_info.clone().cholesky().map(|c| c.inverse().trace() / p),
+        Criterion::E => Some(SymmetricEigen::new(scaled_info.clone()).eigenvalues.min()),
+        Criterion::G | Criterion::Test => None,
+    }
+}
+
+/// The numerical rank of the stacked, whitened and scaled Jacobian [J̃_1·S; …; J̃_m·S]
+/// at `params`: singular values above max(m·d, p)·ε·σ_max (numpy's `matrix_rank`,
+/// faer's habit of a tolerance scaled to the problem size), and the unidentifiable
+/// directions (right singular vectors of the rest) as combinations of the layout's
+/// names. `None` when every parameter is identified.
+pub fn rank_deficiency<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    params: &[f64],
+    noise: Option<&ObservationNoise>,
+) -> Option<RankDeficiency> {
+    let d = model.obs_dim();
+    let p = params.len();
+    let layout = model.layout();
+    let scales = layout.scales();
+    let rows = d * plan.m();
+    let mut stack = DMatrix::zeros(rows.max(p), p);
+    for (i, q) in plan.poses().enumerate() {
+        let Some(r) = pose_rows(model, q, params, None, noise) else {
+            continue;
+        };
+        for k in 0..d {
+            for j in 0..p {
+                stack[(i * d + k, j)] = r.jacobian[(k, j)] * scales[j];
+            }
+        }
+    }
+    // A = Q·R: R (p × p) has A's singular values and right singular vectors, and its
+    // SVD is cheaper than that of the tall stack.
+    let r = if stack.nrows() > p { stack.qr().r() } else { stack };
+    let svd = r.svd(false, true);
+    let v_t = svd.v_t.as_ref()?;
+    let smax = svd.singular_values.max();
+    let tol = (rows.max(p) as f64) * f64::EPSILON * smax;
+    let null: Vec<usize> = (0..p)
+        .filter(|&i| svd.singular_values[i].is_nan() || svd.singular_values[i] <= tol)
+        .collect();
+    if null.is_empty() {
+        return None;
+    }
+    let names = layout.names();
+    let unidentified = null
+        .iter()
+        .map(|&i| {
+            let v = v_t.row(i);
+            let big = v.amax();
+            let mut terms: Vec<(String, f64)> = (0..p)
+                .filter(|&j| v[j].abs() > 1e-6 * big.max(f64::MIN_POSITIVE))
+                .map(|j| (names[j].clone(), v[j]))
+                .collect();
+            // A sign convention: the largest coefficient positive.
+            if let Some(&(_, c)) = terms.iter().max_by(|a, b| a.1.abs().total_cmp(&b.1.abs())) {
+                if c < 0.0 {
+                    terms.iter_mut().for_each(|t| t.1 = -t.1);
+                }
+            }
+            Combination { terms }
+        })
+        .collect();
+    Some(RankDeficiency {
+        m: plan.m(),
+        observations: rows,
+        params: p,
+        rank: p - null.len(),
+        unidentified,
+    })
+}

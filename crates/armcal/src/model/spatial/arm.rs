@@ -1,0 +1,738 @@
+//! The spatial serial arm: a [`Chain`] with placement errors on every frame, observed
+//! as marker points (d = 3 per marker) or as the full tool pose (d = 6). It implements
+//! [`CalibrationModel`], so the generic estimators, designs, Monte Carlo and inverse
+//! kinematics apply with no spatial branch.
+//!
+//! # The model
+//! With placement errors (`errors = "placement"`) the frame of the tool is
+//!
+//! T(q, π) = E(δ_base)·Π_j [O_j·E(δ_j)·M_j(q_j)]·T_tip·E(δ_tool),
+//!
+//! E(δ) of [`placement`]; marker k is observed at x_k = T(q, π)·(p_k + δp_k) (the tool
+//! error is then not used: a marker's own offset absorbs it). With joint offsets only
+//! (`errors = "offsets"`), T(q, π) = Π_j [O_j·M_j(q_j + δq_j)]·T_tip.
+//!
+//! # The Jacobians
+//! Let A be the frame just before an error frame E(δ) and F = A·E(δ) the frame just after,
+//! with origin o_F, and x an observed point. A perturbation of
+//! - dp moves x by R_A·e_i;
+//! - φ_x turns the chain after F about the axis w = R_F·e_x through o_F;
+//! - φ_y turns it about w = R_A·Rz(φ_z)·Ry(φ_y)·e_y; φ_z about w = R_A·e_z;
+//!
+//! so a rotation parameter's column is w × (x − o_F) for a position and w for the
+//! orientation (a world-frame angular velocity). A revolute joint (or its offset)
+//! turns about w = R_F·a_j, a prismatic one moves x by R_F·a_j.
+//!
+//! # Orientation
+//! A pose observation is (t, ρ) with ρ = log R the rotation vector (the log map of
+//! SO(3)). Residuals are (t_y − t_f, log(R_y·R_fᵀ)): the world-frame rotation error,
+//! consistent with the angular-velocity rows of the Jacobian
+//! ([`CalibrationModel::residual`]).
+
+use nalgebra::{DMatrixViewMut, Point3, Rotation3, Vector3};
+
+use crate::model::calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
+use crate::model::joint::JointRange;
+use crate::model::spatial::chain::{log_map, placement, Chain, Frame};
+
+/// What the device measures.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Measure {
+    /// The base-frame positions of markers fixed on the tip link (d = 3 per marker).
+    Position {
+        /// p_k: the markers' nominal positions in the tip frame (length unit).
+        markers: Vec<Vector3<f64>>,
+    },
+    /// The tip frame's pose (d = 6: position, rotation vector).
+    Pose,
+}
+
+/// Which geometric errors the model carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ErrorModel {
+    /// Six placement errors per moving joint, the base, each marker (three) or the tool.
+    #[default]
+    Placement,
+    /// One offset per moving joint.
+    Offsets,
+}
+
+/// A box in the base frame that the measuring device sees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Box3 {
+    /// [x_min, x_max].
+    pub x: [f64; 2],
+    /// [y_min, y_max].
+    pub y: [f64; 2],
+    /// [z_min, z_max].
+    pub z: [f64; 2],
+}
+
+impl Box3 {
+    /// True when `p` lies in the box.
+    pub fn contains(&self, p: &Vector3<f64>) -> bool {
+        let inside = |v: f64, r: [f64; 2]| v >= r[0] && v <= r[1];
+        inside(p.x, self.x) && inside(p.y, self.y) && inside(p.z, self.z)
+    }
+}
+
+/// A spatial serial arm and how it is observed (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpatialArm {
+    /// The kinematic chain, in the length unit.
+    pub chain: Chain,
+    /// What is measured.
+    pub measure: Measure,
+    /// Which errors are modelled.
+    pub errors: ErrorModel,
+    /// The box the device sees, if any: every marker (or the tip) must lie in it.
+    pub region: Option<Box3>,
+}
+
+impl SpatialArm {
+    /// Checks a plan against the arm: n joints per pose, finite, within the ranges, at
+    /// least one pose.
+    pub fn check_plan(&self, plan: &crate::model::plan::Plan) -> Result<(), crate::error::DataError> {
+        use crate::error::DataError;
+        if plan.m() == 0 {
+            return Err(DataError::Empty);
+        }
+        for (i, q) in plan.poses().enumerate() {
+            if q.len() != self.n() {
+                return Err(DataError::PoseWidth {
+                    pose: i + 1,
+                    expected: self.n(),
+                    found: q.len(),
+                });
+            }
+            for (j, (&v, r)) in q.iter().zip(&self.chain.ranges).enumerate() {
+                if !r.contains(v) {
+                    let shown = |x: f64| {
+                        if self.joint_kind(j) == JointKind::Revolute {
+                            x.to_degrees()
+                        } else {
+                            x
+                        }
+                    };
+                    return Err(DataError::OutsideLimits {
+                        pose: i + 1,
+                        joint: j + 1,
+                        value_deg: shown(v),
+                        min_deg: shown(r.min),
+                        max_deg: shown(r.max),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The full parameter vector from (name, value) pairs in output units (degrees for
+    /// angles); absent names are zero.
+    pub fn params_from_names(&self, values: &[(String, f64)]) -> Result<Vec<f64>, crate::error::DataError> {
+        let layout = self.layout();
+        let mut params = vec![0.0; layout.len()];
+        for (name, v) in values {
+            let Some(j) = layout.params.iter().position(|p| &p.name == name) else {
+                return Err(crate::error::DataError::UnknownParameter {
+                    name: name.clone(),
+                    first: layout.params.first().map_or(String::new(), |p| p.name.clone()),
+                    last: layout.params.last().map_or(String::new(), |p| p.name.clone()),
+                    count: layout.len(),
+                });
+            };
+            params[j] = if layout.params[j].kind == ParamKind::Angle {
+                v.to_radians()
+            } else {
+                *v
+            };
+        }
+        Ok(params)
+    }
+}
+
+/// The frames around one error site: A before E(δ), F after it.
+#[derive(Clone, Copy)]
+struct Site {
+    before: Frame,
+    after: Frame,
+}
+
+/// What an evaluation needs of π alone, computed once per parameter vector: the error
+/// frame E(δ) of every site (base, joints, tool) and the local axis Rz(φ_z)·Ry(φ_y)·e_y
+/// of its φ_y column (module docs).
+struct ErrorFrames {
+    frames: Vec<Frame>,
+    y_axes: Vec<Vector3<f64>>,
+}
+
+/// The frames of one evaluation of the chain.
+struct Walk {
+    /// The base, then one per joint (F_j is the frame the joint's axis lives in).
+    sites: Vec<Site>,
+    /// The tool site (pose, placement errors).
+    tool: Option<Site>,
+    /// T(q, π).
+    end: Frame,
+}
+
+impl SpatialArm {
+    /// Number of moving joints n.
+    pub fn n(&self) -> usize {
+        self.chain.joints.len()
+    }
+
+    /// Number of markers (0 for a pose measurement).
+    pub fn markers(&self) -> usize {
+        match &self.measure {
+            Measure::Position { markers } => markers.len(),
+            Measure::Pose => 0,
+        }
+    }
+
+    fn placement_params(&self) -> usize {
+        6 + 6 * self.n()
+            + match &self.measure {
+                Measure::Position { markers } => 3 * markers.len(),
+                Measure::Pose => 6,
+            }
+    }
+
+    /// The parameter names of docs/spatial.md ("Files", errors): `d_px_base` … `d_phiz_base`,
+    /// `d_px_J` … `d_phiz_J` per joint J, `d_px_marker{k}` … or `d_px_tool` …; or `d_q_J`.
+    pub fn param_names(&self) -> Vec<String> {
+        self.layout().names()
+    }
+
+    /// The error frames of π (none for the offsets model).
+    fn error_frames(&self, params: &[f64]) -> ErrorFrames {
+        let sites = match (self.errors, &self.measure) {
+            (ErrorModel::Offsets, _) => 0,
+            (ErrorModel::Placement, Measure::Pose) => self.n() + 2,
+            (ErrorModel::Placement, Measure::Position { .. }) => self.n() + 1,
+        };
+        let delta = |s: usize| &params[6 * s..6 * s + 6];
+        ErrorFrames {
+            frames: (0..sites).map(|s| placement(delta(s))).collect(),
+            y_axes: (0..sites)
+                .map(|s| {
+                    let d = delta(s);
+                    if d[4] == 0.0 && d[5] == 0.0 {
+                        Vector3::y()
+                    } else {
+                        (Rotation3::from_axis_angle(&Vector3::z_axis(), d[5])
+                            * Rotation3::from_axis_angle(&Vector3::y_axis(), d[4]))
+                        .matrix()
+                        .column(1)
+                        .into_owned()
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    fn walk(&self, q: &[f64], params: &[f64]) -> Walk {
+        self.walk_with(q, params, &self.error_frames(params))
+    }
+
+    /// The frames of the chain at q, with the error frames of π precomputed.
+    fn walk_with(&self, q: &[f64], params: &[f64], errors: &ErrorFrames) -> Walk {
+        let mut walk = Walk {
+            sites: Vec::with_capacity(self.n() + 1),
+            tool: None,
+            end: Frame::identity(),
+        };
+        self.walk_into(q, params, errors, &mut walk);
+        walk
+    }
+
+    /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
+    fn walk_into(&self, q: &[f64], params: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
+        let n = self.n();
+        let sites = &mut walk.sites;
+        sites.clear();
+        let mut t = Frame::identity();
+        let placement_errors = self.errors == ErrorModel::Placement;
+        if placement_errors {
+            let after = errors.frames[0];
+            sites.push(Site { before: t, after });
+            t = after;
+        } else {
+            sites.push(Site { before: t, after: t });
+        }
+        for (j, joint) in self.chain.joints.iter().enumerate() {
+            let before = t * joint.origin;
+            let (after, qj) = if placement_errors {
+                (before * errors.frames[j + 1], q[j])
+            } else {
+                (before, q[j] + params[j])
+            };
+            sites.push(Site { before, after });
+            t = after * joint.motion(qj);
+        }
+        t *= self.chain.tip;
+        let mut tool = None;
+        if placement_errors && self.measure == Measure::Pose {
+            let after = t * errors.frames[n + 1];
+            tool = Some(Site { before: t, after });
+            t = after;
+        }
+        walk.tool = tool;
+        walk.end = t;
+    }
+
+    /// The end frame T(q, π) (module docs).
+    pub fn end_frame(&self, q: &[f64], params: &[f64]) -> Frame {
+        self.walk(q, params).end
+    }
+
+    /// Marker k's point x_k = T·(p_k + δp_k) in the base frame.
+    fn marker_point(&self, end: &Frame, params: &[f64], k: usize) -> Vector3<f64> {
+        let Measure::Position { markers } = &self.measure else {
+            return end.translation.vector;
+        };
+        let mut p = markers[k];
+        if self.errors == ErrorModel::Placement {
+            let o = 6 + 6 * self.n() + 3 * k;
+            p += Vector3::new(params[o], params[o + 1], params[o + 2]);
+        }
+        (end * Point3::from(p)).coords
+    }
+
+    /// The observed points: every marker, or the tip's origin for a pose.
+    fn points(&self, end: &Frame, params: &[f64]) -> Vec<Vector3<f64>> {
+        let mut points = Vec::with_capacity(self.markers().max(1));
+        self.points_into(end, params, &mut points);
+        points
+    }
+
+    /// [`points`](Self::points) into a reused buffer.
+    fn points_into(&self, end: &Frame, params: &[f64], points: &mut Vec<Vector3<f64>>) {
+        points.clear();
+        match &self.measure {
+            Measure::Position { markers } => {
+                points.extend((0..markers.len()).map(|k| self.marker_point(end, params, k)))
+            }
+            Measure::Pose => points.push(end.translation.vector),
+        }
+    }
+
+    /// The observation of the end frame (positions of the markers, or the pose).
+    fn observe(&self, end: &Frame, params: &[f64], out: &mut [f64]) {
+        match &self.measure {
+            Measure::Position { markers } => {
+                for k in 0..markers.len() {
+                    let x = self.marker_point(end, params, k);
+                    out[3 * k..3 * k + 3].copy_from_slice(x.as_slice());
+                }
+            }
+            Measure::Pose => {
+                out[..3].copy_from_slice(end.translation.vector.as_slice());
+                out[3..6].copy_from_slice(log_map(&end.rotation).as_slice());
+            }
+        }
+    }
+
+    /// ∂f/∂π from the frames of one walk (module docs).
+    fn jacobian_of(
+        &self,
+        walk: &Walk,
+        params: &[f64],
+        errors: &ErrorFrames,
+        points: &mut Vec<Vector3<f64>>,
+        mut out: DMatrixViewMut<'_, f64>,
+    ) {
+        self.points_into(&walk.end, params, points);
+        let points = &points[..];
+        out.fill(0.0);
+        match self.errors {
+            ErrorModel::Placement => {
+                for (s, site) in walk.sites.iter().enumerate() {
+                    self.site_columns(site, &errors.y_axes[s], points, &mut out, 6 * s);
+                }
+                let first = 6 + 6 * self.n();
+                match &self.measure {
+                    Measure::Position { markers } => {
+                        let r = walk.end.rotation.matrix();
+                        for k in 0..markers.len() {
+                            for i in 0..3 {
+                                for c in 0..3 {
+                                    out[(3 * k + c, first + 3 * k + i)] = r[(c, i)];
+                                }
+                            }
+                        }
+                    }
+                    Measure::Pose => {
+                        if let Some(tool) = &walk.tool {
+                            self.site_columns(tool, &errors.y_axes[self.n() + 1], points, &mut out, first);
+                        }
+                    }
+                }
+            }
+            ErrorModel::Offsets => {
+                for j in 0..self.n() {
+                    self.joint_column(j, &walk.sites[j + 1], points, &mut out, j);
+                }
+            }
+        }
+    }
+
+    /// Writes the columns of one placement error site (module docs) from `col`;
+    /// `y_axis` is the site's Rz(φ_z)·Ry(φ_y)·e_y.
+    fn site_columns(
+        &self,
+        site: &Site,
+        y_axis: &Vector3<f64>,
+        points: &[Vector3<f64>],
+        out: &mut DMatrixViewMut<'_, f64>,
+        col: usize,
+    ) {
+        let ra = site.before.rotation.matrix();
+        let o = site.after.translation.vector;
+        let wx = site.after.rotation.matrix().column(0).into_owned();
+        let wy = ra * y_axis;
+        let wz = ra.column(2).into_owned();
+        let pose = self.measure == Measure::Pose;
+        for (k, x) in points.iter().enumerate() {
+            let r = 3 * k;
+            for i in 0..3 {
+                for c in 0..3 {
+                    out[(r + c, col + i)] = ra[(c, i)];
+                }
+            }
+            for (i, w) in [wx, wy, wz].iter().enumerate() {
+                let v = w.cross(&(x - o));
+                for c in 0..3 {
+                    out[(r + c, col + 3 + i)] = v[c];
+                }
+            }
+        }
+        if pose {
+            for (i, w) in [wx, wy, wz].iter().enumerate() {
+                for c in 0..3 {
+                    out[(3 + c, col + i)] = 0.0;
+                    out[(3 + c, col + 3 + i)] = w[c];
+                }
+            }
+        }
+    }
+
+    /// Writes the column of joint j's motion (its variable or its offset).
+    fn joint_column(
+        &self,
+        j: usize,
+        site: &Site,
+        points: &[Vector3<f64>],
+        out: &mut DMatrixViewMut<'_, f64>,
+        col: usize,
+    ) {
+        let joint = &self.chain.joints[j];
+        let w = site.after.rotation * joint.axis.into_inner();
+        let o = site.after.translation.vector;
+        let revolute = joint.kind == JointKind::Revolute;
+        for (k, x) in points.iter().enumerate() {
+            let v = if revolute { w.cross(&(x - o)) } else { w };
+            for c in 0..3 {
+                out[(3 * k + c, col)] = v[c];
+            }
+        }
+        if self.measure == Measure::Pose {
+            for c in 0..3 {
+                out[(3 + c, col)] = if revolute { w[c] } else { 0.0 };
+            }
+        }
+    }
+}
+
+impl CalibrationModel for SpatialArm {
+    fn joints(&self) -> &[JointRange] {
+        &self.chain.ranges
+    }
+
+    fn obs_dim(&self) -> usize {
+        match &self.measure {
+            Measure::Position { markers } => 3 * markers.len(),
+            Measure::Pose => 6,
+        }
+    }
+
+    fn layout(&self) -> ParamLayout {
+        let scale = self.length_scale();
+        let mut params = Vec::with_capacity(self.placement_params());
+        let six = |site: &str, params: &mut Vec<Param>| {
+            for (axis, kind) in [
+                ("px", ParamKind::Length),
+                ("py", ParamKind::Length),
+                ("pz", ParamKind::Length),
+                ("phix", ParamKind::Angle),
+                ("phiy", ParamKind::Angle),
+                ("phiz", ParamKind::Angle),
+            ] {
+                params.push(Param {
+                    name: format!("d_{axis}_{site}"),
+                    kind,
+                    scale: if kind == ParamKind::Length { 1.0 } else { scale },
+                });
+            }
+        };
+        match self.errors {
+            ErrorModel::Placement => {
+                six("base", &mut params);
+                for j in &self.chain.joints {
+                    six(&j.name, &mut params);
+                }
+                match &self.measure {
+                    Measure::Position { markers } => {
+                        for k in 1..=markers.len() {
+                            for axis in ["px", "py", "pz"] {
+                                params.push(Param {
+                                    name: format!("d_{axis}_marker{k}"),
+                                    kind: ParamKind::Length,
+                                    scale: 1.0,
+                                });
+                            }
+                        }
+                    }
+                    Measure::Pose => six("tool", &mut params),
+                }
+            }
+            ErrorModel::Offsets => {
+                for j in &self.chain.joints {
+                    let (kind, s) = match j.kind {
+                        JointKind::Revolute => (ParamKind::Angle, scale),
+                        JointKind::Prismatic => (ParamKind::Length, 1.0),
+                    };
+                    params.push(Param {
+                        name: format!("d_q_{}", j.name),
+                        kind,
+                        scale: s,
+                    });
+                }
+            }
+        }
+        ParamLayout { params }
+    }
+
+    /// The chain's link length plus the farthest marker, at least 1.
+    fn length_scale(&self) -> f64 {
+        let marker = match &self.measure {
+            Measure::Position { markers } => markers.iter().map(|p| p.norm()).fold(0.0, f64::max),
+            Measure::Pose => 0.0,
+        };
+        (self.chain.link_length() + marker).max(1.0)
+    }
+
+    fn param_count(&self) -> usize {
+        match self.errors {
+            ErrorModel::Placement => self.placement_params(),
+            ErrorModel::Offsets => self.n(),
+        }
+    }
+
+    fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]) {
+        let end = self.walk(q, params).end;
+        self.observe(&end, params, out);
+    }
+
+    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
+        let errors = self.error_frames(params);
+        let walk = self.walk_with(q, params, &errors);
+        self.observe(&walk.end, params, f);
+        self.jacobian_of(&walk, params, &errors, &mut Vec::new(), jacobian);
+    }
+
+    fn predict_many_with_jacobian(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let (n, d) = (self.n().max(1), self.obs_dim());
+        let errors = self.error_frames(params);
+        let Some(first) = poses.get(..n) else {
+            return;
+        };
+        let mut walk = self.walk_with(first, params, &errors);
+        let mut points = Vec::with_capacity(self.markers().max(1));
+        for (i, q) in poses.chunks_exact(n).enumerate() {
+            self.walk_into(q, params, &errors, &mut walk);
+            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
+            self.jacobian_of(&walk, params, &errors, &mut points, jacobian.rows_mut(i * d, d));
+        }
+    }
+
+    fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
+        let errors = self.error_frames(params);
+        let walk = self.walk_with(q, params, &errors);
+        self.jacobian_of(&walk, params, &errors, &mut Vec::new(), out);
+    }
+
+    fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
+        let walk = self.walk(q, params);
+        let points = self.points(&walk.end, params);
+        out.fill(0.0);
+        for j in 0..self.n() {
+            self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
+        }
+    }
+
+    fn residual(&self, observed: &[f64], predicted: &[f64], out: &mut [f64]) {
+        match self.measure {
+            Measure::Position { .. } => {
+                for ((o, y), f) in out.iter_mut().zip(observed).zip(predicted) {
+                    *o = y - f;
+                }
+            }
+            Measure::Pose => {
+                for c in 0..3 {
+                    out[c] = observed[c] - predicted[c];
+                }
+                let ry = Rotation3::from_scaled_axis(Vector3::new(observed[3], observed[4], observed[5]));
+                let rf = Rotation3::from_scaled_axis(Vector3::new(predicted[3], predicted[4], predicted[5]));
+                out[3..6].copy_from_slice(log_map(&(ry * rf.inverse())).as_slice());
+            }
+        }
+    }
+
+    fn displace(&self, predicted: &[f64], delta: &[f64], out: &mut [f64]) {
+        match self.measure {
+            Measure::Position { .. } => {
+                for ((o, f), e) in out.iter_mut().zip(predicted).zip(delta) {
+                    *o = f + e;
+                }
+            }
+            Measure::Pose => {
+                for c in 0..3 {
+                    out[c] = predicted[c] + delta[c];
+                }
+                let rf = Rotation3::from_scaled_axis(Vector3::new(predicted[3], predicted[4], predicted[5]));
+                let e = Rotation3::from_scaled_axis(Vector3::new(delta[3], delta[4], delta[5]));
+                out[3..6].copy_from_slice(log_map(&(e * rf)).as_slice());
+            }
+        }
+    }
+
+    fn joint_kind(&self, j: usize) -> JointKind {
+        self.chain.joints[j].kind
+    }
+
+    /// Within the joint ranges, and every observed point inside the region.
+    fn pose_allowed(&self, q: &[f64]) -> bool {
+        if q.len() != self.n() || !q.iter().zip(&self.chain.ranges).all(|(&a, r)| r.contains(a)) {
+            return false;
+        }
+        let Some(region) = &self.region else {
+            return true;
+        };
+        let zero = vec![0.0; self.param_count()];
+        let end = self.walk(q, &zero).end;
+        self.points(&end, &zero).iter().all(|p| region.contains(p))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::jacobian_check::check_jacobians;
+    use crate::model::spatial::chain::ChainJoint;
+    use nalgebra::Unit;
+    use proptest::prelude::*;
+
+    fn random_chain(seed: &[f64], prismatic: usize) -> Chain {
+        let n = seed.len() / 7;
+        let joints = (0..n)
+            .map(|j| {
+                let s = &seed[7 * j..7 * j + 7];
+                let axis = Unit::new_normalize(Vector3::new(s[0], s[1], s[2] + 0.1));
+                ChainJoint {
+                    name: format!("j{}", j + 1),
+                    kind: if j == prismatic {
+                        JointKind::Prismatic
+                    } else {
+                        JointKind::Revolute
+                    },
+                    origin: placement(&[s[3] * 300.0, s[4] * 300.0, s[5] * 300.0, s[6], s[0] * 0.5, s[1]]),
+                    axis,
+                }
+            })
+            .collect();
+        Chain {
+            base_link: "base".into(),
+            tip_link: "tip".into(),
+            joints,
+            ranges: vec![JointRange::FULL; n],
+            tip: placement(&[10.0, 20.0, 50.0, 0.1, 0.2, 0.3]),
+        }
+    }
+
+    fn arms(seed: &[f64]) -> Vec<SpatialArm> {
+        let chain = random_chain(seed, 1);
+        let position = Measure::Position {
+            markers: vec![Vector3::new(30.0, 0.0, 10.0), Vector3::new(-20.0, 40.0, 5.0)],
+        };
+        let mut out = vec![];
+        for measure in [position, Measure::Pose] {
+            for errors in [ErrorModel::Placement, ErrorModel::Offsets] {
+                out.push(SpatialArm {
+                    chain: chain.clone(),
+                    measure: measure.clone(),
+                    errors,
+                    region: None,
+                });
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Both Jacobians against central differences, over random chains (one prismatic
+        /// joint), poses and parameters, for both measurements and both error models.
+        #[test]
+        fn jacobians_match_finite_differences(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 4),
+            raw in prop::collection::vec(-1.0f64..1.0, 40),
+        ) {
+            for arm in arms(&seed) {
+                let p = arm.param_count();
+                let params: Vec<f64> = (0..p)
+                    .map(|j| raw[j % raw.len()] * if arm.layout().params[j].kind == ParamKind::Length { 2.0 } else { 0.02 })
+                    .collect();
+                let check = check_jacobians(&arm, &q, &params);
+                prop_assert!(check.param < 1e-6, "param {:?} {:?}", check, arm.measure);
+                prop_assert!(check.joint < 1e-6, "joint {:?} {:?}", check, arm.measure);
+            }
+        }
+
+        /// The residual is the inverse of the displacement: (f ⊕ δ) ⊖ f = δ.
+        #[test]
+        fn residual_inverts_displace(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 4),
+            delta in prop::collection::vec(-0.3f64..0.3, 6),
+        ) {
+            let arm = &arms(&seed)[2];
+            let mut f = [0.0; 6];
+            arm.predict(&q, &vec![0.0; arm.param_count()], &mut f);
+            let (mut y, mut r) = ([0.0; 6], [0.0; 6]);
+            arm.displace(&f, &delta, &mut y);
+            arm.residual(&y, &f, &mut r);
+            for c in 0..6 {
+                prop_assert!((r[c] - delta[c]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn zero_errors_give_the_nominal_chain() {
+        let seed: Vec<f64> = (0..28).map(|i| ((i * 37 % 17) as f64 / 8.5) - 1.0).collect();
+        let q = [0.3, -0.2, 1.1, 2.0];
+        for arm in arms(&seed) {
+            let end = arm.end_frame(&q, &vec![0.0; arm.param_count()]);
+            let nominal = arm.chain.forward(&q);
+            assert!((end.to_homogeneous() - nominal.to_homogeneous()).amax() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! The spatial serial arm from URDF: the kinematic chain and its frames (`chain`), and
+//! the model of the trait with placement errors, marker or pose observations and
+//! analytic Jacobians (`arm`).
+
+pub mod arm;
+pub mod chain;
