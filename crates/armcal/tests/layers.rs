@@ -2,8 +2,10 @@
 //! (so a new upward import fails here):
 //! - files: the graph of `crate::…` and `super::…` references between the files of
 //!   `src/` (each file is the module it declares) has no cycle;
-//! - layers: the top-level folders import only the layers the table of
-//!   docs/architecture.md allows.
+//! - layers: the top-level folders import only the layers the import table of
+//!   docs/architecture.md allows (read from it);
+//! - files: docs/architecture.md's file table lists every file of `src/`, and nothing
+//!   else.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -151,55 +153,87 @@ fn find_cycle(graph: &Graph) -> Option<Vec<String>> {
     None
 }
 
-/// Which layers each layer may import (docs/architecture.md).
-fn allowed() -> BTreeMap<&'static str, Vec<&'static str>> {
-    let below_estimate = vec!["error", "linalg", "model", "information"];
-    let mut a = BTreeMap::new();
-    a.insert("error", vec![]);
-    a.insert("linalg", vec![]);
-    a.insert("model", vec!["error", "linalg"]);
-    a.insert("information", vec!["error", "linalg", "model"]);
-    a.insert("io", vec!["error", "model", "information"]);
-    a.insert("estimate", below_estimate.clone());
-    a.insert("design", [below_estimate.clone(), vec!["estimate"]].concat());
-    a.insert("compensation", [below_estimate.clone(), vec!["estimate"]].concat());
-    a.insert(
-        "simulation",
-        [below_estimate.clone(), vec!["estimate", "design"]].concat(),
+/// docs/architecture.md.
+fn architecture() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/architecture.md")).unwrap()
+}
+
+/// The rows of the Markdown table whose header row starts with `| {first} |`: each
+/// row's first cell and the text of its second.
+fn table(doc: &str, first: &str) -> Vec<(String, String)> {
+    let header = format!("| {first} |");
+    let mut rows = vec![];
+    let mut inside = false;
+    for line in doc.lines() {
+        if line.starts_with(&header) {
+            inside = true;
+            continue;
+        }
+        if !inside {
+            continue;
+        }
+        if !line.starts_with('|') {
+            break;
+        }
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        if cells.len() >= 2 && !cells[0].starts_with("---") {
+            rows.push((cells[0].to_string(), cells[1].to_string()));
+        }
+    }
+    rows
+}
+
+/// The names in backquotes of a cell: `` `a`, `b.rs` (c) `` → a, b.rs.
+fn quoted(cell: &str) -> Vec<String> {
+    cell.split('`').skip(1).step_by(2).map(str::to_string).collect()
+}
+
+/// Which layers each layer may import: the import table of docs/architecture.md.
+fn allowed() -> BTreeMap<String, Vec<String>> {
+    let rows = table(&architecture(), "layer");
+    assert!(rows.len() >= 12, "the import table of docs/architecture.md: {rows:?}");
+    rows.into_iter()
+        .map(|(layer, deps)| (quoted(&layer).concat(), quoted(&deps)))
+        .collect()
+}
+
+/// The files of `src/` relative to it.
+fn source_files() -> BTreeSet<String> {
+    fn walk(dir: &Path, prefix: &str, out: &mut BTreeSet<String>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            if path.is_dir() {
+                walk(&path, &format!("{prefix}{name}/"), out);
+            } else if name.ends_with(".rs") {
+                out.insert(format!("{prefix}{name}"));
+            }
+        }
+    }
+    let mut out = BTreeSet::new();
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), "", &mut out);
+    out
+}
+
+#[test]
+fn the_file_table_lists_every_source_file() {
+    let mut listed = BTreeSet::new();
+    for (folder, files) in table(&architecture(), "folder") {
+        let prefix = match quoted(&folder).first() {
+            Some(f) => f.clone(),
+            None => String::new(),
+        };
+        for f in quoted(&files).into_iter().filter(|f| f.ends_with(".rs")) {
+            assert!(listed.insert(format!("{prefix}{f}")), "{prefix}{f} is listed twice");
+        }
+    }
+    let actual = source_files();
+    let missing: Vec<_> = actual.difference(&listed).collect();
+    let stale: Vec<_> = listed.difference(&actual).collect();
+    assert!(
+        missing.is_empty() && stale.is_empty(),
+        "docs/architecture.md's file table: not listed {missing:?}, listed but absent {stale:?}"
     );
-    a.insert(
-        "study",
-        [
-            below_estimate.clone(),
-            vec!["estimate", "design", "simulation", "compensation"],
-        ]
-        .concat(),
-    );
-    a.insert(
-        "render",
-        [
-            below_estimate.clone(),
-            vec!["estimate", "design", "simulation", "compensation", "study"],
-        ]
-        .concat(),
-    );
-    a.insert(
-        "commands",
-        [
-            below_estimate,
-            vec![
-                "estimate",
-                "design",
-                "simulation",
-                "compensation",
-                "study",
-                "io",
-                "render",
-            ],
-        ]
-        .concat(),
-    );
-    a
 }
 
 #[test]
@@ -231,9 +265,12 @@ fn layers_import_only_the_layers_below() {
     for (a, deps) in &layers {
         let ok = allowed
             .get(a.as_str())
-            .unwrap_or_else(|| panic!("layer {a} is not in the table"));
+            .unwrap_or_else(|| panic!("layer {a} is not in the table of docs/architecture.md"));
         for b in deps {
-            assert!(ok.contains(&b.as_str()), "{a} imports {b}, which is not below it");
+            assert!(
+                ok.contains(b),
+                "{a} imports {b}, which its row of docs/architecture.md does not name"
+            );
         }
     }
     assert!(find_cycle(&layers).is_none());

@@ -1,0 +1,130 @@
+//! A problem with a plan, measurements or an errors vector in relation to a robot.
+
+/// Rounds a value converted from degrees to radians and back to 9 decimals, so that
+/// messages print 120°, not 119.99999999999999°.
+pub(crate) fn tidy(v: f64) -> f64 {
+    (v * 1e9).round() / 1e9
+}
+
+/// A problem with a plan, measurements or an errors vector in relation to an arm.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DataError {
+    /// A parameter name the model does not have.
+    #[error("unknown parameter `{name}`; this robot's are {first} … {last} ({count} names)")]
+    UnknownParameter {
+        /// The name given.
+        name: String,
+        /// The model's first parameter name.
+        first: String,
+        /// The model's last parameter name.
+        last: String,
+        /// How many the model has.
+        count: usize,
+    },
+    /// A pose has the wrong number of joint angles.
+    #[error("pose {pose}: {found} joint angles, but the arm has {expected} joints")]
+    PoseWidth {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
+        pose: usize,
+        /// What is expected.
+        expected: usize,
+        /// What was found.
+        found: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("pose {pose}: `{field}` is not finite ({value})")]
+    NotFinite {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
+        pose: usize,
+        /// The field (file key, column or vector) at fault.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
+    /// The plan or data set is empty.
+    #[error("the plan has no poses")]
+    Empty,
+    /// A vector handed to a generic algorithm has the wrong length.
+    #[error("`{field}` has {found} entries where {expected} are needed")]
+    Length {
+        /// Which vector.
+        field: &'static str,
+        /// The length needed.
+        expected: usize,
+        /// Its length.
+        found: usize,
+    },
+    /// The observation covariance of a pose is not positive definite.
+    #[error("pose {pose}: the observation covariance is not positive definite")]
+    BadCovariance {
+        /// 1-based pose.
+        pose: usize,
+    },
+    /// An errors vector does not have one entry per link.
+    #[error("`{field}` has {found} entries but the arm has {expected} links")]
+    ErrorsCount {
+        /// The field (file key, column or vector) at fault.
+        field: &'static str,
+        /// What is expected.
+        expected: usize,
+        /// What was found.
+        found: usize,
+    },
+    /// A pose violates a joint limit.
+    #[error("pose {pose}: q{joint} = {}° is outside the joint limits [{}°, {}°]", tidy(*value_deg), tidy(*min_deg), tidy(*max_deg))]
+    OutsideLimits {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
+        pose: usize,
+        /// The 1-based joint.
+        joint: usize,
+        /// The angle found (deg).
+        value_deg: f64,
+        /// The lower limit (deg).
+        min_deg: f64,
+        /// The upper limit (deg).
+        max_deg: f64,
+    },
+    /// A pose puts the end-effector outside the region the measuring device sees.
+    #[error("pose {pose}: the end-effector ({}, {}) is outside the [region] x ∈ [{}, {}], y ∈ [{}, {}] that the measuring device sees", tidy(point[0]), tidy(point[1]), x[0], x[1], y[0], y[1])]
+    OutsideRegion {
+        /// The 1-based pose (data row); 0 for a value that belongs to no pose.
+        pose: usize,
+        /// The nominal end-effector position.
+        point: [f64; 2],
+        /// The region's `[x_min, x_max]`.
+        x: [f64; 2],
+        /// The region's `[y_min, y_max]`.
+        y: [f64; 2],
+    },
+    /// A pose puts a measured point outside the `[region]` box of a spatial robot.
+    #[error("pose {pose}: a measured point is outside the [region] box x ∈ [{}, {}], y ∈ [{}, {}], z ∈ [{}, {}] that the measuring device sees", x[0], x[1], y[0], y[1], z[0], z[1])]
+    OutsideBox {
+        /// The 1-based pose (data row).
+        pose: usize,
+        /// The box's `[x_min, x_max]`.
+        x: [f64; 2],
+        /// The box's `[y_min, y_max]`.
+        y: [f64; 2],
+        /// The box's `[z_min, z_max]`.
+        z: [f64; 2],
+    },
+    /// An errors value is physically impossible for the arm.
+    #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
+    ImplausibleErrors {
+        /// The field (file key, column or vector) at fault.
+        field: String,
+        /// The value found.
+        value: f64,
+        /// What the value must satisfy.
+        requirement: String,
+    },
+    /// A sigma given on the command line or in code is not a finite positive number.
+    #[error("sigma = {value} is not a finite positive number")]
+    BadSigma {
+        /// The value found.
+        value: f64,
+    },
+    /// No sigma is known: neither the robot file nor the command gives one.
+    #[error("no measurement sigma: give `sigma` in the robot file or --sigma on the command line")]
+    NoSigma,
+}
