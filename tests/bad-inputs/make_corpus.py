@@ -45,6 +45,8 @@ case("robot/noise_not_pd.toml", "robot", 2, "[noise]: `covariance` must be a sym
      R4 + "[noise]\ncovariance = [[0.01, 0.02], [0.02, 0.01]]\n")
 case("robot/noise_unknown_key.toml", "robot", 2, "unknown field `sigmas`", R4 + "sigma = 0.1\n[noise]\nsigmas = [1]\n")
 case("robot/noise_joint_count.toml", "robot", 2, "`joint_sigma` has 2 entries but the arm has 4", R4 + "sigma = 0.1\n[noise]\njoint_sigma = [0.1, 0.1]\n")
+case("robot/region_three_numbers.toml", "robot", 2, "`region.x`: expected a list of 2 numbers, found 3",
+     R4 + "[region]\nx = [-2000.0, 2000.0, -5.0]\ny = [0.0, 1.0]\n")
 # Plan files, for the 4-link robot.
 case("plan/empty.csv", "plan", 2, "the file is empty; expected a header row `q1,q2,q3,q4`", "")
 case("plan/header_only.csv", "plan", 2, "the plan has no poses", "q1,q2,q3,q4\n")
@@ -86,6 +88,8 @@ case("errors/wrong_n.toml", "errors", 2, "`dl` has 3 entries but the arm has 4",
 case("errors/unknown_key.toml", "errors", 2, "unknown field `dz`", "dl = [0.0, 0.0, 0.0, 0.0]\ndq = [0.0, 0.0, 0.0, 0.0]\ndz = [1]\n")
 case("errors/nan.toml", "errors", 2, "`dq` holds a value that is not finite", "dl = [0.0, 0.0, 0.0, 0.0]\ndq = [nan, 0.0, 0.0, 0.0]\n")
 case("errors/empty.toml", "errors", 2, "missing field `dl`", "")
+case("errors/base_three_numbers.toml", "errors", 2, "`base`: expected a list of 2 numbers, found 3",
+     "dl = [0.0, 0.0, 0.0, 0.0]\ndq = [0.0, 0.0, 0.0, 0.0]\nbase = [1.0, 2.0, 3.0]\n")
 
 for d in ["robot/directory", "plan/directory"]:
     os.makedirs(d, exist_ok=True)

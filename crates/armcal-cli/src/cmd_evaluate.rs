@@ -8,7 +8,7 @@ use armcal::commands::{EvaluateDocument, EvaluateOutcome, EvaluateRequest};
 use armcal::Error;
 
 use crate::cmd_plan::accuracy_table;
-use crate::common::{describe, noise_label, positive, print_json, robot, Outputs};
+use crate::common::{describe, noise_label, positive, print_json, robot, seed, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long, value_name = "POOL.csv")]
     candidates: Option<PathBuf>,
     /// Seed of the reference design over the joint box (`plan --seed`).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = seed, allow_negative_numbers = true)]
     seed: u64,
     /// Print one JSON document instead of the table.
     #[arg(long)]

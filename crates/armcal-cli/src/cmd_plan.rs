@@ -9,7 +9,7 @@ use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::information::criterion::Criterion;
 use armcal::Error;
 
-use crate::common::{count, describe, emit, noise_label, positive, print_json, robot, Outputs};
+use crate::common::{count, describe, emit, noise_label, positive, print_json, robot, seed, Outputs};
 use crate::table::{sig, Table};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -80,7 +80,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = CriterionArg::D)]
     criterion: CriterionArg,
     /// Seed of the random starts and random plans.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = seed, allow_negative_numbers = true)]
     seed: u64,
     /// Random starts of the exchange algorithm.
     #[arg(long, default_value_t = 10, value_parser = count, allow_negative_numbers = true)]

@@ -15,7 +15,7 @@ pub struct Args {
     #[arg(long, default_value_t = 10_000)]
     trials: usize,
     /// Seed of every random stream.
-    #[arg(long, default_value_t = 2011)]
+    #[arg(long, default_value_t = 2011, value_parser = crate::common::seed, allow_negative_numbers = true)]
     seed: u64,
     /// Random plans for Figure 1 (Figure 2 uses a tenth of them per m).
     #[arg(long, default_value_t = 10_000)]

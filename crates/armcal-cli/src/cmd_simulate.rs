@@ -9,7 +9,7 @@ use armcal::estimate::{IterativeOptions, Method};
 use armcal::Error;
 
 use crate::cmd_identify::MethodArg;
-use crate::common::{count, describe, noise_label, positive, print_json, robot};
+use crate::common::{count, describe, noise_label, positive, print_json, robot, seed};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long, default_value_t = 10_000, value_parser = count, allow_negative_numbers = true)]
     trials: usize,
     /// Seed; trial t uses stream t of this seed, whatever the thread count.
-    #[arg(long, default_value_t = 2011)]
+    #[arg(long, default_value_t = 2011, value_parser = seed, allow_negative_numbers = true)]
     seed: u64,
     /// Estimator; default: exact for a planar arm, iterative for every other robot.
     #[arg(long, value_enum)]

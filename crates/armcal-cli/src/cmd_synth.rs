@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use armcal::Error;
 
-use crate::common::{emit, non_negative, print_json, robot, Outputs};
+use crate::common::{emit, non_negative, print_json, robot, seed, Outputs};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, value_name = "S", value_parser = non_negative, allow_negative_numbers = true)]
     sigma: Option<f64>,
     /// Seed of the noise.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = seed, allow_negative_numbers = true)]
     seed: u64,
     /// Write the measurements CSV here (atomically) instead of stdout.
     #[arg(long, short, value_name = "FILE")]

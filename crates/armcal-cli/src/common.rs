@@ -184,3 +184,16 @@ pub fn print_json(v: &serde_json::Value) -> Result<()> {
     let _ = writeln!(out, "{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }
+
+/// Value parser of a seed: a whole number in [0, 2⁶⁴ − 1]; a negative one gets a range
+/// message, not clap's "unexpected argument".
+pub fn seed(s: &str) -> std::result::Result<u64, String> {
+    match s.trim().parse::<i128>() {
+        Ok(v) if (0..=u64::MAX as i128).contains(&v) => Ok(v as u64),
+        Ok(v) => Err(format!(
+            "{v} is out of range: give a whole number from 0 to {}",
+            u64::MAX
+        )),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
+}

@@ -310,7 +310,11 @@ fn bad_inputs_are_refused_and_explained_once() {
     assert_eq!(e.matches("No such file").count(), 1, "{e}");
     // Negative numbers get a range error.
     let robot = write(t.path(), "ok.toml", ROBOT4);
-    for args in [["--points", "8", "--sigma", "-1"], ["--points", "-3", "--sigma", "0.1"]] {
+    for args in [
+        ["--points", "8", "--sigma", "-1"],
+        ["--points", "-3", "--sigma", "0.1"],
+        ["--points", "8", "--seed", "-1"],
+    ] {
         let flag = args[2];
         let mut a = vec!["plan", "--robot", s(&robot)];
         a.extend_from_slice(&args);

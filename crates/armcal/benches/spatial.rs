@@ -33,7 +33,7 @@ fn bench(c: &mut Criterion) {
     let arm = robot.spatial().unwrap();
     let sigma = robot.sigma().unwrap();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let set = identified_set(&robot, 2011);
+    let set = identified_set(&robot, 2011).unwrap();
     let mut truth = vec![0.0; arm.param_count()];
     for (i, &k) in set.kept.iter().enumerate() {
         truth[k] = 1e-3 * (i as f64 - 13.0);
@@ -69,7 +69,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("spatial identified set (100 configurations, pivoted QR)", |b| {
-        b.iter(|| identified_set(black_box(&robot), 2011))
+        b.iter(|| identified_set(black_box(&robot), 2011).unwrap())
     });
     let scales = model.scales();
     let pool = random_plan(arm, 500, 2);

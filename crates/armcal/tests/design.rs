@@ -390,3 +390,36 @@ fn a_smaller_certificate_budget_gives_a_looser_but_sound_bound() {
     );
     assert!(matches!(r, Err(armcal::Error::Cancelled)));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// armcal accepts every plan it writes (docs/formats.md): over random arms with
+    /// random limits in radians (as a URDF gives them), a plan whose poses sit exactly
+    /// at the limits, and inside them, written as CSV in degrees and read back under the
+    /// same robot, is accepted and reproduces every angle to a few units of rounding.
+    #[test]
+    fn a_written_plan_reads_back_within_its_limits(seed in any::<u64>(), n in 1usize..=7) {
+        use rand::Rng;
+        let mut r = common::rng(seed);
+        let lo: Vec<f64> = (0..n).map(|_| -r.random_range(0.1f64..3.1)).collect();
+        let hi: Vec<f64> = (0..n).map(|_| r.random_range(0.1f64..3.1)).collect();
+        let arm = PlanarArm::new(PlanarArmSpec {
+            lengths: (0..n).map(|k| 100.0 + k as f64).collect(),
+            joint_min: Some(lo.clone()),
+            joint_max: Some(hi.clone()),
+            ..PlanarArmSpec::default()
+        })
+        .unwrap();
+        let mut rows = vec![lo.clone(), hi.clone()];
+        rows.extend((0..5).map(|_| (0..n).map(|j| r.random_range(lo[j]..hi[j])).collect::<Vec<f64>>()));
+        let plan = armcal::Plan::from_rows(n, &rows).unwrap();
+        let robot = armcal::Robot::from_arm(arm);
+        let csv = armcal::io::robot_plan_csv(&robot, &plan);
+        let back = armcal::io::parse_robot_plan(&csv, std::path::Path::new("plan.csv"), &robot);
+        prop_assert!(back.is_ok(), "{:?}\n{csv}", back.err());
+        for (a, b) in plan.as_flat().iter().zip(back.unwrap().as_flat()) {
+            prop_assert!((a - b).abs() <= 8.0 * f64::EPSILON * a.abs().max(1.0), "{a} vs {b}");
+        }
+    }
+}

@@ -104,7 +104,7 @@ pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result
     if let Some(pool) = &request.candidates {
         robot.check_plan(pool)?;
     }
-    let set = identified_set(&robot, IDENTIFIABILITY_SEED);
+    let set = identified_set(&robot, IDENTIFIABILITY_SEED)?;
     let model = Subset {
         model: robot.model(),
         kept: set.kept.clone(),

@@ -25,21 +25,28 @@ use crate::model::robot::Robot;
 pub const IDENTIFIABILITY_SEED: u64 = 2011;
 
 /// The identified set of `robot` (module docs), under its noise at σ.
-pub fn identified_set(robot: &Robot, seed: u64) -> IdentifiableSet {
+///
+/// Errors: [`Error::NothingIdentifiable`] when no parameter changes what the robot
+/// measures (the set is empty).
+pub fn identified_set(robot: &Robot, seed: u64) -> Result<IdentifiableSet> {
     let p = robot.model().param_count();
     if robot.planar().is_some() {
-        return IdentifiableSet {
+        return Ok(IdentifiableSet {
             kept: (0..p).collect(),
             fixed: vec![],
             tolerance: 0.0,
-        };
+        });
     }
     let noise = robot.noise(robot.sigma().unwrap_or(1.0));
-    identifiable_set(
+    let set = identifiable_set(
         robot.model(),
         Some(&noise),
         &IdentifiabilityOptions { samples: 100, seed },
-    )
+    );
+    if set.kept.is_empty() {
+        return Err(Error::NothingIdentifiable);
+    }
+    Ok(set)
 }
 
 /// A parameter held at zero and what absorbs it.

@@ -119,7 +119,7 @@ pub struct IdentifyOutcome {
 pub fn identify(robot: &Robot, data: &Measurements, request: &IdentifyRequest) -> Result<IdentifyOutcome> {
     request.validate(robot)?;
     let sigma = robot.sigma();
-    let set = identified_set(robot, IDENTIFIABILITY_SEED);
+    let set = identified_set(robot, IDENTIFIABILITY_SEED)?;
     let planar_fit = match robot.planar() {
         Some(arm) => Some(match request.robust {
             Some(loss) => {

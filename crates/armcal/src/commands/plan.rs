@@ -162,7 +162,7 @@ fn criterion_name(c: Criterion) -> &'static str {
 pub fn plan(robot: &Robot, request: &PlanRequest, hooks: &DesignHooks) -> Result<PlanOutcome> {
     request.validate(robot)?;
     let (robot, sigma) = optional_sigma(request.sigma, robot)?;
-    let set = identified_set(&robot, IDENTIFIABILITY_SEED);
+    let set = identified_set(&robot, IDENTIFIABILITY_SEED)?;
     let mut out = match (robot.planar(), &request.candidates) {
         (Some(arm), None) => {
             let opts = &request.options;

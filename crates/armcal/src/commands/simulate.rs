@@ -182,7 +182,7 @@ pub fn simulate(
             robot,
         });
     }
-    let set = identified_set(&robot, IDENTIFIABILITY_SEED);
+    let set = identified_set(&robot, IDENTIFIABILITY_SEED)?;
     let model = Subset {
         model: robot.model(),
         kept: set.kept.clone(),

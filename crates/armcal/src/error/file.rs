@@ -41,7 +41,7 @@ pub enum FileError {
     },
     /// A planar robot was asked for, and the file describes a spatial one.
     #[error(
-        "{path}: a spatial robot ({reason}), not the planar arm of model (1); the commands and `armcal.PlanarArm.from_toml` take it as it is"
+        "{path}: a spatial robot ({reason}), not the planar arm of model (1); the commands and `armcal.Arm.from_toml` take it as it is"
     )]
     Spatial {
         /// The robot file.
@@ -51,7 +51,7 @@ pub enum FileError {
     },
     /// The TOML parsed but a value is not acceptable.
     #[error("{path}: {source}")]
-    PlanarArm {
+    Arm {
         /// The file.
         path: PathBuf,
         /// The underlying error.

@@ -30,7 +30,7 @@ use crate::error::termination::TerminationReport;
 pub enum Error {
     /// The arm description is invalid.
     #[error(transparent)]
-    PlanarArm(#[from] ArmError),
+    Arm(#[from] ArmError),
     /// A plan, measurements or errors do not fit the arm.
     #[error(transparent)]
     Data(#[from] DataError),
@@ -91,6 +91,10 @@ pub enum Error {
     /// No plan of the requested kind satisfies the constraints.
     #[error("{0}")]
     Infeasible(Infeasibility),
+    /// No parameter of the robot can be identified from what it measures: every error
+    /// it models leaves the observations unchanged.
+    #[error("no parameter of this robot is identifiable from what it measures: every error it models leaves the observed points unchanged; check `[measure]` (is the marker on the axis of every joint?), `errors` and the URDF's lengths")]
+    NothingIdentifiable,
     /// The run was cancelled (for example by Ctrl-C) before it finished.
     #[error("cancelled before completion")]
     Cancelled,
@@ -102,7 +106,7 @@ impl Error {
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
-            Error::PlanarArm(_) | Error::Data(_) | Error::File(_) | Error::Options(_)
+            Error::Arm(_) | Error::Data(_) | Error::File(_) | Error::Options(_) | Error::NothingIdentifiable
         )
     }
 }

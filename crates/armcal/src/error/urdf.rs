@@ -3,9 +3,15 @@
 /// A URDF problem (the file and line are added by [`FileError::Urdf`](crate::error::FileError::Urdf)).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum UrdfError {
-    /// The file holds xacro macros, which armcal does not expand.
-    #[error("this is a xacro file, not plain URDF: run `xacro FILE > robot.urdf` first")]
-    Xacro,
+    /// The file holds a xacro construct (an element `<xacro:…>`, or a `${…}` or `$(…)`
+    /// substitution), which armcal does not expand.
+    #[error(
+        "this is a xacro file, not plain URDF: `{construct}` is a xacro construct; run `xacro FILE > robot.urdf` first"
+    )]
+    Xacro {
+        /// The construct found, as the file writes it.
+        construct: String,
+    },
     /// The XML parser (urdf-rs) refused the file.
     #[error("not a valid URDF: {0}")]
     Parse(String),

@@ -14,7 +14,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::error::FileError;
-use crate::io::text::{at, from_toml, read_text};
+use crate::io::text::{at, from_toml, read_text, Exact};
 use crate::io::urdf_file::{check_ranges, read_chain, ChainSelection};
 use crate::model::calibration_model::JointKind;
 use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
@@ -46,15 +46,15 @@ struct UrdfRobotToml {
 #[serde(deny_unknown_fields)]
 struct MeasureToml {
     kind: String,
-    markers: Option<Vec<[f64; 3]>>,
+    markers: Option<Vec<Exact<3>>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Box3Toml {
-    x: [f64; 2],
-    y: [f64; 2],
-    z: [f64; 2],
+    x: Exact<2>,
+    y: Exact<2>,
+    z: Exact<2>,
 }
 
 /// True when a robot file's text has a top-level `urdf` key (a URDF chain).
@@ -131,9 +131,9 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             ("position", markers) => {
                 let markers: Vec<Vector3<f64>> = markers
                     .clone()
-                    .unwrap_or_else(|| vec![[0.0; 3]])
+                    .unwrap_or_else(|| vec![Exact([0.0; 3])])
                     .into_iter()
-                    .map(Vector3::from)
+                    .map(|m| Vector3::from(m.0))
                     .collect();
                 if markers.is_empty() || markers.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
                     return Err(at(
@@ -222,7 +222,8 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         None => None,
         Some(r) => {
             let b = r.get_ref();
-            if [b.x, b.y, b.z]
+            let (bx, by, bz) = (b.x.0, b.y.0, b.z.0);
+            if [bx, by, bz]
                 .iter()
                 .any(|v| !(v[0].is_finite() && v[1].is_finite() && v[0] < v[1]))
             {
@@ -233,7 +234,7 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
                     "`region`: each of x, y, z must be [min, max] with min < max".into(),
                 ));
             }
-            Some(Box3 { x: b.x, y: b.y, z: b.z })
+            Some(Box3 { x: bx, y: by, z: bz })
         }
     };
     let name = raw.name.clone().unwrap_or_else(|| urdf.robot.name.clone());
@@ -262,12 +263,11 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
                     )
                 })?),
             };
-            let arm = planar_arm(&chain, &name, raw.base_offset, sigma, plane_region).map_err(|source| {
-                FileError::PlanarArm {
+            let arm =
+                planar_arm(&chain, &name, raw.base_offset, sigma, plane_region).map_err(|source| FileError::Arm {
                     path: path.to_path_buf(),
                     source,
-                }
-            })?;
+                })?;
             (RobotModel::Planar(arm), None)
         }
         Err(reason) => (

@@ -94,3 +94,19 @@ pub(crate) fn at(path: &Path, text: &str, span: Range<usize>, message: String) -
         message,
     }
 }
+
+/// Exactly N numbers in a TOML array: deserialised from a list of any length, so that a
+/// list of another length is an error naming the length (`[x, y, z]` read as two
+/// numbers would otherwise lose the third without a word).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Exact<const N: usize>(pub [f64; N]);
+
+impl<'de, const N: usize> serde::Deserialize<'de> for Exact<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        let found = v.len();
+        v.try_into()
+            .map(Exact)
+            .map_err(|_| serde::de::Error::custom(format!("expected a list of {N} numbers, found {found}")))
+    }
+}

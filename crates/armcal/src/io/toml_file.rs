@@ -6,7 +6,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use ::toml::Spanned;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::error::{ArmError, DataError, FileError};
 use crate::io::text::*;
@@ -40,8 +40,8 @@ pub(crate) struct NoiseToml {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RegionToml {
-    x: [f64; 2],
-    y: [f64; 2],
+    x: Exact<2>,
+    y: Exact<2>,
 }
 
 /// A planar robot file (`lengths = […]`, no `urdf`) from its text.
@@ -56,8 +56,8 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<PlanarArm, F
         base_offset: raw.base_offset,
         sigma: raw.sigma.as_ref().map(|s| *s.get_ref()),
         region: raw.region.as_ref().map(|r| Region {
-            x: r.get_ref().x,
-            y: r.get_ref().y,
+            x: r.get_ref().x.0,
+            y: r.get_ref().y.0,
         }),
         noise: None,
         joint_map: None,
@@ -121,7 +121,7 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<PlanarArm, F
         };
         match span {
             Some(span) => at(path, text, span, e.to_string()),
-            None => FileError::PlanarArm {
+            None => FileError::Arm {
                 path: path.to_path_buf(),
                 source: e,
             },
@@ -129,12 +129,12 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<PlanarArm, F
     })
 }
 
-#[derive(Deserialize, Serialize)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct ErrorsToml {
     dl: Spanned<Vec<f64>>,
     dq: Spanned<Vec<f64>>,
-    base: Option<Spanned<[f64; 2]>>,
+    base: Option<Spanned<Exact<2>>>,
     /// Optional: σ̂ of the identification that produced the errors.
     sigma_hat: Option<f64>,
     /// Optional: the covariance of (Δθ [deg], Δl, x₀, y₀), p×p.
@@ -199,7 +199,7 @@ pub fn parse_errors(text: &str, path: &Path, arm: &PlanarArm) -> Result<Geometri
         }
     }
     if let Some(b) = &raw.base {
-        if b.get_ref().iter().any(|x| !x.is_finite()) {
+        if b.get_ref().0.iter().any(|x| !x.is_finite()) {
             return Err(at(
                 path,
                 text,
@@ -211,7 +211,7 @@ pub fn parse_errors(text: &str, path: &Path, arm: &PlanarArm) -> Result<Geometri
     let read = GeometricErrors {
         dl: raw.dl.get_ref().clone(),
         dq: raw.dq.get_ref().iter().map(|d| d.to_radians()).collect(),
-        base: raw.base.map(|b| *b.get_ref()),
+        base: raw.base.map(|b| b.get_ref().0),
     };
     Ok(read.file_convention(arm))
 }

@@ -61,14 +61,38 @@ fn err(path: &Path, text: &str, name: &str, source: UrdfError) -> FileError {
     }
 }
 
+/// The first xacro construct of a URDF outside its comments: an element `<xacro:…>`
+/// or a `${…}` or `$(…)` substitution, with its byte offset. A `xmlns:xacro`
+/// declaration on `<robot>` is not one: xacro leaves it in the plain URDF it writes, and
+/// vendors' packages ship such files.
+fn xacro_construct(text: &str) -> Option<(usize, String)> {
+    let mut at = 0;
+    while at < text.len() {
+        let rest = &text[at..];
+        if rest.starts_with("<!--") {
+            at += rest.find("-->").map_or(rest.len(), |e| e + 3);
+            continue;
+        }
+        if rest.starts_with("<xacro:") || rest.starts_with("${") || rest.starts_with("$(") {
+            let end = rest
+                .char_indices()
+                .find(|&(i, c)| i > 0 && (c.is_whitespace() || c == '>' || c == '"'))
+                .map_or(rest.len(), |(i, _)| i);
+            let shown: String = rest[..end].chars().take(40).collect();
+            return Some((at, shown));
+        }
+        at += rest.chars().next().map_or(1, char::len_utf8);
+    }
+    None
+}
+
 /// Parses URDF text (`path` names it in errors).
 pub fn parse_urdf(text: &str, path: &Path) -> Result<urdf_rs::Robot, FileError> {
-    if text.contains("xmlns:xacro") || text.contains("<xacro:") {
-        let line = text.find("xacro").map_or(1, |at| 1 + text[..at].matches('\n').count());
+    if let Some((at, construct)) = xacro_construct(text) {
         return Err(FileError::Urdf {
             path: path.to_path_buf(),
-            line,
-            source: UrdfError::Xacro,
+            line: 1 + text[..at].matches('\n').count(),
+            source: UrdfError::Xacro { construct },
         });
     }
     urdf_rs::read_from_string(text).map_err(|e| FileError::Urdf {
