@@ -162,6 +162,13 @@ fn spatial_workflow_end_to_end() {
     assert_eq!(doc["fixed"].as_array().unwrap().len(), 45 - 27);
     let urdf = std::fs::read_to_string(p("cal.urdf")).unwrap();
     assert!(urdf.contains("armcal_marker1"));
+    // The errors file of every robot: the estimate, σ̂ and the covariance of what was
+    // identified, which compensate reads back to predict each command's accuracy.
+    let est = std::fs::read_to_string(p("est.toml")).unwrap();
+    let est: toml::Value = toml::from_str(&est).unwrap();
+    assert!(est["sigma_hat"].as_float().unwrap() > 0.0);
+    assert_eq!(est["covariance"]["names"].as_array().unwrap().len(), 27);
+    assert_eq!(est["covariance"]["matrix"].as_array().unwrap().len(), 27);
     // The pictures: the plan in three views, the calibration report; a gross outlier
     // is down-weighted by the robust fit.
     armcal()
@@ -231,7 +238,12 @@ fn spatial_workflow_end_to_end() {
         .arg("--json")
         .assert()
         .success();
-    assert_eq!(json(&out.get_output().stdout)["commands"].as_array().unwrap().len(), 2);
+    let doc = json(&out.get_output().stdout);
+    let commands = doc["commands"].as_array().unwrap();
+    assert_eq!(commands.len(), 2);
+    for c in commands {
+        assert!(c["predicted_std"].as_f64().unwrap() > 0.0, "{c}");
+    }
 }
 
 #[test]

@@ -118,3 +118,28 @@ def test_spatial_validation_on_held_out_poses(ur5):
     assert v["m"] == 20
     assert v["calibrated"]["max"] < 1e-9 < v["nominal"]["rms"]
     assert v["improvement_percent"] == pytest.approx(100.0, abs=1e-6)
+
+
+def test_every_keyword_works_for_a_spatial_arm(ur5, tmp_path):
+    """What the CLI takes for a spatial arm, Python takes too: sigma and svg on plan,
+    (q, xyz) pairs, an identify result as errors; too few poses raise."""
+    p = armcal.plan(ur5, 30, starts=2, sigma=0.1, svg=tmp_path / "plan.svg")
+    assert p["predicted"]["sigma"] == 0.1 and (tmp_path / "plan.svg").read_text().lstrip().startswith("<svg")
+    with pytest.raises(armcal.UnusableResultError):
+        armcal.plan(ur5, 5, method="random", certificate=False)
+    errors = {"d_px_base": 0.4, "d_pz_elbow_joint": -0.3}
+    meas = armcal.synth(ur5, p["poses"], errors, sigma=0.0)
+    r = armcal.identify(ur5, (meas[:, :6], meas[:, 6:]))
+    assert r["rms_residual"] < 1e-9 and r["covariance"].shape == (len(r["parameters"]),) * 2
+    np.testing.assert_allclose(np.sqrt(np.diag(r["covariance"])), [q["std"] for q in r["parameters"]], rtol=1e-12)
+    again = armcal.synth(ur5, p["poses"], r, sigma=0.0)
+    np.testing.assert_allclose(again, meas, rtol=0, atol=1e-9)
+    c = armcal.compensate(ur5, r, np.array([[300.0, 200.0, 400.0]]))
+    assert c["unreachable"] == 0 and c["commands"][0]["residual"] < 1e-6
+
+
+def test_exact_is_the_planar_estimator(ur5):
+    poses = armcal.plan(ur5, 40, method="random", certificate=False, seed=5)["poses"]
+    meas = armcal.synth(ur5, poses, {"d_px_base": 0.4}, sigma=0.0)
+    with pytest.raises(armcal.InputError, match="planar arm's estimator"):
+        armcal.identify(ur5, meas, method="exact")

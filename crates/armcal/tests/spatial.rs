@@ -764,3 +764,100 @@ fn robot_files_that_cannot_be_calibrated_are_refused() {
     };
     nothing(armcal::commands::simulate(&robot, &plan, &Errors::of(vec![0.0]), &request, &|_| {}, &cancel).unwrap_err());
 }
+
+/// σ̂ of every robot is σ times the scale of the whitened residuals: with pose data
+/// (σ on lengths, σ_angle on angles) the scale is 1 to within its χ² spread, 5/√(2·dof)
+/// with dof = d·m − p, and σ̂ is in the length unit whatever the unit of the angles (it
+/// was the unweighted RSS of mm and rad, 0.6σ on the UR5); and it does not depend on
+/// the robot file's length unit.
+#[test]
+fn sigma_hat_is_sigma_for_pose_data_in_any_unit() {
+    let robot = ur5("ur5-pose.toml");
+    let set = identified_set(&robot, 2011).unwrap();
+    let truth = random_truth(&robot, &set.kept, 51);
+    let plan = random_plan(&robot, 60, 52);
+    let data = synth(&robot, &plan, &truth, sigma(&robot), 53);
+    let out = identify(&robot, &data);
+    let dof = out.summary.dof as f64;
+    let scale = out.summary.sigma_scale.unwrap();
+    assert!(
+        (scale - 1.0).abs() < 5.0 / (2.0 * dof).sqrt(),
+        "scale {scale} with {dof} degrees of freedom"
+    );
+    assert_eq!(out.summary.sigma_hat, Some(scale * sigma(&robot)));
+    assert!(out.warnings.is_empty(), "{:?}", out.warnings);
+    // The same arm with every length in metres: the same scale, σ̂ in metres.
+    let dir = tempfile::tempdir().unwrap();
+    let toml = std::fs::read_to_string(examples().join("ur5-pose.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"ur5.urdf\"",
+            &format!(
+                "urdf = {:?}\nunit = \"m\"",
+                examples().join("ur5.urdf").display().to_string()
+            ),
+        )
+        .replace("sigma = 0.05 ", "sigma = 0.00005 ");
+    let metres = armcal::io::parse_robot_file(&toml, &write(dir.path(), "m.toml", &toml)).unwrap();
+    let rows: Vec<f64> = robot
+        .measurement_rows(&data)
+        .into_iter()
+        .flat_map(|mut r| {
+            for v in &mut r[6..9] {
+                *v /= 1000.0;
+            }
+            r
+        })
+        .collect();
+    let in_metres = metres.measurements_from_rows(&rows).unwrap();
+    let out_m = identify(&metres, &in_metres);
+    let scale_m = out_m.summary.sigma_scale.unwrap();
+    assert!((scale_m / scale - 1.0).abs() < 1e-6, "{scale_m} vs {scale}");
+    assert!((out_m.summary.sigma_hat.unwrap() * 1000.0 / out.summary.sigma_hat.unwrap() - 1.0).abs() < 1e-6);
+}
+
+/// A spatial calibration gets the planar one's warnings: data 4.5 times noisier than
+/// the robot file's σ; and data in metres read by a robot file in mm (the UR5 case of
+/// issue 22: an elbow "error" of hundreds of mm) warns of a large error and names the
+/// length unit, with the nominal residual beside it.
+#[test]
+fn spatial_identify_warns() {
+    let robot = ur5("ur5.toml");
+    let set = identified_set(&robot, 2011).unwrap();
+    let truth = random_truth(&robot, &set.kept, 61);
+    let plan = random_plan(&robot, 60, 62);
+    let noisy = synth(&robot, &plan, &truth, 4.5 * sigma(&robot), 63);
+    let out = identify(&robot, &noisy);
+    let sh = out.summary.sigma_hat.unwrap();
+    assert!((sh / (4.5 * sigma(&robot)) - 1.0).abs() < 0.2, "σ̂ = {sh}");
+    assert!(out.warnings.iter().any(|w| w.kind() == "sigma"), "{:?}", out.warnings);
+    let clean = synth(&robot, &plan, &truth, sigma(&robot), 64);
+    let rows: Vec<f64> = robot
+        .measurement_rows(&clean)
+        .into_iter()
+        .flat_map(|mut r| {
+            for v in &mut r[6..9] {
+                *v /= 1000.0;
+            }
+            r
+        })
+        .collect();
+    let wrong = robot.measurements_from_rows(&rows).unwrap();
+    match armcal::commands::identify(&robot, &wrong, &IdentifyRequest::default()) {
+        Ok(out) => {
+            assert!(
+                out.warnings
+                    .iter()
+                    .any(|w| w.kind() == "large_error" && w.to_string().contains("length unit")),
+                "{:?}",
+                out.warnings
+            );
+            assert!(
+                out.summary.nominal_rms_residual > 100.0,
+                "{}",
+                out.summary.nominal_rms_residual
+            );
+        }
+        Err(e) => assert!(e.to_string().contains("converge"), "{e}"),
+    }
+}
