@@ -78,6 +78,11 @@ fn bench(c: &mut Criterion) {
                 .to_json()
         })
     });
+    // The same call without the document: what the command computes, apart from the
+    // JSON it is serialised to.
+    c.bench_function("commands_identify n=4 m=20 (without its JSON)", |b| {
+        b.iter(|| armcal::commands::identify(black_box(&robot), black_box(&meas20), &request).unwrap())
+    });
     let (arm6, big) = data(6, 1_000_000);
     let mut g = c.benchmark_group("large");
     g.sample_size(10);

@@ -292,3 +292,29 @@ fn degenerate_numerics_get_clear_errors() {
     assert!(matches!(identify_exact(&arm, &data), Err(Error::Implausible { .. })));
     assert!(identify_iterative(&arm, &data, &IterativeOptions::default()).is_err());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The identify command takes a planar arm's residuals from the exact estimator
+    /// (P_i − f(Q_i, ΔΠ̂)); over random arms, plans, errors and noise they are the
+    /// generic y ⊖ f(q, π) of the calibration model at the reported estimate.
+    #[test]
+    fn the_exact_estimators_residuals_are_the_models(seed in any::<u64>(), n in 1usize..=8, base in any::<bool>()) {
+        let mut rng = common::rng(seed);
+        let arm = common::random_arm(&mut rng, n, base);
+        let m = arm.params() + 6;
+        let plan = common::random_plan(&mut rng, n, m);
+        let truth = common::random_errors(&mut rng, &arm);
+        let data = synthesize(&arm, &plan, &truth, 0.01 * arm.reach(), seed).unwrap();
+        let robot = armcal::Robot::from_arm(arm.clone());
+        let out = armcal::commands::identify(&robot, &data, &armcal::commands::IdentifyRequest::default());
+        prop_assert!(out.is_ok(), "{:?}", out.err());
+        let out = out.unwrap();
+        let generic = armcal::estimate::report::residuals(robot.model(), &data, &out.params);
+        prop_assert_eq!(out.summary.residuals.len(), generic.len());
+        for (a, b) in out.summary.residuals.iter().zip(&generic) {
+            prop_assert!((a - b).abs() <= 1e-9 * arm.reach(), "{} vs {}", a, b);
+        }
+    }
+}

@@ -123,16 +123,22 @@ pub fn reference_name(robot: &Robot, pool: bool) -> &'static str {
 /// approximate design over the joint box (module docs): S·M*⁻¹·S with M* the design's
 /// information of the scaled, whitened factors and S the layout's scales, so that a
 /// plan of m poses at that design has the covariance S·M*⁻¹·S/m (at the σ of `noise`).
-/// `None` when the random pool does not identify the set.
+/// `None` when the random pool does not identify the set. The design is D-optimal to
+/// `tolerance` (max_c d(c, w) ≤ p·(1 + tolerance), [`PoolOptions::tolerance`]).
 pub(crate) fn optimal_covariance<M: CalibrationModel + ?Sized>(
     model: &M,
     noise: &ObservationNoise,
     seed: u64,
+    tolerance: f64,
 ) -> Result<Option<DMatrix<f64>>> {
     let p = model.param_count();
     let random = random_pool(model, REFERENCE_POOL, seed)?;
     let f: Vec<DMatrix<f64>> = factors(model, &random, noise).into_iter().flatten().collect();
-    let Some(a) = approximate_design(&f, &PoolOptions::default())? else {
+    let options = PoolOptions {
+        tolerance,
+        ..PoolOptions::default()
+    };
+    let Some(a) = approximate_design(&f, &options)? else {
         return Ok(None);
     };
     let m = f

@@ -211,7 +211,14 @@ pub fn identify(robot: &Robot, data: &Measurements, request: &IdentifyRequest) -
             )
         }
     };
-    let mut summary = FitSummary::new(robot, data, &params, set.kept.len(), sigma);
+    let mut summary = match &planar {
+        // The exact estimator's residual vectors P_i − f(Q_i, ΔΠ̂) are y ⊖ f(q, π).
+        Some(r) => {
+            let res = r.residuals.iter().flatten().copied().collect();
+            FitSummary::with_residuals(robot, data, &params, res, set.kept.len(), sigma)
+        }
+        None => FitSummary::new(robot, data, &params, set.kept.len(), sigma),
+    };
     if let Some(rb) = &robust {
         // A robust fit's σ̂ is its robust scale, which outliers do not inflate.
         summary.sigma_hat = Some(rb.scale);
@@ -250,10 +257,16 @@ pub fn identify(robot: &Robot, data: &Measurements, request: &IdentifyRequest) -
     })
 }
 
+/// How near D-optimal the reference design of the "poorly identified" warning is
+/// (max_c d(c, w) ≤ p·(1 + 10⁻²), a D-efficiency ≥ 99 %). On the UR5 its standard
+/// errors are within 4 % of the design to 10⁻³ (at a tenth of the iterations); the
+/// warning's threshold is a ratio of 3.
+const REFERENCE_TOLERANCE: f64 = 1e-2;
+
 /// The standard error of each identified parameter under an optimal plan of the data's
 /// size at σ̂ (`estimate::warnings`): the Hadamard optimum σ̂/(√m·s_j) of a planar arm,
 /// else the D-optimal approximate design over the joint box (the reference of
-/// `plan`'s efficiency, seed 1).
+/// `plan`'s efficiency, seed 1, D-optimal to [`REFERENCE_TOLERANCE`]).
 fn reference_std(robot: &Robot, kept: &[usize], s: &FitSummary, sigma: Option<f64>) -> Result<Option<Vec<f64>>> {
     let Some(sh) = s.sigma_hat else {
         return Ok(None);
@@ -268,7 +281,12 @@ fn reference_std(robot: &Robot, kept: &[usize], s: &FitSummary, sigma: Option<f6
         model: robot.model(),
         kept: kept.to_vec(),
     };
-    let c = super::efficiency::optimal_covariance(&model, &robot.noise(sg), 1)?;
+    // The reference depends on the robot, the identified set and σ alone: computed once
+    // per robot (a Python session identifies many data sets on one robot).
+    let key = format!("identify reference: kept {kept:?}, sigma {:x}", sg.to_bits());
+    let c = robot.memo().get_or(&key, || {
+        super::efficiency::optimal_covariance(&model, &robot.noise(sg), 1, REFERENCE_TOLERANCE)
+    })?;
     Ok(c.map(|c| {
         (0..kept.len())
             .map(|a| sh / sg * (c[(a, a)].max(0.0) / s.m as f64).sqrt())
@@ -328,6 +346,18 @@ impl IdentifyOutcome {
     /// The reported parameters ([`Robot::parameters`]) the identified set determines,
     /// with their estimates, standard errors and 95 % intervals, in output units.
     pub fn parameters(&self) -> Vec<EstimateDocument> {
+        self.reported_parameters().0
+    }
+
+    /// The covariance of [`IdentifyOutcome::parameters`], in their order and output
+    /// units (degrees for angles).
+    pub fn reported_covariance(&self) -> Option<Vec<Vec<f64>>> {
+        self.reported_parameters().1
+    }
+
+    /// [`IdentifyOutcome::parameters`] and [`IdentifyOutcome::reported_covariance`],
+    /// from one T·C·Tᵀ.
+    fn reported_parameters(&self) -> (Vec<EstimateDocument>, Option<Vec<Vec<f64>>>) {
         let params = self.robot.parameters();
         let values = self.robot.reported(&self.params);
         let (indices, cov) = match &self.covariance {
@@ -337,7 +367,8 @@ impl IdentifyOutcome {
             }
             None => (reported_indices(&self.robot, &self.set.kept), None),
         };
-        indices
+        let unit: Vec<f64> = indices.iter().map(|&i| Robot::shown(params[i].kind, 1.0)).collect();
+        let documents = indices
             .iter()
             .enumerate()
             .map(|(a, &i)| {
@@ -353,21 +384,13 @@ impl IdentifyOutcome {
                     upper: std.map(|s| estimate + Z_95 * s),
                 }
             })
-            .collect()
-    }
-
-    /// The covariance of [`IdentifyOutcome::parameters`], in their order and output
-    /// units (degrees for angles).
-    pub fn reported_covariance(&self) -> Option<Vec<Vec<f64>>> {
-        let c = self.covariance.as_ref()?;
-        let (indices, cov) = reported_covariance(&self.robot, &self.set.kept, c);
-        let params = self.robot.parameters();
-        let unit = |a: usize| Robot::shown(params[indices[a]].kind, 1.0);
-        Some(
+            .collect();
+        let covariance = cov.map(|cov| {
             (0..indices.len())
-                .map(|a| (0..indices.len()).map(|b| cov[(a, b)] * unit(a) * unit(b)).collect())
-                .collect(),
-        )
+                .map(|a| (0..indices.len()).map(|b| cov[(a, b)] * unit[a] * unit[b]).collect())
+                .collect()
+        });
+        (documents, covariance)
     }
 
     /// The rows of the table of identified errors, the one table of the CLI and the
@@ -446,6 +469,11 @@ impl IdentifyOutcome {
         // Under a joint map the angles are the URDF readings' (`model::planar::joint_map`); no
         // standard deviation changes.
         let errors = planar.map(|(arm, r)| r.errors.file_convention(arm));
+        let (parameters, covariance) = self.reported_parameters();
+        let fixed = match self.set.fixed.is_empty() {
+            true => vec![],
+            false => fixed_documents(&robot.model().layout(), &self.set),
+        };
         IdentifyDocument {
             model: robot.kind(),
             n: robot.n(),
@@ -460,8 +488,8 @@ impl IdentifyOutcome {
             dq_std: cov.map(|c| deg(&c.dq_std())),
             base: errors.as_ref().and_then(|e| e.base),
             base_std: cov.and_then(|c| c.base_std()),
-            parameters: self.parameters(),
-            fixed: fixed_documents(&robot.model().layout(), &self.set),
+            parameters,
+            fixed,
             sigma_hat: s.sigma_hat,
             sigma_scale: s.sigma_scale,
             rms_residual: s.rms_residual,
@@ -478,7 +506,7 @@ impl IdentifyOutcome {
                     message: w.to_string(),
                 })
                 .collect(),
-            covariance: self.reported_covariance(),
+            covariance,
             robust: self.robust.as_ref().map(|rb| RobustDocument {
                 loss: match rb.loss {
                     RobustLoss::Huber => "huber",

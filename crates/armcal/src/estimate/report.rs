@@ -105,6 +105,17 @@ pub fn whitened_norms(
     noise: &ObservationNoise,
 ) -> Vec<f64> {
     let d = model.obs_dim();
+    // Uncorrelated device noise and perfect encoders: L is the same diagonal at every
+    // pose.
+    if let Some(scales) = noise.row_scales() {
+        return residuals
+            .chunks_exact(d)
+            .map(|r| match &scales {
+                Some(inv) => r.iter().zip(inv).map(|(v, w)| (v * w) * (v * w)).sum::<f64>().sqrt(),
+                None => f64::NAN,
+            })
+            .collect();
+    }
     plan.poses()
         .zip(residuals.chunks_exact(d))
         .map(|(q, r)| {
@@ -123,10 +134,24 @@ impl FitSummary {
     /// identified parameters, on `data`, under the robot's noise at σ (`None`: not
     /// whitened).
     pub fn new(robot: &Robot, data: &Measurements, params: &[f64], p: usize, sigma: Option<f64>) -> FitSummary {
+        let res = residuals(robot.model(), data, params);
+        FitSummary::with_residuals(robot, data, params, res, p, sigma)
+    }
+
+    /// [`FitSummary::new`] with the residuals y ⊖ f(q, π) at the estimate (m·d values)
+    /// given, as an estimator that computed them returns them.
+    pub fn with_residuals(
+        robot: &Robot,
+        data: &Measurements,
+        params: &[f64],
+        res: Vec<f64>,
+        p: usize,
+        sigma: Option<f64>,
+    ) -> FitSummary {
         let model = robot.model();
         let d = model.obs_dim();
         let m = data.m();
-        let res = residuals(model, data, params);
+        debug_assert_eq!(res.len(), m * d);
         let (rms, max, pose_residuals) = point_stats(robot, &res, d);
         let nominal = residuals(model, data, &vec![0.0; params.len()]);
         let (nominal_rms, _, _) = point_stats(robot, &nominal, d);

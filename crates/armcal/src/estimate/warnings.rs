@@ -15,7 +15,7 @@
 //!   optimal plan of the same size, at the same σ̂: for a planar arm σ̂/(√m·l_k) for
 //!   Δθ_k and σ̂/√m for a length (formula (25) of the paper, the Hadamard optimum); for
 //!   every other robot σ̂·√((M*⁻¹)_jj/m)/σ with M* the information per pose of the
-//!   D-optimal approximate design over the joint box (`commands::efficiency`);
+//!   D-optimal approximate design over the joint box, to 1 % (`commands::efficiency`);
 //! - an estimate is large when a length error exceeds 5 % of the arm's length scale
 //!   or an angle 5°: geometric errors are small, and large ones are usually a unit, a
 //!   convention or a frame mistake (the base's placement in the device's frame is

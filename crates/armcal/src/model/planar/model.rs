@@ -60,6 +60,10 @@ impl CalibrationModel for PlanarArm {
         ParamLayout { params }
     }
 
+    fn param_count(&self) -> usize {
+        self.params()
+    }
+
     fn scales(&self) -> Vec<f64> {
         let n = self.n();
         let mut s = self.lengths().to_vec();
