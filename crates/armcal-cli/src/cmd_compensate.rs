@@ -51,7 +51,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         emit(Some(out), &csv)?;
     }
     if a.json {
-        print_json(&o.to_json())?;
+        print_json(&armcal::commands::to_value(&d))?;
     } else {
         let mut h: Vec<String> = vec!["row".into()];
         h.extend(robot.target_header());

@@ -49,12 +49,6 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     let robot = robot(&a.robot)?;
-    if a.map.is_some() && robot.planar().is_none() {
-        return Err(Error::Options(armcal::error::OptionsError::Conflict(
-            "--map draws the accuracy over a planar arm's workspace; for this robot give the poses to predict at with --test-poses",
-        ))
-        .into());
-    }
     let plan = armcal::io::read_robot_measurable_plan(&a.plan, &robot).map_err(Error::from)?;
     let read_plan = |p: &PathBuf| armcal::io::read_robot_plan(p, &robot).map_err(Error::from);
     let request = EvaluateRequest {
@@ -62,12 +56,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
         test_poses: a.test_poses.as_ref().map(read_plan).transpose()?,
         candidates: a.candidates.as_ref().map(read_plan).transpose()?,
         seed: a.seed,
+        map: a.map.is_some(),
     };
     let o = armcal::commands::evaluate(&robot, &plan, &request)?;
-    // The map needs σ as the prediction does.
-    if a.map.is_some() && o.sigma.is_none() {
-        return Err(Error::Data(armcal::error::DataError::NoSigma).into());
-    }
     if a.json {
         print_json(&o.to_json())?;
     } else {

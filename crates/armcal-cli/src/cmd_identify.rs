@@ -132,7 +132,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     outputs.commit()?;
     let doc = o.document();
     if a.json {
-        print_json(&o.to_json())?;
+        print_json(&armcal::commands::to_value(&doc))?;
     } else {
         print!("{}", render(&o, &doc));
     }

@@ -212,9 +212,7 @@ fn render(o: &PlanOutcome) -> String {
     t.row(vec!["largest |q_j|, j ≥ 2 (deg)".into(), sig(d.max_abs_q_deg, 4)]);
     t.row(vec![
         "every pose inside the region".into(),
-        if o.robot.planar().is_some_and(|a| a.region().is_none())
-            || o.robot.spatial().is_some_and(|a| a.region.is_none())
-        {
+        if !o.robot.has_region() {
             "no region given".into()
         } else {
             d.inside_region.to_string()

@@ -60,7 +60,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let o = o?;
     let d = o.document();
     if a.json {
-        print_json(&o.to_json())?;
+        print_json(&armcal::commands::to_value(&d))?;
     } else {
         print!("{}", render(&describe(&o.robot), &d));
     }

@@ -246,6 +246,34 @@ fn spatial_workflow_end_to_end() {
     }
 }
 
+/// `evaluate --map` draws a planar arm's workspace: a spatial arm is refused before any
+/// work, with what to give instead, and no file is written.
+#[test]
+fn evaluate_map_is_refused_for_a_spatial_arm() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("plan.csv");
+    armcal()
+        .args(["plan", "--points", "30", "--method", "random", "--no-certificate", "-o"])
+        .arg(&plan)
+        .arg("--robot")
+        .arg(example("ur5.toml"))
+        .assert()
+        .success();
+    let out = armcal()
+        .arg("evaluate")
+        .arg("--robot")
+        .arg(example("ur5.toml"))
+        .arg("--plan")
+        .arg(&plan)
+        .arg("--map")
+        .arg(dir.path().join("map.svg"))
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("--map") && err.contains("--test-poses"), "{err}");
+    assert!(!dir.path().join("map.svg").exists());
+}
+
 #[test]
 fn bad_urdf_exits_2_naming_file_and_line() {
     let dir = tempfile::tempdir().unwrap();

@@ -201,11 +201,6 @@ fn evaluate<'py>(
     seed: u64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
-    if map.is_some() && robot.planar().is_none() {
-        return Err(input(
-            "map draws the accuracy over a planar arm's workspace; for this arm give the poses to predict at with test_poses",
-        ));
-    }
     let plan = convert::plan(robot, poses, "poses", true)?;
     let request = EvaluateRequest {
         sigma,
@@ -216,6 +211,7 @@ fn evaluate<'py>(
             .map(|t| convert::plan(robot, t, "candidates", false))
             .transpose()?,
         seed,
+        map: map.is_some(),
     };
     let o = run::interruptible(py, |_| armcal::commands::evaluate(robot, &plan, &request))?.py()?;
     let mut files = Vec::new();
@@ -301,12 +297,9 @@ fn identify<'py>(
             .transpose()?,
         ..IdentifyRequest::default()
     };
-    let o = if data.m() < 10_000 && robot.planar().is_some() {
-        armcal::commands::identify(robot, &data, &request)
-    } else {
-        py.detach(|| armcal::commands::identify(robot, &data, &request))
-    }
-    .py()?;
+    // The GIL is released for every robot and every size: releasing it is cheap beside
+    // the fit, and a spatial fit or a large data set takes milliseconds and more.
+    let o = py.detach(|| armcal::commands::identify(robot, &data, &request)).py()?;
     let mut files = Vec::new();
     if let Some(p) = report {
         files.push((

@@ -143,3 +143,12 @@ def test_exact_is_the_planar_estimator(ur5):
     meas = armcal.synth(ur5, poses, {"d_px_base": 0.4}, sigma=0.0)
     with pytest.raises(armcal.InputError, match="planar arm's estimator"):
         armcal.identify(ur5, meas, method="exact")
+
+
+def test_map_is_a_planar_arms(ur5, tmp_path):
+    """evaluate(map=...) draws a planar arm's workspace: a spatial arm gets an InputError
+    saying what to give instead, and no file."""
+    plan = armcal.plan(ur5, 30, method="random", certificate=False)["poses"]
+    with pytest.raises(armcal.InputError, match="test-poses"):
+        armcal.evaluate(ur5, plan, map=tmp_path / "map.svg")
+    assert not (tmp_path / "map.svg").exists()

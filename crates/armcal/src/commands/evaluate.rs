@@ -15,7 +15,7 @@ use super::identified::{identified_set, IDENTIFIABILITY_SEED};
 use super::json::to_value;
 use super::noise::optional_sigma;
 use super::prediction::{predict, test_pose_rho, PredictedDocument, Prediction, TestPosesDocument};
-use crate::error::{DataError, Error, Result};
+use crate::error::{DataError, Error, OptionsError, Result};
 use crate::estimate::check_identifiable;
 use crate::information::matrix::{information_matrix, rank_deficiency, scaled};
 use crate::information::observability::{observability, scaled_singular_values, Observability};
@@ -38,6 +38,9 @@ pub struct EvaluateRequest {
     pub candidates: Option<Plan>,
     /// The seed of the reference over the joint box (`plan --seed`).
     pub seed: u64,
+    /// The caller will draw the accuracy map ([`EvaluateOutcome::accuracy_map`],
+    /// `evaluate --map`): a planar arm's workspace, at a known sigma.
+    pub map: bool,
 }
 
 impl Default for EvaluateRequest {
@@ -48,6 +51,7 @@ impl Default for EvaluateRequest {
             test_poses: None,
             candidates: None,
             seed: 1,
+            map: false,
         }
     }
 }
@@ -95,7 +99,12 @@ pub struct EvaluateOutcome {
 pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result<EvaluateOutcome> {
     robot.check_plan(plan)?;
     let (robot, sigma) = optional_sigma(request.sigma, robot)?;
-    if request.test_poses.is_some() && sigma.is_none() {
+    if request.map && robot.planar().is_none() {
+        return Err(Error::Options(OptionsError::Conflict(
+            "--map draws the accuracy over a planar arm's workspace; for this robot give the poses to predict at with --test-poses",
+        )));
+    }
+    if (request.test_poses.is_some() || request.map) && sigma.is_none() {
         return Err(Error::Data(DataError::NoSigma));
     }
     if let Some(test) = &request.test_poses {

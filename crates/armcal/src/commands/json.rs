@@ -8,9 +8,10 @@ pub(crate) fn deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|r| r.to_degrees()).collect()
 }
 
-/// A document as a JSON value. The documents are plain data (numbers, strings,
+/// A document as a JSON value (what every outcome's `to_json` returns, for a caller
+/// that has built the document already). The documents are plain data (numbers, strings,
 /// vectors, options and nested documents; maps with string keys), for which
 /// serialisation cannot fail; non-finite numbers become `null`, as JSON has no NaN or ∞.
-pub(crate) fn to_value<T: serde::Serialize>(doc: &T) -> Value {
+pub fn to_value<T: serde::Serialize>(doc: &T) -> Value {
     serde_json::to_value(doc).unwrap_or(Value::Null)
 }

@@ -42,6 +42,7 @@ pub use identify::{
     identify, DownweightedDocument, ErrorStatsDocument, EstimateDocument, IdentifyDocument, IdentifyOutcome,
     IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument, WarningDocument,
 };
+pub use json::to_value;
 pub use noise::{noise_document, optional_sigma, resolve_sigma, NoiseDocument, SigmaUse};
 pub use plan::{plan, CertificateDocument, PlanDocument, PlanOutcome, PlanRequest};
 pub use prediction::{ParamStd, PredictedDocument, Prediction, TestPosesDocument};

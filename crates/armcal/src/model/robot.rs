@@ -237,6 +237,14 @@ impl Robot {
         self.unit
     }
 
+    /// True when the robot file gives a `[region]` (the measuring device's field of view).
+    pub fn has_region(&self) -> bool {
+        match &self.model {
+            RobotModel::Planar(arm) => arm.region().is_some(),
+            RobotModel::Spatial { arm, .. } => arm.region.is_some(),
+        }
+    }
+
     /// The URDF the robot was read from.
     pub fn urdf(&self) -> Option<&UrdfSource> {
         self.urdf.as_deref()
