@@ -306,7 +306,10 @@ proptest! {
         let m = arm.params() + 6;
         let plan = common::random_plan(&mut rng, n, m);
         let truth = common::random_errors(&mut rng, &arm);
-        let data = synthesize(&arm, &plan, &truth, 0.01 * arm.reach(), seed).unwrap();
+        // Noise small beside the shortest link, so that every estimate is one model (1)
+        // admits (|Δl_k| < l_k/2) and the command returns it.
+        let shortest = arm.lengths().iter().copied().fold(f64::INFINITY, f64::min);
+        let data = synthesize(&arm, &plan, &truth, 1e-4 * shortest, seed).unwrap();
         let robot = armcal::Robot::from_arm(arm.clone());
         let out = armcal::commands::identify(&robot, &data, &armcal::commands::IdentifyRequest::default());
         prop_assert!(out.is_ok(), "{:?}", out.err());
