@@ -147,3 +147,101 @@ pub fn urdf_chain(data: &[u8]) -> bool {
     }
     false
 }
+
+/// The URDF reader under nesting and size mutations: the first bytes choose how deep
+/// to nest elements inside a link (0..=65535 levels) and how many extra
+/// links and joints to add (0..=65535), the rest is an element name; the URDF is the
+/// examples' UR5 with those added. The reader must refuse what passes the declared
+/// limits (`armcal::limits`) with its typed error, and read the rest, never
+/// overflowing the stack or allocating without bound.
+pub fn urdf_nesting(data: &[u8]) -> bool {
+    use armcal::error::urdf::UrdfError;
+    use armcal::error::FileError;
+    use armcal::limits::{MAX_URDF_ELEMENTS, MAX_XML_DEPTH};
+    if data.len() < 4 {
+        return false;
+    }
+    let depth = u16::from_le_bytes([data[0], data[1]]) as usize;
+    let extra = u16::from_le_bytes([data[2], data[3]]) as usize;
+    let name: String = String::from_utf8_lossy(&data[4..])
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric())
+        .take(16)
+        .collect();
+    let name = if name.is_empty() { "a".to_string() } else { name };
+    let base = include_str!("../examples/ur5.urdf");
+    let nested = format!(
+        "<link name=\"tool0\">{}{}</link>",
+        format!("<{name}>").repeat(depth),
+        format!("</{name}>").repeat(depth)
+    );
+    let mut more = String::new();
+    for k in 0..extra {
+        more.push_str(&format!("<link name=\"x{k}\"/>"));
+    }
+    let text = base
+        .replace("<link name=\"tool0\"/>", &nested)
+        .replace("</robot>", &format!("{more}</robot>"));
+    let p = Path::new("fuzz.urdf");
+    let selection = armcal::io::urdf_file::ChainSelection {
+        base_link: Some("base_link".into()),
+        tip_link: Some("tool0".into()),
+        per_metre: 1000.0,
+    };
+    let result = armcal::io::urdf_file::read_chain(&text, p, &selection);
+    // <robot>, <link> and the nest.
+    let too_deep = depth + 2 > MAX_XML_DEPTH;
+    let ur5_elements = base.matches("<link ").count() + base.matches("<joint ").count();
+    let too_many = ur5_elements + extra > MAX_URDF_ELEMENTS;
+    match &result {
+        Err(FileError::Urdf {
+            source: UrdfError::TooDeep { .. },
+            ..
+        }) => assert!(too_deep, "refused as too deep at depth {depth}"),
+        Err(FileError::Urdf {
+            source: UrdfError::TooMany { .. },
+            ..
+        }) => assert!(too_many && !too_deep),
+        Err(_) => {}
+        Ok(c) => {
+            assert!(!too_deep && !too_many, "depth {depth}, extra {extra} accepted");
+            assert_eq!(c.chain.joints.len(), 6);
+        }
+    }
+    result.is_ok()
+}
+
+/// The spatial robot file: arbitrary TOML keys over the examples' UR5 URDF (a `urdf`
+/// key of the input is replaced by the UR5's, so the fuzzer opens no other file). An
+/// error or a spatial robot whose counts and numbers are within the declared limits.
+pub fn spatial_robot(data: &[u8]) -> bool {
+    use armcal::limits::{MAX_JOINTS, MAX_MARKERS};
+    // The examples' folder, from the library's tests (crates/armcal) or the fuzz crate.
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let Some(examples) = [manifest.join("../examples"), manifest.join("../../examples")]
+        .into_iter()
+        .find(|d| d.join("ur5.urdf").is_file())
+    else {
+        return false;
+    };
+    let p = examples.join("fuzz-robot.toml");
+    let Ok(text) = armcal::io::decode_text(data, &p) else {
+        return false;
+    };
+    let kept: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("urdf"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let text = format!("urdf = \"ur5.urdf\"\n{kept}");
+    let Ok(robot) = armcal::io::parse_robot_file(&text, &p) else {
+        return false;
+    };
+    assert!(robot.n() >= 1 && robot.n() <= MAX_JOINTS);
+    if let Some(arm) = robot.spatial() {
+        assert!(arm.markers() <= MAX_MARKERS);
+    }
+    let s = robot.sigma().unwrap_or(1.0);
+    assert!(s.is_finite() && s > 0.0);
+    true
+}

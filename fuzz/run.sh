@@ -7,7 +7,7 @@ cd "$(dirname "$0")"
 secs=${1:-30}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(robot_toml errors_toml plan_csv measurements_csv identify_pipeline urdf_chain)
+[ ${#targets[@]} -gt 0 ] || targets=(robot_toml errors_toml plan_csv measurements_csv identify_pipeline urdf_chain urdf_nesting spatial_robot)
 command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked
 export RUSTC_BOOTSTRAP=1
 # A harness that does not build is a failure, not a skipped run.

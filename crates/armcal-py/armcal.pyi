@@ -98,8 +98,8 @@ def plan(
     points: Optional[int] = None,
     method: Literal["auto", "fourier", "two-level", "optimize", "random"] = "auto",
     criterion: Literal["d", "a", "e", "g", "test"] = "d",
-    seed: int = 1,
-    starts: int = 10,
+    seed: Optional[int] = None,  # None: 1
+    starts: Optional[int] = None,  # None: 10
     target_dl_std: Optional[float] = None,
     target_dtheta_std: Optional[float] = None,
     sigma: Optional[float] = None,
@@ -121,7 +121,7 @@ def evaluate(
     svg: Optional[_Path] = None,
     map: Optional[_Path] = None,
     candidates: Optional[Union[_Array, _Path]] = None,
-    seed: int = 1,
+    seed: Optional[int] = None,  # None: 1
 ) -> _Result:
     """Scores a plan; an unidentifiable plan gives ``identifiable: False``. The
     D-efficiency is measured against ``plan``'s reference (``candidates``, ``seed``)."""
@@ -132,7 +132,7 @@ def synth(
     errors: _Errors,
     *,
     sigma: Optional[float] = None,
-    seed: int = 1,
+    seed: Optional[int] = None,  # None: 1
     output: Optional[_Path] = None,
 ) -> npt.NDArray[np.float64]:
     """Virtual measurements, (m, n + d): q1..qn (degrees), then the observed columns
@@ -161,8 +161,8 @@ def simulate(
     errors: _Errors,
     *,
     sigma: Optional[float] = None,
-    trials: int = 10000,
-    seed: int = 2011,
+    trials: Optional[int] = None,  # None: 10000
+    seed: Optional[int] = None,  # None: 2011
     method: Optional[Literal["exact", "iterative"]] = None,
 ) -> _Result:
     """Monte Carlo spread of the identified errors against the prediction."""

@@ -7,7 +7,7 @@ use anyhow::Result;
 use armcal::commands::CompensateRequest;
 use armcal::Error;
 
-use crate::common::{emit, print_json, robot};
+use crate::common::{commit, emit, outputs, print_json, robot};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -48,7 +48,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let d = o.document();
     let unreachable = d.unreachable;
     if let (Some(out), Some(csv)) = (a.output.as_ref().filter(|p| p.as_os_str() != "-"), o.csv()) {
-        emit(Some(out), &csv)?;
+        let mut outputs = outputs(&robot, &[Some(&a.errors), Some(&a.targets)]);
+        outputs.add(out, csv);
+        commit(outputs)?;
     }
     if a.json {
         print_json(&armcal::commands::to_value(&d))?;
@@ -72,9 +74,9 @@ pub fn run(a: Args) -> Result<ExitCode> {
             }
             t.row(r);
         }
-        print!("{}", t.render());
+        emit(&t.render());
         if errors.covariance.is_none() {
-            println!("(no covariance in the errors file: predicted accuracy not available; write it with `identify --output`)");
+            emit("(no covariance in the errors file: predicted accuracy not available; write it with `identify --output`)\n");
         }
     }
     for row in o.unreachable_rows() {

@@ -8,7 +8,7 @@ use armcal::commands::{EvaluateDocument, EvaluateOutcome, EvaluateRequest};
 use armcal::Error;
 
 use crate::cmd_plan::accuracy_table;
-use crate::common::{describe, noise_label, positive, print_json, robot, seed, Outputs};
+use crate::common::{commit, describe, emit, noise_label, outputs, positive, print_json, robot, seed};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -62,14 +62,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         print_json(&o.to_json())?;
     } else {
-        print!("{}", render(&o));
+        emit(&render(&o));
     }
     if let Some(e) = &o.verdict {
         // An unusable plan: the verdict, and no file of any kind.
         eprintln!("armcal: {e}");
         return Ok(ExitCode::from(1));
     }
-    let mut outputs = Outputs::default();
+    let mut outputs = outputs(&robot, &[Some(&a.plan), a.candidates.as_ref()]);
     if let Some(p) = &a.svg {
         outputs.add(p, o.svg()?);
     }
@@ -80,7 +80,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 .ok_or(Error::Data(armcal::error::DataError::NoSigma))??,
         );
     }
-    outputs.commit()?;
+    commit(outputs)?;
     Ok(ExitCode::SUCCESS)
 }
 

@@ -10,7 +10,7 @@ use armcal::estimate::Method;
 use armcal::model::robot::LengthUnit;
 use armcal::Error;
 
-use crate::common::{describe, print_json, robot, Outputs};
+use crate::common::{commit, describe, emit, outputs, print_json, robot};
 use crate::table::{sig, Table};
 
 /// Estimator choice on the command line.
@@ -115,7 +115,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let o = armcal::commands::identify(&robot, &data, &request)?;
     let data_name = a.data.display().to_string();
     // Every file is written last, together, once the whole result is known.
-    let mut outputs = Outputs::default();
+    let mut outputs = outputs(&robot, &[Some(&a.data), a.validate.as_ref()]);
     if let Some(path) = &a.report {
         outputs.add(path, o.report_html(&data_name)?);
     }
@@ -129,12 +129,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         };
         outputs.add(out, o.urdf(unit)?);
     }
-    outputs.commit()?;
+    commit(outputs)?;
     let doc = o.document();
     if a.json {
         print_json(&armcal::commands::to_value(&doc))?;
     } else {
-        print!("{}", render(&o, &doc));
+        emit(&render(&o, &doc));
     }
     for w in &o.warnings {
         eprintln!("armcal: warning: {w}");

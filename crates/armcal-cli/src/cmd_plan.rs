@@ -9,7 +9,7 @@ use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
 use armcal::information::criterion::Criterion;
 use armcal::Error;
 
-use crate::common::{count, describe, emit, noise_label, positive, print_json, robot, seed, Outputs};
+use crate::common::{commit, count, describe, emit, noise_label, outputs, positive, print_json, robot, seed};
 use crate::table::{sig, Table};
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -152,20 +152,20 @@ pub fn run(a: Args) -> Result<ExitCode> {
     pb.finish_and_clear();
     let outcome = outcome?;
     let csv = armcal::io::robot_plan_csv(&outcome.robot, &outcome.plan);
-    let mut outputs = Outputs::default();
+    let mut outputs = outputs(&outcome.robot, &[a.candidates.as_ref()]);
     if let Some(p) = &a.svg {
         outputs.add(p, outcome.svg()?);
     }
     if let Some(out) = a.output.as_ref().filter(|_| !to_stdout) {
         outputs.add(out, csv.clone());
     }
-    outputs.commit()?;
+    commit(outputs)?;
     if to_stdout {
-        emit(None, &csv)?;
+        emit(&csv);
     } else if a.json {
         print_json(&outcome.to_json())?;
     } else {
-        print!("{}", render(&outcome));
+        emit(&render(&outcome));
     }
     Ok(ExitCode::SUCCESS)
 }

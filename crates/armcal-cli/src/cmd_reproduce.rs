@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use armcal::study::{self, StudyOptions};
 use armcal::Error;
 
+use crate::common::emit;
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -51,12 +52,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         crate::common::print_json(&json)?;
     } else {
-        print!("{}", render(&s));
+        emit(&render(&s));
         if let Some(dir) = &a.out {
-            println!(
-                "\nWrote {}/index.html with the tables, figures and errata.",
+            emit(&format!(
+                "\nWrote {}/index.html with the tables, figures and errata.\n",
                 dir.display()
-            );
+            ));
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -9,7 +9,7 @@ use armcal::estimate::{IterativeOptions, Method};
 use armcal::Error;
 
 use crate::cmd_identify::MethodArg;
-use crate::common::{count, describe, noise_label, positive, print_json, robot, seed};
+use crate::common::{count, describe, emit, noise_label, positive, print_json, robot, seed};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -62,7 +62,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.json {
         print_json(&armcal::commands::to_value(&d))?;
     } else {
-        print!("{}", render(&describe(&o.robot), &d));
+        emit(&render(&describe(&o.robot), &d));
     }
     if d.not_converged > 0 {
         eprintln!(

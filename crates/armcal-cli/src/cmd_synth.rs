@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use armcal::Error;
 
-use crate::common::{emit, non_negative, print_json, robot, seed, Outputs};
+use crate::common::{commit, emit, non_negative, outputs, print_json, robot, seed};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -48,14 +48,14 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let csv = o.csv();
     let output = a.output.as_ref().filter(|p| p.as_os_str() != "-");
     if let Some(out) = output {
-        let mut outputs = Outputs::default();
+        let mut outputs = outputs(&robot, &[Some(&a.plan), Some(&a.errors)]);
         outputs.add(out, csv.clone());
-        outputs.commit()?;
+        commit(outputs)?;
     }
     if a.json {
         print_json(&o.to_json())?;
     } else if output.is_none() {
-        emit(None, &csv)?;
+        emit(&csv);
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use armcal::commands::NoiseDocument;
 use armcal::error::{DataError, FileError};
 use armcal::model::robot::Robot;
@@ -126,24 +126,22 @@ pub fn non_negative(s: &str) -> std::result::Result<f64, String> {
     }
 }
 
-/// The files a command writes, committed together only once the whole result is known
-/// to be usable: a failed command leaves no file of any kind.
-#[derive(Default)]
-pub struct Outputs {
-    files: Vec<(PathBuf, Vec<u8>)>,
+/// The outputs of a run that read `robot` and `inputs` (a plan, data, a pool): no output
+/// may be one of them, nor the robot's files ([`armcal::io::Outputs`]).
+pub fn outputs(robot: &Robot, inputs: &[Option<&PathBuf>]) -> armcal::io::Outputs {
+    let mut o = armcal::io::Outputs::new();
+    o.inputs(robot.files());
+    for p in inputs.iter().flatten() {
+        o.input(p);
+    }
+    o
 }
 
-impl Outputs {
-    /// Queues `bytes` for `path`.
-    pub fn add(&mut self, path: &Path, bytes: impl Into<Vec<u8>>) {
-        self.files.push((path.to_path_buf(), bytes.into()));
-    }
-    /// Writes every queued file atomically ([`armcal::io::write_all_atomic`]).
-    pub fn commit(self) -> Result<()> {
-        let files: Vec<(&Path, &[u8])> = self.files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
-        armcal::io::write_all_atomic(&files).map_err(Error::from)?;
-        Ok(())
-    }
+/// Writes a run's outputs together, once its result is known to be usable
+/// ([`armcal::io::Outputs::commit`]).
+pub fn commit(outputs: armcal::io::Outputs) -> Result<()> {
+    outputs.commit().map_err(Error::from)?;
+    Ok(())
 }
 
 /// The message of an error chain, each cause once: a cause whose text the message
@@ -163,19 +161,11 @@ pub fn message(e: &anyhow::Error) -> String {
     msg
 }
 
-/// Writes a command's file result atomically, or to stdout when no path is given.
-pub fn emit(output: Option<&PathBuf>, text: &str) -> Result<()> {
-    match output {
-        Some(p) => armcal::io::write_atomic(p, text.as_bytes())
-            .map_err(Error::from)
-            .with_context(|| format!("writing {}", p.display()))?,
-        None => {
-            let mut out = std::io::stdout().lock();
-            // A closed pipe (e.g. `| head`) is not an error worth a message.
-            let _ = out.write_all(text.as_bytes());
-        }
-    }
-    Ok(())
+/// Writes a command's text result on stdout (a closed pipe, as with `| head`, is not
+/// an error worth a message).
+pub fn emit(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes());
 }
 
 /// Prints a JSON value on stdout.

@@ -327,6 +327,8 @@ pub fn targets(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<TargetList> {
         &coords[..]
     };
     let t = table(obj, "targets", cols)?;
+    // The CSV reader's bounds: the coordinates (and seeds) of a plausible target.
+    plausible(robot, &t, "targets", cols, 0)?;
     let c = coords.len();
     let mut targets = Vec::with_capacity(t.rows);
     let mut seeds = Vec::new();

@@ -7,7 +7,7 @@
 //! flags, with the CLI's defaults; angles are in degrees and lengths in the robot
 //! file's unit, as everywhere.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use armcal::commands::{
     CompensateRequest, EvaluateRequest, IdentifyRequest, PlanRequest, SimulateRequest, SynthRequest,
@@ -28,10 +28,21 @@ mod run;
 use arm::PyArm;
 use errors::{input, InputError, IntoPy, UnusableResultError};
 
-/// Writes the files of a call together, atomically, once its result is known.
-fn commit(files: Vec<(PathBuf, Vec<u8>)>) -> PyResult<()> {
-    let refs: Vec<(&Path, &[u8])> = files.iter().map(|(p, b)| (p.as_path(), b.as_slice())).collect();
-    armcal::io::write_all_atomic(&refs).py()
+/// Writes the files of a call together, atomically, once its result is known; none may
+/// be the robot's files or an input given as a path ([`armcal::io::Outputs`]).
+fn commit(robot: &armcal::Robot, inputs: &[Option<&Bound<'_, PyAny>>], files: Vec<(PathBuf, Vec<u8>)>) -> PyResult<()> {
+    if files.is_empty() {
+        return Ok(());
+    }
+    let mut out = armcal::io::Outputs::new();
+    out.inputs(robot.files());
+    for p in inputs.iter().flatten().filter_map(|o| convert::path(o)) {
+        out.input(&p);
+    }
+    for (p, b) in files {
+        out.add(&p, b);
+    }
+    out.commit().py()
 }
 
 /// A picture that cannot be drawn: the result it shows is not usable.
@@ -89,12 +100,46 @@ fn robust_loss(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<RobustLoss>> {
     }
 }
 
-/// A count keyword (m, points, starts, trials): a whole number ≥ 1.
-fn count(v: i64, name: &str) -> PyResult<usize> {
-    usize::try_from(v)
-        .ok()
-        .filter(|&c| c >= 1)
-        .ok_or_else(|| input(format!("{name} = {v} is out of range: give a whole number ≥ 1")))
+/// A whole-number keyword (m, points, starts, trials, seed): a Python int or a numpy
+/// integer; `None` is the keyword's default. Anything else (a float, a string, a bool)
+/// is an InputError that names the keyword, as the CLI names the flag.
+fn whole(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<i128>> {
+    let Some(o) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let shown = || o.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
+    if o.is_instance_of::<pyo3::types::PyBool>() || o.is_instance_of::<pyo3::types::PyFloat>() {
+        return Err(input(format!("{name} = {}: give a whole number (an int)", shown())));
+    }
+    o.extract::<i128>()
+        .map(Some)
+        .map_err(|_| input(format!("{name} = {}: give a whole number (an int)", shown())))
+}
+
+/// A count keyword (m, points, starts, trials): a whole number ≥ 1 ([`whole`]), or
+/// `default` when it is not given.
+fn count(obj: Option<&Bound<'_, PyAny>>, name: &str, default: Option<usize>) -> PyResult<Option<usize>> {
+    match whole(obj, name)? {
+        None => Ok(default),
+        Some(v) => usize::try_from(v)
+            .ok()
+            .filter(|&c| c >= 1)
+            .map(Some)
+            .ok_or_else(|| input(format!("{name} = {v} is out of range: give a whole number ≥ 1"))),
+    }
+}
+
+/// The seed keyword: a whole number from 0 to 2⁶⁴ − 1 ([`whole`]), or `default`.
+fn seed_of(obj: Option<&Bound<'_, PyAny>>, default: u64) -> PyResult<u64> {
+    match whole(obj, "seed")? {
+        None => Ok(default),
+        Some(v) => u64::try_from(v).map_err(|_| {
+            input(format!(
+                "seed = {v} is out of range: give a whole number from 0 to {}",
+                u64::MAX
+            ))
+        }),
+    }
 }
 
 /// An optional array-like keyword (`None` is absent).
@@ -110,18 +155,18 @@ fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
 /// UnusableResultError for a plan that cannot identify every parameter. Releases the
 /// GIL; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=1, starts=10,
+#[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=None, starts=None,
                     target_dl_std=None, target_dtheta_std=None, sigma=None, test_poses=None,
                     certificate=true, svg=None, output=None, candidates=None))]
 fn plan<'py>(
     py: Python<'py>,
     arm: &PyArm,
-    m: Option<i64>,
-    points: Option<i64>,
+    m: Option<&Bound<'py, PyAny>>,
+    points: Option<&Bound<'py, PyAny>>,
     method: &str,
     criterion: &str,
-    seed: u64,
-    starts: i64,
+    seed: Option<&Bound<'py, PyAny>>,
+    starts: Option<&Bound<'py, PyAny>>,
     target_dl_std: Option<f64>,
     target_dtheta_std: Option<f64>,
     sigma: Option<f64>,
@@ -132,10 +177,7 @@ fn plan<'py>(
     candidates: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
-    let points = match (
-        m.map(|v| count(v, "m")).transpose()?,
-        points.map(|v| count(v, "points")).transpose()?,
-    ) {
+    let points = match (count(m, "m", None)?, count(points, "points", None)?) {
         (Some(x), Some(y)) if x != y => return Err(input(format!("m = {x} and points = {y}: give one of them"))),
         (x, y) => x.or(y),
     };
@@ -144,8 +186,8 @@ fn plan<'py>(
         options: DesignOptions {
             method: plan_method(method)?,
             criterion: self::criterion(criterion)?,
-            seed,
-            starts: count(starts, "starts")?,
+            seed: seed_of(seed, 1)?,
+            starts: count(starts, "starts", None)?.unwrap_or(DesignOptions::default().starts),
             certify: certificate,
             ..DesignOptions::default()
         },
@@ -177,7 +219,7 @@ fn plan<'py>(
             armcal::io::robot_plan_csv(&outcome.robot, &outcome.plan).into_bytes(),
         ));
     }
-    commit(files)?;
+    commit(robot, &[test_poses, candidates], files)?;
     convert::to_py(py, &outcome.to_json())
 }
 
@@ -188,7 +230,7 @@ fn plan<'py>(
 /// plan that cannot be identified gives `identifiable: False` and its `reason` rather
 /// than an exception.
 #[pyfunction]
-#[pyo3(signature = (arm, poses, *, sigma=None, test_poses=None, svg=None, map=None, candidates=None, seed=1))]
+#[pyo3(signature = (arm, poses, *, sigma=None, test_poses=None, svg=None, map=None, candidates=None, seed=None))]
 fn evaluate<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -198,7 +240,7 @@ fn evaluate<'py>(
     svg: Option<PathBuf>,
     map: Option<PathBuf>,
     candidates: Option<&Bound<'py, PyAny>>,
-    seed: u64,
+    seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
     let plan = convert::plan(robot, poses, "poses", true)?;
@@ -210,10 +252,13 @@ fn evaluate<'py>(
         candidates: given(candidates)
             .map(|t| convert::plan(robot, t, "candidates", false))
             .transpose()?,
-        seed,
+        seed: seed_of(seed, 1)?,
         map: map.is_some(),
     };
-    let o = run::interruptible(py, |_| armcal::commands::evaluate(robot, &plan, &request))?.py()?;
+    let o = run::interruptible(py, |cancel| {
+        armcal::commands::evaluate_with(robot, &plan, &request, cancel)
+    })?
+    .py()?;
     let mut files = Vec::new();
     if o.verdict.is_none() {
         if let Some(p) = svg {
@@ -225,7 +270,7 @@ fn evaluate<'py>(
             files.push((p, svg.into_bytes()));
         }
     }
-    commit(files)?;
+    commit(robot, &[Some(poses), test_poses, candidates], files)?;
     convert::to_py(py, &o.to_json())
 }
 
@@ -236,25 +281,28 @@ fn evaluate<'py>(
 /// columns (x, y of a planar arm). `sigma` (length unit) 0 gives noise-free
 /// measurements.
 #[pyfunction]
-#[pyo3(signature = (arm, poses, errors, *, sigma=None, seed=1, output=None))]
+#[pyo3(signature = (arm, poses, errors, *, sigma=None, seed=None, output=None))]
 fn synth<'py>(
     py: Python<'py>,
     arm: &PyArm,
     poses: &Bound<'py, PyAny>,
     errors: &Bound<'py, PyAny>,
     sigma: Option<f64>,
-    seed: u64,
+    seed: Option<&Bound<'py, PyAny>>,
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
     let plan = convert::plan(robot, poses, "poses", true)?;
     let truth = convert::errors(robot, errors)?;
-    let request = SynthRequest { sigma, seed };
+    let request = SynthRequest {
+        sigma,
+        seed: seed_of(seed, 1)?,
+    };
     let o = py
         .detach(|| armcal::commands::synth(robot, &plan, &truth, &request))
         .py()?;
     if let Some(p) = output {
-        commit(vec![(p, o.csv().into_bytes())])?;
+        commit(robot, &[Some(poses), Some(errors)], vec![(p, o.csv().into_bytes())])?;
     }
     Ok(PyArray2::from_vec2(py, &o.rows())
         .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?
@@ -288,6 +336,7 @@ fn identify<'py>(
         "m" => LengthUnit::M,
         u => return Err(input(format!("urdf_unit: `{u}` is not one of mm, m"))),
     };
+    let data_arg = data;
     let data = convert::measurements(robot, data, "data")?;
     let request = IdentifyRequest {
         method: method.map(estimator).transpose()?,
@@ -299,7 +348,10 @@ fn identify<'py>(
     };
     // The GIL is released for every robot and every size: releasing it is cheap beside
     // the fit, and a spatial fit or a large data set takes milliseconds and more.
-    let o = py.detach(|| armcal::commands::identify(robot, &data, &request)).py()?;
+    let o = run::interruptible(py, |cancel| {
+        armcal::commands::identify_with(robot, &data, &request, cancel)
+    })?
+    .py()?;
     let mut files = Vec::new();
     if let Some(p) = report {
         files.push((
@@ -313,7 +365,7 @@ fn identify<'py>(
     if let Some(p) = urdf_out {
         files.push((p, o.urdf(unit).py()?.into_bytes()));
     }
-    commit(files)?;
+    commit(robot, &[Some(data_arg), validate], files)?;
     convert::to_py(py, &o.to_json())
 }
 
@@ -324,15 +376,15 @@ fn identify<'py>(
 /// stream t of `seed`, whatever the thread count. Returns the `simulate --json` dict.
 /// Releases the GIL; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=10000, seed=2011, method=None))]
+#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=None, seed=None, method=None))]
 fn simulate<'py>(
     py: Python<'py>,
     arm: &PyArm,
     poses: &Bound<'py, PyAny>,
     errors: &Bound<'py, PyAny>,
     sigma: Option<f64>,
-    trials: i64,
-    seed: u64,
+    trials: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
     method: Option<&str>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
@@ -340,8 +392,8 @@ fn simulate<'py>(
     let truth = convert::errors(robot, errors)?;
     let request = SimulateRequest {
         sigma,
-        trials: count(trials, "trials")?,
-        seed,
+        trials: count(trials, "trials", None)?.unwrap_or(SimulateRequest::default().trials),
+        seed: seed_of(seed, SimulateRequest::default().seed)?,
         method: method.map(estimator).transpose()?,
         ..SimulateRequest::default()
     };
@@ -372,6 +424,7 @@ fn compensate<'py>(
     output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
+    let errors_arg = errors;
     let errors = convert::errors(robot, errors)?;
     let request = CompensateRequest {
         targets: convert::targets(robot, targets)?,
@@ -384,7 +437,7 @@ fn compensate<'py>(
     match o.csv() {
         Some(csv) => {
             if let Some(p) = output {
-                commit(vec![(p, csv.into_bytes())])?;
+                commit(robot, &[Some(errors_arg), Some(targets)], vec![(p, csv.into_bytes())])?;
             }
             Ok(result)
         }

@@ -20,6 +20,7 @@
 //! | [`simulation`] | virtual experiments and the one Monte Carlo loop |
 //! | [`study`] | the paper's study: Tables II–III, Figures 1–2, the errata |
 //! | [`io`] | robot, plan, measurement and errors files |
+//! | [`limits`] | the declared bounds of every input, checked before allocation |
 //! | `render` | SVG plots and the HTML report (cargo feature `render`) |
 //! | [`commands`] | each command as request → outcome → JSON document |
 //!
@@ -35,6 +36,7 @@ pub mod error;
 pub mod estimate;
 pub mod information;
 pub mod io;
+pub mod limits;
 mod linalg;
 pub mod model;
 #[cfg(feature = "render")]

@@ -64,3 +64,13 @@ fn identify_pipeline() {
 fn urdf_chain() {
     replay("urdf_chain", harness::urdf_chain);
 }
+
+#[test]
+fn urdf_nesting() {
+    replay("urdf_nesting", harness::urdf_nesting);
+}
+
+#[test]
+fn spatial_robot() {
+    replay("spatial_robot", harness::spatial_robot);
+}

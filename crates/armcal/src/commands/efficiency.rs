@@ -15,11 +15,13 @@
 //! seed, which `plan` and `evaluate` share, so the plan that `plan` wrote gets the same
 //! `d_efficiency` from `evaluate`.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use nalgebra::DMatrix;
 
-use super::identified::{factors, plan_log_det, random_pool};
+use super::identified::{factors, plan_log_det_of, random_pool};
 use crate::design::pool::{approximate_design, ApproximateDesign, PoolOptions};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::information::Information;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
@@ -59,8 +61,51 @@ pub struct Efficiency {
     pub approximate: Option<ApproximateDesign>,
 }
 
-/// The random poses of a box reference.
+/// The random poses of a box reference, and the most of the plan's own poses joined
+/// to them.
 pub const REFERENCE_POOL: usize = 1000;
+
+/// The plan's poses joined to a box reference's random pool: all of them, or for a plan
+/// of more than [`REFERENCE_POOL`] poses that many evenly spaced ones (pose ⌊k·m/K⌋ for
+/// k < K), so that the reference of a plan of a million poses costs what that of a
+/// thousand does.
+fn plan_sample(plan: &Plan) -> Vec<f64> {
+    let (m, n) = (plan.m(), plan.n());
+    if m <= REFERENCE_POOL {
+        return plan.as_flat().to_vec();
+    }
+    let mut flat = Vec::with_capacity(REFERENCE_POOL * n);
+    for k in 0..REFERENCE_POOL {
+        flat.extend_from_slice(plan.pose(k * m / REFERENCE_POOL));
+    }
+    flat
+}
+
+/// log det Σ FᵢᵀFᵢ over the plan's poses (F the scaled, whitened factors), one pose at a time so
+/// that memory does not grow with m; the same sums in the same order.
+/// Stopped with [`Error::Cancelled`] once `cancel` is set.
+fn plan_log_det_streamed<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    noise: &ObservationNoise,
+    cancel: &AtomicBool,
+) -> Result<Option<f64>> {
+    let p = model.param_count();
+    let n = plan.n();
+    let mut info: Option<DMatrix<f64>> = None;
+    for start in (0..plan.m()).step_by(4096) {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        let end = (start + 4096).min(plan.m());
+        let chunk = Plan::from_flat(n, plan.as_flat()[start * n..end * n].to_vec())?;
+        for f in factors(model, &chunk, noise).into_iter().flatten() {
+            let a = info.take().unwrap_or_else(|| DMatrix::zeros(p, p));
+            info = Some(a + f.transpose() * f);
+        }
+    }
+    Ok(info.and_then(|m| plan_log_det_of(&m)))
+}
 
 /// The efficiency of `plan` on `model` (the identified set) under `noise` against the
 /// approximate design over `pool` (module docs; `known` when the caller has it
@@ -73,6 +118,7 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
     pool: Option<&Plan>,
     seed: u64,
     known: Option<ApproximateDesign>,
+    cancel: &AtomicBool,
 ) -> Result<Efficiency> {
     let p = model.param_count();
     let options = PoolOptions::default();
@@ -87,22 +133,23 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
         }
         None => {
             let random = random_pool(model, REFERENCE_POOL, seed)?;
-            let joined = Plan::from_flat(model.dof(), [random.as_flat(), plan.as_flat()].concat())?;
+            let joined = Plan::from_flat(model.dof(), [random.as_flat(), &plan_sample(plan)].concat())?;
             let f: Vec<DMatrix<f64>> = factors(model, &joined, noise).into_iter().flatten().collect();
             (approximate_design(&f, &options)?, BoundKind::Estimated)
         }
     };
-    let plan_f: Vec<DMatrix<f64>> = factors(model, plan, noise).into_iter().flatten().collect();
     let per_pose = |ld: f64| ld - p as f64 * (plan.m() as f64).ln();
-    Ok(match (plan_log_det(&plan_f), &approximate) {
-        (Some(ld), Some(a)) => Efficiency {
-            d_efficiency: Some(((per_pose(ld) - a.log_det) / p as f64).exp()),
-            bound: Some(((per_pose(ld) - a.log_det_bound(p)) / p as f64).exp()),
-            kind: Some(kind),
-            approximate,
+    Ok(
+        match (plan_log_det_streamed(model, plan, noise, cancel)?, &approximate) {
+            (Some(ld), Some(a)) => Efficiency {
+                d_efficiency: Some(((per_pose(ld) - a.log_det) / p as f64).exp()),
+                bound: Some(((per_pose(ld) - a.log_det_bound(p)) / p as f64).exp()),
+                kind: Some(kind),
+                approximate,
+            },
+            _ => Efficiency::default(),
         },
-        _ => Efficiency::default(),
-    })
+    )
 }
 
 /// The Hadamard-relative D-efficiency (det G/mⁿ)^{1/n} of a planar arm's plan.

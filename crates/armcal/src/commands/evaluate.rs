@@ -14,11 +14,14 @@ use super::efficiency::{planar_efficiency, pool_efficiency, BoundKind, Efficienc
 use super::identified::{identified_set, IDENTIFIABILITY_SEED};
 use super::json::to_value;
 use super::noise::optional_sigma;
-use super::prediction::{predict, test_pose_rho, PredictedDocument, Prediction, TestPosesDocument};
+use std::sync::atomic::AtomicBool;
+
+use super::prediction::{predict_with, test_pose_rho, PredictedDocument, Prediction, TestPosesDocument};
+
 use crate::error::{DataError, Error, OptionsError, Result};
 use crate::estimate::check_identifiable;
-use crate::information::matrix::{information_matrix, rank_deficiency, scaled};
-use crate::information::observability::{observability, scaled_singular_values, Observability};
+use crate::information::matrix::{plan_factor, scaled};
+use crate::information::observability::{observability_of, scaled_singular_values, Observability};
 use crate::information::Information;
 use crate::linalg::log_det_spd;
 use crate::model::calibration_model::CalibrationModel;
@@ -97,6 +100,19 @@ pub struct EvaluateOutcome {
 /// Errors: an invalid sigma, a plan that does not fit the robot, or test poses without
 /// a sigma ([`DataError::NoSigma`]). An unidentifiable plan is not an error here.
 pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result<EvaluateOutcome> {
+    evaluate_with(robot, plan, request, &AtomicBool::new(false))
+}
+
+/// [`evaluate`], stopped with [`Error::Cancelled`] once `cancel` is set (Ctrl-C): the
+/// passes over the plan's poses check it every few thousand poses. The plan's
+/// stacked Jacobian is factored once ([`plan_factor`]), and its rank, information,
+/// condition number and observability indices are all read from that factor.
+pub fn evaluate_with(
+    robot: &Robot,
+    plan: &Plan,
+    request: &EvaluateRequest,
+    cancel: &AtomicBool,
+) -> Result<EvaluateOutcome> {
     robot.check_plan(plan)?;
     let (robot, sigma) = optional_sigma(request.sigma, robot)?;
     if request.map && robot.planar().is_none() {
@@ -121,10 +137,12 @@ pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result
     let p = model.param_count();
     let zero = vec![0.0; p];
     let noise = robot.noise(sigma.unwrap_or(1.0));
-    let deficiency = rank_deficiency(&model, plan, &zero, Some(&noise));
+    let factor = plan_factor(&model, plan, &zero, Some(&noise), cancel)?;
+    let deficiency = factor.deficiency(&model);
     let rank = deficiency.as_ref().map_or(p, |d| d.rank);
-    let log_det =
-        information_matrix(&model, plan, &zero, Some(&noise)).and_then(|m| log_det_spd(&scaled(&m, &model.scales())));
+    let info = factor.information();
+    let log_det = info.as_ref().and_then(|m| log_det_spd(&scaled(m, &model.scales())));
+    let unit_sv = factor.unit_column_singular_values();
     let (information, verdict, condition_number) = match robot.planar() {
         Some(arm) => {
             let info = Information::new(arm, plan);
@@ -135,14 +153,22 @@ pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result
         None => (
             None,
             deficiency.clone().map(|d| Error::RankDeficient(Box::new(d))),
-            equilibrated_condition(&model, plan, &noise),
+            condition_of(&unit_sv),
         ),
     };
     // A planar arm's reference is the Hadamard bound, and its bound in the box is the
     // certificate of `plan`; every other reference is an approximate design.
     let planar_box = robot.planar().is_some() && request.candidates.is_none();
     let mut efficiency = if verdict.is_none() && !planar_box {
-        pool_efficiency(&model, &noise, plan, request.candidates.as_ref(), request.seed, None)?
+        pool_efficiency(
+            &model,
+            &noise,
+            plan,
+            request.candidates.as_ref(),
+            request.seed,
+            None,
+            cancel,
+        )?
     } else {
         Efficiency::default()
     };
@@ -150,7 +176,7 @@ pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result
         efficiency.d_efficiency = Some(d);
     }
     let prediction = match (&verdict, sigma) {
-        (None, Some(s)) => predict(&robot, &set.kept, plan, s),
+        (None, Some(s)) => predict_with(&robot, &set.kept, plan, s, info.as_ref(), cancel)?,
         _ => None,
     };
     let test_pose_rho = match (&request.test_poses, &prediction) {
@@ -158,7 +184,7 @@ pub fn evaluate(robot: &Robot, plan: &Plan, request: &EvaluateRequest) -> Result
         _ => None,
     };
     Ok(EvaluateOutcome {
-        observability: observability(&model, plan, Some(&noise)),
+        observability: observability_of(&unit_sv, plan.m()),
         robot,
         plan: plan.clone(),
         sigma,
@@ -182,7 +208,11 @@ pub(crate) fn equilibrated_condition<M: CalibrationModel + ?Sized>(
     plan: &Plan,
     noise: &crate::model::observation_noise::ObservationNoise,
 ) -> f64 {
-    let sv = scaled_singular_values(model, plan, Some(noise));
+    condition_of(&scaled_singular_values(model, plan, Some(noise)))
+}
+
+/// (σ_max/σ_min)² of unit-column singular values (largest first); ∞ when singular.
+fn condition_of(sv: &[f64]) -> f64 {
     let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
     if smin > 0.0 {
         (smax / smin).powi(2)

@@ -107,11 +107,9 @@ pub(crate) fn factors<M: CalibrationModel + ?Sized>(
         .collect()
 }
 
-/// log det Σ FᵢᵀFᵢ of a plan's pose factors.
-pub(crate) fn plan_log_det(factors: &[DMatrix<f64>]) -> Option<f64> {
-    let p = factors.first()?.ncols();
-    let m = factors.iter().fold(DMatrix::zeros(p, p), |a, f| a + f.transpose() * f);
-    log_det_spd(&m)
+/// log det of an information matrix Σ FᵢᵀFᵢ (`None` when it is not positive definite).
+pub(crate) fn plan_log_det_of(info: &DMatrix<f64>) -> Option<f64> {
+    log_det_spd(info)
 }
 
 /// Random allowed poses (seeded).

@@ -17,9 +17,9 @@ use super::json::{deg, to_value};
 use super::prediction::{reported_covariance, reported_indices};
 use crate::error::{OptionsError, Result};
 use crate::estimate::diagnostics::ParameterRow;
-use crate::estimate::iterative::fit;
+use crate::estimate::iterative::fit_with;
 use crate::estimate::report::FitSummary;
-use crate::estimate::robust::{fit_robust, identify_robust, RobustLoss};
+use crate::estimate::robust::{fit_robust_with, identify_robust, RobustLoss};
 use crate::estimate::validation::{validate, ErrorStats, Validation};
 use crate::estimate::warnings::{calibration_warnings, Warning, WarningInput};
 use crate::estimate::{Identification, IterativeOptions, Method};
@@ -117,6 +117,18 @@ pub struct IdentifyOutcome {
 /// [`crate::Error::RankDeficient`], [`crate::Error::NotConverged`], …) and bad
 /// held-out data.
 pub fn identify(robot: &Robot, data: &Measurements, request: &IdentifyRequest) -> Result<IdentifyOutcome> {
+    identify_with(robot, data, request, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`identify`], stopped with [`Error::Cancelled`](crate::Error::Cancelled) once
+/// `cancel` is set (Ctrl-C): Gauss–Newton checks it between chunks of poses, so a fit
+/// of a million poses stops within milliseconds.
+pub fn identify_with(
+    robot: &Robot,
+    data: &Measurements,
+    request: &IdentifyRequest,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<IdentifyOutcome> {
     request.validate(robot)?;
     let sigma = robot.sigma();
     let set = identified_set(robot, IDENTIFIABILITY_SEED)?;
@@ -166,24 +178,26 @@ pub fn identify(robot: &Robot, data: &Measurements, request: &IdentifyRequest) -
             let noise = robot.noise(s);
             let (f, robust) = match request.robust {
                 None => (
-                    fit(
+                    fit_with(
                         &model,
                         &data.plan,
                         &data.observations,
                         Some(&noise),
                         None,
                         &request.iterative,
+                        cancel,
                     )?,
                     None,
                 ),
                 Some(loss) => {
-                    let r = fit_robust(
+                    let r = fit_robust_with(
                         &model,
                         &data.plan,
                         &data.observations,
                         Some(&noise),
                         loss,
                         &request.iterative,
+                        cancel,
                     )?;
                     let robust = RobustSummary {
                         loss,

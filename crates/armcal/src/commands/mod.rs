@@ -36,11 +36,13 @@ pub use compensate::{
     compensate, CommandDocument, CompensateDocument, CompensateOutcome, CompensateRequest, TargetCommand,
 };
 pub use efficiency::{BoundKind, Efficiency};
-pub use evaluate::{evaluate, EvaluateDocument, EvaluateOutcome, EvaluateRequest, ObservabilityDocument};
+pub use evaluate::{
+    evaluate, evaluate_with, EvaluateDocument, EvaluateOutcome, EvaluateRequest, ObservabilityDocument,
+};
 pub use identified::{fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 pub use identify::{
-    identify, DownweightedDocument, ErrorStatsDocument, EstimateDocument, IdentifyDocument, IdentifyOutcome,
-    IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument, WarningDocument,
+    identify, identify_with, DownweightedDocument, ErrorStatsDocument, EstimateDocument, IdentifyDocument,
+    IdentifyOutcome, IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument, WarningDocument,
 };
 pub use json::to_value;
 pub use noise::{noise_document, optional_sigma, resolve_sigma, NoiseDocument, SigmaUse};

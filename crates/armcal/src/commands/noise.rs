@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::error::{DataError, Error, Result};
+use crate::limits::SIGMA_RANGE_M;
 use crate::model::robot::Robot;
 
 /// Whether a sigma of 0 is admissible: only for noise-free synthesis.
@@ -19,13 +20,22 @@ pub enum SigmaUse {
 /// `[noise]` table it scales the device covariance to that per-coordinate RMS σ,
 /// [`Robot::with_sigma`]), else the robot's ([`Robot::sigma`]).
 ///
-/// Errors: no sigma anywhere ([`DataError::NoSigma`]), or one that is not finite and
-/// positive (or zero under [`SigmaUse::NoiseFreeAllowed`]).
+/// Errors: no sigma anywhere ([`DataError::NoSigma`]), or one outside the declared
+/// bounds ([`SIGMA_RANGE_M`] in the robot's unit, mm when it states none; zero is
+/// admissible under [`SigmaUse::NoiseFreeAllowed`]): [`DataError::SigmaRange`].
 pub fn resolve_sigma(sigma: Option<f64>, robot: &Robot, usage: SigmaUse) -> Result<(Robot, f64)> {
     let s = sigma.or(robot.sigma()).ok_or(Error::Data(DataError::NoSigma))?;
     let zero_ok = usage == SigmaUse::NoiseFreeAllowed;
-    if !(s.is_finite() && (s > 0.0 || (zero_ok && s == 0.0))) {
-        return Err(DataError::BadSigma { value: s }.into());
+    let per_metre = robot.unit().map_or(1000.0, |u| u.per_metre());
+    let (min, max) = (SIGMA_RANGE_M.0 * per_metre, SIGMA_RANGE_M.1 * per_metre);
+    if !((min..=max).contains(&s) || (zero_ok && s == 0.0)) {
+        return Err(DataError::SigmaRange {
+            value: s,
+            min,
+            max,
+            zero: if zero_ok { ", or 0 for noise-free data" } else { "" },
+        }
+        .into());
     }
     let robot = match sigma {
         Some(v) if v > 0.0 => robot.with_sigma(v)?,

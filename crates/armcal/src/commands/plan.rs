@@ -30,6 +30,7 @@ use crate::error::{DataError, Error, OptionsError, Result};
 use crate::information::criterion::Criterion;
 use crate::information::matrix::rank_deficiency;
 use crate::information::Information;
+use crate::limits::MAX_POSES;
 use crate::model::calibration_model::{CalibrationModel, JointKind, ParamKind};
 use crate::model::plan::Plan;
 use crate::model::robot::Robot;
@@ -76,6 +77,13 @@ impl PlanRequest {
             return Err(OptionsError::Conflict(
                 "give --points M, or a target with --target-dl-std / --target-dtheta-std",
             ));
+        }
+        if let Some(m) = self.points.filter(|&m| m > MAX_POSES) {
+            return Err(OptionsError::OutOfRange {
+                name: "points",
+                value: m as f64,
+                requirement: "at most 1000000 (docs/formats.md \"Limits\")",
+            });
         }
         let test = self.options.criterion == Criterion::Test;
         if test != self.test_poses.is_some() && !(test && self.targeted()) {
@@ -253,8 +261,13 @@ fn design_model(
                 .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
                 .collect();
             let approx = approximate_design(&f, &pool_options)?;
-            let sel = select_from_pool(&f, m, approx.as_ref(), &pool_options)?
-                .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
+            let sel = select_from_pool(&f, m, approx.as_ref(), &pool_options)?.ok_or(Error::Infeasible(
+                Infeasibility::Pool {
+                    poses: pool.m(),
+                    params: p,
+                    min: p.div_ceil(model.obs_dim()),
+                },
+            ))?;
             let rows: Vec<Vec<f64>> = sel.chosen.iter().map(|&c| pool.pose(c).to_vec()).collect();
             (Plan::from_rows(model.dof(), &rows)?, "candidates", approx)
         }
@@ -328,9 +341,11 @@ fn design_model(
     if let Some(verdict) = rank_deficiency(&model, &plan, &vec![0.0; p], Some(&noise)) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let cancel = hooks.cancel.unwrap_or(&never);
     let mut efficiency = match (&request.candidates, opts.certify) {
-        (Some(pool), _) => pool_efficiency(&model, &noise, &plan, Some(pool), opts.seed, approximate)?,
-        (None, true) => pool_efficiency(&model, &noise, &plan, None, opts.seed, None)?,
+        (Some(pool), _) => pool_efficiency(&model, &noise, &plan, Some(pool), opts.seed, approximate, cancel)?,
+        (None, true) => pool_efficiency(&model, &noise, &plan, None, opts.seed, None, cancel)?,
         (None, false) => Efficiency::default(),
     };
     // A planar arm's D-efficiency is always against the Hadamard bound.

@@ -6,10 +6,13 @@
 //! ρ(q) = √(tr(J_x(q)·C·J_x(q)ᵀ)) (the RMS over its observed points), whose RMS over
 //! the plan's poses is `endeffector_rms` ((24) for a planar arm).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::noise::{noise_document, NoiseDocument};
+use crate::error::{Error, Result};
 use crate::information::matrix::information_matrix;
 use crate::information::planar::accuracy::Accuracy;
 use crate::information::{Covariance, Information};
@@ -37,16 +40,35 @@ pub struct Prediction {
 /// The predicted accuracy of `plan` on `robot` at σ, on the identified parameters
 /// `kept`; `None` when the plan does not identify them.
 pub fn predict(robot: &Robot, kept: &[usize], plan: &Plan, sigma: f64) -> Option<Prediction> {
+    predict_with(robot, kept, plan, sigma, None, &AtomicBool::new(false))
+        .ok()
+        .flatten()
+}
+
+/// [`predict`] with the plan's information M = Σ J̃ᵀJ̃ of the identified set under the
+/// noise at σ when the caller has it (a spatial arm's covariance is then M⁻¹ without
+/// another pass over the poses), stopped with [`Error::Cancelled`] once `cancel` is set
+/// (checked every few thousand poses).
+pub fn predict_with(
+    robot: &Robot,
+    kept: &[usize],
+    plan: &Plan,
+    sigma: f64,
+    information: Option<&DMatrix<f64>>,
+    cancel: &AtomicBool,
+) -> Result<Option<Prediction>> {
     if let Some(arm) = robot.planar() {
         let info = Information::new(arm, plan);
-        let a = Accuracy::predict(arm, plan, &info, sigma).ok()?;
-        return Some(Prediction {
+        let Ok(a) = Accuracy::predict(arm, plan, &info, sigma) else {
+            return Ok(None);
+        };
+        return Ok(Some(Prediction {
             sigma,
             kept: kept.to_vec(),
             covariance: a.covariance.matrix.clone(),
             endeffector_rms: a.endeffector_rms,
             planar: Some(a.covariance),
-        });
+        }));
     }
     let model = Subset {
         model: robot.model(),
@@ -54,22 +76,28 @@ pub fn predict(robot: &Robot, kept: &[usize], plan: &Plan, sigma: f64) -> Option
     };
     let noise = robot.noise(sigma);
     let zero = vec![0.0; kept.len()];
-    let covariance = information_matrix(&model, plan, &zero, Some(&noise))?
-        .cholesky()?
-        .inverse();
-    let rms = (plan
-        .poses()
-        .map(|q| position_variance(robot, &model, &covariance, q))
-        .sum::<f64>()
-        / plan.m().max(1) as f64)
-        .sqrt();
-    Some(Prediction {
+    let info = match information {
+        Some(m) => Some(m.clone()),
+        None => information_matrix(&model, plan, &zero, Some(&noise)),
+    };
+    let Some(covariance) = info.and_then(|m| m.cholesky()).map(|c| c.inverse()) else {
+        return Ok(None);
+    };
+    let mut sum = 0.0;
+    for (i, q) in plan.poses().enumerate() {
+        if i % 4096 == 0 && cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        sum += position_variance(robot, &model, &covariance, q);
+    }
+    let rms = (sum / plan.m().max(1) as f64).sqrt();
+    Ok(Some(Prediction {
         sigma,
         kept: kept.to_vec(),
         covariance,
         planar: None,
         endeffector_rms: rms,
-    })
+    }))
 }
 
 /// ρ(q)²: the mean over the observed points at pose `q` of tr(J_p·C·J_pᵀ), J_p the

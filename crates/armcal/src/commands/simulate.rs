@@ -52,8 +52,7 @@ impl Default for SimulateRequest {
     }
 }
 
-/// The largest number of trials armcal runs (docs/formats.md).
-pub const MAX_TRIALS: usize = 100_000_000;
+pub use crate::limits::MAX_TRIALS;
 
 impl SimulateRequest {
     /// Checks the request against the robot: at least 2 trials and at most

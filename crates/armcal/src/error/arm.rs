@@ -17,7 +17,7 @@ pub enum ArmError {
         max: usize,
     },
     /// A link length is zero, negative or not finite.
-    #[error("link {link}: length {value} is not a finite positive number")]
+    #[error("link {link}: length {} is not a finite positive number", crate::error::shown::shown(*value))]
     BadLength {
         /// The 1-based link.
         link: usize,
@@ -35,7 +35,7 @@ pub enum ArmError {
         found: usize,
     },
     /// A joint limit is not finite.
-    #[error("joint {joint}: `{field}` = {value} is not finite")]
+    #[error("joint {joint}: `{field}` = {} is not finite", crate::error::shown::shown(*value))]
     BadLimit {
         /// The 1-based joint.
         joint: usize,
@@ -54,8 +54,9 @@ pub enum ArmError {
         /// The upper limit (deg).
         max_deg: f64,
     },
-    /// The sigma is not a finite positive number.
-    #[error("`sigma` = {value} is not a finite positive number")]
+    /// The sigma is not a finite positive number within the declared bounds
+    /// (docs/formats.md "Limits": 10⁻⁹ to 10⁶ length units).
+    #[error("`sigma` = {} is out of range: give a finite number from 1e-9 to 1e6 (the length unit)", crate::error::shown::shown(*value))]
     BadSigma {
         /// The value found.
         value: f64,

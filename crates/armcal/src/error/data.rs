@@ -109,7 +109,7 @@ pub enum DataError {
         z: [f64; 2],
     },
     /// An errors value is physically impossible for the arm.
-    #[error("`{field}` = {value} is impossible for this arm: {requirement}")]
+    #[error("`{field}` = {} is impossible for this arm: {requirement}", crate::error::shown::shown(*value))]
     ImplausibleErrors {
         /// The field (file key, column or vector) at fault.
         field: String,
@@ -118,8 +118,21 @@ pub enum DataError {
         /// What the value must satisfy.
         requirement: String,
     },
+    /// A sigma given on the command line or in code is beyond the declared bounds
+    /// (docs/formats.md "Limits").
+    #[error("sigma = {} is out of range: give a number from {min:e} to {max:e} (the robot's length unit){zero}", crate::error::shown::shown(*value))]
+    SigmaRange {
+        /// The sigma given.
+        value: f64,
+        /// The smallest admissible.
+        min: f64,
+        /// The largest admissible.
+        max: f64,
+        /// ", or 0 for noise-free data" where 0 is admissible, else empty.
+        zero: &'static str,
+    },
     /// A sigma given on the command line or in code is not a finite positive number.
-    #[error("sigma = {value} is not a finite positive number")]
+    #[error("sigma = {} is not a finite positive number", crate::error::shown::shown(*value))]
     BadSigma {
         /// The value found.
         value: f64,

@@ -19,6 +19,33 @@ pub enum FileError {
         #[source]
         source: std::io::Error,
     },
+    /// The path is not a regular file (a FIFO, a device, a socket): armcal reads only
+    /// regular files, which cannot block or stream without end.
+    #[error("{path}: is {kind}, not a regular file; give the path of a file")]
+    NotRegular {
+        /// The path.
+        path: PathBuf,
+        /// What it is ("a FIFO", "a character device", …).
+        kind: &'static str,
+    },
+    /// The file is larger than armcal reads (docs/formats.md "Limits").
+    #[error("{path}: {bytes} bytes; armcal reads files of at most {max} bytes here")]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size (or the bytes read before the limit was passed).
+        bytes: u64,
+        /// The limit.
+        max: u64,
+    },
+    /// An output path names a file the same command reads.
+    #[error("{path}: is also the input {input}; writing it would destroy the input: give another output path")]
+    OutputIsInput {
+        /// The output as given.
+        path: PathBuf,
+        /// The input it aliases, as given.
+        input: PathBuf,
+    },
     /// The file is not valid UTF-8.
     #[error("{path}:{line}: the file is not valid UTF-8 text")]
     NotUtf8 {

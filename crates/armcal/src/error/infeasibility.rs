@@ -51,6 +51,15 @@ pub enum Infeasibility {
     },
     /// No feasible pose was found at all.
     NoFeasiblePose,
+    /// No plan from the pool identifies every parameter: too few or too alike poses.
+    Pool {
+        /// The pool's poses.
+        poses: usize,
+        /// The identified parameters.
+        params: usize,
+        /// The fewest poses that can identify them (⌈p/d⌉).
+        min: usize,
+    },
     /// No plan designed reached a target accuracy.
     TargetAccuracy {
         /// The most poses tried.
@@ -96,6 +105,10 @@ impl fmt::Display for Infeasibility {
             Infeasibility::TargetAccuracy { m, ratio } => write!(
                 f,
                 "no plan reaches the target accuracy: with {m} poses the worst parameter's σ is still {ratio:.3} times its target"
+            ),
+            Infeasibility::Pool { poses, params, min } => write!(
+                f,
+                "no plan from the --candidates pool of {poses} poses identifies the {params} parameters (at least {min} distinct, informative poses are needed): give a larger, more varied pool"
             ),
             Infeasibility::NoFeasiblePose => {
                 write!(f, "no pose within the joint limits puts the end-effector inside the region")

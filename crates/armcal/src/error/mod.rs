@@ -12,6 +12,7 @@ pub mod identifiability;
 pub mod infeasibility;
 pub mod options;
 pub mod planar_chain;
+pub mod shown;
 pub mod termination;
 pub mod urdf;
 
@@ -19,6 +20,7 @@ pub use arm::ArmError;
 pub use data::DataError;
 pub use file::FileError;
 pub use options::OptionsError;
+pub use shown::shown;
 
 use crate::error::identifiability::{Combination, Identifiability, RankDeficiency};
 use crate::error::infeasibility::Infeasibility;

@@ -4,7 +4,7 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OptionsError {
     /// A numeric option is out of its range.
-    #[error("option `{name}` = {value} is out of range: {requirement}")]
+    #[error("option `{name}` = {} is out of range: {requirement}", crate::error::shown::shown(*value))]
     OutOfRange {
         /// The option's name.
         name: &'static str,

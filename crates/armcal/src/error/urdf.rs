@@ -103,4 +103,67 @@ pub enum UrdfError {
         /// The joint.
         joint: String,
     },
+    /// The XML nests deeper than armcal reads (a guard before the XML parser, whose
+    /// recursion would overflow the stack).
+    #[error("elements nest deeper than {max} levels; a URDF needs fewer than 10: check the file is a URDF")]
+    TooDeep {
+        /// The deepest nesting allowed (`limits::MAX_XML_DEPTH`).
+        max: usize,
+    },
+    /// More of something than armcal reads.
+    #[error("{count} {what}: armcal reads at most {max}")]
+    TooMany {
+        /// What is counted (links and joints, moving joints).
+        what: &'static str,
+        /// How many the file has.
+        count: usize,
+        /// The limit (docs/formats.md "Limits").
+        max: usize,
+    },
+    /// A `quat_xyzw` that is not a rotation: not four finite numbers of norm 1.
+    #[error("`quat_xyzw=\"{written}\"` is not a unit quaternion (norm {norm}); write x y z w of norm 1")]
+    BadQuaternion {
+        /// The attribute as written.
+        written: String,
+        /// Its norm (NaN when a value is not finite).
+        norm: f64,
+    },
+    /// Two links or two joints share a name.
+    #[error("two {kind}s are named `{name}`: every link and every joint needs its own name")]
+    DuplicateName {
+        /// "link" or "joint".
+        kind: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// A link is the child of two joints, so the links are not a tree.
+    #[error("link `{link}` is the child of two joints, `{first}` and `{second}`: a link has one parent joint")]
+    TwoParents {
+        /// The link.
+        link: String,
+        /// The first joint that names it as child.
+        first: String,
+        /// The second.
+        second: String,
+    },
+    /// The joints form a cycle.
+    #[error("the joints form a cycle through link `{link}`: a URDF is a tree")]
+    Cycle {
+        /// A link on the cycle.
+        link: String,
+    },
+    /// A length or limit beyond the declared bound.
+    #[error("joint `{joint}`: {field} = {} is beyond the bound ±{max} ({unit}); check the number and its unit", crate::error::shown::shown(*value))]
+    OutOfBounds {
+        /// The joint.
+        joint: String,
+        /// The attribute (origin xyz, limit).
+        field: &'static str,
+        /// The value as written.
+        value: f64,
+        /// The bound.
+        max: f64,
+        /// The bound's unit.
+        unit: &'static str,
+    },
 }

@@ -4,13 +4,15 @@
 //! the robust estimator; the planar arm's `identify_iterative` is this estimator with
 //! the planar diagnostics around it.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use nalgebra::DMatrix;
 
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
-use crate::information::matrix::{rank_deficiency, WhitenedSystem};
+use crate::information::matrix::{rank_deficiency, WhitenedSystem, CHUNK_POSES};
 use crate::information::Covariance;
 use crate::linalg::LsAccumulator;
 use crate::model::calibration_model::CalibrationModel;
@@ -50,20 +52,31 @@ fn stacked<M: CalibrationModel + ?Sized>(
     observations: Option<&[f64]>,
     noise: Option<&ObservationNoise>,
     weights: Option<&[f64]>,
+    cancel: &AtomicBool,
 ) -> Result<crate::linalg::LsFactor<f64>> {
     let d = model.obs_dim();
     let p = params.len();
-    let rows = d * plan.m();
-    let mut system = WhitenedSystem::new(rows, p);
-    system.fill(model, plan, params, observations, noise)?;
+    let m = plan.m();
+    let rows = d * m;
+    // A chunk of poses at a time: memory O(chunk·d·p + p²), whatever m.
+    let chunk = CHUNK_POSES.min(m).max(1);
+    let mut system = WhitenedSystem::new(chunk * d, p);
     let mut acc = LsAccumulator::<f64>::with_rows_hint(p, rows);
     let mut row = vec![0.0; p];
-    for k in 0..rows {
-        let s = weights.map_or(1.0, |w| w[k / d].sqrt());
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = s * system.jacobian[(k, j)];
+    for start in (0..m).step_by(chunk) {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
         }
-        acc.push_row(&row, s * system.residual[k]);
+        let poses = start..(start + chunk).min(m);
+        let k = poses.len();
+        system.fill_poses(model, plan, poses, params, observations, noise)?;
+        for local in 0..k * d {
+            let s = weights.map_or(1.0, |w| w[start + local / d].sqrt());
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = s * system.jacobian[(local, j)];
+            }
+            acc.push_row(&row, s * system.residual[local]);
+        }
     }
     Ok(acc.finish())
 }
@@ -107,6 +120,8 @@ pub(crate) fn check_lengths<M: CalibrationModel + ?Sized>(
 /// max_j s_j·|δ_j| ≤ `step_tolerance`·[`CalibrationModel::length_scale`]. The plan must
 /// identify every parameter: a rank-deficient stack is refused with the combinations it
 /// cannot see ([`Error::RankDeficient`]). `observations` holds m·d values, pose by pose.
+/// The rows are streamed a chunk of poses at a time into the QR factor, so memory does
+/// not grow with m beyond the data itself.
 pub fn fit<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
@@ -115,12 +130,34 @@ pub fn fit<M: CalibrationModel + ?Sized>(
     weights: Option<&[f64]>,
     options: &IterativeOptions,
 ) -> Result<Fit> {
+    fit_with(
+        model,
+        plan,
+        observations,
+        noise,
+        weights,
+        options,
+        &AtomicBool::new(false),
+    )
+}
+
+/// [`fit`], stopped with [`Error::Cancelled`] within one chunk of poses once `cancel` is
+/// set (Ctrl-C).
+pub fn fit_with<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    weights: Option<&[f64]>,
+    options: &IterativeOptions,
+    cancel: &AtomicBool,
+) -> Result<Fit> {
     options.validate()?;
     check_lengths(model, plan, observations, weights)?;
     if let Some(verdict) = rank_deficiency(model, plan, &vec![0.0; model.layout().len()], noise) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
-    gauss_newton(model, plan, observations, noise, weights, options)
+    gauss_newton(model, plan, observations, noise, weights, options, cancel)
 }
 
 /// The Gauss–Newton iteration alone (no rank verdict, no covariance) from `start` (the
@@ -135,6 +172,7 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
     weights: Option<&[f64]>,
     options: &IterativeOptions,
     start: Option<&[f64]>,
+    cancel: &AtomicBool,
 ) -> Result<(Vec<f64>, TerminationReport)> {
     let scales = model.scales();
     let p = scales.len();
@@ -147,7 +185,7 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
         rss: f64::INFINITY,
     };
     for it in 1..=options.max_iterations {
-        let factor = stacked(model, plan, &params, Some(observations), noise, weights)?;
+        let factor = stacked(model, plan, &params, Some(observations), noise, weights, cancel)?;
         report.iterations = it;
         report.rss = factor.rss;
         let Some(step) = factor.solve().filter(|s| s.iter().all(|v| v.is_finite())) else {
@@ -179,12 +217,13 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     noise: Option<&ObservationNoise>,
     weights: Option<&[f64]>,
     options: &IterativeOptions,
+    cancel: &AtomicBool,
 ) -> Result<Fit> {
     let d = model.obs_dim();
     let m = plan.m();
-    let (params, report) = iterate(model, plan, observations, noise, weights, options, None)?;
+    let (params, report) = iterate(model, plan, observations, noise, weights, options, None, cancel)?;
     let p = params.len();
-    let inverse_information = stacked(model, plan, &params, None, noise, weights)?.inverse_gram();
+    let inverse_information = stacked(model, plan, &params, None, noise, weights, cancel)?.inverse_gram();
     let mut residuals = vec![0.0; m * d];
     let mut f = vec![0.0; d];
     for (i, q) in plan.poses().enumerate() {
@@ -222,7 +261,15 @@ pub fn identify_iterative(arm: &PlanarArm, data: &Measurements, options: &Iterat
     let noise = arm.weighted_noise().map(ObservationNoise::from);
     let observations: Vec<f64> = data.observations.clone();
     // The rank verdict is the planar one of check_inputs, with its own message.
-    let fit = gauss_newton(arm, &data.plan, &observations, noise.as_ref(), None, options)?;
+    let fit = gauss_newton(
+        arm,
+        &data.plan,
+        &observations,
+        noise.as_ref(),
+        None,
+        options,
+        &AtomicBool::new(false),
+    )?;
     let errors = arm.errors_from_params(&fit.params);
     check_plausible(arm, errors.dl.iter().copied())?;
     let dtheta = fit.params[..n].to_vec();

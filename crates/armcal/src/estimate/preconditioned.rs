@@ -261,7 +261,17 @@ mod tests {
                         y.push(f[0] + l[(0, 0)] * e[0]);
                         y.push(f[1] + l[(1, 0)] * e[0] + l[(1, 1)] * e[1]);
                     }
-                    let (nominal, _) = iterate(&arm, &plan, &y, Some(&noise), None, &options, None).unwrap();
+                    let (nominal, _) = iterate(
+                        &arm,
+                        &plan,
+                        &y,
+                        Some(&noise),
+                        None,
+                        &options,
+                        None,
+                        &std::sync::atomic::AtomicBool::new(false),
+                    )
+                    .unwrap();
                     let (trial, report) =
                         iterate_preconditioned(&arm, &plan, &y, Some(&noise), &options, &truth, &pre).unwrap();
                     assert!(report.was_successful());

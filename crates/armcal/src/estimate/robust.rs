@@ -10,7 +10,7 @@ use num_complex::Complex64;
 
 use crate::error::{Error, Result};
 use crate::estimate::identification::{Identification, IterativeOptions};
-use crate::estimate::iterative::{fit, Fit};
+use crate::estimate::iterative::{fit_with, Fit};
 use crate::estimate::planar::exact::identify_exact;
 use crate::information::{design_row, Covariance, Information};
 use crate::linalg::LsAccumulator;
@@ -223,7 +223,7 @@ fn whitened_norms<M: CalibrationModel + ?Sized>(
 }
 
 /// Robust identification of any [`CalibrationModel`] by IRLS (module documentation) on
-/// the generic Gauss–Newton [`fit`], with the residual norm of each pose's whitened
+/// the generic Gauss–Newton [`fit`](crate::estimate::iterative::fit), with the residual norm of each pose's whitened
 /// observation (‖L_i⁻¹·r_i‖, so that the scale is that of whitened residuals).
 pub fn fit_robust<M: CalibrationModel + ?Sized>(
     model: &M,
@@ -233,10 +233,24 @@ pub fn fit_robust<M: CalibrationModel + ?Sized>(
     loss: RobustLoss,
     options: &IterativeOptions,
 ) -> Result<RobustFit> {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    fit_robust_with(model, plan, observations, noise, loss, options, &never)
+}
+
+/// [`fit_robust`], stopped with [`crate::Error::Cancelled`] once `cancel` is set.
+pub fn fit_robust_with<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    loss: RobustLoss,
+    options: &IterativeOptions,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<RobustFit> {
     let d = model.obs_dim();
     let m = plan.m();
     let mut w = vec![1.0; m];
-    let mut current = fit(model, plan, observations, noise, None, options)?;
+    let mut current = fit_with(model, plan, observations, noise, None, options, cancel)?;
     let mut scale = 0.0;
     let mut iterations = 0;
     for &phase in loss.phases() {
@@ -247,7 +261,7 @@ pub fn fit_robust<M: CalibrationModel + ?Sized>(
             scale = s;
             let change = new_w.iter().zip(&w).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             w = new_w;
-            current = fit(model, plan, observations, noise, Some(&w), options)?;
+            current = fit_with(model, plan, observations, noise, Some(&w), options, cancel)?;
             if change < WEIGHT_TOLERANCE {
                 break;
             }
@@ -266,6 +280,7 @@ pub fn fit_robust<M: CalibrationModel + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::iterative::fit;
 
     /// Under a noise model and without outliers the robust covariance is the plain
     /// one: the scale is that of whitened residuals (≈ 1), not σ. With raw residual

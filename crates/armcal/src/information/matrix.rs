@@ -11,11 +11,14 @@
 //! - A: (1/p)·tr M_s⁻¹, minimise;
 //! - E: λ_min(M_s), maximise.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 use crate::error::identifiability::{Combination, RankDeficiency};
-use crate::error::DataError;
+use crate::error::{DataError, Error};
 use crate::information::criterion::Criterion;
+use crate::linalg::LsAccumulator;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
@@ -105,28 +108,48 @@ impl WhitenedSystem {
         observations: Option<&[f64]>,
         noise: Option<&ObservationNoise>,
     ) -> Result<(), DataError> {
-        let d = model.obs_dim();
-        model.predict_many_with_jacobian(plan.as_flat(), params, &mut self.predicted, self.jacobian.as_view_mut());
+        self.fill_poses(model, plan, 0..plan.m(), params, observations, noise)
+    }
+
+    /// Fills the first k·d rows of J̃ and r̃ with the poses `poses` (k of them) of
+    /// `plan` at `params`, `observations` being the whole plan's (m·d values); the
+    /// system must have at least k·d rows. Lets a caller stream a large plan through a
+    /// system of a fixed size (a chunk of poses at a time).
+    pub fn fill_poses<M: CalibrationModel + ?Sized>(
+        &mut self,
+        model: &M,
+        plan: &Plan,
+        poses: std::ops::Range<usize>,
+        params: &[f64],
+        observations: Option<&[f64]>,
+        noise: Option<&ObservationNoise>,
+    ) -> Result<(), DataError> {
+        let (d, n) = (model.obs_dim(), plan.n());
+        let k = poses.len();
+        let flat = &plan.as_flat()[poses.start * n..poses.end * n];
+        let mut jacobian = self.jacobian.rows_mut(0, k * d);
+        model.predict_many_with_jacobian(flat, params, &mut self.predicted[..k * d], jacobian.as_view_mut());
         // A noise the same at every pose is a scaling of rows, applied column by column.
         let uniform = noise.and_then(ObservationNoise::row_scales);
         if let Some(scales) = &uniform {
             let w = scales.as_ref().ok_or(DataError::BadCovariance { pose: 1 })?;
-            for mut column in self.jacobian.column_iter_mut() {
+            for mut column in jacobian.column_iter_mut() {
                 for (v, s) in column.iter_mut().zip(w.iter().cycle()) {
                     *v *= s;
                 }
             }
         }
-        for (i, q) in plan.poses().enumerate() {
-            let rows = i * d..(i + 1) * d;
+        for (local, q) in flat.chunks_exact(n.max(1)).enumerate() {
+            let i = poses.start + local;
+            let rows = local * d..(local + 1) * d;
             let r = &mut self.residual.as_mut_slice()[rows.clone()];
             match observations {
-                Some(y) => model.residual(&y[rows.clone()], &self.predicted[rows], r),
+                Some(y) => model.residual(&y[i * d..(i + 1) * d], &self.predicted[rows], r),
                 None => r.fill(0.0),
             }
             match (&uniform, noise) {
                 (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
-                (None, Some(nm)) if !nm.whiten_rows(model, q, params, self.jacobian.rows_mut(i * d, d), r) => {
+                (None, Some(nm)) if !nm.whiten_rows(model, q, params, jacobian.rows_mut(local * d, d), r) => {
                     return Err(DataError::BadCovariance { pose: i + 1 });
                 }
                 _ => {}
@@ -135,6 +158,10 @@ impl WhitenedSystem {
         Ok(())
     }
 }
+
+/// Poses per chunk when a large plan is streamed through a [`WhitenedSystem`]: a few
+/// megabytes of rows, however many poses the plan has.
+pub(crate) const CHUNK_POSES: usize = 4096;
 
 /// M = Σ_i J̃_iᵀJ̃_i over the plan's poses at `params` (the real information matrix of
 /// (17)–(19), whitened under a noise model). `None` when some pose's covariance is not
@@ -175,36 +202,122 @@ pub fn criterion_value(criterion: Criterion, scaled_info: &DMatrix<f64>) -> Opti
     }
 }
 
+/// The QR factor of a plan's stacked whitened Jacobian W = [J̃_1; …; J̃_m] = Q·R at
+/// some parameters, accumulated a pose at a time (memory O(p²) whatever m): R (p × p)
+/// has W's singular values and right singular vectors, RᵀR = M is the information
+/// matrix, and every quantity of a plan that depends on W alone — the rank verdict,
+/// the information, the observability indices, the condition number — is read from
+/// it, so a command passes over the plan's poses once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanFactor {
+    /// R, upper triangular, p × p.
+    pub r: DMatrix<f64>,
+    /// The rows stacked, m·d.
+    pub rows: usize,
+    /// The plan's poses m.
+    pub m: usize,
+    /// True when some pose's observation covariance is not positive definite (its
+    /// rows are left out).
+    pub singular_noise: bool,
+}
+
+/// [`PlanFactor`] of `plan` at `params`, stopped with [`Error::Cancelled`] when
+/// `cancel` is set (checked every 4096 poses).
+pub fn plan_factor<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    params: &[f64],
+    noise: Option<&ObservationNoise>,
+    cancel: &AtomicBool,
+) -> Result<PlanFactor, Error> {
+    let d = model.obs_dim();
+    let p = params.len();
+    let rows = d * plan.m();
+    let mut acc = LsAccumulator::<f64>::with_rows_hint(p, rows);
+    let mut singular_noise = false;
+    let mut buffer = PoseRows {
+        jacobian: DMatrix::zeros(d, p),
+        residual: DVector::zeros(d),
+    };
+    let mut f = vec![0.0; d];
+    let mut row = vec![0.0; p];
+    for (i, q) in plan.poses().enumerate() {
+        if i % CHUNK_POSES == 0 && cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        if !pose_rows_into(model, q, params, None, noise, &mut buffer, &mut f) {
+            singular_noise = true;
+            continue;
+        }
+        for k in 0..d {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = buffer.jacobian[(k, j)];
+            }
+            acc.push_row(&row, 0.0);
+        }
+    }
+    Ok(PlanFactor {
+        r: acc.finish().r,
+        rows,
+        m: plan.m(),
+        singular_noise,
+    })
+}
+
+impl PlanFactor {
+    /// M = RᵀR (`None` when some pose's covariance is not positive definite).
+    pub fn information(&self) -> Option<DMatrix<f64>> {
+        (!self.singular_noise).then(|| self.r.tr_mul(&self.r))
+    }
+
+    /// The singular values of W·D⁻¹, D = diag ‖w_j‖ (columns scaled to unit length),
+    /// largest first: W·D⁻¹ = Q·(R·D⁻¹) and ‖w_j‖ = ‖r_j‖ (Householder QR is backward
+    /// stable column by column, so the scaling after the factorisation loses nothing).
+    pub fn unit_column_singular_values(&self) -> Vec<f64> {
+        let mut r = self.r.clone();
+        for j in 0..r.ncols() {
+            let n = r.column(j).norm();
+            if n > 0.0 {
+                r.column_mut(j).unscale_mut(n);
+            }
+        }
+        let mut sv: Vec<f64> = r.singular_values().iter().copied().collect();
+        sv.sort_by(|a, b| b.total_cmp(a));
+        sv
+    }
+
+    /// The rank verdict of [`rank_deficiency`] read from the factor.
+    pub fn deficiency<M: CalibrationModel + ?Sized>(&self, model: &M) -> Option<RankDeficiency> {
+        let layout = model.layout();
+        let scales = layout.scales();
+        let p = self.r.ncols();
+        let mut r = self.r.clone();
+        for (j, s) in scales.iter().enumerate().take(p) {
+            r.column_mut(j).scale_mut(*s);
+        }
+        deficiency_of(r, self.rows, self.m, &layout.names())
+    }
+}
+
 /// The numerical rank of the stacked, whitened and scaled Jacobian [J̃_1·S; …; J̃_m·S]
 /// at `params`: singular values above max(m·d, p)·ε·σ_max (numpy's `matrix_rank`,
 /// faer's habit of a tolerance scaled to the problem size), and the unidentifiable
 /// directions (right singular vectors of the rest) as combinations of the layout's
-/// names. `None` when every parameter is identified.
+/// names. `None` when every parameter is identified. Streamed ([`plan_factor`]).
 pub fn rank_deficiency<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
     params: &[f64],
     noise: Option<&ObservationNoise>,
 ) -> Option<RankDeficiency> {
-    let d = model.obs_dim();
-    let p = params.len();
-    let layout = model.layout();
-    let scales = layout.scales();
-    let rows = d * plan.m();
-    let mut stack = DMatrix::zeros(rows.max(p), p);
-    for (i, q) in plan.poses().enumerate() {
-        let Some(r) = pose_rows(model, q, params, None, noise) else {
-            continue;
-        };
-        for k in 0..d {
-            for j in 0..p {
-                stack[(i * d + k, j)] = r.jacobian[(k, j)] * scales[j];
-            }
-        }
-    }
-    // A = Q·R: R (p × p) has A's singular values and right singular vectors, and its
-    // SVD is cheaper than that of the tall stack.
-    let r = if stack.nrows() > p { stack.qr().r() } else { stack };
+    plan_factor(model, plan, params, noise, &AtomicBool::new(false))
+        .ok()?
+        .deficiency(model)
+}
+
+/// The verdict of a scaled factor R·S of `rows` stacked rows over `m` poses.
+fn deficiency_of(r: DMatrix<f64>, rows: usize, m: usize, names: &[String]) -> Option<RankDeficiency> {
+    let p = r.ncols();
     let svd = r.svd(false, true);
     let v_t = svd.v_t.as_ref()?;
     let smax = svd.singular_values.max();
@@ -215,7 +328,6 @@ pub fn rank_deficiency<M: CalibrationModel + ?Sized>(
     if null.is_empty() {
         return None;
     }
-    let names = layout.names();
     let unidentified = null
         .iter()
         .map(|&i| {
@@ -235,7 +347,7 @@ pub fn rank_deficiency<M: CalibrationModel + ?Sized>(
         })
         .collect();
     Some(RankDeficiency {
-        m: plan.m(),
+        m,
         observations: rows,
         params: p,
         rank: p - null.len(),

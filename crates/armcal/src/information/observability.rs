@@ -7,9 +7,9 @@
 //! - O3 = σ_p, the minimum singular value (Nahvi, Hollerbach and Hayward, 1994);
 //! - O4 = σ_p²/σ_1, the noise amplification index (Nahvi and Hollerbach, 1996).
 
-use nalgebra::DMatrix;
+use std::sync::atomic::AtomicBool;
 
-use crate::information::matrix::pose_rows;
+use crate::information::matrix::plan_factor;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
@@ -28,31 +28,16 @@ pub struct Observability {
 }
 
 /// The singular values of the column-scaled regressor of `plan` at the nominal
-/// parameters, largest first.
+/// parameters, largest first ([`crate::information::matrix::PlanFactor::unit_column_singular_values`]).
 pub fn scaled_singular_values<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
     noise: Option<&ObservationNoise>,
 ) -> Vec<f64> {
-    let (d, p) = (model.obs_dim(), model.param_count());
-    let zero = vec![0.0; p];
-    let mut w = DMatrix::zeros((d * plan.m()).max(p), p);
-    for (i, q) in plan.poses().enumerate() {
-        if let Some(rows) = pose_rows(model, q, &zero, None, noise) {
-            w.view_mut((d * i, 0), (d, p)).copy_from(&rows.jacobian);
-        }
-    }
-    for j in 0..p {
-        let n = w.column(j).norm();
-        if n > 0.0 {
-            w.column_mut(j).unscale_mut(n);
-        }
-    }
-    // The singular values of the p × p factor R of W = Q·R are those of W.
-    let r = if w.nrows() > p { w.qr().r() } else { w };
-    let mut sv: Vec<f64> = r.singular_values().iter().copied().collect();
-    sv.sort_by(|a, b| b.total_cmp(a));
-    sv
+    let zero = vec![0.0; model.param_count()];
+    plan_factor(model, plan, &zero, noise, &AtomicBool::new(false))
+        .map(|f| f.unit_column_singular_values())
+        .unwrap_or_default()
 }
 
 /// O1–O4 of `plan` (module docs).
@@ -61,12 +46,17 @@ pub fn observability<M: CalibrationModel + ?Sized>(
     plan: &Plan,
     noise: Option<&ObservationNoise>,
 ) -> Observability {
-    let sv = scaled_singular_values(model, plan, noise);
+    observability_of(&scaled_singular_values(model, plan, noise), plan.m())
+}
+
+/// O1–O4 from the unit-column singular values `sv` (largest first) of a plan of `m`
+/// poses (module docs).
+pub fn observability_of(sv: &[f64], m: usize) -> Observability {
     let p = sv.len().max(1) as f64;
     let (first, last) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
     let geo = (sv.iter().map(|s| s.max(f64::MIN_POSITIVE).ln()).sum::<f64>() / p).exp();
     Observability {
-        o1: geo / (plan.m() as f64).sqrt(),
+        o1: geo / (m as f64).sqrt(),
         o2: if first > 0.0 { last / first } else { 0.0 },
         o3: last,
         o4: if first > 0.0 { last * last / first } else { 0.0 },

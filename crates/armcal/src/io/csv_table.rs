@@ -204,7 +204,7 @@ pub fn parse_robot_plan(text: &str, path: &Path, robot: &Robot) -> Result<Plan, 
 
 /// Reads a plan CSV of `robot` ([`parse_robot_plan`]).
 pub fn read_robot_plan(path: &Path, robot: &Robot) -> Result<Plan, FileError> {
-    parse_robot_plan(&read_text(path)?, path, robot)
+    parse_robot_plan(&read_table_text(path)?, path, robot)
 }
 
 /// Parses a plan CSV that is to be measured: [`parse_robot_plan`], and every pose
@@ -218,7 +218,7 @@ pub fn parse_robot_measurable_plan(text: &str, path: &Path, robot: &Robot) -> Re
 
 /// Reads a plan CSV that is to be measured ([`parse_robot_measurable_plan`]).
 pub fn read_robot_measurable_plan(path: &Path, robot: &Robot) -> Result<Plan, FileError> {
-    parse_robot_measurable_plan(&read_text(path)?, path, robot)
+    parse_robot_measurable_plan(&read_table_text(path)?, path, robot)
 }
 
 /// Parses a measurement CSV of `robot` ([`Robot::measurement_header`]). Joint limits
@@ -238,7 +238,7 @@ pub fn parse_robot_measurements(text: &str, path: &Path, robot: &Robot) -> Resul
 
 /// Reads a measurement CSV of `robot` ([`parse_robot_measurements`]).
 pub fn read_robot_measurements(path: &Path, robot: &Robot) -> Result<Measurements, FileError> {
-    parse_robot_measurements(&read_text(path)?, path, robot)
+    parse_robot_measurements(&read_table_text(path)?, path, robot)
 }
 
 /// Compensation targets: the points (or poses) to reach, in the model's terms, and
@@ -291,7 +291,7 @@ pub fn parse_robot_targets(text: &str, path: &Path, robot: &Robot) -> Result<Tar
 
 /// Reads a targets CSV of `robot` ([`parse_robot_targets`]).
 pub fn read_robot_targets(path: &Path, robot: &Robot) -> Result<TargetList, FileError> {
-    parse_robot_targets(&read_text(path)?, path, robot)
+    parse_robot_targets(&read_table_text(path)?, path, robot)
 }
 
 /// A number as files write it: the shortest text that reads back to the same `f64`
@@ -336,7 +336,7 @@ pub fn parse_plan(text: &str, path: &Path, arm: &PlanarArm) -> Result<Plan, File
 
 /// Reads a plan CSV of a planar arm.
 pub fn read_plan(path: &Path, arm: &PlanarArm) -> Result<Plan, FileError> {
-    parse_plan(&read_text(path)?, path, arm)
+    parse_plan(&read_table_text(path)?, path, arm)
 }
 
 /// Parses a plan CSV of a planar arm that is to be measured
@@ -347,7 +347,7 @@ pub fn parse_measurable_plan(text: &str, path: &Path, arm: &PlanarArm) -> Result
 
 /// Reads a plan CSV of a planar arm that is to be measured.
 pub fn read_measurable_plan(path: &Path, arm: &PlanarArm) -> Result<Plan, FileError> {
-    parse_measurable_plan(&read_text(path)?, path, arm)
+    parse_measurable_plan(&read_table_text(path)?, path, arm)
 }
 
 /// Parses a measurement CSV of a planar arm (`q1..qn,x,y`, [`parse_robot_measurements`]).
@@ -357,7 +357,7 @@ pub fn parse_measurements(text: &str, path: &Path, arm: &PlanarArm) -> Result<Me
 
 /// Reads a measurement CSV of a planar arm.
 pub fn read_measurements(path: &Path, arm: &PlanarArm) -> Result<Measurements, FileError> {
-    parse_measurements(&read_text(path)?, path, arm)
+    parse_measurements(&read_table_text(path)?, path, arm)
 }
 
 /// A plan of a planar arm as CSV ([`robot_plan_csv`]).
@@ -382,5 +382,5 @@ pub fn parse_targets(text: &str, path: &Path, arm: &PlanarArm) -> Result<Targets
 
 /// Reads a targets CSV of a planar arm.
 pub fn read_targets(path: &Path, arm: &PlanarArm) -> Result<Targets, FileError> {
-    parse_targets(&read_text(path)?, path, arm)
+    parse_targets(&read_table_text(path)?, path, arm)
 }

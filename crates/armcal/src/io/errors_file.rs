@@ -22,7 +22,7 @@ use toml::Spanned;
 use crate::error::{DataError, FileError};
 use crate::io::text::{at, from_toml, read_text};
 use crate::model::calibration_model::ParamKind;
-use crate::model::robot::{Errors, ParamCovariance, Robot};
+use crate::model::robot::{check_error_bound, Errors, ParamCovariance, Robot};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -62,7 +62,11 @@ pub fn parse_errors_file(text: &str, path: &Path, robot: &Robot) -> Result<Error
         if !v.is_finite() {
             return Err(at(path, text, value.span(), format!("`{name}` is not finite")));
         }
-        pairs.push((name.clone(), angle_in(&layout, name, v)));
+        let v = angle_in(&layout, name, v);
+        if let Some(p) = layout.params.iter().find(|p| &p.name == name) {
+            check_error_bound(p, v, robot.unit()).map_err(|e| at(path, text, value.span(), e.to_string()))?;
+        }
+        pairs.push((name.clone(), v));
     }
     let params = robot.params_from_names(&pairs).map_err(|e| {
         let span = match &e {

@@ -13,9 +13,11 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::error::shown::shown;
 use crate::error::FileError;
 use crate::io::text::{at, from_toml, read_text, Exact};
 use crate::io::urdf_file::{check_ranges, read_chain, ChainSelection};
+use crate::limits::{MAX_JOINT_DEG, MAX_LENGTH_M, MAX_MARKERS, SIGMA_ANGLE_RANGE_DEG, SIGMA_RANGE_M};
 use crate::model::calibration_model::JointKind;
 use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
 use crate::model::planar::chain::{planar_chain, PlanarChain};
@@ -74,7 +76,7 @@ pub fn parse_robot_file(text: &str, path: &Path) -> Result<Robot, FileError> {
 
 /// Reads a robot file of any kind ([`parse_robot_file`]).
 pub fn read_robot_file(path: &Path) -> Result<Robot, FileError> {
-    parse_robot_file(&read_text(path)?, path)
+    Ok(parse_robot_file(&read_text(path)?, path)?.with_file(path))
 }
 
 /// The planar arm of a robot file (docs/formats.md "Robot file") from its text; `path`
@@ -143,6 +145,30 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
                         "`measure.markers`: give at least one finite [x, y, z]".into(),
                     ));
                 }
+                if markers.len() > MAX_MARKERS {
+                    return Err(at(
+                        path,
+                        text,
+                        m.span(),
+                        format!(
+                            "`measure.markers`: {} markers; armcal reads at most {MAX_MARKERS}",
+                            markers.len()
+                        ),
+                    ));
+                }
+                let bound = MAX_LENGTH_M * unit.per_metre();
+                if let Some(v) = markers.iter().flat_map(|p| p.iter()).find(|v| v.abs() > bound) {
+                    return Err(at(
+                        path,
+                        text,
+                        m.span(),
+                        format!(
+                            "`measure.markers`: {} is beyond the bound ±{bound} {} (1 km); check the number and the unit",
+                            shown(*v),
+                            unit.symbol()
+                        ),
+                    ));
+                }
                 Measure::Position { markers }
             }
             ("pose", None) => Measure::Pose,
@@ -164,18 +190,30 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             }
         },
     };
-    let positive = |v: &Option<Spanned<f64>>, name: &str, default: f64| match v {
+    let bounded = |v: &Option<Spanned<f64>>, name: &str, default: f64, (lo, hi): (f64, f64), unit: &str| match v {
         None => Ok(default),
-        Some(s) if s.get_ref().is_finite() && *s.get_ref() > 0.0 => Ok(*s.get_ref()),
+        Some(s) if (lo..=hi).contains(s.get_ref()) => Ok(*s.get_ref()),
         Some(s) => Err(at(
             path,
             text,
             s.span(),
-            format!("`{name}` = {} must be finite and > 0", s.get_ref()),
+            format!(
+                "`{name}` = {} is out of range: give a number from {lo:e} to {hi:e} {unit}",
+                shown(*s.get_ref())
+            ),
         )),
     };
-    let sigma = positive(&raw.sigma, "sigma", 0.05 * unit.per_metre() / 1000.0)?;
-    let sigma_angle = positive(&raw.sigma_angle, "sigma_angle", 0.01)?.to_radians();
+    let per_metre = unit.per_metre();
+    let (lo, hi) = SIGMA_RANGE_M;
+    let sigma_range = (lo * per_metre, hi * per_metre);
+    let sigma = bounded(
+        &raw.sigma,
+        "sigma",
+        0.05 * per_metre / 1000.0,
+        sigma_range,
+        unit.symbol(),
+    )?;
+    let sigma_angle = bounded(&raw.sigma_angle, "sigma_angle", 0.01, SIGMA_ANGLE_RANGE_DEG, "degrees")?.to_radians();
     let urdf_path = path.parent().unwrap_or(Path::new(".")).join(raw.urdf.get_ref());
     let urdf_text = read_text(&urdf_path)?;
     let selection = ChainSelection {
@@ -205,6 +243,18 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             if !v.is_finite() {
                 return Err(at(path, text, list.span(), format!("`{key}`[{}] is not finite", j + 1)));
             }
+            let (bound, what) = match urdf.chain.joints[j].kind {
+                JointKind::Revolute => (MAX_JOINT_DEG, "°".to_string()),
+                JointKind::Prismatic => (MAX_LENGTH_M * per_metre, format!(" {}", unit.symbol())),
+            };
+            if v.abs() > bound {
+                return Err(at(
+                    path,
+                    text,
+                    list.span(),
+                    format!("`{key}`[{}] = {} is beyond the bound ±{bound}{what}", j + 1, shown(v)),
+                ));
+            }
             let v = match urdf.chain.joints[j].kind {
                 JointKind::Revolute => v.to_radians(),
                 JointKind::Prismatic => v,
@@ -217,21 +267,25 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             }
         }
     }
-    check_ranges(&urdf.chain, &urdf_text, &urdf_path)?;
+    check_ranges(&urdf.chain, &urdf_text, &urdf_path, unit.per_metre())?;
     let region = match &raw.region {
         None => None,
         Some(r) => {
             let b = r.get_ref();
             let (bx, by, bz) = (b.x.0, b.y.0, b.z.0);
+            let bound = MAX_LENGTH_M * per_metre;
             if [bx, by, bz]
                 .iter()
-                .any(|v| !(v[0].is_finite() && v[1].is_finite() && v[0] < v[1]))
+                .any(|v| !(v[0].is_finite() && v[1].is_finite() && v[0] < v[1]) || v[0] < -bound || v[1] > bound)
             {
                 return Err(at(
                     path,
                     text,
                     r.span(),
-                    "`region`: each of x, y, z must be [min, max] with min < max".into(),
+                    format!(
+                        "`region`: each of x, y, z must be [min, max] with min < max, within ±{bound} {} (1 km)",
+                        unit.symbol()
+                    ),
                 ));
             }
             Some(Box3 { x: bx, y: by, z: bz })

@@ -1,25 +1,104 @@
 //! Reading text files: UTF-8 (with or without a byte-order mark), positions (line,
 //! column) for the messages, and TOML errors that name them.
 
+use std::io::Read;
 use std::ops::Range;
 use std::path::Path;
 
 use crate::error::FileError;
+use crate::limits::{MAX_TABLE_BYTES, MAX_TEXT_BYTES};
 
-/// Reads a file as UTF-8 text, dropping a leading byte-order mark.
+/// Reads a robot, errors or URDF file as UTF-8 text, dropping a leading byte-order
+/// mark: a regular file of at most [`MAX_TEXT_BYTES`] ([`read_bounded`]).
 pub fn read_text(path: &Path) -> Result<String, FileError> {
-    if path.is_dir() {
-        let e = std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, not a file");
-        return Err(FileError::Io {
-            path: path.to_path_buf(),
-            source: e,
-        });
-    }
-    let bytes = std::fs::read(path).map_err(|source| FileError::Io {
+    read_bounded(path, MAX_TEXT_BYTES)
+}
+
+/// Reads a plan, measurement or targets CSV as UTF-8 text: a regular file, or a pipe
+/// (`--data <(…)`, a FIFO another program writes), of at most [`MAX_TABLE_BYTES`]
+/// ([`read_bounded`]; a pipe is read until it ends or passes the limit).
+pub fn read_table_text(path: &Path) -> Result<String, FileError> {
+    read_limited(path, MAX_TABLE_BYTES, true)
+}
+
+/// Reads a file of at most `max` bytes as UTF-8 text. Only a regular file is read
+/// (symbolic links followed): a FIFO would block, a device (`/dev/zero`) would stream
+/// without end. The size is checked before reading, and the read itself stops past
+/// `max`, so a file that grows meanwhile cannot exhaust memory either.
+pub fn read_bounded(path: &Path, max: u64) -> Result<String, FileError> {
+    read_limited(path, max, false)
+}
+
+fn read_limited(path: &Path, max: u64, pipes: bool) -> Result<String, FileError> {
+    let io = |source| FileError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.is_dir() {
+        let e = std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, not a file");
+        return Err(io(e));
+    }
+    if !(meta.is_file() || (pipes && is_fifo(&meta))) {
+        return Err(FileError::NotRegular {
+            path: path.to_path_buf(),
+            kind: special_kind(&meta),
+        });
+    }
+    let too_large = |bytes| FileError::TooLarge {
+        path: path.to_path_buf(),
+        bytes,
+        max,
+    };
+    if meta.len() > max {
+        return Err(too_large(meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut bytes = Vec::with_capacity(meta.len().min(max) as usize);
+    file.take(max + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > max {
+        return Err(too_large(bytes.len() as u64));
+    }
     decode_text(&bytes, path)
+}
+
+fn is_fifo(meta: &std::fs::Metadata) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        meta.file_type().is_fifo()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        false
+    }
+}
+
+/// What a path that is not a regular file is, for messages.
+pub(crate) fn special_kind(meta: &std::fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if meta.is_dir() {
+        "a directory"
+    } else {
+        "a special file"
+    }
 }
 
 /// Decodes file bytes as UTF-8 text, dropping a leading byte-order mark; an invalid

@@ -14,6 +14,8 @@ use nalgebra::{Unit, Vector3};
 
 use crate::error::urdf::UrdfError;
 use crate::error::FileError;
+use crate::io::urdf_check::{check_text, check_tree, line_of};
+use crate::limits::{MAX_JOINTS, MAX_JOINT_DEG, MAX_LENGTH_M};
 use crate::model::calibration_model::JointKind;
 use crate::model::joint::JointRange;
 use crate::model::spatial::chain::{placement, Chain, ChainJoint, Frame};
@@ -39,18 +41,6 @@ pub struct UrdfChain {
     /// The URDF joints on the path, base to tip (fixed ones too), by index in
     /// `robot.joints`.
     pub path: Vec<usize>,
-}
-
-/// The 1-based line of the first `name="…"` attribute equal to `name` in `text` (1 when
-/// it is not found).
-pub(crate) fn line_of(text: &str, name: &str) -> usize {
-    for quote in ['"', '\''] {
-        let needle = format!("name={quote}{name}{quote}");
-        if let Some(at) = text.find(&needle) {
-            return 1 + text[..at].matches('\n').count();
-        }
-    }
-    1
 }
 
 fn err(path: &Path, text: &str, name: &str, source: UrdfError) -> FileError {
@@ -86,7 +76,10 @@ fn xacro_construct(text: &str) -> Option<(usize, String)> {
     None
 }
 
-/// Parses URDF text (`path` names it in errors).
+/// Parses URDF text (`path` names it in errors): refused when it holds a xacro
+/// construct, nests too deep or has a bad quaternion (before the parser sees it), or
+/// when its links are not a tree of uniquely named links and joints
+/// (`io/urdf_check.rs`).
 pub fn parse_urdf(text: &str, path: &Path) -> Result<urdf_rs::Robot, FileError> {
     if let Some((at, construct)) = xacro_construct(text) {
         return Err(FileError::Urdf {
@@ -95,11 +88,14 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<urdf_rs::Robot, FileError> 
             source: UrdfError::Xacro { construct },
         });
     }
-    urdf_rs::read_from_string(text).map_err(|e| FileError::Urdf {
+    check_text(text, path)?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| FileError::Urdf {
         path: path.to_path_buf(),
         line: 1,
         source: UrdfError::Parse(e.to_string()),
-    })
+    })?;
+    check_tree(&robot, text, path)?;
+    Ok(robot)
 }
 
 /// The URDF origin (xyz in metres, rpy) as a frame in the target unit.
@@ -273,6 +269,15 @@ fn fold(
         if !o.to_homogeneous().iter().all(|v| v.is_finite()) || !j.axis.xyz.0.iter().all(|v| v.is_finite()) {
             return fail(UrdfError::NotFinite { joint: j.name.clone() });
         }
+        if let Some(&v) = j.origin.xyz.0.iter().find(|v| v.abs() > MAX_LENGTH_M) {
+            return fail(UrdfError::OutOfBounds {
+                joint: j.name.clone(),
+                field: "origin xyz",
+                value: v,
+                max: MAX_LENGTH_M,
+                unit: "m",
+            });
+        }
         use urdf_rs::JointType as T;
         let kind = match j.joint_type {
             T::Fixed => {
@@ -332,6 +337,16 @@ fn fold(
                 max: j.limit.upper * scale,
             }
         };
+        if joints.len() == MAX_JOINTS {
+            return fail(UrdfError::TooMany {
+                what: "moving joints in the chain",
+                count: path_joints
+                    .iter()
+                    .filter(|&&i| robot.joints[i].joint_type != T::Fixed)
+                    .count(),
+                max: MAX_JOINTS,
+            });
+        }
         joints.push(ChainJoint {
             name: j.name.clone(),
             kind,
@@ -361,8 +376,10 @@ fn fold(
     })
 }
 
-/// Checks the chain's ranges after the robot file's overrides: every range non-empty.
-pub fn check_ranges(chain: &Chain, text: &str, path: &Path) -> Result<(), FileError> {
+/// Checks the chain's ranges after the robot file's overrides: every range non-empty
+/// and within the declared bounds (docs/formats.md "Limits"): ±[`MAX_JOINT_DEG`] for a
+/// revolute joint, ±[`MAX_LENGTH_M`] for a prismatic one (`per_metre` converts it).
+pub fn check_ranges(chain: &Chain, text: &str, path: &Path, per_metre: f64) -> Result<(), FileError> {
     for (j, r) in chain.joints.iter().zip(&chain.ranges) {
         if !(r.min.is_finite() && r.max.is_finite() && r.min < r.max) {
             return Err(err(
@@ -373,6 +390,24 @@ pub fn check_ranges(chain: &Chain, text: &str, path: &Path) -> Result<(), FileEr
                     joint: j.name.clone(),
                     lower: r.min,
                     upper: r.max,
+                },
+            ));
+        }
+        let (bound, scale, unit) = match j.kind {
+            JointKind::Revolute => (MAX_JOINT_DEG, 1f64.to_degrees(), "degrees"),
+            JointKind::Prismatic => (MAX_LENGTH_M, 1.0 / per_metre, "m"),
+        };
+        if let Some(v) = [r.min, r.max].into_iter().find(|v| (v * scale).abs() > bound) {
+            return Err(err(
+                path,
+                text,
+                &j.name,
+                UrdfError::OutOfBounds {
+                    joint: j.name.clone(),
+                    field: "a joint limit (the URDF's, or joint_min/joint_max)",
+                    value: v * scale,
+                    max: bound,
+                    unit,
                 },
             ));
         }

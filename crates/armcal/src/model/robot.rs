@@ -33,6 +33,7 @@ use std::sync::{Arc, Mutex};
 use nalgebra::{DMatrix, Rotation3, Vector3};
 
 use crate::error::{ArmError, DataError, NotPlanar};
+use crate::limits::{MAX_ERROR_DEG, MAX_LENGTH_M};
 use crate::model::calibration_model::{CalibrationModel, JointKind, Param, ParamKind};
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
@@ -107,7 +108,32 @@ pub struct Robot {
     unit: Option<LengthUnit>,
     urdf: Option<Box<UrdfSource>>,
     not_planar: Option<NotPlanar>,
+    file: Option<std::path::PathBuf>,
     memo: Memo,
+}
+
+/// A reported error value (library units: radians for an angle) within the declared
+/// bounds of docs/formats.md "Limits": |angle| ≤ [`MAX_ERROR_DEG`], |length| ≤
+/// [`MAX_LENGTH_M`] in the robot's unit (mm when the robot states none).
+pub(crate) fn check_error_bound(p: &Param, v: f64, unit: Option<LengthUnit>) -> Result<(), DataError> {
+    let per_metre = unit.map_or(1000.0, |u| u.per_metre());
+    let (value, bound, unit) = match p.kind {
+        ParamKind::Angle => (v.to_degrees(), MAX_ERROR_DEG, "°".to_string()),
+        ParamKind::Length => (
+            v,
+            MAX_LENGTH_M * per_metre,
+            format!(" {}", unit.map_or("(length unit)", |u| u.symbol())),
+        ),
+        ParamKind::Ratio => return Ok(()),
+    };
+    if value.abs() > bound {
+        return Err(DataError::ImplausibleErrors {
+            field: p.name.clone(),
+            value,
+            requirement: format!("|{}| must be at most {bound}{unit}", p.name),
+        });
+    }
+    Ok(())
 }
 
 /// Matrices a robot's commands compute from the robot alone (a reference design's
@@ -156,6 +182,7 @@ impl Robot {
             unit: None,
             urdf: None,
             not_planar: None,
+            file: None,
             memo: Memo::default(),
         }
     }
@@ -175,8 +202,25 @@ impl Robot {
             unit,
             urdf: urdf.map(Box::new),
             not_planar,
+            file: None,
             memo: Memo::default(),
         }
+    }
+
+    /// The robot, recorded as read from the robot file at `path`.
+    pub fn with_file(mut self, path: &std::path::Path) -> Robot {
+        self.file = Some(path.to_path_buf());
+        self
+    }
+
+    /// The files the robot was read from: its robot file and its URDF. A command's
+    /// outputs may not overwrite them ([`crate::io::output::Outputs`] refuses).
+    pub fn files(&self) -> Vec<&std::path::Path> {
+        self.file
+            .as_deref()
+            .into_iter()
+            .chain(self.urdf().map(|u| u.file.as_path()))
+            .collect()
     }
 
     /// The robot's memo of matrices computed from it alone ([`Memo`]).
@@ -622,6 +666,7 @@ impl Robot {
                     count: params.len(),
                 });
             };
+            check_error_bound(&params[j], *v, self.unit)?;
             reported[j] = *v;
         }
         Ok(self.params_of_reported(&reported))

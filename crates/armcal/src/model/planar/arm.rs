@@ -16,6 +16,7 @@
 pub use crate::model::planar::region::Region;
 
 use crate::error::{ArmError, DataError};
+use crate::limits::SIGMA_RANGE_M;
 use crate::model::joint::JointRange;
 use crate::model::planar::joint_map::JointMap;
 use crate::model::planar::noise::NoiseModel;
@@ -126,7 +127,9 @@ impl PlanarArm {
             }
         }
         if let Some(s) = spec.sigma {
-            if !(s.is_finite() && s > 0.0) {
+            // The declared bounds (docs/formats.md "Limits"), in mm.
+            let (lo, hi) = (SIGMA_RANGE_M.0 * 1000.0, SIGMA_RANGE_M.1 * 1000.0);
+            if !(lo..=hi).contains(&s) {
                 return Err(ArmError::BadSigma { value: s });
             }
         }
