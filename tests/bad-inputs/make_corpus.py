@@ -50,8 +50,8 @@ case("robot/region_three_numbers.toml", "robot", 2, "`region.x`: expected a list
 # Plan files, for the 4-link robot.
 case("plan/empty.csv", "plan", 2, "the file is empty; expected a header row `q1,q2,q3,q4`", "")
 case("plan/header_only.csv", "plan", 2, "the plan has no poses", "q1,q2,q3,q4\n")
-case("plan/wrong_header.csv", "plan", 2, "header `a,b,c,d` does not match the expected `q1,q2,q3,q4`", "a,b,c,d\n0,1,2,3\n")
-case("plan/too_few_columns_header.csv", "plan", 2, "does not match the expected", "q1,q2,q3\n0,1,2\n")
+case("plan/wrong_header.csv", "plan", 2, "wrong_header.csv:1: column `q1` is not in the header; expected `q1,q2,q3,q4`", "a,b,c,d\n0,1,2,3\n")
+case("plan/too_few_columns_header.csv", "plan", 2, "column `q4` is not in the header", "q1,q2,q3\n0,1,2\n")
 case("plan/ragged.csv", "plan", 2, "ragged.csv:3: 3 fields, expected 4", "q1,q2,q3,q4\n0,90,90,90\n0,90,90\n")
 case("plan/non_numeric.csv", "plan", 2, "non_numeric.csv:2: column 2 (`q2`): `ninety` is not a number", "q1,q2,q3,q4\n0,ninety,90,90\n")
 case("plan/nan.csv", "plan", 2, "column 3 (`q3`): `NaN` is not a finite number", "q1,q2,q3,q4\n0,90,NaN,90\n")
@@ -72,7 +72,7 @@ case("plan/outside_limits.csv", "plan_limited", 2,
      "q1,q2,q3,q4\n0,90,90,90\n0,120,90,90\n")
 # Measurement files.
 case("data/header_only.csv", "data", 2, "the plan has no poses", "q1,q2,q3,q4,x,y\n")
-case("data/plan_header.csv", "data", 2, "does not match the expected `q1,q2,q3,q4,x,y`", "q1,q2,q3,q4\n0,0,0,0\n")
+case("data/plan_header.csv", "data", 2, "column `x` is not in the header; expected `q1,q2,q3,q4,x,y`", "q1,q2,q3,q4\n0,0,0,0\n")
 case("data/nan_x.csv", "data", 2, "nan_x.csv:2: column 5 (`x`): `nan` is not a finite number", "q1,q2,q3,q4,x,y\n0,0,0,0,nan,0\n")
 case("data/huge_y.csv", "data", 2, "column 6 (`y`): `1e308` is not a plausible coordinate", "q1,q2,q3,q4,x,y\n0,0,0,0,660,1e308\n")
 case("data/too_few_poses.csv", "data", 1, "at least 4 poses are needed", "q1,q2,q3,q4,x,y\n0,0,0,0,660,0\n0,90,90,90,-80,80\n")

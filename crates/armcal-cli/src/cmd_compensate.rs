@@ -7,7 +7,7 @@ use anyhow::Result;
 use armcal::commands::CompensateRequest;
 use armcal::Error;
 
-use crate::common::{commit, emit, outputs, print_json, robot};
+use crate::common::{commit, emit, outputs, print_json, robot, LayoutArgs};
 use crate::table::{sig, Table};
 
 #[derive(clap::Args, Debug)]
@@ -22,6 +22,9 @@ pub struct Args {
     /// spatial one, optionally followed by seed postures q1..qn in degrees).
     #[arg(long, value_name = "FILE")]
     targets: PathBuf,
+    /// How --targets is written.
+    #[command(flatten)]
+    layout: LayoutArgs,
     /// Write the joint commands (CSV q1..qn, degrees) here, atomically; only when every
     /// target is reachable.
     #[arg(long, short, value_name = "FILE")]
@@ -39,7 +42,8 @@ pub struct Args {
 pub fn run(a: Args) -> Result<ExitCode> {
     let robot = robot(&a.robot)?;
     let errors = armcal::io::read_errors_file(&a.errors, &robot).map_err(Error::from)?;
-    let targets = armcal::io::read_robot_targets(&a.targets, &robot).map_err(Error::from)?;
+    let targets =
+        armcal::io::read_robot_targets_as(&a.targets, &robot, &a.layout.layout(&robot)).map_err(Error::from)?;
     let request = CompensateRequest {
         targets,
         tolerance: a.tolerance,

@@ -10,7 +10,7 @@ use armcal::estimate::Method;
 use armcal::model::robot::LengthUnit;
 use armcal::Error;
 
-use crate::common::{commit, describe, emit, outputs, print_json, robot};
+use crate::common::{commit, describe, emit, outputs, print_json, robot, LayoutArgs};
 use crate::table::{sig, Table};
 
 /// Estimator choice on the command line.
@@ -69,6 +69,9 @@ pub struct Args {
     /// length unit).
     #[arg(long, value_name = "FILE")]
     data: PathBuf,
+    /// How --data and --validate are written (a tracker's export as it is).
+    #[command(flatten)]
+    layout: LayoutArgs,
     /// Estimator; default: exact for a planar arm, iterative for every other robot.
     #[arg(long, value_enum)]
     method: Option<MethodArg>,
@@ -101,9 +104,10 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<ExitCode> {
     let robot = robot(&a.robot)?;
-    let data = armcal::io::read_robot_measurements(&a.data, &robot).map_err(Error::from)?;
+    let layout = a.layout.layout(&robot);
+    let data = armcal::io::read_robot_measurements_as(&a.data, &robot, &layout).map_err(Error::from)?;
     let validate = match &a.validate {
-        Some(v) => Some(armcal::io::read_robot_measurements(v, &robot).map_err(Error::from)?),
+        Some(v) => Some(armcal::io::read_robot_measurements_as(v, &robot, &layout).map_err(Error::from)?),
         None => None,
     };
     let request = IdentifyRequest {

@@ -1,5 +1,6 @@
 //! Shared pieces of the commands: argument resolution, output, exit codes.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -7,6 +8,7 @@ use anyhow::Result;
 use armcal::commands::NoiseDocument;
 use armcal::error::{DataError, FileError};
 use armcal::model::robot::Robot;
+use armcal::model::table_layout::{AngleUnit, ColumnSource, Delimiter, TableLayout};
 use armcal::Error;
 
 use crate::table::sig;
@@ -186,4 +188,42 @@ pub fn seed(s: &str) -> std::result::Result<u64, String> {
         )),
         Err(_) => Err(format!("`{s}` is not a whole number")),
     }
+}
+
+/// The layout flags of a measurement or targets file (docs/formats.md "Measurement
+/// layouts"); each overrides the robot file's `[data]`.
+#[derive(clap::Args, Debug, Default)]
+pub struct LayoutArgs {
+    /// Which file column holds each of armcal's columns: `q1=16,q2=17,…,x1=1,y1=2,z1=3`
+    /// (1-based indices or header names); other columns are ignored.
+    #[arg(long, value_name = "LIST", value_parser = columns)]
+    columns: Option<BTreeMap<String, ColumnSource>>,
+    /// The field delimiter: auto (default: `,` `;` or tab if the first data line holds
+    /// one, else spaces), comma, semicolon, tab, space.
+    #[arg(long, value_name = "D", value_parser = delimiter)]
+    delimiter: Option<Delimiter>,
+    /// The unit of the joint columns: deg (default) or rad.
+    #[arg(long, value_name = "UNIT", value_parser = angle_unit)]
+    angle_unit: Option<AngleUnit>,
+}
+
+impl LayoutArgs {
+    /// The layout in force: the robot file's `[data]`, overridden by these flags.
+    pub fn layout(&self, robot: &Robot) -> TableLayout {
+        robot
+            .data_layout()
+            .overridden_by(self.columns.clone(), self.delimiter, self.angle_unit)
+    }
+}
+
+fn columns(s: &str) -> std::result::Result<BTreeMap<String, ColumnSource>, String> {
+    TableLayout::parse_columns(s)
+}
+
+fn delimiter(s: &str) -> std::result::Result<Delimiter, String> {
+    Delimiter::parse(s).ok_or_else(|| format!("`{s}`: expected auto, comma, semicolon, tab or space"))
+}
+
+fn angle_unit(s: &str) -> std::result::Result<AngleUnit, String> {
+    AngleUnit::parse(s).ok_or_else(|| format!("`{s}`: expected deg or rad"))
 }

@@ -40,11 +40,11 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def interrupted(robot):
-    """Runs the child on `robot` and sends SIGINT once it has spent 1.5 s of CPU time
-    after saying it is about to call (its start-up takes a fraction of that), so the
-    signal lands inside the call: no sleep decides the outcome."""
-    child = subprocess.Popen([sys.executable, "-c", CHILD, robot], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def interrupted(robot, script=CHILD, *args):
+    """Runs the child `script` on `robot` and sends SIGINT once it has spent 1.5 s of
+    CPU time after saying it is about to call (its start-up takes a fraction of that),
+    so the signal lands inside the call: no sleep decides the outcome."""
+    child = subprocess.Popen([sys.executable, "-c", script, robot, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert child.stdout.readline().strip() == "ready"
         start = cpu_seconds(child.pid)
@@ -97,3 +97,37 @@ def test_two_threads_simulate_concurrently(examples):
     for r in results:
         assert (r["dl_std"] == single["dl_std"]).all()
         assert (r["dq_std"] == single["dq_std"]).all()
+
+
+LARGE = textwrap.dedent("""
+    import signal, sys, armcal, numpy as np
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    arm = armcal.Arm.from_toml(sys.argv[1])
+    rng = np.random.default_rng(3)
+    poses = rng.uniform(-160.0, 160.0, size=(400_000, 6))
+    data = armcal.synth(arm, poses, errors={"d_px_base": 0.4})
+    print("ready", flush=True)
+    try:
+        if sys.argv[2] == "identify":
+            armcal.identify(arm, data)
+        else:
+            armcal.evaluate(arm, poses)
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+        sys.exit(3)
+    print("finished", flush=True)
+""")
+
+
+def interrupted_large(command):
+    """`interrupted` for identify or evaluate of 400,000 UR5 poses (many seconds of
+    work): they stream the poses a chunk at a time and stop on Ctrl-C."""
+    interrupted(os.path.join(ROOT, "examples", "ur5.toml"), LARGE, command)
+
+
+def test_ctrl_c_interrupts_a_large_identify():
+    interrupted_large("identify")
+
+
+def test_ctrl_c_interrupts_a_large_evaluate():
+    interrupted_large("evaluate")

@@ -861,3 +861,78 @@ fn spatial_identify_warns() {
         Err(e) => assert!(e.to_string().contains("converge"), "{e}"),
     }
 }
+
+/// ROS-Industrial's `base`: a fixed child of `base_link` (turned by π about z), and
+/// the frame a robot controller reports in. A chain from `base` to `tool0` crosses
+/// that fixed joint upward: its forward kinematics is T_base_link→base⁻¹ times the
+/// chain from `base_link` (to 1e-12), and its calibrated URDF reproduces the calibrated
+/// model to 1e-9 from `base`, base error included. A base below a moving joint that
+/// is not on the way to the tip is refused, naming the joint.
+#[test]
+fn a_base_above_the_chain_is_crossed_upward() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let urdf = std::fs::read_to_string(examples.join("ur5.urdf")).unwrap().replace(
+        "</robot>",
+        r#"  <link name="base"/>
+  <joint name="base_link-base_fixed_joint" type="fixed">
+    <!-- ROS-I convention: 'base' is the controller's base frame -->
+    <origin xyz="0 0 0.01" rpy="0 0 3.141592653589793"/>
+    <parent link="base_link"/>
+    <child link="base"/>
+  </joint>
+</robot>"#,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "ur5.urdf", &urdf);
+    let toml = |base: &str| {
+        format!(
+            "urdf = \"ur5.urdf\"\nbase_link = \"{base}\"\ntip_link = \"tool0\"\nsigma = 0.05\n[measure]\nkind = \"pose\"\n"
+        )
+    };
+    let read = |base: &str| {
+        let t = toml(base);
+        armcal::io::parse_robot_file(&t, &write(dir.path(), &format!("{base}.toml"), &t)).unwrap()
+    };
+    let (from_base, from_link) = (read("base"), read("base_link"));
+    let shift = armcal::model::spatial::chain::placement(&[0.0, 0.0, 10.0, 0.0, 0.0, std::f64::consts::PI]);
+    for q in random_plan(&from_link, 20, 4).poses() {
+        let a = arm(&from_base).chain.forward(q);
+        let b = shift.inverse() * arm(&from_link).chain.forward(q);
+        assert!((a.to_homogeneous() - b.to_homogeneous()).amax() < 1e-12);
+    }
+    // The calibrated URDF from `base`, with every error (the base's too).
+    let set = identified_set(&from_base, 2011).unwrap();
+    let mut params = random_truth(&from_base, &set.kept, 9);
+    params[..6].copy_from_slice(&[0.4, -0.3, 0.2, 0.01, -0.02, 0.015]);
+    let text = calibrated_urdf_text(&from_base, &params, LengthUnit::Mm).unwrap();
+    let back = read_chain(
+        &text,
+        Path::new("calibrated.urdf"),
+        &ChainSelection {
+            base_link: Some("base".into()),
+            tip_link: Some("armcal_tool".into()),
+            per_metre: 1000.0,
+        },
+    )
+    .unwrap();
+    for q in random_plan(&from_base, 20, 5).poses() {
+        let mut f = vec![0.0; 6];
+        arm(&from_base).predict(q, &params, &mut f);
+        let frame = back.chain.forward(q);
+        let p = frame * Point3::origin();
+        let rho = log_map(&frame.rotation);
+        for c in 0..3 {
+            assert!((p[c] - f[c]).abs() < 1e-9, "{} vs {}", p[c], f[c]);
+            assert!((rho[c] - f[3 + c]).abs() < 1e-9);
+        }
+    }
+    // A base below wrist_1_joint, with tool0 on another branch below shoulder_lift.
+    let t = "urdf = \"ur5.urdf\"\nbase_link = \"wrist_1_link\"\ntip_link = \"upper_arm_link\"\n";
+    let e = armcal::io::parse_robot_file(t, &write(dir.path(), "w.toml", t))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`wrist_1_link` is below moving joint `wrist_1_joint`"),
+        "{e}"
+    );
+}

@@ -21,7 +21,7 @@ use super::prediction::{predict_with, test_pose_rho, PredictedDocument, Predicti
 use crate::error::{DataError, Error, OptionsError, Result};
 use crate::estimate::check_identifiable;
 use crate::information::matrix::{plan_factor, scaled};
-use crate::information::observability::{observability_of, scaled_singular_values, Observability};
+use crate::information::observability::{observability_of, Observability};
 use crate::information::Information;
 use crate::linalg::log_det_spd;
 use crate::model::calibration_model::CalibrationModel;
@@ -202,13 +202,17 @@ pub fn evaluate_with(
 }
 
 /// λ_max/λ_min of the information with unit columns: (σ_max/σ_min)² of the whitened
-/// regressor with its columns scaled to unit length (docs/theory.md §7).
+/// regressor with its columns scaled to unit length (docs/theory.md §7); stopped with
+/// [`Error::Cancelled`] once `cancel` is set.
 pub(crate) fn equilibrated_condition<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
     noise: &crate::model::observation_noise::ObservationNoise,
-) -> f64 {
-    condition_of(&scaled_singular_values(model, plan, Some(noise)))
+    cancel: &AtomicBool,
+) -> Result<f64> {
+    let zero = vec![0.0; model.param_count()];
+    let factor = plan_factor(model, plan, &zero, Some(noise), cancel)?;
+    Ok(condition_of(&factor.unit_column_singular_values()))
 }
 
 /// (σ_max/σ_min)² of unit-column singular values (largest first); ∞ when singular.

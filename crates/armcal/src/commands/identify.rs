@@ -15,13 +15,13 @@ use super::evaluate::equilibrated_condition;
 use super::identified::{fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 use super::json::{deg, to_value};
 use super::prediction::{reported_covariance, reported_indices};
-use crate::error::{OptionsError, Result};
+use crate::error::{Error, OptionsError, Result};
 use crate::estimate::diagnostics::ParameterRow;
 use crate::estimate::iterative::fit_with;
 use crate::estimate::report::FitSummary;
 use crate::estimate::robust::{fit_robust_with, identify_robust, RobustLoss};
 use crate::estimate::validation::{validate, ErrorStats, Validation};
-use crate::estimate::warnings::{calibration_warnings, Warning, WarningInput};
+use crate::estimate::warnings::{calibration_warnings, diagnose, Warning, WarningInput};
 use crate::estimate::{Identification, IterativeOptions, Method};
 use crate::information::identifiable_set::IdentifiableSet;
 use crate::model::plan::Measurements;
@@ -129,6 +129,30 @@ pub fn identify_with(
     request: &IdentifyRequest,
     cancel: &std::sync::atomic::AtomicBool,
 ) -> Result<IdentifyOutcome> {
+    identify_inner(robot, data, request, cancel).map_err(|e| match e {
+        // A failed fit says what in the data points to a wrong convention.
+        e @ (Error::NotConverged(_) | Error::Implausible { .. } | Error::IterativeFailed { .. }) => {
+            let hints = diagnose(robot, data, robot.sigma());
+            if hints.is_empty() {
+                e
+            } else {
+                let diagnosis = hints.iter().map(|h| h.to_string()).collect::<Vec<_>>().join("; ");
+                Error::Diagnosed {
+                    error: Box::new(e),
+                    diagnosis,
+                }
+            }
+        }
+        e => e,
+    })
+}
+
+fn identify_inner(
+    robot: &Robot,
+    data: &Measurements,
+    request: &IdentifyRequest,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<IdentifyOutcome> {
     request.validate(robot)?;
     let sigma = robot.sigma();
     let set = identified_set(robot, IDENTIFIABILITY_SEED)?;
@@ -221,7 +245,7 @@ pub fn identify_with(
                 method.to_string(),
                 robust,
                 None,
-                equilibrated_condition(&model, &data.plan, &noise),
+                equilibrated_condition(&model, &data.plan, &noise, cancel)?,
             )
         }
     };
@@ -251,6 +275,7 @@ pub fn identify_with(
         params: &params,
         covariance: covariance.as_ref(),
         reference_std: reference_std.as_deref(),
+        poses: Some(&data.plan),
     });
     Ok(IdentifyOutcome {
         robot: robot.clone(),

@@ -105,6 +105,19 @@ pub enum FileError {
         /// What is expected.
         expected: String,
     },
+    /// A column of armcal's table that the file's header or the column map does not
+    /// give.
+    #[error("{path}:{line}: column `{name}` {what}")]
+    MissingColumn {
+        /// The file.
+        path: PathBuf,
+        /// The 1-based line of the header (or of the first row).
+        line: usize,
+        /// armcal's column (`q3`, `x1`) or the map's key.
+        name: String,
+        /// What is wrong, and what to give.
+        what: String,
+    },
     /// A CSV row has the wrong number of fields.
     #[error("{path}:{line}: {found} fields, expected {expected} ({header})")]
     RowWidth {

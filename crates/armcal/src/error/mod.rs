@@ -100,6 +100,15 @@ pub enum Error {
     /// The run was cancelled (for example by Ctrl-C) before it finished.
     #[error("cancelled before completion")]
     Cancelled,
+    /// An identification failed (did not converge, or is implausible), with the usual
+    /// causes that the data point to, each with its number (`estimate::warnings`).
+    #[error("{error}; {diagnosis}")]
+    Diagnosed {
+        /// The failure.
+        error: Box<Error>,
+        /// The diagnosis, in words.
+        diagnosis: String,
+    },
 }
 
 impl Error {

@@ -49,6 +49,14 @@ pub enum UrdfError {
         /// The base link.
         base: String,
     },
+    /// The base link hangs below a moving joint that is not on the path to the tip.
+    #[error("`{base}` is below moving joint `{joint}`, which is not on the way to the tip: a chain crosses only fixed joints upward from its base; choose a base_link above `{joint}`")]
+    MovingAbove {
+        /// The base link.
+        base: String,
+        /// The moving joint above it.
+        joint: String,
+    },
     /// A joint's axis is not a unit vector.
     #[error("joint `{joint}`: axis ({x}, {y}, {z}) has length {norm}, not 1")]
     NonUnitAxis {

@@ -12,7 +12,7 @@ use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
-use crate::information::matrix::{rank_deficiency, WhitenedSystem, CHUNK_POSES};
+use crate::information::matrix::{plan_factor, WhitenedSystem, CHUNK_POSES};
 use crate::information::Covariance;
 use crate::linalg::LsAccumulator;
 use crate::model::calibration_model::CalibrationModel;
@@ -154,7 +154,8 @@ pub fn fit_with<M: CalibrationModel + ?Sized>(
 ) -> Result<Fit> {
     options.validate()?;
     check_lengths(model, plan, observations, weights)?;
-    if let Some(verdict) = rank_deficiency(model, plan, &vec![0.0; model.layout().len()], noise) {
+    let zero = vec![0.0; model.layout().len()];
+    if let Some(verdict) = plan_factor(model, plan, &zero, noise, cancel)?.deficiency(model) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
     gauss_newton(model, plan, observations, noise, weights, options, cancel)

@@ -19,7 +19,12 @@
 //! - an estimate is large when a length error exceeds 5 % of the arm's length scale
 //!   or an angle 5°: geometric errors are small, and large ones are usually a unit, a
 //!   convention or a frame mistake (the base's placement in the device's frame is
-//!   exempt: it is as large as the device is far away).
+//!   exempt: it is as large as the device is far away);
+//! - the readings are in radians when every revolute joint reading lies within ±2π
+//!   "degrees" (three poses or more): no real calibration plan turns so little;
+//! - a convention is wrong when the uncalibrated model misses the data by more than
+//!   100·σ (RMS): the message lists the usual causes, with that ratio (near 1000 for a
+//!   mm/m mix-up).
 
 use std::fmt;
 
@@ -91,11 +96,26 @@ pub enum Warning {
     },
     /// d·m = p: σ̂ and the standard errors cannot be estimated.
     NoRedundancy,
+    /// Every revolute joint reading lies within ±2π "degrees": readings in radians
+    /// read as degrees.
+    AngleUnit {
+        /// The largest |reading| of a revolute joint (degrees, as read).
+        max_reading: f64,
+    },
+    /// The uncalibrated model misses the data by more than 100·σ: a convention, not a
+    /// geometric error.
+    NominalLarge {
+        /// The nominal RMS residual (length unit).
+        nominal_rms: f64,
+        /// Its ratio to σ.
+        ratio: f64,
+    },
 }
 
 impl Warning {
     /// The warning's kind, as JSON names it: `noise_model`, `sigma`, `outlier`,
-    /// `poorly_identified`, `large_error`, `no_redundancy`.
+    /// `poorly_identified`, `large_error`, `no_redundancy`, `angle_unit`,
+    /// `nominal_large`.
     pub fn kind(&self) -> &'static str {
         match self {
             Warning::NoiseModelMismatch { .. } => "noise_model",
@@ -104,6 +124,8 @@ impl Warning {
             Warning::PoorlyIdentified(_) => "poorly_identified",
             Warning::LargeError { .. } => "large_error",
             Warning::NoRedundancy => "no_redundancy",
+            Warning::AngleUnit { .. } => "angle_unit",
+            Warning::NominalLarge { .. } => "nominal_large",
         }
     }
 }
@@ -162,6 +184,17 @@ impl fmt::Display for Warning {
                 f,
                 "d·m = p: no redundancy, so σ̂ and the standard errors cannot be estimated"
             ),
+            Warning::AngleUnit { max_reading } => write!(
+                f,
+                "every revolute joint reading is within ±{}° (at most 2π): the readings look like radians read as degrees; give --angle-unit rad (or `angle_unit = \"rad\"` in [data])",
+                significant(*max_reading, 4)
+            ),
+            Warning::NominalLarge { nominal_rms, ratio } => write!(
+                f,
+                "the uncalibrated model misses the data by an RMS of {} ({:.0}×σ): geometric errors are small, so check the conventions: the angle unit of the readings, the length unit (a ratio near 1000 is mm against m), a joint coupling of the controller (J3 read relative to J2: errors that grow with J2), the marker order, the base frame",
+                significant(*nominal_rms, 4),
+                ratio
+            ),
         }
     }
 }
@@ -193,10 +226,13 @@ pub struct WarningInput<'a> {
     /// The standard error of each identified parameter under an optimal plan of the
     /// same size at the same σ̂ (module docs), when known.
     pub reference_std: Option<&'a [f64]>,
+    /// The poses of the data (model coordinates), for the angle-unit check.
+    pub poses: Option<&'a crate::model::plan::Plan>,
 }
 
 /// The warnings of a calibration (module docs), in this order: σ or the noise model,
-/// outliers, poorly identified parameters, large errors, no redundancy.
+/// outliers, poorly identified parameters, large errors, no redundancy, the angle unit
+/// (every revolute reading within ±2π°), a nominal residual above 100·σ.
 pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
     let WarningInput {
         robot,
@@ -291,5 +327,61 @@ pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
     if s.dof == 0 {
         w.push(Warning::NoRedundancy);
     }
+    // Readings in radians read as degrees: every revolute reading within ±2π°.
+    if let Some(a) = input.poses.and_then(|p| angle_unit(robot, p)) {
+        w.push(a);
+    }
+    if let Some(sg) = sigma.filter(|v| *v > 0.0) {
+        let ratio = s.nominal_rms_residual / sg;
+        if ratio > 100.0 {
+            w.push(Warning::NominalLarge {
+                nominal_rms: s.nominal_rms_residual,
+                ratio,
+            });
+        }
+    }
     w
+}
+
+/// The conventions the data point to before any fit (module docs): the angle unit of
+/// the readings and the nominal residual against σ, for a failed identification's
+/// message. Empty when neither looks wrong.
+pub fn diagnose(robot: &Robot, data: &crate::model::plan::Measurements, sigma: Option<f64>) -> Vec<Warning> {
+    let model = robot.model();
+    let d = model.obs_dim();
+    let nominal = crate::estimate::report::residuals(model, data, &vec![0.0; model.param_count()]);
+    let (nominal_rms, _, _) = crate::estimate::report::point_stats(robot, &nominal, d);
+    let mut w = Vec::new();
+    if let Some(a) = angle_unit(robot, &data.plan) {
+        w.push(a);
+    }
+    if let Some(sg) = sigma.filter(|v| *v > 0.0) {
+        if nominal_rms / sg > 100.0 {
+            w.push(Warning::NominalLarge {
+                nominal_rms,
+                ratio: nominal_rms / sg,
+            });
+        }
+    }
+    w
+}
+
+/// [`Warning::AngleUnit`] when every revolute joint reading of `plan` (three poses or
+/// more) lies within ±2π degrees (readings in file units: degrees).
+fn angle_unit(robot: &Robot, plan: &crate::model::plan::Plan) -> Option<Warning> {
+    if plan.m() < 3 {
+        return None;
+    }
+    let revolute: Vec<usize> = (0..robot.n())
+        .filter(|&j| robot.joint_kind(j) == crate::model::calibration_model::JointKind::Revolute)
+        .collect();
+    if revolute.is_empty() {
+        return None;
+    }
+    let max_reading = plan
+        .poses()
+        .map(|q| robot.model_to_readings(q))
+        .flat_map(|r| revolute.iter().map(move |&j| r[j].abs()).collect::<Vec<_>>())
+        .fold(0.0f64, f64::max);
+    (max_reading <= 2.0 * std::f64::consts::PI).then_some(Warning::AngleUnit { max_reading })
 }

@@ -15,6 +15,7 @@ use crate::model::calibration_model::JointKind;
 use crate::model::plan::{Measurements, Plan};
 use crate::model::planar::arm::PlanarArm;
 use crate::model::robot::Robot;
+use crate::model::table_layout::{AngleUnit, ColumnSource, Delimiter, TableLayout};
 
 /// Largest admissible |joint angle| in a CSV file, in degrees (ten turns).
 pub const MAX_ANGLE_DEG: f64 = 3600.0;
@@ -43,29 +44,51 @@ pub(crate) enum Column {
     Value,
 }
 
-/// Parses a CSV table of numbers whose header is `expected` (or, where `alternative`
-/// is given, that one: the URDF's joint names), case-insensitively. Blank lines and
-/// lines starting with `#` are skipped; CRLF and spaces around fields are accepted.
-/// Returns the rows (flat, row-major, in file units) and the line number of each row.
-pub(crate) fn parse_columns(
+/// Calls `f(line, fields)` for every record of `text` split by `delimiter`
+/// ([`Delimiter::Auto`] sniffed from the first line that holds data). Blank lines and
+/// lines starting with `#` are skipped; CRLF and spaces around fields are accepted;
+/// `,` `;` and tab fields may be quoted.
+fn visit_records(
     text: &str,
     path: &Path,
-    expected: &[String],
-    alternative: Option<&[String]>,
-    kinds: &[Column],
-) -> Result<(Vec<f64>, Vec<usize>), FileError> {
-    let width = expected.len();
-    let header_text = expected.join(",");
+    delimiter: Delimiter,
+    mut f: impl FnMut(usize, &[&str]) -> Result<(), FileError>,
+) -> Result<(), FileError> {
+    let delimiter = match delimiter {
+        Delimiter::Auto => Delimiter::sniff(
+            text.lines()
+                .map(str::trim)
+                .find(|l| !l.is_empty() && !l.starts_with('#'))
+                .unwrap_or(""),
+        ),
+        d => d,
+    };
+    let byte = match delimiter {
+        Delimiter::Comma | Delimiter::Auto => b',',
+        Delimiter::Semicolon => b';',
+        Delimiter::Tab => b'\t',
+        Delimiter::Space => {
+            let mut fields: Vec<&str> = Vec::new();
+            for (i, raw) in text.lines().enumerate() {
+                let l = raw.trim();
+                if l.is_empty() || l.starts_with('#') {
+                    continue;
+                }
+                fields.clear();
+                fields.extend(l.split_whitespace());
+                f(i + 1, &fields)?;
+            }
+            return Ok(());
+        }
+    };
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
+        .delimiter(byte)
         .comment(Some(b'#'))
         .flexible(true)
         .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
-    let mut rec = csv::ByteRecord::new();
-    let mut values = Vec::with_capacity(text.len() / 8);
-    let mut lines = Vec::new();
-    let mut have_header = false;
+    let mut rec = csv::StringRecord::new();
     let csv_err = |e: csv::Error| {
         let line = e.position().map_or(0, |p| p.line() as usize);
         FileError::Csv {
@@ -74,61 +97,181 @@ pub(crate) fn parse_columns(
             message: e.to_string(),
         }
     };
-    while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
+    while rdr.read_record(&mut rec).map_err(csv_err)? {
         let line = rec.position().map_or(0, |p| p.line() as usize);
         if rec.len() == 1 && rec[0].is_empty() {
             continue; // a line of blanks
         }
-        if !have_header {
-            let found: Vec<String> = rec.iter().map(|f| String::from_utf8_lossy(f).to_string()).collect();
-            let matches = |names: &[String]| {
-                found.len() == names.len() && found.iter().zip(names).all(|(a, b)| a.eq_ignore_ascii_case(b))
+        let fields: Vec<&str> = rec.iter().collect();
+        f(line, &fields)?;
+    }
+    Ok(())
+}
+
+/// The number of fields of the first record of `text` ([`visit_records`]'s rules,
+/// without quotes).
+pub(crate) fn first_record_width(text: &str, delimiter: Delimiter) -> usize {
+    let Some(line) = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+    else {
+        return 0;
+    };
+    let delimiter = match delimiter {
+        Delimiter::Auto => Delimiter::sniff(line),
+        d => d,
+    };
+    match delimiter {
+        Delimiter::Comma | Delimiter::Auto => line.split(',').count(),
+        Delimiter::Semicolon => line.split(';').count(),
+        Delimiter::Tab => line.split('\t').count(),
+        Delimiter::Space => line.split_whitespace().count(),
+    }
+}
+
+/// Parses a table of numbers into armcal's columns `expected` (or, where `alternative`
+/// is given, those names: the URDF's joint names) under `layout`
+/// ([`crate::model::table_layout`]): the header (when the first line is not all numbers)
+/// or the layout's column map says which file column holds each, and a revolute joint
+/// column in radians is converted to degrees. Returns the rows (flat, row-major, in
+/// file units) and the line number of each row. A header or a map that does not give
+/// a column is refused with the column's name; a row is never echoed whole.
+pub(crate) fn parse_columns_as(
+    text: &str,
+    path: &Path,
+    expected: &[String],
+    alternative: Option<&[String]>,
+    kinds: &[Column],
+    layout: &TableLayout,
+) -> Result<(Vec<f64>, Vec<usize>), FileError> {
+    let width = expected.len();
+    let header_text = expected.join(",");
+    let mut values = Vec::with_capacity(text.len() / 8);
+    let mut lines = Vec::new();
+    // The file column of each of armcal's columns, once the first record is seen.
+    let mut map: Option<Vec<usize>> = None;
+    // Rows must hold exactly `width` fields when read in the file's order.
+    let mut positional = false;
+    let mut seen_any = false;
+    let named = |k: usize| -> [String; 2] {
+        let alt = alternative.map_or_else(|| expected[k].clone(), |a| a[k].clone());
+        [expected[k].to_ascii_lowercase(), alt.to_ascii_lowercase()]
+    };
+    visit_records(text, path, layout.delimiter, |line, fields| {
+        seen_any = true;
+        if map.is_none() {
+            let header = fields.iter().any(|f| f.parse::<f64>().is_err());
+            let lower: Vec<String> = fields.iter().map(|f| f.to_ascii_lowercase()).collect();
+            let missing = |name: &str, what: String| FileError::MissingColumn {
+                path: path.to_path_buf(),
+                line,
+                name: name.to_string(),
+                what,
             };
-            if !(matches(expected) || alternative.is_some_and(matches)) {
-                return Err(FileError::BadHeader {
-                    path: path.to_path_buf(),
-                    line,
-                    found: found.join(","),
-                    expected: match alternative {
-                        Some(_) => format!("{header_text} (or the URDF joint names)"),
-                        None => header_text,
-                    },
-                });
+            let mut m = Vec::with_capacity(width);
+            match &layout.columns {
+                Some(cols) => {
+                    for key in cols.keys() {
+                        if !(0..width).any(|k| named(k).contains(key)) {
+                            return Err(missing(
+                                key,
+                                format!("is not a column of this robot's table; its columns are `{header_text}`"),
+                            ));
+                        }
+                    }
+                    for k in 0..width {
+                        let [a, b] = named(k);
+                        let Some(source) = cols.get(&a).or_else(|| cols.get(&b)) else {
+                            return Err(missing(
+                                &expected[k],
+                                "is not given by the column map (--columns or [data] columns)".into(),
+                            ));
+                        };
+                        m.push(match source {
+                            ColumnSource::Index(i) => i - 1,
+                            ColumnSource::Name(n) if header => {
+                                let n = n.to_ascii_lowercase();
+                                lower.iter().position(|h| *h == n).ok_or_else(|| {
+                                    missing(
+                                        &expected[k],
+                                        format!("is mapped to `{n}`, which the header does not name"),
+                                    )
+                                })?
+                            }
+                            ColumnSource::Name(n) => {
+                                return Err(missing(
+                                    &expected[k],
+                                    format!("is mapped to `{n}`, but the file has no header: give a column number"),
+                                ))
+                            }
+                        });
+                    }
+                }
+                None if header => {
+                    for k in 0..width {
+                        let [a, b] = named(k);
+                        let Some(at) = lower.iter().position(|h| *h == a || *h == b) else {
+                            return Err(missing(
+                                &expected[k],
+                                format!(
+                                    "is not in the header; expected `{header_text}`{} (in any order), or give --columns",
+                                    if alternative.is_some() { " or the URDF joint names" } else { "" }
+                                ),
+                            ));
+                        };
+                        m.push(at);
+                    }
+                }
+                None => {
+                    positional = true;
+                    m.extend(0..width);
+                }
             }
-            have_header = true;
-            continue;
+            map = Some(m);
+            if header {
+                return Ok(());
+            }
         }
-        if rec.len() != width {
+        let m = map.as_ref().expect("set above");
+        let need = m.iter().copied().max().map_or(0, |v| v + 1);
+        if (positional && fields.len() != width) || fields.len() < need {
             return Err(FileError::RowWidth {
                 path: path.to_path_buf(),
                 line,
-                found: rec.len(),
-                expected: width,
-                header: header_text,
+                found: fields.len(),
+                expected: if positional { width } else { need },
+                header: header_text.clone(),
             });
         }
-        for (c, field) in rec.iter().enumerate() {
+        for (k, &c) in m.iter().enumerate() {
             let bad = |problem: String| FileError::BadField {
                 path: path.to_path_buf(),
                 line,
                 column: c + 1,
-                field: expected[c].clone(),
+                field: expected[k].clone(),
                 problem,
             };
-            let s = std::str::from_utf8(field).map_err(|_| bad("not UTF-8 text".into()))?;
-            let v: f64 = s.parse().map_err(|_| bad(format!("`{s}` is not a number")))?;
+            let s = fields[c];
+            let v: f64 = s.parse().map_err(|_| bad(format!("`{}` is not a number", clip(s))))?;
             if !v.is_finite() {
                 return Err(bad(format!("`{s}` is not a finite number")));
             }
-            match kinds[c] {
+            let v = match (kinds[k], layout.angle_unit) {
+                (Column::Angle, AngleUnit::Rad) => v.to_degrees(),
+                _ => v,
+            };
+            match kinds[k] {
                 Column::Angle if v.abs() > MAX_ANGLE_DEG => {
                     return Err(bad(format!(
-                        "`{s}`° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)"
+                        "`{}`° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)",
+                        clip(s)
                     )));
                 }
                 Column::Value if v.abs() > MAX_COORDINATE => {
                     return Err(bad(format!(
-                        "`{s}` is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})"
+                        "`{}` is not a plausible coordinate (|x|, |y| ≤ {MAX_COORDINATE:e})",
+                        clip(s)
                     )));
                 }
                 _ => {}
@@ -136,14 +279,24 @@ pub(crate) fn parse_columns(
             values.push(v);
         }
         lines.push(line);
-    }
-    if !have_header {
+        Ok(())
+    })?;
+    if !seen_any {
         return Err(FileError::MissingHeader {
             path: path.to_path_buf(),
             expected: header_text,
         });
     }
     Ok((values, lines))
+}
+
+/// A field as a message shows it: at most 40 characters.
+fn clip(s: &str) -> String {
+    if s.chars().count() <= 40 {
+        s.to_string()
+    } else {
+        format!("{}…", s.chars().take(40).collect::<String>())
+    }
 }
 
 /// The kinds of the joint columns, then `rest` plain values.
@@ -164,12 +317,20 @@ fn parse_joint_table(
     path: &Path,
     robot: &Robot,
     rest: &[String],
+    layout: &TableLayout,
 ) -> Result<(Vec<f64>, Vec<usize>), FileError> {
     let numbered: Vec<String> = robot.plan_header().into_iter().chain(rest.iter().cloned()).collect();
     let named: Option<Vec<String>> = robot
         .urdf()
         .map(|_| robot.joint_names().into_iter().chain(rest.iter().cloned()).collect());
-    parse_columns(text, path, &numbered, named.as_deref(), &joint_kinds(robot, rest.len()))
+    parse_columns_as(
+        text,
+        path,
+        &numbered,
+        named.as_deref(),
+        &joint_kinds(robot, rest.len()),
+        layout,
+    )
 }
 
 /// A data error of pose i located at its file line (and joint column).
@@ -198,7 +359,7 @@ fn located(path: &Path, lines: &[usize], e: DataError) -> FileError {
 /// Parses a plan CSV of `robot` (`q1..qn`, readings in degrees) and checks it against
 /// the joint limits.
 pub fn parse_robot_plan(text: &str, path: &Path, robot: &Robot) -> Result<Plan, FileError> {
-    let (values, lines) = parse_joint_table(text, path, robot, &[])?;
+    let (values, lines) = parse_joint_table(text, path, robot, &[], &TableLayout::default())?;
     robot.plan_from_rows(&values).map_err(|e| located(path, &lines, e))
 }
 
@@ -210,7 +371,7 @@ pub fn read_robot_plan(path: &Path, robot: &Robot) -> Result<Plan, FileError> {
 /// Parses a plan CSV that is to be measured: [`parse_robot_plan`], and every pose
 /// inside the robot's `[region]` (an error names the line).
 pub fn parse_robot_measurable_plan(text: &str, path: &Path, robot: &Robot) -> Result<Plan, FileError> {
-    let (values, lines) = parse_joint_table(text, path, robot, &[])?;
+    let (values, lines) = parse_joint_table(text, path, robot, &[], &TableLayout::default())?;
     let plan = robot.plan_from_rows(&values).map_err(|e| located(path, &lines, e))?;
     robot.check_measurable(&plan).map_err(|e| located(path, &lines, e))?;
     Ok(plan)
@@ -221,10 +382,22 @@ pub fn read_robot_measurable_plan(path: &Path, robot: &Robot) -> Result<Plan, Fi
     parse_robot_measurable_plan(&read_table_text(path)?, path, robot)
 }
 
-/// Parses a measurement CSV of `robot` ([`Robot::measurement_header`]). Joint limits
-/// are not enforced: the joint values are what the arm reported.
+/// Parses a measurement CSV of `robot` ([`Robot::measurement_header`]) in the robot
+/// file's `[data]` layout ([`parse_robot_measurements_as`]).
 pub fn parse_robot_measurements(text: &str, path: &Path, robot: &Robot) -> Result<Measurements, FileError> {
-    let (values, lines) = parse_joint_table(text, path, robot, &robot.observation_header())?;
+    parse_robot_measurements_as(text, path, robot, robot.data_layout())
+}
+
+/// Parses a measurement table of `robot` ([`Robot::measurement_header`]) in `layout`
+/// ([`crate::model::table_layout`]: a tracker export as written). Joint limits are not
+/// enforced: the joint values are what the arm reported.
+pub fn parse_robot_measurements_as(
+    text: &str,
+    path: &Path,
+    robot: &Robot,
+    layout: &TableLayout,
+) -> Result<Measurements, FileError> {
+    let (values, lines) = parse_joint_table(text, path, robot, &robot.observation_header(), layout)?;
     if values.is_empty() {
         return Err(FileError::Data {
             path: path.to_path_buf(),
@@ -241,6 +414,11 @@ pub fn read_robot_measurements(path: &Path, robot: &Robot) -> Result<Measurement
     parse_robot_measurements(&read_table_text(path)?, path, robot)
 }
 
+/// Reads a measurement table of `robot` in `layout` ([`parse_robot_measurements_as`]).
+pub fn read_robot_measurements_as(path: &Path, robot: &Robot, layout: &TableLayout) -> Result<Measurements, FileError> {
+    parse_robot_measurements_as(&read_table_text(path)?, path, robot, layout)
+}
+
 /// Compensation targets: the points (or poses) to reach, in the model's terms, and
 /// optionally one seed posture per target (model coordinates).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -251,23 +429,33 @@ pub struct TargetList {
     pub seeds: Option<Vec<Vec<f64>>>,
 }
 
-/// Parses a targets CSV of `robot`: [`Robot::target_header`], optionally followed by
-/// the seed posture `q1..qn` of each target (readings in degrees).
+/// Parses a targets CSV of `robot` in the robot file's `[data]` layout
+/// ([`parse_robot_targets_as`]).
 pub fn parse_robot_targets(text: &str, path: &Path, robot: &Robot) -> Result<TargetList, FileError> {
+    parse_robot_targets_as(text, path, robot, robot.data_layout())
+}
+
+/// Parses a targets table of `robot` in `layout`: [`Robot::target_header`], optionally
+/// followed by the seed posture `q1..qn` of each target (readings; degrees unless the
+/// layout says radians).
+pub fn parse_robot_targets_as(
+    text: &str,
+    path: &Path,
+    robot: &Robot,
+    layout: &TableLayout,
+) -> Result<TargetList, FileError> {
     let coords = robot.target_header();
-    let first = text
-        .lines()
-        .map(|l| l.trim_start_matches('\u{feff}').trim())
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .unwrap_or("");
-    let with_seeds = first.split(',').count() > coords.len();
+    let with_seeds = match &layout.columns {
+        Some(cols) => cols.contains_key("q1"),
+        None => first_record_width(text, layout.delimiter) > coords.len(),
+    };
     let mut header = coords.clone();
     let mut kinds = vec![Column::Value; coords.len()];
     if with_seeds {
         header.extend(robot.plan_header());
         kinds.extend(joint_kinds(robot, 0));
     }
-    let (values, _) = parse_columns(text, path, &header, None, &kinds)?;
+    let (values, _) = parse_columns_as(text, path, &header, None, &kinds, layout)?;
     let w = header.len();
     if values.is_empty() {
         return Err(FileError::Data {
@@ -292,6 +480,11 @@ pub fn parse_robot_targets(text: &str, path: &Path, robot: &Robot) -> Result<Tar
 /// Reads a targets CSV of `robot` ([`parse_robot_targets`]).
 pub fn read_robot_targets(path: &Path, robot: &Robot) -> Result<TargetList, FileError> {
     parse_robot_targets(&read_table_text(path)?, path, robot)
+}
+
+/// Reads a targets table of `robot` in `layout` ([`parse_robot_targets_as`]).
+pub fn read_robot_targets_as(path: &Path, robot: &Robot, layout: &TableLayout) -> Result<TargetList, FileError> {
+    parse_robot_targets_as(&read_table_text(path)?, path, robot, layout)
 }
 
 /// A number as files write it: the shortest text that reads back to the same `f64`

@@ -7,6 +7,7 @@
 //! "m"), angles in degrees, prismatic joints in the length unit. Inside the library:
 //! the same lengths, angles in radians.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use nalgebra::Vector3;
@@ -23,6 +24,7 @@ use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
 use crate::model::planar::chain::{planar_chain, PlanarChain};
 use crate::model::robot::{LengthUnit, Robot, RobotModel, UrdfSource};
 use crate::model::spatial::arm::{Box3, ErrorModel, Measure, SpatialArm};
+use crate::model::table_layout::{AngleUnit, ColumnSource, Delimiter, TableLayout, MAX_MAPPED_COLUMN};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -42,6 +44,78 @@ struct UrdfRobotToml {
     /// For a planar chain: also identify the base position (x₀, y₀).
     #[serde(default)]
     base_offset: bool,
+    /// The layout of measurement files (read by [`data_layout`]).
+    #[serde(rename = "data")]
+    _data: Option<serde::de::IgnoredAny>,
+}
+
+/// The `[data]` table of a robot file (docs/formats.md "Measurement layouts").
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DataToml {
+    columns: Option<BTreeMap<String, Spanned<toml::Value>>>,
+    delimiter: Option<Spanned<String>>,
+    angle_unit: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+struct DataOnly {
+    data: Option<DataToml>,
+}
+
+/// The layout of a robot's measurement and target files: the robot file's `[data]`
+/// (`columns = { q1 = 16, x1 = "X", … }`, `delimiter`, `angle_unit`), or the default.
+fn data_layout(text: &str, path: &Path) -> Result<TableLayout, FileError> {
+    let raw: DataOnly = from_toml(text, path)?;
+    let Some(d) = raw.data else {
+        return Ok(TableLayout::default());
+    };
+    let mut layout = TableLayout::default();
+    if let Some(cols) = d.columns {
+        let mut map = BTreeMap::new();
+        for (name, v) in cols {
+            let source = match v.get_ref() {
+                toml::Value::Integer(i) if (1..=MAX_MAPPED_COLUMN as i64).contains(i) => {
+                    ColumnSource::Index(*i as usize)
+                }
+                toml::Value::String(s) if !s.is_empty() => ColumnSource::Name(s.clone()),
+                other => {
+                    return Err(at(
+                        path,
+                        text,
+                        v.span(),
+                        format!("`data.columns.{name}` = {other}: give a column number from 1 to {MAX_MAPPED_COLUMN} or a header name"),
+                    ))
+                }
+            };
+            map.insert(name.to_ascii_lowercase(), source);
+        }
+        layout.columns = Some(map);
+    }
+    if let Some(dl) = d.delimiter {
+        layout.delimiter = Delimiter::parse(dl.get_ref()).ok_or_else(|| {
+            at(
+                path,
+                text,
+                dl.span(),
+                format!(
+                    "`data.delimiter` = \"{}\": expected auto, comma, semicolon, tab or space",
+                    dl.get_ref()
+                ),
+            )
+        })?;
+    }
+    if let Some(u) = d.angle_unit {
+        layout.angle_unit = AngleUnit::parse(u.get_ref()).ok_or_else(|| {
+            at(
+                path,
+                text,
+                u.span(),
+                format!("`data.angle_unit` = \"{}\": expected deg or rad", u.get_ref()),
+            )
+        })?;
+    }
+    Ok(layout)
 }
 
 #[derive(Deserialize)]
@@ -67,11 +141,12 @@ pub fn names_urdf(text: &str) -> bool {
 /// Parses a robot file of any kind from its text (module docs); `path` names it in
 /// errors and locates a URDF (relative to the file's folder).
 pub fn parse_robot_file(text: &str, path: &Path) -> Result<Robot, FileError> {
-    if names_urdf(text) {
-        parse_urdf_robot(text, path)
+    let robot = if names_urdf(text) {
+        parse_urdf_robot(text, path)?
     } else {
-        Ok(Robot::from_arm(crate::io::toml_file::parse_planar_robot(text, path)?))
-    }
+        Robot::from_arm(crate::io::toml_file::parse_planar_robot(text, path)?)
+    };
+    Ok(robot.with_data_layout(data_layout(text, path)?))
 }
 
 /// Reads a robot file of any kind ([`parse_robot_file`]).
@@ -302,6 +377,7 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         document: urdf.robot,
         path: urdf.path,
         file: urdf_path,
+        above: urdf.above,
         chain: arm.clone(),
     };
     let (model, not_planar) = match planar_chain(&arm, raw.base_offset) {

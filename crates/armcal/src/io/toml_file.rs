@@ -25,6 +25,9 @@ pub(crate) struct RobotToml {
     sigma: Option<Spanned<f64>>,
     region: Option<Spanned<RegionToml>>,
     noise: Option<Spanned<NoiseToml>>,
+    /// The layout of measurement files (read by `robot_file`).
+    #[serde(rename = "data")]
+    _data: Option<serde::de::IgnoredAny>,
 }
 
 #[derive(Deserialize)]

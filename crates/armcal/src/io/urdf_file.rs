@@ -39,8 +39,11 @@ pub struct UrdfChain {
     /// The chain, in the selection's unit.
     pub chain: Chain,
     /// The URDF joints on the path, base to tip (fixed ones too), by index in
-    /// `robot.joints`.
+    /// `robot.joints`, from the link where the base's and the tip's branches join.
     pub path: Vec<usize>,
+    /// T_join→base: the fixed joints from that joining link down to the base link
+    /// (identity when the base is an ancestor of the tip, as usual).
+    pub above: Frame,
 }
 
 fn err(path: &Path, text: &str, name: &str, source: UrdfError) -> FileError {
@@ -211,10 +214,20 @@ pub fn read_chain(text: &str, path: &Path, selection: &ChainSelection) -> Result
             leaves[0].to_string()
         }
     };
-    // Walk up from the tip to the base.
-    let mut path_joints = vec![];
-    let mut at = tip.as_str();
-    while at != base {
+    // The links from the tip up to the root.
+    let mut tip_up: Vec<&str> = vec![tip.as_str()];
+    while let Some(&j) = parent_joint.get(tip_up[tip_up.len() - 1]) {
+        if tip_up.len() > robot.joints.len() {
+            break; // a cycle (refused by `check_tree` already)
+        }
+        tip_up.push(robot.joints[j].parent.link.as_str());
+    }
+    // From the base up across fixed joints to the first link above the tip: the chain
+    // joins base and tip through it (ROS-Industrial's `base`, a fixed child of
+    // `base_link`, is such a base).
+    let mut up_joints = vec![];
+    let mut at = base.as_str();
+    while !tip_up.contains(&at) {
         let Some(&j) = parent_joint.get(at) else {
             return Err(err(
                 path,
@@ -226,7 +239,31 @@ pub fn read_chain(text: &str, path: &Path, selection: &ChainSelection) -> Result
                 },
             ));
         };
-        if path_joints.len() > robot.joints.len() {
+        let joint = &robot.joints[j];
+        if joint.joint_type != urdf_rs::JointType::Fixed {
+            return Err(err(
+                path,
+                text,
+                &joint.name,
+                UrdfError::MovingAbove {
+                    base: base.clone(),
+                    joint: joint.name.clone(),
+                },
+            ));
+        }
+        up_joints.push(j);
+        at = joint.parent.link.as_str();
+    }
+    let join = at;
+    // T_join→base, the fixed joints from the joining link down to the base.
+    let above = up_joints.iter().rev().fold(Frame::identity(), |f, &j| {
+        f * origin_frame(&robot.joints[j].origin, selection.per_metre)
+    });
+    // Walk up from the tip to the joining link.
+    let mut path_joints = vec![];
+    let mut at = tip.as_str();
+    while at != join {
+        let Some(&j) = parent_joint.get(at) else {
             return Err(err(
                 path,
                 text,
@@ -236,20 +273,31 @@ pub fn read_chain(text: &str, path: &Path, selection: &ChainSelection) -> Result
                     base: base.clone(),
                 },
             ));
-        }
+        };
         path_joints.push(j);
         at = robot.joints[j].parent.link.as_str();
     }
     path_joints.reverse();
-    let chain = fold(&robot, &path_joints, text, path, selection, &base, &tip)?;
+    let chain = fold(
+        &robot,
+        &path_joints,
+        text,
+        path,
+        selection,
+        &base,
+        &tip,
+        above.inverse(),
+    )?;
     Ok(UrdfChain {
         robot,
         chain,
         path: path_joints,
+        above,
     })
 }
 
-/// Folds the fixed joints of the path into the moving ones' origins.
+/// Folds the fixed joints of the path into the moving ones' origins, from `start` (the
+/// joining link's frame seen from the base's).
 fn fold(
     robot: &urdf_rs::Robot,
     path_joints: &[usize],
@@ -258,10 +306,12 @@ fn fold(
     selection: &ChainSelection,
     base: &str,
     tip: &str,
+    start: Frame,
 ) -> Result<Chain, FileError> {
     let mut joints = vec![];
     let mut ranges = vec![];
-    let mut pending = Frame::identity();
+    // The base frame seen from the joining link's: identity unless the base is below it.
+    let mut pending = start;
     for &i in path_joints {
         let j = &robot.joints[i];
         let fail = |source| Err(err(path, text, &j.name, source));

@@ -77,7 +77,11 @@ pub fn calibrated_urdf(source: &UrdfSource, unit: LengthUnit, params: &[f64]) ->
     if placement_errors {
         if let Some(&first) = source.path.first() {
             let o = origin(&out.joints[first]);
-            out.joints[first].origin = pose_of(&(placement(&params[0..6]) * o), per_metre);
+            // The base frame is T_join→base below the path's first joint:
+            // T⁻¹·O′ = E(δ)·T⁻¹·O gives O′ = T·E(δ)·T⁻¹·O.
+            let t = source.above;
+            let o = t * placement(&params[0..6]) * t.inverse() * o;
+            out.joints[first].origin = pose_of(&o, per_metre);
         }
     }
     // The markers or the tool frame: calibrated under placement errors, nominal with

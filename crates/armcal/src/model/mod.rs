@@ -12,6 +12,7 @@ pub mod planar;
 pub mod robot;
 pub mod spatial;
 pub mod subset;
+pub mod table_layout;
 
 pub use calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
 pub use observation_noise::ObservationNoise;

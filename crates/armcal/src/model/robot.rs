@@ -79,6 +79,10 @@ pub struct UrdfSource {
     pub path: Vec<usize>,
     /// The URDF file.
     pub file: PathBuf,
+    /// T_join→base: the fixed joints from the link where the base's and the tip's
+    /// branches join down to the base link (identity when the base is an ancestor of
+    /// the tip).
+    pub above: crate::model::spatial::chain::Frame,
     /// The chain as a spatial model (for a planar chain too: its calibrated URDF
     /// writes the planar errors as placement errors).
     pub chain: SpatialArm,
@@ -109,6 +113,7 @@ pub struct Robot {
     urdf: Option<Box<UrdfSource>>,
     not_planar: Option<NotPlanar>,
     file: Option<std::path::PathBuf>,
+    data: crate::model::table_layout::TableLayout,
     memo: Memo,
 }
 
@@ -183,6 +188,7 @@ impl Robot {
             urdf: None,
             not_planar: None,
             file: None,
+            data: Default::default(),
             memo: Memo::default(),
         }
     }
@@ -203,6 +209,7 @@ impl Robot {
             urdf: urdf.map(Box::new),
             not_planar,
             file: None,
+            data: Default::default(),
             memo: Memo::default(),
         }
     }
@@ -211,6 +218,19 @@ impl Robot {
     pub fn with_file(mut self, path: &std::path::Path) -> Robot {
         self.file = Some(path.to_path_buf());
         self
+    }
+
+    /// The robot, with `layout` as the layout of its measurement and target files (the
+    /// robot file's `[data]`).
+    pub fn with_data_layout(mut self, layout: crate::model::table_layout::TableLayout) -> Robot {
+        self.data = layout;
+        self
+    }
+
+    /// The layout of the robot's measurement and target files (the robot file's
+    /// `[data]`; the default layout without one).
+    pub fn data_layout(&self) -> &crate::model::table_layout::TableLayout {
+        &self.data
     }
 
     /// The files the robot was read from: its robot file and its URDF. A command's
