@@ -8,7 +8,8 @@
 //! - any other arm: the D-optimal approximate design over a pool, found by the
 //!   multiplicative algorithm. The pool is the `--candidates` one (the bound is then
 //!   certified by the Kiefer–Wolfowitz equivalence theorem), else 1000 seeded random
-//!   poses of the joint box joined with the plan's own (the bound is then estimated:
+//!   poses of the joint box joined with the plan's own, at most 1000 of them
+//!   ([`REFERENCE_POOL`] evenly spaced ones of a larger plan; the bound is then estimated:
 //!   the box is not a finite design space).
 //!
 //! The reference depends only on the robot file, the design space, the pool and the
