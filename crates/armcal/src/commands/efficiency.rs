@@ -21,7 +21,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::DMatrix;
 
 use super::identified::{factors, plan_log_det_of, random_pool};
-use crate::design::pool::{approximate_design, ApproximateDesign, PoolOptions};
+use crate::design::pool::{approximate_design, approximate_design_with, ApproximateDesign, PoolOptions};
 use crate::error::{Error, Result};
 use crate::information::Information;
 use crate::model::calibration_model::CalibrationModel;
@@ -130,13 +130,13 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
                 .into_iter()
                 .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
                 .collect();
-            (approximate_design(&f, &options)?, BoundKind::Certified)
+            (approximate_design_with(&f, &options, cancel)?, BoundKind::Certified)
         }
         None => {
             let random = random_pool(model, REFERENCE_POOL, seed)?;
             let joined = Plan::from_flat(model.dof(), [random.as_flat(), &plan_sample(plan)].concat())?;
             let f: Vec<DMatrix<f64>> = factors(model, &joined, noise).into_iter().flatten().collect();
-            (approximate_design(&f, &options)?, BoundKind::Estimated)
+            (approximate_design_with(&f, &options, cancel)?, BoundKind::Estimated)
         }
     };
     let per_pose = |ld: f64| ld - p as f64 * (plan.m() as f64).ln();

@@ -156,6 +156,8 @@ fn identify_inner(
     request.validate(robot)?;
     let sigma = robot.sigma();
     let set = identified_set(robot, IDENTIFIABILITY_SEED)?;
+    // The Gauss–Newton fit's residuals y ⊖ f(q, π̂), for the summary.
+    let mut fit_residuals: Option<Vec<f64>> = None;
     let planar_fit = match robot.planar() {
         Some(arm) => Some(match request.robust {
             Some(loss) => {
@@ -237,6 +239,7 @@ fn identify_inner(
             } else {
                 "iterative"
             };
+            fit_residuals = Some(f.residuals.clone());
             (
                 model.expand(&f.params),
                 f.covariance.clone(),
@@ -249,13 +252,16 @@ fn identify_inner(
             )
         }
     };
-    let mut summary = match &planar {
+    let mut summary = match (&planar, fit_residuals) {
         // The exact estimator's residual vectors P_i − f(Q_i, ΔΠ̂) are y ⊖ f(q, π).
-        Some(r) => {
+        (Some(r), _) => {
             let res = r.residuals.iter().flatten().copied().collect();
-            FitSummary::with_residuals(robot, data, &params, res, set.kept.len(), sigma)
+            FitSummary::with_residuals_with(robot, data, &params, res, set.kept.len(), sigma, cancel)?
         }
-        None => FitSummary::new(robot, data, &params, set.kept.len(), sigma),
+        // Gauss–Newton's are the same function of the same π̂ (the identified set's
+        // model predicts what the full model does at the expanded vector).
+        (None, Some(res)) => FitSummary::with_residuals_with(robot, data, &params, res, set.kept.len(), sigma, cancel)?,
+        (None, None) => FitSummary::new(robot, data, &params, set.kept.len(), sigma),
     };
     if let Some(rb) = &robust {
         // A robust fit's σ̂ is its robust scale, which outliers do not inflate.

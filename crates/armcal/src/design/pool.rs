@@ -113,6 +113,16 @@ fn stacked(factors: &[DMatrix<f64>]) -> DMatrix<f64> {
 /// d = 𝔸·vec M⁻¹, since tr(M⁻¹A_c) = ⟨M⁻¹, A_c⟩. `None` when the pool does not identify
 /// every parameter (M of the uniform design is singular).
 pub fn approximate_design(factors: &[DMatrix<f64>], options: &PoolOptions) -> Result<Option<ApproximateDesign>> {
+    approximate_design_with(factors, options, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`approximate_design`], stopped with [`crate::Error::Cancelled`] once `cancel` is
+/// set (checked every iteration).
+pub fn approximate_design_with(
+    factors: &[DMatrix<f64>],
+    options: &PoolOptions,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<Option<ApproximateDesign>> {
     options.validate()?;
     let n = factors.len();
     let Some(p) = factors.first().map(|f| f.ncols()) else {
@@ -129,6 +139,9 @@ pub fn approximate_design(factors: &[DMatrix<f64>], options: &PoolOptions) -> Re
     let mut w = DVector::from_element(n, 1.0 / n as f64);
     let mut iterations = 0;
     loop {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(crate::Error::Cancelled);
+        }
         let m = DMatrix::from_column_slice(p, p, stack.tr_mul(&w).as_slice());
         let Some(chol) = m.clone().cholesky() else {
             return Ok(None);

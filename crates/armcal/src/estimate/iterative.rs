@@ -228,6 +228,9 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     let mut residuals = vec![0.0; m * d];
     let mut f = vec![0.0; d];
     for (i, q) in plan.poses().enumerate() {
+        if i % CHUNK_POSES == 0 && cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
         model.predict(q, &params, &mut f);
         model.residual(
             &observations[i * d..(i + 1) * d],

@@ -13,6 +13,9 @@
 //!   noise model, and `sigma_hat` = `sigma_scale`·σ in the length unit. Without any σ
 //!   the residuals are not whitened and σ̂ = √(Σ‖r_i‖²/(d·m − p)).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::error::{Error, Result};
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
@@ -67,15 +70,29 @@ fn point_norms2<'a>(robot: &Robot, r: &'a [f64]) -> impl Iterator<Item = f64> + 
 
 /// The residuals y ⊖ f(q, π) of every pose, m·d values.
 pub fn residuals(model: &dyn CalibrationModel, data: &Measurements, params: &[f64]) -> Vec<f64> {
+    residuals_with(model, data, params, &AtomicBool::new(false)).unwrap_or_default()
+}
+
+/// [`residuals`], stopped with [`Error::Cancelled`] once `cancel` is set (checked every
+/// 4096 poses).
+pub fn residuals_with(
+    model: &dyn CalibrationModel,
+    data: &Measurements,
+    params: &[f64],
+    cancel: &AtomicBool,
+) -> Result<Vec<f64>> {
     let d = model.obs_dim();
     let (mut f, mut r) = (vec![0.0; d], vec![0.0; d]);
     let mut out = Vec::with_capacity(data.observations.len());
     for (i, q) in data.plan.poses().enumerate() {
+        if i % 4096 == 0 && cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
         model.predict(q, params, &mut f);
         model.residual(data.observation(i), &f, &mut r);
         out.extend_from_slice(&r);
     }
-    out
+    Ok(out)
 }
 
 /// The RMS and the largest position residual of the observed points of `residuals`.
@@ -148,12 +165,30 @@ impl FitSummary {
         p: usize,
         sigma: Option<f64>,
     ) -> FitSummary {
+        let never = AtomicBool::new(false);
+        match FitSummary::with_residuals_with(robot, data, params, res, p, sigma, &never) {
+            Ok(s) => s,
+            Err(_) => unreachable!("a flag that is never set does not cancel"),
+        }
+    }
+
+    /// [`FitSummary::with_residuals`], stopped with [`Error::Cancelled`] once `cancel`
+    /// is set (its pass over the poses, the nominal model's residuals, checks it).
+    pub fn with_residuals_with(
+        robot: &Robot,
+        data: &Measurements,
+        params: &[f64],
+        res: Vec<f64>,
+        p: usize,
+        sigma: Option<f64>,
+        cancel: &AtomicBool,
+    ) -> Result<FitSummary> {
         let model = robot.model();
         let d = model.obs_dim();
         let m = data.m();
         debug_assert_eq!(res.len(), m * d);
         let (rms, max, pose_residuals) = point_stats(robot, &res, d);
-        let nominal = residuals(model, data, &vec![0.0; params.len()]);
+        let nominal = residuals_with(model, data, &vec![0.0; params.len()], cancel)?;
         let (nominal_rms, _, _) = point_stats(robot, &nominal, d);
         let whitened = match sigma {
             Some(s) => whitened_norms(model, &data.plan, params, &res, &robot.noise(s)),
@@ -175,7 +210,7 @@ impl FitSummary {
                 .map(|r| (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt())
                 .fold(0.0, f64::max)
         });
-        FitSummary {
+        Ok(FitSummary {
             m,
             d,
             p,
@@ -189,6 +224,6 @@ impl FitSummary {
             max_angle_residual,
             nominal_rms_residual: nominal_rms,
             dof,
-        }
+        })
     }
 }
