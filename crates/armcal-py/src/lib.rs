@@ -117,10 +117,10 @@ fn whole(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<i128>> {
 }
 
 /// A count keyword (m, points, starts, trials): a whole number ≥ 1 ([`whole`]), or
-/// `default` when it is not given.
-fn count(obj: Option<&Bound<'_, PyAny>>, name: &str, default: Option<usize>) -> PyResult<Option<usize>> {
+/// `None` when it is not given.
+fn count(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<usize>> {
     match whole(obj, name)? {
-        None => Ok(default),
+        None => Ok(None),
         Some(v) => usize::try_from(v)
             .ok()
             .filter(|&c| c >= 1)
@@ -177,7 +177,7 @@ fn plan<'py>(
     candidates: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
-    let points = match (count(m, "m", None)?, count(points, "points", None)?) {
+    let points = match (count(m, "m")?, count(points, "points")?) {
         (Some(x), Some(y)) if x != y => return Err(input(format!("m = {x} and points = {y}: give one of them"))),
         (x, y) => x.or(y),
     };
@@ -187,7 +187,7 @@ fn plan<'py>(
             method: plan_method(method)?,
             criterion: self::criterion(criterion)?,
             seed: seed_of(seed, 1)?,
-            starts: count(starts, "starts", None)?.unwrap_or(DesignOptions::default().starts),
+            starts: count(starts, "starts")?.unwrap_or(DesignOptions::default().starts),
             certify: certificate,
             ..DesignOptions::default()
         },
@@ -392,7 +392,7 @@ fn simulate<'py>(
     let truth = convert::errors(robot, errors)?;
     let request = SimulateRequest {
         sigma,
-        trials: count(trials, "trials", None)?.unwrap_or(SimulateRequest::default().trials),
+        trials: count(trials, "trials")?.unwrap_or(SimulateRequest::default().trials),
         seed: seed_of(seed, SimulateRequest::default().seed)?,
         method: method.map(estimator).transpose()?,
         ..SimulateRequest::default()

@@ -331,16 +331,18 @@ pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
     if let Some(a) = input.poses.and_then(|p| angle_unit(robot, p)) {
         w.push(a);
     }
-    if let Some(sg) = sigma.filter(|v| *v > 0.0) {
-        let ratio = s.nominal_rms_residual / sg;
-        if ratio > 100.0 {
-            w.push(Warning::NominalLarge {
-                nominal_rms: s.nominal_rms_residual,
-                ratio,
-            });
-        }
-    }
+    w.extend(nominal_large(s.nominal_rms_residual, sigma));
     w
+}
+
+/// The nominal residual above which a convention, not a geometric error, is wrong:
+/// 100·σ (module docs).
+pub const NOMINAL_LARGE: f64 = 100.0;
+
+/// [`Warning::NominalLarge`] when the nominal RMS residual exceeds [`NOMINAL_LARGE`]·σ.
+fn nominal_large(nominal_rms: f64, sigma: Option<f64>) -> Option<Warning> {
+    let ratio = nominal_rms / sigma.filter(|v| *v > 0.0)?;
+    (ratio > NOMINAL_LARGE).then_some(Warning::NominalLarge { nominal_rms, ratio })
 }
 
 /// The conventions the data point to before any fit (module docs): the angle unit of
@@ -355,14 +357,7 @@ pub fn diagnose(robot: &Robot, data: &crate::model::plan::Measurements, sigma: O
     if let Some(a) = angle_unit(robot, &data.plan) {
         w.push(a);
     }
-    if let Some(sg) = sigma.filter(|v| *v > 0.0) {
-        if nominal_rms / sg > 100.0 {
-            w.push(Warning::NominalLarge {
-                nominal_rms,
-                ratio: nominal_rms / sg,
-            });
-        }
-    }
+    w.extend(nominal_large(nominal_rms, sigma));
     w
 }
 
@@ -380,8 +375,10 @@ fn angle_unit(robot: &Robot, plan: &crate::model::plan::Plan) -> Option<Warning>
     }
     let max_reading = plan
         .poses()
-        .map(|q| robot.model_to_readings(q))
-        .flat_map(|r| revolute.iter().map(move |&j| r[j].abs()).collect::<Vec<_>>())
+        .map(|q| {
+            let r = robot.model_to_readings(q);
+            revolute.iter().map(|&j| r[j].abs()).fold(0.0f64, f64::max)
+        })
         .fold(0.0f64, f64::max);
     (max_reading <= 2.0 * std::f64::consts::PI).then_some(Warning::AngleUnit { max_reading })
 }
