@@ -186,15 +186,20 @@ fn render(o: &IdentifyOutcome, d: &IdentifyDocument) -> String {
         s.push_str("Δθ_k = Δq_1 + … + Δq_k is the link orientation offset; Δq_k are the joint zero offsets.\n");
     }
     if !d.fixed.is_empty() {
-        s.push_str("\nHeld at zero (not identifiable), absorbed into:\n");
+        s.push_str("\nHeld at zero (not identifiable, or fixed by the robot file), absorbed into:\n");
         for f in &d.fixed {
-            let into = if f.absorbed_into.is_empty() {
+            let into = if f.held_by == "fixed" {
+                "fixed by the robot file's `fixed`".to_string()
+            } else if f.absorbed_into.is_empty() {
                 "nothing: no effect on the measurements".to_string()
             } else {
                 f.absorbed_into.join(", ")
             };
             s.push_str(&format!("  {}: {}\n", f.name, into));
         }
+    }
+    if d.parameters.iter().any(|p| p.prior) {
+        s.push_str("\n[prior]: MAP estimates; their std errors are posterior standard deviations.\n");
     }
     if let Some(r) = &d.robust {
         s.push_str(&format!(

@@ -444,3 +444,169 @@ mod tracker_exports {
         assert!(text.contains("mm against m"), "{text}");
     }
 }
+
+mod the_readme_walk {
+    //! The README's walk from a raw tracker export to a calibrated URDF (issue 23):
+    //! examples/lrmate200id.toml, a FANUC whose controller reads J3 relative to J2
+    //! ([[coupling]]), three SMRs, the industrial recipe (offsets, base, markers); the
+    //! export examples/lrmate200id-tracker.txt was made by `armcal synth` from
+    //! examples/lrmate200id-truth.toml and examples/lrmate200id-export.py. Without the
+    //! coupling, and with the markers swapped, the failure names the cause with its
+    //! number.
+
+    use std::fs;
+    use std::path::{Path, PathBuf};
+
+    use assert_cmd::Command;
+    use serde_json::Value;
+
+    const COLUMNS: &str = "x1=1,y1=2,z1=3,x2=4,y2=5,z2=6,x3=7,y3=8,z3=9,q1=16,q2=17,q3=18,q4=19,q5=20,q6=21";
+
+    fn examples() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+    }
+
+    fn armcal(dir: &Path) -> Command {
+        let mut c = Command::cargo_bin("armcal").unwrap();
+        c.current_dir(dir);
+        c
+    }
+
+    fn setup() -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
+        for f in [
+            "lrmate200id.toml",
+            "lrmate200id.urdf",
+            "lrmate200id-tracker.txt",
+            "lrmate200id-check.txt",
+            "lrmate200id-targets.csv",
+        ] {
+            fs::copy(examples().join(f), dir.path().join(f)).unwrap();
+        }
+        dir
+    }
+
+    /// The three commands: a plan the robot file accepts back, the identification from
+    /// the raw export (validated on held-out poses: the calibrated RMS near the noise,
+    /// far below the nominal one; each identified offset within 5 standard errors of
+    /// the truth), and the compensated readings of the targets.
+    #[test]
+    fn three_commands_from_the_raw_export_to_a_calibrated_urdf() {
+        let dir = setup();
+        let w = dir.path();
+        armcal(w)
+            .args([
+                "plan",
+                "--robot",
+                "lrmate200id.toml",
+                "--points",
+                "36",
+                "-o",
+                "plan.csv",
+            ])
+            .assert()
+            .success();
+        armcal(w)
+            .args(["evaluate", "--robot", "lrmate200id.toml", "--plan", "plan.csv"])
+            .assert()
+            .success();
+        let out = armcal(w)
+            .args([
+                "identify",
+                "--robot",
+                "lrmate200id.toml",
+                "--data",
+                "lrmate200id-tracker.txt",
+                "--columns",
+                COLUMNS,
+                "--delimiter",
+                "space",
+                "--validate",
+                "lrmate200id-check.txt",
+                "-o",
+                "lrmate-errors.toml",
+                "--urdf-out",
+                "lrmate-calibrated.urdf",
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let doc: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(doc["m"], 36);
+        let v = &doc["validation"];
+        assert_eq!(v["m"], 12);
+        let calibrated = v["calibrated"]["rms"].as_f64().unwrap();
+        // Noise of σ = 0.03 per coordinate: a point's RMS distance is σ√3 = 0.052.
+        assert!(calibrated < 0.08, "{calibrated}");
+        assert!(v["nominal"]["rms"].as_f64().unwrap() > 20.0 * calibrated);
+        let truth = fs::read_to_string(examples().join("lrmate200id-truth.toml")).unwrap();
+        let truth: toml::Table = toml::from_str(&truth).unwrap();
+        for p in doc["parameters"].as_array().unwrap() {
+            let name = p["name"].as_str().unwrap();
+            if !name.starts_with("d_q_joint") || name == "d_q_joint_6" {
+                continue;
+            }
+            let t = truth["errors"][name].as_float().unwrap();
+            let (e, s) = (p["estimate"].as_f64().unwrap(), p["std"].as_f64().unwrap());
+            assert!((e - t).abs() < 5.0 * s, "{name}: {e} ± {s} vs {t}");
+        }
+        assert!(fs::read_to_string(w.join("lrmate-calibrated.urdf"))
+            .unwrap()
+            .contains("armcal_marker3"));
+        armcal(w)
+            .args([
+                "compensate",
+                "--robot",
+                "lrmate200id.toml",
+                "--errors",
+                "lrmate-errors.toml",
+                "--targets",
+                "lrmate200id-targets.csv",
+            ])
+            .assert()
+            .success();
+    }
+
+    fn identify_stderr(w: &Path, robot: &str, columns: &str) -> String {
+        let out = armcal(w)
+            .args([
+                "identify",
+                "--robot",
+                robot,
+                "--data",
+                "lrmate200id-tracker.txt",
+                "--columns",
+                columns,
+            ])
+            .output()
+            .unwrap();
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        )
+    }
+
+    /// The export without the robot file's coupling fails, and the message gives the
+    /// coupling with the RMS it brings; with markers 1 and 2 swapped the message gives
+    /// the order.
+    #[test]
+    fn a_missing_coupling_and_a_marker_order_are_named_with_their_numbers() {
+        let dir = setup();
+        let w = dir.path();
+        let text = fs::read_to_string(w.join("lrmate200id.toml")).unwrap();
+        let start = text.find("\n[[coupling]]").unwrap();
+        let end = text.find("\n[measure]").unwrap();
+        fs::write(w.join("uncoupled.toml"), format!("{}{}", &text[..start], &text[end..])).unwrap();
+        let e = identify_stderr(w, "uncoupled.toml", COLUMNS);
+        assert!(
+            e.contains("with θ(joint_3) = q(joint_3) + q(joint_2)")
+                && e.contains("add [[coupling]] joint = \"joint_3\", plus = \"joint_2\", factor = 1"),
+            "{e}"
+        );
+        let swapped = "x2=1,y2=2,z2=3,x1=4,y1=5,z1=6,x3=7,y3=8,z3=9,q1=16,q2=17,q3=18,q4=19,q5=20,q6=21";
+        let e = identify_stderr(w, "lrmate200id.toml", swapped);
+        assert!(e.contains("in the order 2, 1, 3"), "{e}");
+    }
+}

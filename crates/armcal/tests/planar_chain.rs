@@ -118,7 +118,7 @@ fn random_pose(arm: &PlanarArm, rng: &mut impl Rng) -> Vec<f64> {
 /// The spatial forward kinematics (x, y, z) of `robot`'s marker with placement errors.
 fn spatial_point(robot: &SpatialRobot, q: &[f64], params: &[f64]) -> [f64; 3] {
     let mut placed = robot.arm.clone();
-    placed.errors = ErrorModel::Placement;
+    placed.errors = ErrorModel::placement(&placed.measure);
     let mut f = [0.0; 3];
     placed.predict(q, params, &mut f);
     f

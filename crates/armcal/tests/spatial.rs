@@ -936,3 +936,293 @@ fn a_base_above_the_chain_is_crossed_upward() {
         "{e}"
     );
 }
+
+/// Real inputs (issue 23): coupled readings, error groups, `fixed`, priors, and vendors'
+/// URDFs as they ship.
+mod real_inputs {
+    use super::*;
+    use armcal::commands::IdentifyRequest;
+    use armcal::model::spatial::chain::Frame;
+
+    fn repo() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    }
+
+    /// The example FANUC with `extra` appended to its robot file (in a temporary folder,
+    /// its URDF by absolute path).
+    fn lrmate_with(extra: &str, dir: &Path) -> Result<Robot, FileError> {
+        let text = std::fs::read_to_string(examples().join("lrmate200id.toml"))
+            .unwrap()
+            .replace(
+                "urdf = \"lrmate200id.urdf\"",
+                &format!("urdf = {:?}", examples().join("lrmate200id.urdf").display().to_string()),
+            );
+        // Top-level keys go before the first table.
+        let text = text.replacen("\n[[coupling]]\n", &format!("\n{extra}\n[[coupling]]\n"), 1);
+        let path = write(dir, "robot.toml", &text);
+        armcal::io::read_robot_file(&path)
+    }
+
+    /// A plan of allowed poses (the readings' box, and the URDF's limits on θ = C·q).
+    fn allowed_plan(robot: &Robot, m: usize, seed: u64) -> Plan {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut rows = vec![];
+        while rows.len() < m {
+            let q: Vec<f64> = robot
+                .model()
+                .joints()
+                .iter()
+                .map(|r| rng.random_range(r.min..r.max))
+                .collect();
+            if robot.model().pose_allowed(&q) {
+                rows.push(q);
+            }
+        }
+        Plan::from_rows(robot.n(), &rows).unwrap()
+    }
+
+    /// Coupled readings (θ3 = q3 + q2) are recovered noise-free to 1e-9 under the
+    /// industrial recipe (offsets, base, markers); the offsets are the readings'
+    /// (f(q, δq) = f(q + δq, 0) is the arm's own property test); and the calibrated URDF
+    /// computes the calibrated positions from θ = C·q, base frame included.
+    #[test]
+    fn coupled_readings_are_recovered_and_the_urdf_takes_the_coupled_angles() {
+        let robot = ur5("lrmate200id.toml");
+        let a = arm(&robot);
+        assert_eq!(a.coupling.terms.len(), 1);
+        assert_eq!(robot.parameter_names().len(), 6 + 6 + 9);
+        let set = identified_set(&robot, 2011).unwrap();
+        let truth = random_truth(&robot, &set.kept, 11);
+        let plan = allowed_plan(&robot, 40, 12);
+        let data = synth(&robot, &plan, &truth, 0.0, 1);
+        let out = identify(&robot, &data);
+        let scales = a.scales();
+        for (j, (x, t)) in out.params.iter().zip(&truth).enumerate() {
+            assert!((x - t).abs() * scales[j] < 1e-9 * a.length_scale(), "{j}: {x} vs {t}");
+        }
+        let text = calibrated_urdf_text(&robot, &truth, LengthUnit::Mm).unwrap();
+        let back = read_chain(
+            &text,
+            Path::new("calibrated.urdf"),
+            &ChainSelection {
+                base_link: Some("base".into()),
+                tip_link: Some("armcal_marker2".into()),
+                per_metre: 1000.0,
+            },
+        )
+        .unwrap();
+        let mut f = vec![0.0; a.obs_dim()];
+        for q in plan.poses() {
+            a.predict(q, &truth, &mut f);
+            let theta = a.coupling.angles(q);
+            assert!((theta[2] - q[2] - q[1]).abs() < 1e-15);
+            let p: Frame = back.chain.forward(&theta);
+            for c in 0..3 {
+                assert!((p.translation.vector[c] - f[3 + c]).abs() < 1e-9);
+            }
+        }
+        // Readings that put θ3 outside the URDF's limits are refused, naming θ3.
+        let mut q = plan.pose(0).to_vec();
+        q[1] = 140f64.to_radians();
+        q[2] = 200f64.to_radians();
+        let bad = Plan::from_rows(6, &[q]).unwrap();
+        let e = robot.check_plan(&bad).unwrap_err().to_string();
+        assert!(e.contains("θ3") && e.contains("[[coupling]]"), "{e}");
+    }
+
+    /// The MAP estimate under `[prior]` is the stacked least squares: the test's own
+    /// Gauss–Newton on [L⁻¹J; Λ^{-1/2}] by SVD gives the same π̂ to 1e-9, and the
+    /// posterior covariance is the inverse of the stacked information (JᵀJ/σ² + Λ⁻¹)⁻¹
+    /// to 1e-9 relative. Every parameter with a prior is identified, d_q_joint_1 too,
+    /// which the data alone cannot tell from d_phiz_base.
+    #[test]
+    fn the_map_estimate_is_the_stacked_least_squares() {
+        let dir = tempfile::tempdir().unwrap();
+        let robot = lrmate_with(
+            "[prior]\nlength = 0.5\nangle = 0.05\nnames = { d_q_joint_6 = 0.02 }\n",
+            dir.path(),
+        )
+        .unwrap();
+        let a = arm(&robot);
+        let p = a.param_count();
+        let truth = random_truth(&robot, &(0..p).collect::<Vec<_>>(), 21);
+        let plan = allowed_plan(&robot, 6, 22);
+        let sigma = sigma(&robot);
+        let data = synth(&robot, &plan, &truth, sigma, 3);
+        let out = armcal::commands::identify(&robot, &data, &IdentifyRequest::default()).unwrap();
+        assert_eq!(out.set.kept.len(), p, "every parameter with a prior is identified");
+        let doc = out.to_json();
+        assert!(doc["parameters"].as_array().unwrap().iter().all(|r| r["prior"] == true));
+        let lambda: Vec<f64> = a
+            .layout()
+            .params
+            .iter()
+            .map(|q| match (q.name.as_str(), q.kind) {
+                ("d_q_joint_6", _) => 0.02f64.to_radians(),
+                (_, ParamKind::Angle) => 0.05f64.to_radians(),
+                _ => 0.5,
+            })
+            .collect();
+        let (d, m) = (a.obs_dim(), plan.m());
+        let stacked = |pi: &[f64]| {
+            let mut w = DMatrix::zeros(d * m + p, p);
+            let mut r = nalgebra::DVector::zeros(d * m + p);
+            let mut f = vec![0.0; d];
+            for (i, q) in plan.poses().enumerate() {
+                let mut j = DMatrix::zeros(d, p);
+                a.param_jacobian(q, pi, j.as_view_mut());
+                a.predict(q, pi, &mut f);
+                for c in 0..d {
+                    for k in 0..p {
+                        w[(i * d + c, k)] = j[(c, k)] / sigma;
+                    }
+                    r[i * d + c] = (data.observation(i)[c] - f[c]) / sigma;
+                }
+            }
+            for k in 0..p {
+                w[(d * m + k, k)] = 1.0 / lambda[k];
+                r[d * m + k] = -pi[k] / lambda[k];
+            }
+            (w, r)
+        };
+        let mut pi = vec![0.0; p];
+        for _ in 0..30 {
+            let (w, r) = stacked(&pi);
+            let step = w.svd(true, true).solve(&r, 1e-14).unwrap();
+            for (x, s) in pi.iter_mut().zip(step.iter()) {
+                *x += s;
+            }
+        }
+        let scales = a.scales();
+        for k in 0..p {
+            assert!(
+                (out.params[k] - pi[k]).abs() * scales[k] < 1e-9 * a.length_scale(),
+                "{k}: {} vs {}",
+                out.params[k],
+                pi[k]
+            );
+        }
+        let (w, _) = stacked(&pi);
+        let posterior = (w.transpose() * &w).cholesky().unwrap().inverse();
+        let c = out.covariance.as_ref().unwrap();
+        for i in 0..p {
+            for j in 0..p {
+                let tol = 1e-9 * (posterior[(i, i)] * posterior[(j, j)]).sqrt();
+                assert!((c[(i, j)] - posterior[(i, j)]).abs() <= tol, "({i}, {j})");
+            }
+        }
+    }
+
+    /// `fixed` holds a parameter at zero and names it as the robot file's; an unknown
+    /// name is refused with the nearest one; a group list and its refusals.
+    #[test]
+    fn fixed_parameters_and_error_groups() {
+        let dir = tempfile::tempdir().unwrap();
+        let robot = lrmate_with("fixed = [\"d_pz_base\", \"d_q_joint_6\"]\n", dir.path()).unwrap();
+        let set = identified_set(&robot, 2011).unwrap();
+        let names = robot.parameter_names();
+        let held: Vec<&str> = set
+            .fixed
+            .iter()
+            .filter(|f| f.requested)
+            .map(|f| names[f.index].as_str())
+            .collect();
+        assert_eq!(held, ["d_pz_base", "d_q_joint_6"]);
+        let truth = random_truth(&robot, &set.kept, 5);
+        let plan = allowed_plan(&robot, 30, 6);
+        let out = identify(&robot, &synth(&robot, &plan, &truth, 0.0, 1));
+        let doc = out.to_json();
+        let fixed = doc["fixed"].as_array().unwrap();
+        assert!(fixed
+            .iter()
+            .any(|f| f["name"] == "d_pz_base" && f["held_by"] == "fixed"));
+        assert_eq!(out.params[names.iter().position(|n| n == "d_pz_base").unwrap()], 0.0);
+        let e = lrmate_with("fixed = [\"d_pz_bse\"]\n", dir.path())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did you mean `d_pz_base`"), "{e}");
+        let e = lrmate_with("", dir.path())
+            .and_then(|_| {
+                let text = std::fs::read_to_string(dir.path().join("robot.toml")).unwrap();
+                let text = text.replace(
+                    "errors = [\"offsets\", \"base\", \"markers\"]",
+                    "errors = [\"offsets\", \"wrist\"]",
+                );
+                armcal::io::read_robot_file(&write(dir.path(), "robot2.toml", &text))
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown group \"wrist\""), "{e}");
+        // The whole list is the union of the groups; the string forms keep their meaning.
+        let all = lrmate_with("", dir.path()).and_then(|_| {
+            let text = std::fs::read_to_string(dir.path().join("robot.toml")).unwrap();
+            let text = text.replace(
+                "errors = [\"offsets\", \"base\", \"markers\"]",
+                "errors = [\"base\", \"placement\", \"offsets\", \"markers\", \"tool\"]",
+            );
+            armcal::io::read_robot_file(&write(dir.path(), "robot3.toml", &text))
+        });
+        assert_eq!(all.unwrap().parameter_names().len(), 6 + 36 + 6 + 9 + 6);
+    }
+
+    /// Three vendors' arms written from their published kinematics, as ROS-Industrial
+    /// ships them (xacro namespace, generated-by comments, meshes, transmissions,
+    /// gazebo tags, inertials): each loads unmodified, its tool0 at q = 0 is where the
+    /// published dimensions put it, and offsets, base and marker errors are recovered
+    /// noise-free to 1e-9.
+    #[test]
+    fn vendor_urdfs_load_unmodified() {
+        let cases = [
+            (
+                "examples/lrmate200id.urdf",
+                "base_link",
+                [0.050 + 0.335 + 0.080, 0.0, 0.330 + 0.330 + 0.035],
+            ),
+            (
+                "tests/urdf/kuka_kr6r900sixx.urdf",
+                "base_link",
+                [0.025 + 0.455 + 0.420 + 0.080, 0.0, 0.400 + 0.035],
+            ),
+            (
+                "tests/urdf/abb_irb120.urdf",
+                "base",
+                [0.302 + 0.072, 0.0, 0.290 + 0.270 + 0.070],
+            ),
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        for (file, base, at_zero) in cases {
+            let path = repo().join(file);
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert!(text.contains("xmlns:xacro") && text.contains("<transmission"));
+            let chain = read_chain(
+                &text,
+                &path,
+                &ChainSelection {
+                    base_link: Some(base.into()),
+                    tip_link: Some("tool0".into()),
+                    per_metre: 1.0,
+                },
+            )
+            .unwrap();
+            assert_eq!(chain.chain.joints.len(), 6, "{file}");
+            let t = chain.chain.forward(&[0.0; 6]).translation.vector;
+            for c in 0..3 {
+                assert!((t[c] - at_zero[c]).abs() < 1e-12, "{file}: {t:?} vs {at_zero:?}");
+            }
+            let robot_file = format!(
+                "urdf = {:?}\nbase_link = \"{base}\"\ntip_link = \"tool0\"\nerrors = [\"offsets\", \"base\", \"markers\"]\n[measure]\nkind = \"position\"\nmarkers = [[40.0, 0.0, 60.0], [-30.0, 50.0, 60.0]]\n",
+                path.display().to_string()
+            );
+            let robot = armcal::io::read_robot_file(&write(dir.path(), "vendor.toml", &robot_file)).unwrap();
+            let set = identified_set(&robot, 2011).unwrap();
+            let truth = random_truth(&robot, &set.kept, 31);
+            let plan = allowed_plan(&robot, 30, 32);
+            let out = identify(&robot, &synth(&robot, &plan, &truth, 0.0, 1));
+            let a = arm(&robot);
+            let scales = a.scales();
+            for (j, (x, t)) in out.params.iter().zip(&truth).enumerate() {
+                assert!((x - t).abs() * scales[j] < 1e-9 * a.length_scale(), "{file} {j}");
+            }
+        }
+    }
+}

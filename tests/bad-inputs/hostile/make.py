@@ -238,6 +238,24 @@ case("output_folder_missing", ["plan", "--robot", "arm.toml", "--points", "12", 
      py=f"armcal.plan({ARM.format('arm.toml')}, 12, output=d + '/no-such-folder/plan.csv')",
      py_message="no-such-folder/plan.csv: its folder does not exist", py_error="FileNotFoundError")
 
+# 20. The real-input keys of issue 23: couplings, error groups, `fixed` and `[prior]`.
+for name, extra, message in [
+    ("coupling_factor_1e300", '[[coupling]]\njoint = "j3"\nplus = "j2"\nfactor = 1e300\n',
+     "`coupling.factor` = 1e300: give a finite, non-zero factor of at most 100 in size"),
+    ("coupling_to_itself", '[[coupling]]\njoint = "j2"\nplus = "q2"\n', "`coupling`: joint j2 is coupled to itself"),
+    ("coupling_unknown_joint", '[[coupling]]\njoint = "j9"\nplus = "j2"\n',
+     "`coupling.joint` = \"j9\" is not a moving joint of the chain; give a URDF joint name (j1, j2, j3) or q1..q3"),
+    ("coupling_singular", '[[coupling]]\njoint = "j3"\nplus = "j2"\nfactor = 1.0\n[[coupling]]\njoint = "j2"\nplus = "j3"\nfactor = 1.0\n',
+     "C singular"),
+    ("errors_unknown_group", 'errors = ["offsets", "wrist"]\n', "`errors`: unknown group \"wrist\""),
+    ("fixed_misspelt", 'fixed = ["d_pz_j22"]\n', "did you mean `d_pz_j2`?"),
+    ("prior_negative", '[prior]\nangle = -1.0\n', "`prior.angle` = -1: give a standard deviation in degrees, above 0 and at most 180"),
+    ("prior_1e300", '[prior]\nlength = 1e300\n', "`prior.length` = 1e300: give a standard deviation above 0"),
+]:
+    top, table = (extra, "") if not extra.startswith("[") else ("", extra)
+    write(f"{name}.toml", robot("arm.urdf", top) + table)
+    case(name, ["plan", "--robot", f"{name}.toml", "--points", "12"], 2, message, py=ARM.format(f"{name}.toml"))
+
 
 def toml_str(v):
     return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'

@@ -4,7 +4,8 @@
 //! Model (1) identifies every one of its parameters from enough poses (docs/theory.md
 //! §1), so a planar arm's identified set is its whole layout. A spatial arm's is the
 //! set that column-pivoted QR of the regressor over seeded random configurations keeps
-//! ([`identifiable_set`]); the others are held at zero.
+//! ([`identifiable_set`]); the others are held at zero, as are the parameters the
+//! robot file's `fixed` names.
 
 use nalgebra::DMatrix;
 use rand::SeedableRng;
@@ -13,40 +14,90 @@ use serde::Serialize;
 use crate::design::exchange::sample_allowed;
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, Result};
-use crate::information::identifiable_set::{identifiable_set, IdentifiabilityOptions, IdentifiableSet};
+use crate::information::identifiable_set::{identifiable_set, FixedParam, IdentifiabilityOptions, IdentifiableSet};
 use crate::information::matrix::pose_rows;
 use crate::linalg::log_det_spd;
 use crate::model::calibration_model::{CalibrationModel, ParamLayout};
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
 use crate::model::robot::Robot;
+use crate::model::subset::Subset;
 
 /// The seed of the identified set's configurations, unless a command is given one.
 pub const IDENTIFIABILITY_SEED: u64 = 2011;
 
-/// The identified set of `robot` (module docs), under its noise at σ.
+/// The identified set of `robot` (module docs), under its noise at σ: the robot file's
+/// `fixed` parameters are held at zero, and column-pivoted QR chooses among the rest.
+/// The set a plan is designed and judged for: a prior plays no part in it.
 ///
 /// Errors: [`Error::NothingIdentifiable`] when no parameter changes what the robot
 /// measures (the set is empty).
 pub fn identified_set(robot: &Robot, seed: u64) -> Result<IdentifiableSet> {
+    set_with(robot, seed, false)
+}
+
+/// The set `identify` estimates: [`identified_set`], with every parameter that has a
+/// prior identified (docs/theory.md §8). QR chooses among the parameters without one:
+/// the stacked system [J_n J_π; 0 Λ^{-1/2}] has full column rank exactly when J_n,
+/// the columns without a prior, has.
+pub fn estimated_set(robot: &Robot, seed: u64) -> Result<IdentifiableSet> {
+    set_with(robot, seed, true)
+}
+
+fn set_with(robot: &Robot, seed: u64, with_prior: bool) -> Result<IdentifiableSet> {
     let p = robot.model().param_count();
+    let estimation = robot.estimation();
+    let held = &estimation.held;
+    let with_prior = |j: usize| with_prior && estimation.prior_of(j).is_some();
+    let requested = |index: usize| FixedParam {
+        index,
+        absorbed_into: vec![],
+        requested: true,
+    };
     if robot.planar().is_some() {
         return Ok(IdentifiableSet {
-            kept: (0..p).collect(),
-            fixed: vec![],
+            kept: (0..p).filter(|j| !held.contains(j)).collect(),
+            fixed: held.iter().map(|&j| requested(j)).collect(),
             tolerance: 0.0,
         });
     }
+    let candidates: Vec<usize> = (0..p).filter(|j| !held.contains(j) && !with_prior(*j)).collect();
     let noise = robot.noise(robot.sigma().unwrap_or(1.0));
-    let set = identifiable_set(
-        robot.model(),
-        Some(&noise),
-        &IdentifiabilityOptions { samples: 100, seed },
-    );
-    if set.kept.is_empty() {
+    let model = Subset {
+        model: robot.model(),
+        kept: candidates.clone(),
+    };
+    let set = match candidates.is_empty() {
+        true => IdentifiableSet {
+            kept: vec![],
+            fixed: vec![],
+            tolerance: 0.0,
+        },
+        false => identifiable_set(&model, Some(&noise), &IdentifiabilityOptions { samples: 100, seed }),
+    };
+    // Back to the full layout's indices.
+    let mut kept: Vec<usize> = set.kept.iter().map(|&k| candidates[k]).collect();
+    kept.extend((0..p).filter(|&j| !held.contains(&j) && with_prior(j)));
+    kept.sort_unstable();
+    let mut fixed: Vec<FixedParam> = set
+        .fixed
+        .into_iter()
+        .map(|f| FixedParam {
+            index: candidates[f.index],
+            absorbed_into: f.absorbed_into.into_iter().map(|(k, c)| (candidates[k], c)).collect(),
+            requested: false,
+        })
+        .chain(held.iter().map(|&j| requested(j)))
+        .collect();
+    fixed.sort_by_key(|f| f.index);
+    if kept.is_empty() {
         return Err(Error::NothingIdentifiable);
     }
-    Ok(set)
+    Ok(IdentifiableSet {
+        kept,
+        fixed,
+        tolerance: set.tolerance,
+    })
 }
 
 /// A parameter held at zero and what absorbs it.
@@ -58,6 +109,9 @@ pub struct FixedDocument {
     pub absorbed_into: Vec<String>,
     /// Their coefficients: π_k moves by coefficient·π_f (in output units).
     pub coefficients: Vec<f64>,
+    /// Why it is held: `"rank"` (the data cannot tell it from the identified set) or
+    /// `"fixed"` (the robot file's `fixed` holds it).
+    pub held_by: &'static str,
 }
 
 /// The fixed parameters of an identified set, for JSON.
@@ -81,6 +135,7 @@ pub fn fixed_documents(layout: &ParamLayout, set: &IdentifiableSet) -> Vec<Fixed
                         Robot::shown(layout.params[*k].kind, 1.0) * c / Robot::shown(kf, 1.0)
                     })
                     .collect(),
+                held_by: if f.requested { "fixed" } else { "rank" },
             }
         })
         .collect()

@@ -12,12 +12,13 @@ use serde::Serialize;
 use serde_json::Value;
 
 use super::evaluate::equilibrated_condition;
-use super::identified::{fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
+use super::identified::{estimated_set, fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 use super::json::{deg, to_value};
 use super::prediction::{reported_covariance, reported_indices};
 use crate::error::{Error, OptionsError, Result};
 use crate::estimate::diagnostics::ParameterRow;
-use crate::estimate::iterative::fit_with;
+use crate::estimate::iterative::{fit_map_with, fit_with};
+use crate::estimate::prior::Prior;
 use crate::estimate::report::FitSummary;
 use crate::estimate::robust::{fit_robust_with, identify_robust, RobustLoss};
 use crate::estimate::validation::{validate, ErrorStats, Validation};
@@ -50,6 +51,11 @@ impl IdentifyRequest {
         if self.method == Some(Method::Exact) && robot.planar().is_none() {
             return Err(OptionsError::Conflict(
                 "--method exact is the planar arm's estimator; this robot is identified by Gauss–Newton (--method iterative, the default)",
+            ));
+        }
+        if self.robust.is_some() && robot.estimation().has_prior() {
+            return Err(OptionsError::Conflict(
+                "--robust reweights a plain least-squares fit; a robot file with a [prior] is identified by its MAP estimate: leave out one of them",
             ));
         }
         if self.robust.is_some() && self.method == Some(Method::Iterative) && robot.planar().is_some() {
@@ -155,7 +161,13 @@ fn identify_inner(
 ) -> Result<IdentifyOutcome> {
     request.validate(robot)?;
     let sigma = robot.sigma();
-    let set = identified_set(robot, IDENTIFIABILITY_SEED)?;
+    let prior = robot.estimation().has_prior().then(|| Prior {
+        std: robot.estimation().prior.clone(),
+    });
+    let set = match prior {
+        Some(_) => estimated_set(robot, IDENTIFIABILITY_SEED)?,
+        None => identified_set(robot, IDENTIFIABILITY_SEED)?,
+    };
     // The Gauss–Newton fit's residuals y ⊖ f(q, π̂), for the summary.
     let mut fit_residuals: Option<Vec<f64>> = None;
     let planar_fit = match robot.planar() {
@@ -202,8 +214,20 @@ fn identify_inner(
             };
             let s = sigma.unwrap_or(1.0);
             let noise = robot.noise(s);
-            let (f, robust) = match request.robust {
-                None => (
+            let (f, robust) = match (request.robust, &prior) {
+                (None, Some(prior)) => (
+                    fit_map_with(
+                        &model,
+                        &data.plan,
+                        &data.observations,
+                        Some(&noise),
+                        &prior.restricted(&set.kept),
+                        &request.iterative,
+                        cancel,
+                    )?,
+                    None,
+                ),
+                (None, None) => (
                     fit_with(
                         &model,
                         &data.plan,
@@ -215,7 +239,7 @@ fn identify_inner(
                     )?,
                     None,
                 ),
-                Some(loss) => {
+                (Some(loss), _) => {
                     let r = fit_robust_with(
                         &model,
                         &data.plan,
@@ -281,7 +305,7 @@ fn identify_inner(
         params: &params,
         covariance: covariance.as_ref(),
         reference_std: reference_std.as_deref(),
-        poses: Some(&data.plan),
+        data: Some(data),
     });
     Ok(IdentifyOutcome {
         robot: robot.clone(),
@@ -354,6 +378,9 @@ pub struct EstimateDocument {
     pub lower: Option<f64>,
     /// The upper end, estimate + 1.96·std.
     pub upper: Option<f64>,
+    /// True when the robot file's `[prior]` gives it a prior: the estimate is then the
+    /// MAP estimate and `std` the posterior standard deviation (docs/theory.md §8).
+    pub prior: bool,
 }
 
 /// The z of a two-sided 95 % normal interval.
@@ -427,6 +454,7 @@ impl IdentifyOutcome {
                     unit: self.robot.unit_of(kind),
                     lower: std.map(|s| estimate - Z_95 * s),
                     upper: std.map(|s| estimate + Z_95 * s),
+                    prior: self.robot.estimation().prior_of(i).is_some(),
                 }
             })
             .collect();
@@ -448,7 +476,7 @@ impl IdentifyOutcome {
         self.parameters()
             .into_iter()
             .map(|p| ParameterRow {
-                label: format!("{} ({})", p.name, p.unit),
+                label: format!("{} ({}){}", p.name, p.unit, if p.prior { " [prior]" } else { "" }),
                 estimate: p.estimate,
                 std: p.std,
             })
@@ -481,7 +509,10 @@ impl IdentifyOutcome {
         });
         let fixed: Vec<(String, Vec<String>)> = fixed_documents(&layout, &self.set)
             .into_iter()
-            .map(|f| (f.name, f.absorbed_into))
+            .map(|f| match f.held_by {
+                "fixed" => (f.name, vec!["fixed by the robot file".to_string()]),
+                _ => (f.name, f.absorbed_into),
+            })
             .collect();
         calibration_html(&CalibrationReport {
             robot: &self.robot,

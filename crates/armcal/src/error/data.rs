@@ -10,17 +10,8 @@ pub(crate) fn tidy(v: f64) -> f64 {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DataError {
     /// A parameter name the model does not have.
-    #[error("unknown parameter `{name}`; this robot's are {first} … {last} ({count} names)")]
-    UnknownParameter {
-        /// The name given.
-        name: String,
-        /// The model's first parameter name.
-        first: String,
-        /// The model's last parameter name.
-        last: String,
-        /// How many the model has.
-        count: usize,
-    },
+    #[error("{0}")]
+    UnknownParameter(Box<UnknownName>),
     /// A pose has the wrong number of joint angles.
     #[error("pose {pose}: {found} joint angles, but the arm has {expected} joints")]
     PoseWidth {
@@ -84,6 +75,21 @@ pub enum DataError {
         /// The upper limit (deg).
         max_deg: f64,
     },
+    /// A pose's readings, mapped by the robot's `[[coupling]]`, give a URDF angle outside
+    /// the URDF's limits.
+    #[error("pose {pose}: the readings give joint {joint} the URDF angle θ{joint} = {}° (with the [[coupling]]), outside the URDF's limits [{}°, {}°]; check the readings and the coupling", tidy(*value_deg), tidy(*min_deg), tidy(*max_deg))]
+    CoupledOutsideLimits {
+        /// The 1-based pose (data row).
+        pose: usize,
+        /// The 1-based joint.
+        joint: usize,
+        /// θ found (deg).
+        value_deg: f64,
+        /// The URDF's lower limit (deg).
+        min_deg: f64,
+        /// The URDF's upper limit (deg).
+        max_deg: f64,
+    },
     /// A pose puts the end-effector outside the region the measuring device sees.
     #[error("pose {pose}: the end-effector ({}, {}) is outside the [region] x ∈ [{}, {}], y ∈ [{}, {}] that the measuring device sees", tidy(point[0]), tidy(point[1]), x[0], x[1], y[0], y[1])]
     OutsideRegion {
@@ -140,4 +146,45 @@ pub enum DataError {
     /// No sigma is known: neither the robot file nor the command gives one.
     #[error("no measurement sigma: give `sigma` in the robot file or --sigma on the command line")]
     NoSigma,
+}
+
+impl DataError {
+    /// [`DataError::UnknownParameter`] for `name` among the model's `names`, with the
+    /// nearest name as a suggestion.
+    pub fn unknown_parameter(name: &str, names: &[String]) -> DataError {
+        DataError::UnknownParameter(Box::new(UnknownName {
+            name: name.to_string(),
+            suggestion: nearest(name, names).map(str::to_string),
+            first: names.first().cloned().unwrap_or_default(),
+            last: names.last().cloned().unwrap_or_default(),
+            count: names.len(),
+        }))
+    }
+}
+
+/// The name of `names` nearest to `name` by Jaro–Winkler similarity (which weighs a
+/// shared prefix, as parameter names share theirs), when it is at least 0.8.
+pub fn nearest<'a>(name: &str, names: &'a [String]) -> Option<&'a str> {
+    names
+        .iter()
+        .map(|n| (strsim::jaro_winkler(name, n), n))
+        .filter(|(s, _)| *s >= 0.8)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, n)| n.as_str())
+}
+
+/// A parameter name the model does not have ([`DataError::UnknownParameter`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown parameter `{name}`{}; this robot's are {first} … {last} ({count} names)", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
+pub struct UnknownName {
+    /// The name given.
+    pub name: String,
+    /// The model's name nearest to it, when one is near (Jaro–Winkler ≥ 0.8).
+    pub suggestion: Option<String>,
+    /// The model's first parameter name.
+    pub first: String,
+    /// The model's last parameter name.
+    pub last: String,
+    /// How many the model has.
+    pub count: usize,
 }

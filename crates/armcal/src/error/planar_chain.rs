@@ -26,6 +26,12 @@ pub enum NotPlanar {
     /// A `[region]` box is given and the plane of motion is tilted, so that the box is
     /// not a box in the plane.
     Region,
+    /// The robot file asks for what only the spatial model carries: a `[[coupling]]`,
+    /// a list of error groups, `fixed` or `[prior]` (the key).
+    Setup {
+        /// The robot file's key.
+        key: &'static str,
+    },
 }
 
 impl std::fmt::Display for NotPlanar {
@@ -42,6 +48,10 @@ impl std::fmt::Display for NotPlanar {
             NotPlanar::Region => write!(
                 f,
                 "the plane of motion is tilted, so the `[region]` box is not a box in it"
+            ),
+            NotPlanar::Setup { key } => write!(
+                f,
+                "the robot file gives `{key}`, which the spatial model carries (model (1) has a fixed set of errors)"
             ),
         }
     }

@@ -12,6 +12,7 @@ use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
+use crate::estimate::prior::Prior;
 use crate::information::matrix::{plan_factor, WhitenedSystem, CHUNK_POSES};
 use crate::information::Covariance;
 use crate::linalg::LsAccumulator;
@@ -52,6 +53,7 @@ fn stacked<M: CalibrationModel + ?Sized>(
     observations: Option<&[f64]>,
     noise: Option<&ObservationNoise>,
     weights: Option<&[f64]>,
+    prior: Option<&Prior>,
     cancel: &AtomicBool,
 ) -> Result<crate::linalg::LsFactor<f64>> {
     let d = model.obs_dim();
@@ -77,6 +79,9 @@ fn stacked<M: CalibrationModel + ?Sized>(
             }
             acc.push_row(&row, s * system.residual[local]);
         }
+    }
+    if let Some(prior) = prior {
+        prior.push_rows(params, &mut acc);
     }
     Ok(acc.finish())
 }
@@ -158,7 +163,36 @@ pub fn fit_with<M: CalibrationModel + ?Sized>(
     if let Some(verdict) = plan_factor(model, plan, &zero, noise, cancel)?.deficiency(model) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
-    gauss_newton(model, plan, observations, noise, weights, options, cancel)
+    gauss_newton(model, plan, observations, noise, weights, None, options, cancel)
+}
+
+/// The maximum a posteriori fit under a zero-mean Gaussian `prior` (`estimate::prior`,
+/// docs/theory.md §8): Gauss–Newton on the whitened rows with the prior's rows
+/// appended. The plan must identify the parameters without a prior (the stacked system
+/// then has full rank); `covariance` is the posterior (J̃ᵀJ̃ + Λ⁻¹)⁻¹ at π̂, with σ as
+/// the noise model states it (no rescaling by σ̂), and `sigma_hat` is `None`.
+pub fn fit_map_with<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    noise: Option<&ObservationNoise>,
+    prior: &Prior,
+    options: &IterativeOptions,
+    cancel: &AtomicBool,
+) -> Result<Fit> {
+    options.validate()?;
+    check_lengths(model, plan, observations, None)?;
+    let free = crate::model::subset::Subset {
+        model,
+        kept: prior.free(),
+    };
+    if !free.kept.is_empty() {
+        let zero = vec![0.0; free.kept.len()];
+        if let Some(verdict) = plan_factor(&free, plan, &zero, noise, cancel)?.deficiency(&free) {
+            return Err(Error::RankDeficient(Box::new(verdict)));
+        }
+    }
+    gauss_newton(model, plan, observations, noise, None, Some(prior), options, cancel)
 }
 
 /// The Gauss–Newton iteration alone (no rank verdict, no covariance) from `start` (the
@@ -173,6 +207,7 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
     weights: Option<&[f64]>,
     options: &IterativeOptions,
     start: Option<&[f64]>,
+    prior: Option<&Prior>,
     cancel: &AtomicBool,
 ) -> Result<(Vec<f64>, TerminationReport)> {
     let scales = model.scales();
@@ -186,7 +221,7 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
         rss: f64::INFINITY,
     };
     for it in 1..=options.max_iterations {
-        let factor = stacked(model, plan, &params, Some(observations), noise, weights, cancel)?;
+        let factor = stacked(model, plan, &params, Some(observations), noise, weights, prior, cancel)?;
         report.iterations = it;
         report.rss = factor.rss;
         let Some(step) = factor.solve().filter(|s| s.iter().all(|v| v.is_finite())) else {
@@ -217,14 +252,15 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     observations: &[f64],
     noise: Option<&ObservationNoise>,
     weights: Option<&[f64]>,
+    prior: Option<&Prior>,
     options: &IterativeOptions,
     cancel: &AtomicBool,
 ) -> Result<Fit> {
     let d = model.obs_dim();
     let m = plan.m();
-    let (params, report) = iterate(model, plan, observations, noise, weights, options, None, cancel)?;
+    let (params, report) = iterate(model, plan, observations, noise, weights, options, None, prior, cancel)?;
     let p = params.len();
-    let inverse_information = stacked(model, plan, &params, None, noise, weights, cancel)?.inverse_gram();
+    let inverse_information = stacked(model, plan, &params, None, noise, weights, prior, cancel)?.inverse_gram();
     let mut residuals = vec![0.0; m * d];
     let mut f = vec![0.0; d];
     for (i, q) in plan.poses().enumerate() {
@@ -240,6 +276,18 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     }
     let rss = residuals.iter().map(|r| r * r).sum();
     let dof = (m * d).checked_sub(p).filter(|&v| v > 0);
+    if prior.is_some() {
+        return Ok(Fit {
+            params,
+            residuals,
+            rss,
+            weighted_rss: report.rss,
+            sigma_hat: None,
+            covariance: inverse_information.clone(),
+            inverse_information,
+            report,
+        });
+    }
     let sigma_hat = dof.map(|v| (report.rss / v as f64).sqrt());
     let covariance = sigma_hat.and_then(|s| inverse_information.as_ref().map(|mi| mi * (s * s)));
     Ok(Fit {
@@ -270,6 +318,7 @@ pub fn identify_iterative(arm: &PlanarArm, data: &Measurements, options: &Iterat
         &data.plan,
         &observations,
         noise.as_ref(),
+        None,
         None,
         options,
         &AtomicBool::new(false),

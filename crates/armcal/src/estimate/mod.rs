@@ -8,11 +8,13 @@
 //! Δl_k = |z_k| − l_k, Δθ_k = arg z_k. The iterative estimator linearises (6) at the
 //! current estimate and repeats the linear solve (11) until the step is negligible.
 
+pub mod conventions;
 pub mod diagnostics;
 pub mod identification;
 pub mod iterative;
 pub mod planar;
 pub(crate) mod preconditioned;
+pub mod prior;
 pub mod report;
 pub mod robust;
 pub mod validation;
@@ -21,7 +23,7 @@ pub mod warnings;
 pub use identification::{
     check_identifiable, Identification, IterativeOptions, Method, Termination, TerminationReport, MAX_CONDITION,
 };
-pub use iterative::{fit, identify_iterative, Fit};
+pub use iterative::{fit, fit_map_with, identify_iterative, Fit};
 pub use planar::exact::{estimate_exact, identify_exact, Estimate};
 
 use crate::error::{Error, Result};

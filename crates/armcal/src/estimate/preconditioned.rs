@@ -269,6 +269,7 @@ mod tests {
                         None,
                         &options,
                         None,
+                        None,
                         &std::sync::atomic::AtomicBool::new(false),
                     )
                     .unwrap();

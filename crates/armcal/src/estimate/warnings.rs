@@ -24,7 +24,8 @@
 //!   "degrees" (three poses or more): no real calibration plan turns so little;
 //! - a convention is wrong when the uncalibrated model misses the data by more than
 //!   100·σ (RMS): the message lists the usual causes, with that ratio (near 1000 for a
-//!   mm/m mix-up).
+//!   mm/m mix-up), and `estimate::conventions` looks for the base frame, a joint
+//!   coupling and the marker order, each with the RMS it brings.
 
 use std::fmt;
 
@@ -110,12 +111,58 @@ pub enum Warning {
         /// Its ratio to σ.
         ratio: f64,
     },
+    /// A rigid motion brings the uncalibrated model far nearer the data: they are in
+    /// another frame than the base (`estimate::conventions`).
+    BaseFrame {
+        /// The raw nominal RMS (length unit).
+        raw_rms: f64,
+        /// The RMS after the registration.
+        registered_rms: f64,
+        /// ‖t‖ of the registration (length unit).
+        translation: f64,
+        /// Its rotation angle (degrees).
+        angle_deg: f64,
+    },
+    /// A coupling the robot file does not give, θ_joint = q_joint + factor·q_plus,
+    /// brings the uncalibrated model far nearer the data (`estimate::conventions`).
+    Coupling {
+        /// The coupled joint's name.
+        joint: String,
+        /// The joint whose reading is added.
+        plus: String,
+        /// The factor (±1).
+        factor: f64,
+        /// The registered nominal RMS with the coupling.
+        rms: f64,
+        /// The registered nominal RMS without it.
+        baseline: f64,
+    },
+    /// The calibrated model fits the data worse than the nominal one. Least squares and
+    /// the MAP estimate cannot (at π̂ the data's whitened RSS ≤ Φ(π̂) ≤ Φ(0), the
+    /// nominal RSS); a robust fit, which weighs poses unequally, or a fit stopped in a
+    /// local minimum can.
+    WorseThanNominal {
+        /// The calibrated RMS residual.
+        rms: f64,
+        /// The nominal RMS residual.
+        nominal_rms: f64,
+    },
+    /// Another order of the measured markers brings the uncalibrated model far nearer
+    /// the data (`estimate::conventions`).
+    MarkerOrder {
+        /// The measured marker (1-based) that each of the robot file's markers is.
+        order: Vec<usize>,
+        /// The registered nominal RMS in that order.
+        rms: f64,
+        /// The registered nominal RMS as read.
+        baseline: f64,
+    },
 }
 
 impl Warning {
     /// The warning's kind, as JSON names it: `noise_model`, `sigma`, `outlier`,
     /// `poorly_identified`, `large_error`, `no_redundancy`, `angle_unit`,
-    /// `nominal_large`.
+    /// `nominal_large`, `base_frame`, `coupling`, `marker_order`, `worse_than_nominal`.
     pub fn kind(&self) -> &'static str {
         match self {
             Warning::NoiseModelMismatch { .. } => "noise_model",
@@ -126,6 +173,10 @@ impl Warning {
             Warning::NoRedundancy => "no_redundancy",
             Warning::AngleUnit { .. } => "angle_unit",
             Warning::NominalLarge { .. } => "nominal_large",
+            Warning::BaseFrame { .. } => "base_frame",
+            Warning::Coupling { .. } => "coupling",
+            Warning::MarkerOrder { .. } => "marker_order",
+            Warning::WorseThanNominal { .. } => "worse_than_nominal",
         }
     }
 }
@@ -195,6 +246,45 @@ impl fmt::Display for Warning {
                 significant(*nominal_rms, 4),
                 ratio
             ),
+            Warning::BaseFrame {
+                raw_rms,
+                registered_rms,
+                translation,
+                angle_deg,
+            } => write!(
+                f,
+                "a rigid motion of {} and {}° brings the uncalibrated model's RMS from {} to {}: the measurements are in another frame than the base link; keep the \"base\" group in `errors` (\"placement\" has it), and if the fit fails, express the data in the base frame",
+                significant(*translation, 4),
+                significant(*angle_deg, 3),
+                significant(*raw_rms, 4),
+                significant(*registered_rms, 4)
+            ),
+            Warning::Coupling {
+                joint,
+                plus,
+                factor,
+                rms,
+                baseline,
+            } => write!(
+                f,
+                "with θ({joint}) = q({joint}) {} q({plus}) the uncalibrated model's RMS (after a rigid registration) drops from {} to {}: the controller reads {joint} relative to {plus} (FANUC's J2/J3 interaction is factor = 1); add [[coupling]] joint = \"{joint}\", plus = \"{plus}\", factor = {factor} to the robot file",
+                if *factor < 0.0 { "−" } else { "+" },
+                significant(*baseline, 4),
+                significant(*rms, 4)
+            ),
+            Warning::WorseThanNominal { rms, nominal_rms } => write!(
+                f,
+                "the calibrated model fits these data worse than the nominal one (RMS residual {} against {}): a robust fit that down-weighted many poses, or a fit stopped in a local minimum; check the outliers and the conventions",
+                significant(*rms, 4),
+                significant(*nominal_rms, 4)
+            ),
+            Warning::MarkerOrder { order, rms, baseline } => write!(
+                f,
+                "reading the measured markers in the order {} brings the uncalibrated model's RMS (after a rigid registration) from {} to {}: check the marker columns of the data against measure.markers",
+                order.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+                significant(*baseline, 4),
+                significant(*rms, 4)
+            ),
         }
     }
 }
@@ -226,8 +316,9 @@ pub struct WarningInput<'a> {
     /// The standard error of each identified parameter under an optimal plan of the
     /// same size at the same σ̂ (module docs), when known.
     pub reference_std: Option<&'a [f64]>,
-    /// The poses of the data (model coordinates), for the angle-unit check.
-    pub poses: Option<&'a crate::model::plan::Plan>,
+    /// The data (poses in model coordinates), for the angle-unit check and, when the
+    /// nominal residual is large, the conventions (`estimate::conventions`).
+    pub data: Option<&'a crate::model::plan::Measurements>,
 }
 
 /// The warnings of a calibration (module docs), in this order: σ or the noise model,
@@ -327,11 +418,55 @@ pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
     if s.dof == 0 {
         w.push(Warning::NoRedundancy);
     }
+    if s.rms_residual > s.nominal_rms_residual * (1.0 + 1e-9) {
+        w.push(Warning::WorseThanNominal {
+            rms: s.rms_residual,
+            nominal_rms: s.nominal_rms_residual,
+        });
+    }
     // Readings in radians read as degrees: every revolute reading within ±2π°.
-    if let Some(a) = input.poses.and_then(|p| angle_unit(robot, p)) {
+    if let Some(a) = input.data.and_then(|d| angle_unit(robot, &d.plan)) {
         w.push(a);
     }
-    w.extend(nominal_large(s.nominal_rms_residual, sigma));
+    let large = nominal_large(s.nominal_rms_residual, sigma);
+    if let (Some(large), Some(data)) = (large, input.data) {
+        w.push(large);
+        w.extend(convention_warnings(robot, data));
+    }
+    w
+}
+
+/// The base-frame, coupling and marker-order warnings of `estimate::conventions`.
+fn convention_warnings(robot: &Robot, data: &crate::model::plan::Measurements) -> Vec<Warning> {
+    let Some(c) = crate::estimate::conventions::conventions(robot, data) else {
+        return vec![];
+    };
+    let names = robot.joint_names();
+    let mut w = vec![];
+    if let Some(b) = c.base_frame {
+        w.push(Warning::BaseFrame {
+            raw_rms: c.raw_rms,
+            registered_rms: b.rms,
+            translation: b.translation,
+            angle_deg: b.angle_deg,
+        });
+    }
+    if let Some((t, rms, baseline)) = c.coupling {
+        w.push(Warning::Coupling {
+            joint: names[t.joint].clone(),
+            plus: names[t.plus].clone(),
+            factor: t.factor,
+            rms,
+            baseline,
+        });
+    }
+    if let Some((order, rms, baseline)) = c.marker_order {
+        w.push(Warning::MarkerOrder {
+            order: order.iter().map(|k| k + 1).collect(),
+            rms,
+            baseline,
+        });
+    }
     w
 }
 
@@ -357,7 +492,9 @@ pub fn diagnose(robot: &Robot, data: &crate::model::plan::Measurements, sigma: O
     if let Some(a) = angle_unit(robot, &data.plan) {
         w.push(a);
     }
+    // A failed fit names every convention the data point to, whatever the ratio.
     w.extend(nominal_large(nominal_rms, sigma));
+    w.extend(convention_warnings(robot, data));
     w
 }
 

@@ -47,6 +47,9 @@ pub struct FixedParam {
     /// (index in the full layout, coefficient): π_k moves by coefficient·π_f to absorb
     /// π_f (module docs), largest first.
     pub absorbed_into: Vec<(usize, f64)>,
+    /// True when the robot file's `fixed` holds it, whether or not the data could
+    /// identify it (then nothing is said to absorb it).
+    pub requested: bool,
 }
 
 /// The identified set (module docs).
@@ -133,6 +136,7 @@ pub fn identifiable_set<M: CalibrationModel + ?Sized>(
             FixedParam {
                 index: f,
                 absorbed_into,
+                requested: false,
             }
         })
         .collect();

@@ -161,7 +161,18 @@ pub(crate) fn parse_columns_as(
     visit_records(text, path, layout.delimiter, |line, fields| {
         seen_any = true;
         if map.is_none() {
-            let header = fields.iter().any(|f| f.parse::<f64>().is_err());
+            let text = |f: &&str| f.parse::<f64>().is_err();
+            // Under a map by column numbers only the mapped fields decide: a tracker's
+            // status word in an ignored column does not make a line a header.
+            let header = match &layout.columns {
+                Some(cols) if cols.values().all(|s| matches!(s, ColumnSource::Index(_))) => {
+                    cols.values().any(|s| match s {
+                        ColumnSource::Index(i) => fields.get(i - 1).is_some_and(text),
+                        ColumnSource::Name(_) => false,
+                    })
+                }
+                _ => fields.iter().any(text),
+            };
             let lower: Vec<String> = fields.iter().map(|f| f.to_ascii_lowercase()).collect();
             let missing = |name: &str, what: String| FileError::MissingColumn {
                 path: path.to_path_buf(),
@@ -336,7 +347,9 @@ fn parse_joint_table(
 /// A data error of pose i located at its file line (and joint column).
 fn located(path: &Path, lines: &[usize], e: DataError) -> FileError {
     let at = match &e {
-        DataError::OutsideLimits { pose, joint, .. } => Some((*pose, *joint, format!("q{joint}"))),
+        DataError::OutsideLimits { pose, joint, .. } | DataError::CoupledOutsideLimits { pose, joint, .. } => {
+            Some((*pose, *joint, format!("q{joint}")))
+        }
         DataError::PoseWidth { pose, .. } | DataError::NotFinite { pose, .. } => Some((*pose, 1, "q".into())),
         DataError::OutsideRegion { pose, .. } | DataError::OutsideBox { pose, .. } => Some((*pose, 1, "q".into())),
         _ => None,

@@ -70,7 +70,7 @@ pub fn parse_errors_file(text: &str, path: &Path, robot: &Robot) -> Result<Error
     }
     let params = robot.params_from_names(&pairs).map_err(|e| {
         let span = match &e {
-            DataError::UnknownParameter { name, .. } => raw.errors.get(name).map(|v| v.span()),
+            DataError::UnknownParameter(u) => raw.errors.get(&u.name).map(|v| v.span()),
             _ => None,
         };
         at(path, text, span.unwrap_or(0..0), e.to_string())

@@ -20,10 +20,11 @@ use crate::io::text::{at, from_toml, read_text, Exact};
 use crate::io::urdf_file::{check_ranges, read_chain, ChainSelection};
 use crate::limits::{MAX_JOINT_DEG, MAX_LENGTH_M, MAX_MARKERS, SIGMA_ANGLE_RANGE_DEG, SIGMA_RANGE_M};
 use crate::model::calibration_model::JointKind;
+use crate::model::joint::JointRange;
 use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
 use crate::model::planar::chain::{planar_chain, PlanarChain};
-use crate::model::robot::{LengthUnit, Robot, RobotModel, UrdfSource};
-use crate::model::spatial::arm::{Box3, ErrorModel, Measure, SpatialArm};
+use crate::model::robot::{Estimation, LengthUnit, Robot, RobotModel, UrdfSource};
+use crate::model::spatial::arm::{Box3, Coupling, CouplingTerm, ErrorModel, Measure, SpatialArm};
 use crate::model::table_layout::{AngleUnit, ColumnSource, Delimiter, TableLayout, MAX_MAPPED_COLUMN};
 
 #[derive(Deserialize)]
@@ -38,7 +39,10 @@ struct UrdfRobotToml {
     joint_max: Option<Spanned<Vec<f64>>>,
     sigma: Option<Spanned<f64>>,
     sigma_angle: Option<Spanned<f64>>,
-    errors: Option<Spanned<String>>,
+    errors: Option<Spanned<ErrorsToml>>,
+    fixed: Option<Spanned<Vec<String>>>,
+    prior: Option<Spanned<PriorToml>>,
+    coupling: Option<Vec<Spanned<CouplingToml>>>,
     measure: Option<Spanned<MeasureToml>>,
     region: Option<Spanned<Box3Toml>>,
     /// For a planar chain: also identify the base position (x₀, y₀).
@@ -118,6 +122,32 @@ fn data_layout(text: &str, path: &Path) -> Result<TableLayout, FileError> {
     Ok(layout)
 }
 
+/// `errors`: a string form or a list of groups (docs/spatial.md "Error groups").
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum ErrorsToml {
+    One(String),
+    Groups(Vec<String>),
+}
+
+/// `[prior]`: standard deviations by kind and by name (docs/spatial.md).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PriorToml {
+    length: Option<f64>,
+    angle: Option<f64>,
+    names: Option<BTreeMap<String, f64>>,
+}
+
+/// One `[[coupling]]`: θ(joint) = q(joint) + factor·q(plus).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CouplingToml {
+    joint: String,
+    plus: String,
+    factor: Option<f64>,
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MeasureToml {
@@ -188,18 +218,6 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             ))
         }
     };
-    let errors = match raw.errors.as_ref().map(|u| (u.get_ref().as_str(), u.span())) {
-        None | Some(("placement", _)) => ErrorModel::Placement,
-        Some(("offsets", _)) => ErrorModel::Offsets,
-        Some((other, span)) => {
-            return Err(at(
-                path,
-                text,
-                span,
-                format!("`errors` = \"{other}\": expected \"placement\" or \"offsets\""),
-            ))
-        }
-    };
     let measure = match &raw.measure {
         None => Measure::Position {
             markers: vec![Vector3::zeros()],
@@ -265,6 +283,7 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             }
         },
     };
+    let errors = error_model(raw.errors.as_ref(), &measure, text, path)?;
     let bounded = |v: &Option<Spanned<f64>>, name: &str, default: f64, (lo, hi): (f64, f64), unit: &str| match v {
         None => Ok(default),
         Some(s) if (lo..=hi).contains(s.get_ref()) => Ok(*s.get_ref()),
@@ -298,6 +317,9 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
     };
     let mut urdf = read_chain(&urdf_text, &urdf_path, &selection)?;
     let n = urdf.chain.joints.len();
+    let urdf_ranges = urdf.chain.ranges.clone();
+    let coupling = coupling(raw.coupling.as_deref(), &urdf.chain, text, path)?;
+    given_ranges_default(&mut urdf.chain, &coupling, &urdf_ranges);
     for (key, list, is_min) in [
         ("joint_min", &raw.joint_min, true),
         ("joint_max", &raw.joint_max, false),
@@ -372,7 +394,21 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         measure,
         errors,
         region,
+        coupling,
     };
+    let estimation = estimation(&raw, &arm, unit, text, path)?;
+    // What only the spatial model carries keeps a planar chain spatial.
+    let setup = [
+        (raw.coupling.is_some(), "[[coupling]]"),
+        (
+            matches!(raw.errors.as_ref().map(|e| e.get_ref()), Some(ErrorsToml::Groups(_))),
+            "errors = [...]",
+        ),
+        (raw.fixed.is_some(), "fixed"),
+        (raw.prior.is_some(), "[prior]"),
+    ]
+    .into_iter()
+    .find_map(|(given, key)| given.then_some(key));
     let source = UrdfSource {
         document: urdf.robot,
         path: urdf.path,
@@ -380,7 +416,11 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         above: urdf.above,
         chain: arm.clone(),
     };
-    let (model, not_planar) = match planar_chain(&arm, raw.base_offset) {
+    let planar = match (planar_chain(&arm, raw.base_offset), setup) {
+        (Ok(_), Some(key)) => Err(crate::error::NotPlanar::Setup { key }),
+        (chain, _) => chain,
+    };
+    let (model, not_planar) = match planar {
         Ok(chain) => {
             let plane_region = match &region {
                 None => None,
@@ -409,7 +449,274 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
             Some(reason),
         ),
     };
-    Ok(Robot::new(Some(name), model, Some(unit), Some(source), not_planar))
+    Ok(Robot::new(Some(name), model, Some(unit), Some(source), not_planar).with_estimation(estimation))
+}
+
+/// The error groups of `errors` (docs/spatial.md "Error groups"): `"placement"` (the
+/// default) or `"offsets"`, or a list of groups.
+fn error_model(
+    raw: Option<&Spanned<ErrorsToml>>,
+    measure: &Measure,
+    text: &str,
+    path: &Path,
+) -> Result<ErrorModel, FileError> {
+    let Some(raw) = raw else {
+        return Ok(ErrorModel::placement(measure));
+    };
+    let fail = |msg: String| Err(at(path, text, raw.span(), msg));
+    match raw.get_ref() {
+        ErrorsToml::One(s) => match s.as_str() {
+            "placement" => Ok(ErrorModel::placement(measure)),
+            "offsets" => Ok(ErrorModel::OFFSETS),
+            other => fail(format!(
+                "`errors` = \"{other}\": expected \"placement\", \"offsets\" or a list of groups (\"placement\", \"offsets\", \"base\", \"markers\", \"tool\")"
+            )),
+        },
+        ErrorsToml::Groups(list) => {
+            let mut e = ErrorModel {
+                base: false,
+                placement: false,
+                offsets: false,
+                markers: false,
+                tool: false,
+            };
+            if list.is_empty() {
+                return fail("`errors` = []: give at least one group".into());
+            }
+            for g in list {
+                match g.as_str() {
+                    "base" => e.base = true,
+                    "placement" => e.placement = true,
+                    "offsets" => e.offsets = true,
+                    "markers" if *measure == Measure::Pose => {
+                        return fail(
+                            "`errors`: \"markers\" needs measure.kind = \"position\"; a pose measurement has the \"tool\" group".into(),
+                        )
+                    }
+                    "markers" => e.markers = true,
+                    "tool" => e.tool = true,
+                    other => {
+                        return fail(format!(
+                            "`errors`: unknown group \"{other}\"; the groups are \"placement\", \"offsets\", \"base\", \"markers\" and \"tool\""
+                        ))
+                    }
+                }
+            }
+            Ok(e)
+        }
+    }
+}
+
+/// The index of a joint named by its URDF name or as `qK` (1-based).
+fn joint_index(chain: &crate::model::spatial::chain::Chain, name: &str) -> Option<usize> {
+    let n = chain.joints.len();
+    chain.joints.iter().position(|j| j.name == name).or_else(|| {
+        name.strip_prefix('q')
+            .and_then(|k| k.parse::<usize>().ok())
+            .filter(|k| (1..=n).contains(k))
+            .map(|k| k - 1)
+    })
+}
+
+/// The `[[coupling]]` tables (docs/spatial.md "Joint readings"), with the URDF's limits
+/// on θ (unbounded for a continuous joint).
+fn coupling(
+    raw: Option<&[Spanned<CouplingToml>]>,
+    chain: &crate::model::spatial::chain::Chain,
+    text: &str,
+    path: &Path,
+) -> Result<Coupling, FileError> {
+    let Some(raw) = raw else {
+        return Ok(Coupling::default());
+    };
+    let names: Vec<&str> = chain.joints.iter().map(|j| j.name.as_str()).collect();
+    let mut terms = vec![];
+    for c in raw {
+        let fail = |msg: String| Err(at(path, text, c.span(), msg));
+        let t = c.get_ref();
+        let Some(joint) = joint_index(chain, &t.joint) else {
+            return fail(format!(
+                "`coupling.joint` = \"{}\" is not a moving joint of the chain; give a URDF joint name ({}) or q1..q{}",
+                t.joint,
+                names.join(", "),
+                names.len()
+            ));
+        };
+        let Some(plus) = joint_index(chain, &t.plus) else {
+            return fail(format!(
+                "`coupling.plus` = \"{}\" is not a moving joint of the chain; give a URDF joint name ({}) or q1..q{}",
+                t.plus,
+                names.join(", "),
+                names.len()
+            ));
+        };
+        let factor = t.factor.unwrap_or(1.0);
+        if joint == plus {
+            return fail(format!("`coupling`: joint {} is coupled to itself", names[joint]));
+        }
+        if !(factor.is_finite() && factor != 0.0 && factor.abs() <= 100.0) {
+            return fail(format!(
+                "`coupling.factor` = {}: give a finite, non-zero factor of at most 100 in size",
+                shown(factor)
+            ));
+        }
+        if chain.joints[joint].kind != chain.joints[plus].kind {
+            return fail(format!(
+                "`coupling`: {} and {} are not both revolute or both prismatic",
+                names[joint], names[plus]
+            ));
+        }
+        terms.push(CouplingTerm { joint, plus, factor });
+    }
+    let n = chain.joints.len();
+    let mut c = nalgebra::DMatrix::<f64>::identity(n, n);
+    for t in &terms {
+        c[(t.joint, t.plus)] += t.factor;
+    }
+    if c.determinant().abs() < 1e-9 {
+        return Err(at(
+            path,
+            text,
+            raw[0].span(),
+            "`coupling`: these couplings give two sets of readings the same URDF angles (θ = C·q with C singular); check the factors".into(),
+        ));
+    }
+    let angle_ranges = chain
+        .joints
+        .iter()
+        .zip(&chain.ranges)
+        .map(|(j, r)| {
+            // A continuous joint (the reader's full turn) has no limit on θ.
+            if j.kind == JointKind::Revolute && *r == JointRange::FULL {
+                JointRange {
+                    min: f64::NEG_INFINITY,
+                    max: f64::INFINITY,
+                }
+            } else {
+                *r
+            }
+        })
+        .collect();
+    Ok(Coupling { terms, angle_ranges })
+}
+
+/// The readings' box under a coupling, before `joint_min`/`joint_max`: a coupled
+/// joint's θ range less each term's factor·(its plus joint's θ range), a full turn for
+/// a continuous joint (docs/spatial.md "Joint readings").
+fn given_ranges_default(chain: &mut crate::model::spatial::chain::Chain, coupling: &Coupling, urdf: &[JointRange]) {
+    for (j, r) in chain.ranges.iter_mut().enumerate() {
+        if *r == JointRange::FULL && chain.joints[j].kind == JointKind::Revolute {
+            continue;
+        }
+        let (mut lo, mut hi) = (urdf[j].min, urdf[j].max);
+        for t in coupling.terms.iter().filter(|t| t.joint == j) {
+            let p = urdf[t.plus];
+            let (a, b) = (t.factor * p.min, t.factor * p.max);
+            lo -= a.max(b);
+            hi -= a.min(b);
+        }
+        *r = JointRange { min: lo, max: hi };
+    }
+}
+
+/// The robot file's `fixed` and `[prior]` against the arm's layout (docs/spatial.md
+/// "Fixed parameters and priors"): indices of the held parameters, and the prior's
+/// standard deviation of each parameter (library units).
+fn estimation(
+    raw: &UrdfRobotToml,
+    arm: &SpatialArm,
+    unit: LengthUnit,
+    text: &str,
+    path: &Path,
+) -> Result<Estimation, FileError> {
+    use crate::model::calibration_model::{CalibrationModel, ParamKind};
+    let layout = CalibrationModel::layout(arm);
+    let names = layout.names();
+    let mut held = vec![];
+    if let Some(f) = &raw.fixed {
+        for name in f.get_ref() {
+            let Some(j) = names.iter().position(|n| n == name) else {
+                return Err(at(
+                    path,
+                    text,
+                    f.span(),
+                    format!("`fixed`: {}", crate::error::DataError::unknown_parameter(name, &names)),
+                ));
+            };
+            held.push(j);
+        }
+    }
+    held.sort_unstable();
+    held.dedup();
+    let mut prior = vec![];
+    if let Some(p) = &raw.prior {
+        let fail = |msg: String| Err(at(path, text, p.span(), msg));
+        let per_metre = unit.per_metre();
+        let length_ok = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_LENGTH_M * per_metre;
+        let angle_ok = |v: f64| v.is_finite() && v > 0.0 && v <= 180.0;
+        let raw = p.get_ref();
+        if raw.length.is_none() && raw.angle.is_none() && raw.names.as_ref().is_none_or(|n| n.is_empty()) {
+            return fail("`[prior]` gives no standard deviation: give `length`, `angle` or `names`".into());
+        }
+        if let Some(v) = raw.length.filter(|&v| !length_ok(v)) {
+            return fail(format!(
+                "`prior.length` = {}: give a standard deviation above 0 and at most {} {}",
+                shown(v),
+                MAX_LENGTH_M * per_metre,
+                unit.symbol()
+            ));
+        }
+        if let Some(v) = raw.angle.filter(|&v| !angle_ok(v)) {
+            return fail(format!(
+                "`prior.angle` = {}: give a standard deviation in degrees, above 0 and at most 180",
+                shown(v)
+            ));
+        }
+        prior = layout
+            .params
+            .iter()
+            .map(|q| match q.kind {
+                ParamKind::Length => raw.length,
+                ParamKind::Angle => raw.angle.map(f64::to_radians),
+                ParamKind::Ratio => None,
+            })
+            .collect();
+        for (name, &v) in raw.names.iter().flatten() {
+            let Some(j) = names.iter().position(|n| n == name) else {
+                return fail(format!(
+                    "`prior.names`: {}",
+                    crate::error::DataError::unknown_parameter(name, &names)
+                ));
+            };
+            if held.contains(&j) {
+                return fail(format!(
+                    "`prior.names`: {name} is also `fixed`; a fixed parameter is held at zero"
+                ));
+            }
+            let kind = layout.params[j].kind;
+            let ok = if kind == ParamKind::Angle {
+                angle_ok(v)
+            } else {
+                length_ok(v)
+            };
+            if !ok {
+                return fail(format!(
+                    "`prior.names.{name}` = {}: give a standard deviation above 0 ({})",
+                    shown(v),
+                    if kind == ParamKind::Angle {
+                        "degrees, at most 180"
+                    } else {
+                        unit.symbol()
+                    }
+                ));
+            }
+            prior[j] = Some(if kind == ParamKind::Angle { v.to_radians() } else { v });
+        }
+        for &j in &held {
+            prior[j] = None;
+        }
+    }
+    Ok(Estimation { held, prior })
 }
 
 /// The planar arm of a planar chain: its lengths and ranges in model angles (limits

@@ -5,7 +5,10 @@
 //! For moving joint J with placement error δ_J the URDF origin O becomes O·E(δ_J)
 //! (the chain's O_J = F·O with F the fixed joints before it, so F·O·E(δ_J) is the
 //! calibrated frame); a joint offset δq_J becomes O·M_J(δq_J), since
-//! M_J(q + δq) = M_J(δq)·M_J(q). The base error goes into the first joint of the path:
+//! M_J(q + δq) = M_J(δq)·M_J(q); under a `[[coupling]]` the offsets of the readings
+//! move the URDF angles by C·δq, which is what is written, so that the calibrated URDF
+//! computes the calibrated positions from θ = C·q, the angles a driver that applies the
+//! coupling publishes (docs/spatial.md "Joint readings"). The base error goes into the first joint of the path:
 //! O_1 ← E(δ_base)·O_1. Marker k becomes a fixed link `armcal_marker{k}` on the tip link
 //! at p_k + δp_k; for a pose measurement the calibrated tool frame becomes a fixed link
 //! `armcal_tool` at E(δ_tool). Numbers are written by Rust's shortest round-trip
@@ -62,52 +65,51 @@ pub fn calibrated_urdf(source: &UrdfSource, unit: LengthUnit, params: &[f64]) ->
     let arm = &source.chain;
     let mut out = source.document.clone();
     let origin = |j: &urdf_rs::Joint| crate::io::urdf_file::origin_frame(&j.origin, per_metre);
+    let blocks = arm.error_blocks();
+    // An offset δq of the readings moves the URDF angles by C·δq.
+    let offsets = blocks.offsets.map(|o| arm.coupling.angles(&params[o..o + arm.n()]));
     for (k, joint) in arm.chain.joints.iter().enumerate() {
         let Some(u) = out.joints.iter_mut().find(|u| u.name == joint.name) else {
             continue;
         };
-        let o = origin(u);
-        let new = match arm.errors {
-            ErrorModel::Placement => o * placement(&params[6 + 6 * k..12 + 6 * k]),
-            ErrorModel::Offsets => o * joint.motion(params[k]),
-        };
+        let mut new = origin(u);
+        if let Some(o) = blocks.placement {
+            new *= placement(&params[o + 6 * k..o + 6 * k + 6]);
+        }
+        if let Some(dq) = &offsets {
+            new *= joint.motion(dq[k]);
+        }
         u.origin = pose_of(&new, per_metre);
     }
-    let placement_errors = arm.errors == ErrorModel::Placement;
-    if placement_errors {
-        if let Some(&first) = source.path.first() {
-            let o = origin(&out.joints[first]);
-            // The base frame is T_join→base below the path's first joint:
-            // T⁻¹·O′ = E(δ)·T⁻¹·O gives O′ = T·E(δ)·T⁻¹·O.
-            let t = source.above;
-            let o = t * placement(&params[0..6]) * t.inverse() * o;
-            out.joints[first].origin = pose_of(&o, per_metre);
-        }
+    if let (Some(o), Some(&first)) = (blocks.base, source.path.first()) {
+        let frame = origin(&out.joints[first]);
+        // The base frame is T_join→base below the path's first joint:
+        // T⁻¹·O′ = E(δ)·T⁻¹·O gives O′ = T·E(δ)·T⁻¹·O.
+        let t = source.above;
+        let frame = t * placement(&params[o..o + 6]) * t.inverse() * frame;
+        out.joints[first].origin = pose_of(&frame, per_metre);
     }
-    // The markers or the tool frame: calibrated under placement errors, nominal with
-    // offsets only.
+    // The markers or the tool frame, calibrated by the groups that hold them.
     let tip = arm.chain.tip_link.clone();
-    let first = 6 + 6 * arm.n();
+    let tool = blocks
+        .tool
+        .map_or_else(Frame::identity, |o| placement(&params[o..o + 6]));
     match &arm.measure {
         Measure::Position { markers } => {
             for (k, p) in markers.iter().enumerate() {
                 let name = format!("armcal_marker{}", k + 1);
                 let mut at = *p;
-                if placement_errors {
-                    at += Vector3::from_column_slice(&params[first + 3 * k..first + 3 * k + 3]);
+                if let Some(o) = blocks.markers {
+                    at += Vector3::from_column_slice(&params[o + 3 * k..o + 3 * k + 3]);
                 }
-                let frame = Frame::from_parts(at.into(), Rotation3::identity());
+                let at = tool * nalgebra::Point3::from(at);
+                let frame = Frame::from_parts(at.coords.into(), Rotation3::identity());
                 out.links.push(link(&name));
                 out.joints
                     .push(fixed(format!("{name}_joint"), &tip, &name, pose_of(&frame, per_metre)));
             }
         }
         Measure::Pose => {
-            let tool = if placement_errors {
-                placement(&params[first..first + 6])
-            } else {
-                Frame::identity()
-            };
             out.links.push(link("armcal_tool"));
             out.joints.push(fixed(
                 "armcal_tool_joint".into(),
@@ -141,7 +143,7 @@ pub fn calibrated_urdf_text(robot: &Robot, params: &[f64], planar_unit: LengthUn
         (Some(arm), Some(source)) => {
             let errors = arm.errors_from_params(params);
             let mut placed = source.clone();
-            placed.chain.errors = crate::model::spatial::arm::ErrorModel::Placement;
+            placed.chain.errors = ErrorModel::placement(&placed.chain.measure);
             let full = planar_errors_as_placement(&placed.chain, &errors).map_err(|reason| FileError::Spatial {
                 path: source.file.clone(),
                 reason,

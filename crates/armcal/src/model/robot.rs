@@ -114,7 +114,33 @@ pub struct Robot {
     not_planar: Option<NotPlanar>,
     file: Option<std::path::PathBuf>,
     data: crate::model::table_layout::TableLayout,
+    estimation: Estimation,
     memo: Memo,
+}
+
+/// What the robot file says about the estimate (docs/spatial.md "Fixed parameters and
+/// priors"): the parameters held at zero, and a zero-mean Gaussian prior on others.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Estimation {
+    /// Indices into the model's layout of the parameters `fixed` holds at zero,
+    /// increasing.
+    pub held: Vec<usize>,
+    /// The prior's standard deviation of each parameter of the layout (library units:
+    /// the length unit, rad), `None` for a parameter without one; empty without
+    /// `[prior]`.
+    pub prior: Vec<Option<f64>>,
+}
+
+impl Estimation {
+    /// True when some parameter has a prior.
+    pub fn has_prior(&self) -> bool {
+        self.prior.iter().any(Option::is_some)
+    }
+
+    /// Parameter j's prior standard deviation.
+    pub fn prior_of(&self, j: usize) -> Option<f64> {
+        self.prior.get(j).copied().flatten()
+    }
 }
 
 /// A reported error value (library units: radians for an angle) within the declared
@@ -189,6 +215,7 @@ impl Robot {
             not_planar: None,
             file: None,
             data: Default::default(),
+            estimation: Estimation::default(),
             memo: Memo::default(),
         }
     }
@@ -210,6 +237,7 @@ impl Robot {
             not_planar,
             file: None,
             data: Default::default(),
+            estimation: Estimation::default(),
             memo: Memo::default(),
         }
     }
@@ -225,6 +253,17 @@ impl Robot {
     pub fn with_data_layout(mut self, layout: crate::model::table_layout::TableLayout) -> Robot {
         self.data = layout;
         self
+    }
+
+    /// The robot, with `estimation` (the robot file's `fixed` and `[prior]`).
+    pub fn with_estimation(mut self, estimation: Estimation) -> Robot {
+        self.estimation = estimation;
+        self
+    }
+
+    /// The parameters held at zero and the prior ([`Estimation`]).
+    pub fn estimation(&self) -> &Estimation {
+        &self.estimation
     }
 
     /// The layout of the robot's measurement and target files (the robot file's
@@ -679,12 +718,7 @@ impl Robot {
         let mut reported = vec![0.0; params.len()];
         for (name, v) in values {
             let Some(j) = params.iter().position(|p| &p.name == name) else {
-                return Err(DataError::UnknownParameter {
-                    name: name.clone(),
-                    first: params.first().map_or(String::new(), |p| p.name.clone()),
-                    last: params.last().map_or(String::new(), |p| p.name.clone()),
-                    count: params.len(),
-                });
+                return Err(DataError::unknown_parameter(name, &self.parameter_names()));
             };
             check_error_bound(&params[j], *v, self.unit)?;
             reported[j] = *v;
@@ -708,12 +742,7 @@ impl Robot {
             params
                 .iter()
                 .position(|p| p.name == name)
-                .ok_or_else(|| DataError::UnknownParameter {
-                    name: name.to_string(),
-                    first: params.first().map_or(String::new(), |p| p.name.clone()),
-                    last: params.last().map_or(String::new(), |p| p.name.clone()),
-                    count: params.len(),
-                })
+                .ok_or_else(|| DataError::unknown_parameter(name, &self.parameter_names()))
         };
         let lib = |i: usize, v: f64| {
             if params[i].kind == ParamKind::Angle {
@@ -859,7 +888,7 @@ impl Robot {
     pub fn is_base_parameter(&self, j: usize) -> bool {
         match &self.model {
             RobotModel::Planar(arm) => j >= 2 * arm.n(),
-            RobotModel::Spatial { arm, .. } => arm.errors == crate::model::spatial::arm::ErrorModel::Placement && j < 6,
+            RobotModel::Spatial { arm, .. } => arm.errors.base && j < 6,
         }
     }
 

@@ -318,7 +318,7 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
         h.push_str("<figcaption>Correlations of the identified errors. Strong correlations mean the poses do not separate those parameters.</figcaption></figure>");
     }
     if !rep.fixed.is_empty() {
-        h.push_str("<h2>Held at zero (not identifiable)</h2><table><tr><th class=\"l\">parameter</th><th class=\"l\">absorbed into</th></tr>");
+        h.push_str("<h2>Held at zero (not identifiable, or fixed by the robot file)</h2><table><tr><th class=\"l\">parameter</th><th class=\"l\">absorbed into</th></tr>");
         for (name, into) in rep.fixed {
             let into = if into.is_empty() {
                 "nothing (no effect on the measurements)".to_string()

@@ -4,13 +4,15 @@
 //! kinematics apply with no spatial branch.
 //!
 //! # The model
-//! With placement errors (`errors = "placement"`) the frame of the tool is
+//! The readings q map to URDF angles θ = C·q ([`Coupling`]; C = I without one). With
+//! every error group (docs/spatial.md "Error groups") the frame of the tool is
 //!
-//! T(q, π) = E(δ_base)·Π_j [O_j·E(δ_j)·M_j(q_j)]·T_tip·E(δ_tool),
+//! T(q, π) = E(δ_base)·Π_j [O_j·E(δ_j)·M_j(θ_j + (C·δq)_j)]·T_tip·E(δ_tool),
 //!
-//! E(δ) of [`placement`]; marker k is observed at x_k = T(q, π)·(p_k + δp_k) (the tool
-//! error is then not used: a marker's own offset absorbs it). With joint offsets only
-//! (`errors = "offsets"`), T(q, π) = Π_j [O_j·M_j(q_j + δq_j)]·T_tip.
+//! E(δ) of [`placement`]; marker k is observed at x_k = T(q, π)·(p_k + δp_k). A group
+//! left out is the identity (δ = 0) and has no parameters: `errors = "placement"` is
+//! base + placement + markers (or tool for a pose), `errors = "offsets"` the δq alone.
+//! An offset δq_J is a reading's zero error, so it enters through C like the reading.
 //!
 //! # The Jacobians
 //! Let A be the frame just before an error frame E(δ) and F = A·E(δ) the frame just after,
@@ -21,7 +23,8 @@
 //!
 //! so a rotation parameter's column is w × (x − o_F) for a position and w for the
 //! orientation (a world-frame angular velocity). A revolute joint (or its offset)
-//! turns about w = R_F·a_j, a prismatic one moves x by R_F·a_j.
+//! turns about w = R_F·a_j, a prismatic one moves x by R_F·a_j: that is ∂f/∂θ_j, and a
+//! reading's column (or its offset's) is ∂f/∂q_i = Σ_j ∂f/∂θ_j·C_ji.
 //!
 //! # Orientation
 //! A pose observation is (t, ρ) with ρ = log R the rotation vector (the log map of
@@ -47,14 +50,155 @@ pub enum Measure {
     Pose,
 }
 
-/// Which geometric errors the model carries.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ErrorModel {
-    /// Six placement errors per moving joint, the base, each marker (three) or the tool.
-    #[default]
-    Placement,
-    /// One offset per moving joint.
-    Offsets,
+/// Which geometric errors the model carries: a union of the groups of docs/spatial.md
+/// "Error groups". The parameter vector holds the groups' blocks in this order: base (6),
+/// placement (6 per moving joint), offsets (one per moving joint, in readings),
+/// markers (3 per marker), tool (6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ErrorModel {
+    /// E(δ_base) before the first joint.
+    pub base: bool,
+    /// E(δ_J) after every moving joint's origin (six per joint).
+    pub placement: bool,
+    /// δq_J per moving joint, added to the readings: θ = C·(q + δq).
+    pub offsets: bool,
+    /// δp_k per marker (position measurements).
+    pub markers: bool,
+    /// E(δ_tool) after the tip frame (before the markers of a position measurement).
+    pub tool: bool,
+}
+
+impl ErrorModel {
+    /// `errors = "offsets"`: one offset per moving joint.
+    pub const OFFSETS: ErrorModel = ErrorModel {
+        base: false,
+        placement: false,
+        offsets: true,
+        markers: false,
+        tool: false,
+    };
+
+    /// `errors = "placement"` (the default): the base, six per joint, and each marker
+    /// (a position measurement) or the tool (a pose).
+    pub fn placement(measure: &Measure) -> ErrorModel {
+        let pose = *measure == Measure::Pose;
+        ErrorModel {
+            base: true,
+            placement: true,
+            offsets: false,
+            markers: !pose,
+            tool: pose,
+        }
+    }
+
+    /// The groups' names, in the parameter vector's order.
+    pub fn groups(&self) -> Vec<&'static str> {
+        [
+            (self.base, "base"),
+            (self.placement, "placement"),
+            (self.offsets, "offsets"),
+            (self.markers, "markers"),
+            (self.tool, "tool"),
+        ]
+        .into_iter()
+        .filter_map(|(on, name)| on.then_some(name))
+        .collect()
+    }
+}
+
+/// Where each group's block starts in the parameter vector ([`ErrorModel`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Blocks {
+    /// The base's six.
+    pub base: Option<usize>,
+    /// The joints' six each.
+    pub placement: Option<usize>,
+    /// The joints' offsets.
+    pub offsets: Option<usize>,
+    /// The markers' three each.
+    pub markers: Option<usize>,
+    /// The tool's six.
+    pub tool: Option<usize>,
+    /// The parameter count.
+    pub len: usize,
+}
+
+/// One term of a joint coupling: θ_joint gains factor·q_plus.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingTerm {
+    /// The coupled joint (0-based).
+    pub joint: usize,
+    /// The joint whose reading is added (0-based).
+    pub plus: usize,
+    /// The factor (1 for FANUC's J2/J3 interaction).
+    pub factor: f64,
+}
+
+/// Controller readings to URDF joint angles (docs/spatial.md "Joint readings"):
+/// θ = C·q with C = I + Σ_t factor_t·e_joint·e_plusᵀ. A plan, a measurement and an
+/// offset δq_J hold readings; the URDF's limits apply to θ.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Coupling {
+    /// The terms (none: θ = q).
+    pub terms: Vec<CouplingTerm>,
+    /// The URDF's limits on θ, enforced beside the readings' box (`Chain::ranges`);
+    /// unbounded for a continuous joint; empty without terms.
+    pub angle_ranges: Vec<JointRange>,
+}
+
+impl Coupling {
+    /// True when readings are the URDF's angles (no term).
+    pub fn is_identity(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// θ = C·q into `theta`.
+    pub fn angles_into(&self, q: &[f64], theta: &mut Vec<f64>) {
+        theta.clear();
+        theta.extend_from_slice(q);
+        for t in &self.terms {
+            theta[t.joint] += t.factor * q[t.plus];
+        }
+    }
+
+    /// θ = C·q.
+    pub fn angles(&self, q: &[f64]) -> Vec<f64> {
+        let mut theta = Vec::with_capacity(q.len());
+        self.angles_into(q, &mut theta);
+        theta
+    }
+
+    /// Columns ∂f/∂θ_j at `col + j` become ∂f/∂q_i = Σ_j ∂f/∂θ_j·C_ji, in place.
+    fn to_readings(&self, out: &mut DMatrixViewMut<'_, f64>, col: usize) {
+        if self.terms.is_empty() {
+            return;
+        }
+        let rows = out.nrows();
+        let originals: Vec<(usize, f64, Vec<f64>)> = self
+            .terms
+            .iter()
+            .map(|t| (t.plus, t.factor, out.column(col + t.joint).iter().copied().collect()))
+            .collect();
+        for (plus, factor, v) in originals {
+            for (r, x) in v.iter().enumerate().take(rows) {
+                out[(r, col + plus)] += factor * x;
+            }
+        }
+    }
+
+    /// The first joint j whose θ_j is outside the URDF's limits, with θ_j.
+    pub fn violation(&self, q: &[f64]) -> Option<(usize, f64)> {
+        if self.terms.is_empty() {
+            return None;
+        }
+        let theta = self.angles(q);
+        // A continuous joint's range is unbounded here.
+        theta
+            .iter()
+            .zip(&self.angle_ranges)
+            .position(|(&a, r)| !r.contains(a))
+            .map(|j| (j, theta[j]))
+    }
 }
 
 /// A box in the base frame that the measuring device sees.
@@ -79,7 +223,7 @@ impl Box3 {
 /// A spatial serial arm and how it is observed (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpatialArm {
-    /// The kinematic chain, in the length unit.
+    /// The kinematic chain, in the length unit; its ranges are the readings' box.
     pub chain: Chain,
     /// What is measured.
     pub measure: Measure,
@@ -87,16 +231,25 @@ pub struct SpatialArm {
     pub errors: ErrorModel,
     /// The box the device sees, if any: every marker (or the tip) must lie in it.
     pub region: Option<Box3>,
+    /// Readings to URDF angles (none: the readings are the angles).
+    pub coupling: Coupling,
 }
 
 impl SpatialArm {
-    /// Checks a plan against the arm: n joints per pose, finite, within the ranges, at
-    /// least one pose.
+    /// Checks a plan against the arm: n joints per pose, finite, within the readings'
+    /// ranges and, under a coupling, the URDF's limits on θ, at least one pose.
     pub fn check_plan(&self, plan: &crate::model::plan::Plan) -> Result<(), crate::error::DataError> {
         use crate::error::DataError;
         if plan.m() == 0 {
             return Err(DataError::Empty);
         }
+        let shown = |j: usize, x: f64| {
+            if self.joint_kind(j) == JointKind::Revolute {
+                x.to_degrees()
+            } else {
+                x
+            }
+        };
         for (i, q) in plan.poses().enumerate() {
             if q.len() != self.n() {
                 return Err(DataError::PoseWidth {
@@ -107,21 +260,24 @@ impl SpatialArm {
             }
             for (j, (&v, r)) in q.iter().zip(&self.chain.ranges).enumerate() {
                 if !r.contains(v) {
-                    let shown = |x: f64| {
-                        if self.joint_kind(j) == JointKind::Revolute {
-                            x.to_degrees()
-                        } else {
-                            x
-                        }
-                    };
                     return Err(DataError::OutsideLimits {
                         pose: i + 1,
                         joint: j + 1,
-                        value_deg: shown(v),
-                        min_deg: shown(r.min),
-                        max_deg: shown(r.max),
+                        value_deg: shown(j, v),
+                        min_deg: shown(j, r.min),
+                        max_deg: shown(j, r.max),
                     });
                 }
+            }
+            if let Some((j, theta)) = self.coupling.violation(q) {
+                let r = self.coupling.angle_ranges[j];
+                return Err(DataError::CoupledOutsideLimits {
+                    pose: i + 1,
+                    joint: j + 1,
+                    value_deg: shown(j, theta),
+                    min_deg: shown(j, r.min),
+                    max_deg: shown(j, r.max),
+                });
             }
         }
         Ok(())
@@ -134,12 +290,7 @@ impl SpatialArm {
         let mut params = vec![0.0; layout.len()];
         for (name, v) in values {
             let Some(j) = layout.params.iter().position(|p| &p.name == name) else {
-                return Err(crate::error::DataError::UnknownParameter {
-                    name: name.clone(),
-                    first: layout.params.first().map_or(String::new(), |p| p.name.clone()),
-                    last: layout.params.last().map_or(String::new(), |p| p.name.clone()),
-                    count: layout.len(),
-                });
+                return Err(crate::error::DataError::unknown_parameter(name, &layout.names()));
             };
             params[j] = if layout.params[j].kind == ParamKind::Angle {
                 v.to_radians()
@@ -158,22 +309,51 @@ struct Site {
     after: Frame,
 }
 
+/// One error site's frame E(δ) and the local axis Rz(φ_z)·Ry(φ_y)·e_y of its φ_y
+/// column (module docs).
+#[derive(Clone, Copy)]
+struct ErrorFrame {
+    frame: Frame,
+    y_axis: Vector3<f64>,
+}
+
+impl ErrorFrame {
+    fn of(d: &[f64]) -> ErrorFrame {
+        let y_axis = if d[4] == 0.0 && d[5] == 0.0 {
+            Vector3::y()
+        } else {
+            (Rotation3::from_axis_angle(&Vector3::z_axis(), d[5])
+                * Rotation3::from_axis_angle(&Vector3::y_axis(), d[4]))
+            .matrix()
+            .column(1)
+            .into_owned()
+        };
+        ErrorFrame {
+            frame: placement(d),
+            y_axis,
+        }
+    }
+}
+
 /// What an evaluation needs of π alone, computed once per parameter vector: the error
-/// frame E(δ) of every site (base, joints, tool) and the local axis Rz(φ_z)·Ry(φ_y)·e_y
-/// of its φ_y column (module docs).
+/// frames of the base, the joints and the tool, and the offsets in URDF angles C·δq.
 struct ErrorFrames {
-    frames: Vec<Frame>,
-    y_axes: Vec<Vector3<f64>>,
+    base: Option<ErrorFrame>,
+    joints: Vec<ErrorFrame>,
+    tool: Option<ErrorFrame>,
+    offsets: Vec<f64>,
 }
 
 /// The frames of one evaluation of the chain.
 struct Walk {
     /// The base, then one per joint (F_j is the frame the joint's axis lives in).
     sites: Vec<Site>,
-    /// The tool site (pose, placement errors).
+    /// The tool site (tool errors).
     tool: Option<Site>,
     /// T(q, π).
     end: Frame,
+    /// θ = C·q.
+    theta: Vec<f64>,
 }
 
 impl SpatialArm {
@@ -190,94 +370,104 @@ impl SpatialArm {
         }
     }
 
-    fn placement_params(&self) -> usize {
-        6 + 6 * self.n()
-            + match &self.measure {
-                Measure::Position { markers } => 3 * markers.len(),
-                Measure::Pose => 6,
-            }
+    /// Where each error group's block starts ([`ErrorModel`]).
+    pub fn error_blocks(&self) -> Blocks {
+        let mut at = 0;
+        let mut block = |on: bool, size: usize| {
+            on.then(|| {
+                at += size;
+                at - size
+            })
+        };
+        let e = self.errors;
+        let base = block(e.base, 6);
+        let placement = block(e.placement, 6 * self.n());
+        let offsets = block(e.offsets, self.n());
+        let markers = block(e.markers, 3 * self.markers());
+        let tool = block(e.tool, 6);
+        Blocks {
+            base,
+            placement,
+            offsets,
+            markers,
+            tool,
+            len: at,
+        }
     }
 
-    /// The parameter names of docs/spatial.md ("Files", errors): `d_px_base` … `d_phiz_base`,
-    /// `d_px_J` … `d_phiz_J` per joint J, `d_px_marker{k}` … or `d_px_tool` …; or `d_q_J`.
+    /// The parameter names of docs/spatial.md ("Files", errors), group by group:
+    /// `d_px_base` … `d_phiz_base`, `d_px_J` … `d_phiz_J` per joint J, `d_q_J`,
+    /// `d_px_marker{k}` …, `d_px_tool` ….
     pub fn param_names(&self) -> Vec<String> {
         self.layout().names()
     }
 
-    /// The error frames of π (none for the offsets model).
+    /// The error frames of π.
     fn error_frames(&self, params: &[f64]) -> ErrorFrames {
-        let sites = match (self.errors, &self.measure) {
-            (ErrorModel::Offsets, _) => 0,
-            (ErrorModel::Placement, Measure::Pose) => self.n() + 2,
-            (ErrorModel::Placement, Measure::Position { .. }) => self.n() + 1,
+        let b = self.error_blocks();
+        let site = |o: usize| ErrorFrame::of(&params[o..o + 6]);
+        let offsets = match b.offsets {
+            Some(o) => self.coupling.angles(&params[o..o + self.n()]),
+            None => vec![],
         };
-        let delta = |s: usize| &params[6 * s..6 * s + 6];
         ErrorFrames {
-            frames: (0..sites).map(|s| placement(delta(s))).collect(),
-            y_axes: (0..sites)
-                .map(|s| {
-                    let d = delta(s);
-                    if d[4] == 0.0 && d[5] == 0.0 {
-                        Vector3::y()
-                    } else {
-                        (Rotation3::from_axis_angle(&Vector3::z_axis(), d[5])
-                            * Rotation3::from_axis_angle(&Vector3::y_axis(), d[4]))
-                        .matrix()
-                        .column(1)
-                        .into_owned()
-                    }
-                })
-                .collect(),
+            base: b.base.map(site),
+            joints: b
+                .placement
+                .map_or_else(Vec::new, |o| (0..self.n()).map(|j| site(o + 6 * j)).collect()),
+            tool: b.tool.map(site),
+            offsets,
         }
     }
 
     fn walk(&self, q: &[f64], params: &[f64]) -> Walk {
-        self.walk_with(q, params, &self.error_frames(params))
+        self.walk_with(q, &self.error_frames(params))
     }
 
     /// The frames of the chain at q, with the error frames of π precomputed.
-    fn walk_with(&self, q: &[f64], params: &[f64], errors: &ErrorFrames) -> Walk {
+    fn walk_with(&self, q: &[f64], errors: &ErrorFrames) -> Walk {
         let mut walk = Walk {
             sites: Vec::with_capacity(self.n() + 1),
             tool: None,
             end: Frame::identity(),
+            theta: Vec::with_capacity(self.n()),
         };
-        self.walk_into(q, params, errors, &mut walk);
+        self.walk_into(q, errors, &mut walk);
         walk
     }
 
     /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
-    fn walk_into(&self, q: &[f64], params: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
-        let n = self.n();
+    fn walk_into(&self, q: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
+        self.coupling.angles_into(q, &mut walk.theta);
         let sites = &mut walk.sites;
         sites.clear();
         let mut t = Frame::identity();
-        let placement_errors = self.errors == ErrorModel::Placement;
-        if placement_errors {
-            let after = errors.frames[0];
-            sites.push(Site { before: t, after });
-            t = after;
-        } else {
-            sites.push(Site { before: t, after: t });
+        match &errors.base {
+            Some(e) => {
+                let after = e.frame;
+                sites.push(Site { before: t, after });
+                t = after;
+            }
+            None => sites.push(Site { before: t, after: t }),
         }
         for (j, joint) in self.chain.joints.iter().enumerate() {
             let before = t * joint.origin;
-            let (after, qj) = if placement_errors {
-                (before * errors.frames[j + 1], q[j])
-            } else {
-                (before, q[j] + params[j])
+            let after = match errors.joints.get(j) {
+                Some(e) => before * e.frame,
+                None => before,
             };
+            let qj = walk.theta[j] + errors.offsets.get(j).copied().unwrap_or(0.0);
             sites.push(Site { before, after });
             t = after * joint.motion(qj);
         }
         t *= self.chain.tip;
-        let mut tool = None;
-        if placement_errors && self.measure == Measure::Pose {
-            let after = t * errors.frames[n + 1];
-            tool = Some(Site { before: t, after });
-            t = after;
+        walk.tool = errors.tool.as_ref().map(|e| Site {
+            before: t,
+            after: t * e.frame,
+        });
+        if let Some(tool) = &walk.tool {
+            t = tool.after;
         }
-        walk.tool = tool;
         walk.end = t;
     }
 
@@ -292,8 +482,8 @@ impl SpatialArm {
             return end.translation.vector;
         };
         let mut p = markers[k];
-        if self.errors == ErrorModel::Placement {
-            let o = 6 + 6 * self.n() + 3 * k;
+        if let Some(o) = self.error_blocks().markers {
+            let o = o + 3 * k;
             p += Vector3::new(params[o], params[o + 1], params[o + 2]);
         }
         (end * Point3::from(p)).coords
@@ -333,7 +523,7 @@ impl SpatialArm {
         }
     }
 
-    /// ∂f/∂π from the frames of one walk (module docs).
+    /// ∂f/∂π from the frames of one walk (module docs), group by group.
     fn jacobian_of(
         &self,
         walk: &Walk,
@@ -345,35 +535,33 @@ impl SpatialArm {
         self.points_into(&walk.end, params, points);
         let points = &points[..];
         out.fill(0.0);
-        match self.errors {
-            ErrorModel::Placement => {
-                for (s, site) in walk.sites.iter().enumerate() {
-                    self.site_columns(site, &errors.y_axes[s], points, &mut out, 6 * s);
-                }
-                let first = 6 + 6 * self.n();
-                match &self.measure {
-                    Measure::Position { markers } => {
-                        let r = walk.end.rotation.matrix();
-                        for k in 0..markers.len() {
-                            for i in 0..3 {
-                                for c in 0..3 {
-                                    out[(3 * k + c, first + 3 * k + i)] = r[(c, i)];
-                                }
-                            }
-                        }
-                    }
-                    Measure::Pose => {
-                        if let Some(tool) = &walk.tool {
-                            self.site_columns(tool, &errors.y_axes[self.n() + 1], points, &mut out, first);
-                        }
+        let b = self.error_blocks();
+        if let (Some(col), Some(e)) = (b.base, &errors.base) {
+            self.site_columns(&walk.sites[0], &e.y_axis, points, &mut out, col);
+        }
+        if let Some(col) = b.placement {
+            for (j, e) in errors.joints.iter().enumerate() {
+                self.site_columns(&walk.sites[j + 1], &e.y_axis, points, &mut out, col + 6 * j);
+            }
+        }
+        if let Some(col) = b.offsets {
+            for j in 0..self.n() {
+                self.joint_column(j, &walk.sites[j + 1], points, &mut out, col + j);
+            }
+            self.coupling.to_readings(&mut out, col);
+        }
+        if let (Some(col), Measure::Position { markers }) = (b.markers, &self.measure) {
+            let r = walk.end.rotation.matrix();
+            for k in 0..markers.len() {
+                for i in 0..3 {
+                    for c in 0..3 {
+                        out[(3 * k + c, col + 3 * k + i)] = r[(c, i)];
                     }
                 }
             }
-            ErrorModel::Offsets => {
-                for j in 0..self.n() {
-                    self.joint_column(j, &walk.sites[j + 1], points, &mut out, j);
-                }
-            }
+        }
+        if let (Some(col), Some(tool), Some(e)) = (b.tool, &walk.tool, &errors.tool) {
+            self.site_columns(tool, &e.y_axis, points, &mut out, col);
         }
     }
 
@@ -417,7 +605,7 @@ impl SpatialArm {
         }
     }
 
-    /// Writes the column of joint j's motion (its variable or its offset).
+    /// Writes the column ∂f/∂θ_j of joint j's motion (its angle or its offset).
     fn joint_column(
         &self,
         j: usize,
@@ -458,7 +646,8 @@ impl CalibrationModel for SpatialArm {
 
     fn layout(&self) -> ParamLayout {
         let scale = self.length_scale();
-        let mut params = Vec::with_capacity(self.placement_params());
+        let b = self.error_blocks();
+        let mut params = Vec::with_capacity(b.len);
         let six = |site: &str, params: &mut Vec<Param>| {
             for (axis, kind) in [
                 ("px", ParamKind::Length),
@@ -475,40 +664,40 @@ impl CalibrationModel for SpatialArm {
                 });
             }
         };
-        match self.errors {
-            ErrorModel::Placement => {
-                six("base", &mut params);
-                for j in &self.chain.joints {
-                    six(&j.name, &mut params);
-                }
-                match &self.measure {
-                    Measure::Position { markers } => {
-                        for k in 1..=markers.len() {
-                            for axis in ["px", "py", "pz"] {
-                                params.push(Param {
-                                    name: format!("d_{axis}_marker{k}"),
-                                    kind: ParamKind::Length,
-                                    scale: 1.0,
-                                });
-                            }
-                        }
-                    }
-                    Measure::Pose => six("tool", &mut params),
-                }
+        if b.base.is_some() {
+            six("base", &mut params);
+        }
+        if b.placement.is_some() {
+            for j in &self.chain.joints {
+                six(&j.name, &mut params);
             }
-            ErrorModel::Offsets => {
-                for j in &self.chain.joints {
-                    let (kind, s) = match j.kind {
-                        JointKind::Revolute => (ParamKind::Angle, scale),
-                        JointKind::Prismatic => (ParamKind::Length, 1.0),
-                    };
+        }
+        if b.offsets.is_some() {
+            for j in &self.chain.joints {
+                let (kind, s) = match j.kind {
+                    JointKind::Revolute => (ParamKind::Angle, scale),
+                    JointKind::Prismatic => (ParamKind::Length, 1.0),
+                };
+                params.push(Param {
+                    name: format!("d_q_{}", j.name),
+                    kind,
+                    scale: s,
+                });
+            }
+        }
+        if b.markers.is_some() {
+            for k in 1..=self.markers() {
+                for axis in ["px", "py", "pz"] {
                     params.push(Param {
-                        name: format!("d_q_{}", j.name),
-                        kind,
-                        scale: s,
+                        name: format!("d_{axis}_marker{k}"),
+                        kind: ParamKind::Length,
+                        scale: 1.0,
                     });
                 }
             }
+        }
+        if b.tool.is_some() {
+            six("tool", &mut params);
         }
         ParamLayout { params }
     }
@@ -523,10 +712,7 @@ impl CalibrationModel for SpatialArm {
     }
 
     fn param_count(&self) -> usize {
-        match self.errors {
-            ErrorModel::Placement => self.placement_params(),
-            ErrorModel::Offsets => self.n(),
-        }
+        self.error_blocks().len
     }
 
     fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]) {
@@ -536,7 +722,7 @@ impl CalibrationModel for SpatialArm {
 
     fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
         let errors = self.error_frames(params);
-        let walk = self.walk_with(q, params, &errors);
+        let walk = self.walk_with(q, &errors);
         self.observe(&walk.end, params, f);
         self.jacobian_of(&walk, params, &errors, &mut Vec::new(), jacobian);
     }
@@ -553,10 +739,10 @@ impl CalibrationModel for SpatialArm {
         let Some(first) = poses.get(..n) else {
             return;
         };
-        let mut walk = self.walk_with(first, params, &errors);
+        let mut walk = self.walk_with(first, &errors);
         let mut points = Vec::with_capacity(self.markers().max(1));
         for (i, q) in poses.chunks_exact(n).enumerate() {
-            self.walk_into(q, params, &errors, &mut walk);
+            self.walk_into(q, &errors, &mut walk);
             self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
             self.jacobian_of(&walk, params, &errors, &mut points, jacobian.rows_mut(i * d, d));
         }
@@ -564,10 +750,11 @@ impl CalibrationModel for SpatialArm {
 
     fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
         let errors = self.error_frames(params);
-        let walk = self.walk_with(q, params, &errors);
+        let walk = self.walk_with(q, &errors);
         self.jacobian_of(&walk, params, &errors, &mut Vec::new(), out);
     }
 
+    /// ∂f/∂q of the readings: the columns ∂f/∂θ times C.
     fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
         let walk = self.walk(q, params);
         let points = self.points(&walk.end, params);
@@ -575,6 +762,7 @@ impl CalibrationModel for SpatialArm {
         for j in 0..self.n() {
             self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
         }
+        self.coupling.to_readings(&mut out, 0);
     }
 
     fn residual(&self, observed: &[f64], predicted: &[f64], out: &mut [f64]) {
@@ -617,9 +805,13 @@ impl CalibrationModel for SpatialArm {
         self.chain.joints[j].kind
     }
 
-    /// Within the joint ranges, and every observed point inside the region.
+    /// Within the readings' ranges, within the URDF's limits under a coupling, and
+    /// every observed point inside the region.
     fn pose_allowed(&self, q: &[f64]) -> bool {
         if q.len() != self.n() || !q.iter().zip(&self.chain.ranges).all(|(&a, r)| r.contains(a)) {
+            return false;
+        }
+        if self.coupling.violation(q).is_some() {
             return false;
         }
         let Some(region) = &self.region else {
@@ -666,20 +858,66 @@ mod tests {
         }
     }
 
+    /// Every error model (the two string forms, every group, the industrial recipe),
+    /// for both measurements, with and without a coupling of joint 3 to joint 2.
     fn arms(seed: &[f64]) -> Vec<SpatialArm> {
         let chain = random_chain(seed, 1);
         let position = Measure::Position {
             markers: vec![Vector3::new(30.0, 0.0, 10.0), Vector3::new(-20.0, 40.0, 5.0)],
         };
+        let all = ErrorModel {
+            base: true,
+            placement: true,
+            offsets: true,
+            markers: true,
+            tool: true,
+        };
+        let recipe = ErrorModel {
+            base: true,
+            offsets: true,
+            markers: true,
+            ..ErrorModel::OFFSETS
+        };
+        let couplings = [
+            Coupling::default(),
+            Coupling {
+                terms: vec![
+                    CouplingTerm {
+                        joint: 2,
+                        plus: 1,
+                        factor: 1.0,
+                    },
+                    CouplingTerm {
+                        joint: 3,
+                        plus: 1,
+                        factor: -0.5,
+                    },
+                ],
+                angle_ranges: vec![JointRange::FULL; 4],
+            },
+        ];
         let mut out = vec![];
         for measure in [position, Measure::Pose] {
-            for errors in [ErrorModel::Placement, ErrorModel::Offsets] {
-                out.push(SpatialArm {
-                    chain: chain.clone(),
-                    measure: measure.clone(),
-                    errors,
-                    region: None,
-                });
+            let pose = measure == Measure::Pose;
+            for errors in [
+                ErrorModel::placement(&measure),
+                ErrorModel::OFFSETS,
+                ErrorModel { markers: !pose, ..all },
+                ErrorModel {
+                    markers: !pose,
+                    tool: pose,
+                    ..recipe
+                },
+            ] {
+                for coupling in &couplings {
+                    out.push(SpatialArm {
+                        chain: chain.clone(),
+                        measure: measure.clone(),
+                        errors,
+                        region: None,
+                        coupling: coupling.clone(),
+                    });
+                }
             }
         }
         out
@@ -706,6 +944,25 @@ mod tests {
             }
         }
 
+        /// An offset is a reading's zero error, coupling or not: f(q, δq) = f(q + δq, 0).
+        #[test]
+        fn offsets_are_errors_of_the_readings(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 4),
+            dq in prop::collection::vec(-0.1f64..0.1, 4),
+        ) {
+            for arm in arms(&seed).into_iter().filter(|a| a.errors == ErrorModel::OFFSETS) {
+                let d = arm.obs_dim();
+                let (mut a, mut b) = (vec![0.0; d], vec![0.0; d]);
+                arm.predict(&q, &dq, &mut a);
+                let shifted: Vec<f64> = q.iter().zip(&dq).map(|(x, e)| x + e).collect();
+                arm.predict(&shifted, &[0.0; 4], &mut b);
+                for c in 0..d {
+                    prop_assert!((a[c] - b[c]).abs() < 1e-9 * (1.0 + b[c].abs()));
+                }
+            }
+        }
+
         /// The residual is the inverse of the displacement: (f ⊕ δ) ⊖ f = δ.
         #[test]
         fn residual_inverts_displace(
@@ -713,7 +970,8 @@ mod tests {
             q in prop::collection::vec(-3.0f64..3.0, 4),
             delta in prop::collection::vec(-0.3f64..0.3, 6),
         ) {
-            let arm = &arms(&seed)[2];
+            let arms = arms(&seed);
+            let arm = arms.iter().find(|a| a.measure == Measure::Pose).expect("a pose arm");
             let mut f = [0.0; 6];
             arm.predict(&q, &vec![0.0; arm.param_count()], &mut f);
             let (mut y, mut r) = ([0.0; 6], [0.0; 6]);
@@ -731,7 +989,7 @@ mod tests {
         let q = [0.3, -0.2, 1.1, 2.0];
         for arm in arms(&seed) {
             let end = arm.end_frame(&q, &vec![0.0; arm.param_count()]);
-            let nominal = arm.chain.forward(&q);
+            let nominal = arm.chain.forward(&arm.coupling.angles(&q));
             assert!((end.to_homogeneous() - nominal.to_homogeneous()).amax() < 1e-12);
         }
     }
