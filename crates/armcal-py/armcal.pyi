@@ -6,7 +6,7 @@ dicts with the keys of the matching CLI command's ``--json`` document
 """
 
 from os import PathLike
-from typing import Any, Literal, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Literal, Mapping, Optional, Sequence, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -17,6 +17,139 @@ _Path = Union[str, "PathLike[str]"]
 _Array = npt.ArrayLike
 _Errors = Union[Mapping[str, Any], _Path]
 _Result = dict[str, Any]
+_F64 = npt.NDArray[np.float64]
+_Progress = Callable[[int, int], object]
+
+class PlanResult(TypedDict):
+    """The ``plan --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
+    certificate: Optional[Any]
+    certified_lower_bound: Optional[Any]
+    chosen_m: Optional[Any]
+    criterion: str
+    d_efficiency: Optional[float]
+    distinct: int
+    efficiency_bound: Optional[Any]
+    efficiency_bound_kind: Optional[Any]
+    efficiency_one_possible: Optional[bool]
+    fallbacks: list[Any]
+    inside_region: bool
+    limitations: list[Any]
+    m: int
+    max_abs_q_deg: float
+    method: str
+    model: Literal["planar", "spatial"]
+    n: int
+    p: int
+    poses: _F64
+    predicted: dict[str, Any]
+
+class EvaluateResult(TypedDict):
+    """The ``evaluate --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
+    condition_number: float
+    d_efficiency: float
+    det_c: Optional[float]
+    det_d: Optional[float]
+    det_s: Optional[float]
+    efficiency_bound: Optional[float]
+    efficiency_bound_kind: Optional[str]
+    identifiable: bool
+    log_det: float
+    m: int
+    max_offdiag: Optional[float]
+    model: Literal["planar", "spatial"]
+    n: int
+    observability: dict[str, Any]
+    p: int
+    predicted: dict[str, Any]
+    rank: int
+    reason: Optional[Any]
+    test_poses: Optional[Any]
+
+class ParameterRow(TypedDict):
+    """One identified parameter of ``identify``: estimate, standard error (posterior
+    under a ``[prior]``), unit and 95 % interval."""
+    name: str
+    estimate: float
+    std: Optional[float]
+    unit: str
+    lower: Optional[float]
+    upper: Optional[float]
+    prior: bool
+
+class FixedRow(TypedDict):
+    """A parameter held at zero: by the rank (absorbed into others) or by ``fixed``."""
+    name: str
+    absorbed_into: list[str]
+    coefficients: _F64 | list[float]
+    held_by: Literal["rank", "fixed"]
+
+class WarningRow(TypedDict):
+    kind: str
+    message: str
+
+class IdentifyResult(TypedDict):
+    """The ``identify --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
+    base: Optional[Any]
+    base_std: Optional[Any]
+    condition_number: float
+    converged: bool
+    covariance: Optional[_F64]
+    dl: Optional[_F64]
+    dl_std: Optional[_F64]
+    dq: Optional[_F64]
+    dq_std: Optional[_F64]
+    dtheta: Optional[_F64]
+    dtheta_std: Optional[_F64]
+    fixed: list[FixedRow]
+    iterations: int
+    m: int
+    max_angle_residual: Optional[Any]
+    max_residual: float
+    method: str
+    model: Literal["planar", "spatial"]
+    n: int
+    nominal_rms_residual: float
+    parameters: list[ParameterRow]
+    rms_residual: float
+    robust: Optional[Any]
+    sigma_hat: Optional[float]
+    sigma_scale: Optional[float]
+    validation: Optional[Any]
+    warnings: list[WarningRow]
+
+class SimulateResult(TypedDict):
+    """The ``simulate --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
+    base_std: Optional[Any]
+    dl_bias: Optional[_F64]
+    dl_std: Optional[_F64]
+    dq_bias: Optional[_F64]
+    dq_std: Optional[_F64]
+    dtheta_bias: Optional[_F64]
+    dtheta_std: Optional[_F64]
+    failed: int
+    m: int
+    mean_iterations: Optional[float]
+    method: str
+    model: Literal["planar", "spatial"]
+    n: int
+    noise: dict[str, Any]
+    not_converged: int
+    parameters: list[Any]
+    predicted: dict[str, Any]
+    seed: int
+    sigma: float
+    trials: int
+
+class CompensateResult(TypedDict):
+    """The ``compensate --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
+    commands: list[Any]
+    k: int
+    model: Literal["planar", "spatial"]
+    n: int
+    q: _F64
+    targets: int
+    unreachable: int
+
 
 class InputError(ValueError):
     """Bad input: a file, an array or an argument is wrong (the CLI exits 2)."""
@@ -24,8 +157,8 @@ class InputError(ValueError):
 class UnusableResultError(RuntimeError):
     """The input was valid but the result is not usable (the CLI exits 1)."""
 
-    result: _Result
-    """For ``compensate``: the whole result, with the unreachable targets."""
+    result: Optional["CompensateResult"]
+    """For ``compensate``: the whole result, with the unreachable targets; None otherwise."""
 
 class Arm:
     """A robot arm, one type for every kind: a planar n-link arm (nominal link lengths,
@@ -90,6 +223,12 @@ class Arm:
     @property
     def parameters(self) -> list[str]:
         """The same as ``parameter_names``."""
+    def fk(self, q: _Array, errors: Optional[_Errors] = None) -> _F64:
+        """What the device measures at readings q ((k, n) degrees, or one pose): (k, d)
+        observation columns, bit for bit noise-free ``synth``."""
+    def jacobian(self, q: _Array, errors: Optional[_Errors] = None) -> _F64:
+        """(k·d, p): ∂fk/∂parameter, columns in ``parameter_names`` order, per degree for
+        an angle (roll, pitch, yaw rows in degrees)."""
 
 def plan(
     arm: Arm,
@@ -108,7 +247,8 @@ def plan(
     svg: Optional[_Path] = None,
     output: Optional[_Path] = None,
     candidates: Optional[Union[_Array, _Path]] = None,
-) -> _Result:
+    progress: Optional[_Progress] = None,
+) -> PlanResult:
     """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees.
     ``candidates`` selects the poses from a pool, with a certified efficiency bound."""
 
@@ -122,7 +262,7 @@ def evaluate(
     map: Optional[_Path] = None,
     candidates: Optional[Union[_Array, _Path]] = None,
     seed: Optional[int] = None,  # None: 1
-) -> _Result:
+) -> EvaluateResult:
     """Scores a plan; an unidentifiable plan gives ``identifiable: False``. The
     D-efficiency is measured against ``plan``'s reference (``candidates``, ``seed``)."""
 
@@ -149,7 +289,7 @@ def identify(
     report: Optional[_Path] = None,
     urdf_out: Optional[_Path] = None,
     urdf_unit: Literal["mm", "m"] = "mm",
-) -> _Result:
+) -> IdentifyResult:
     """Identifies the geometric errors from measurements; ``validate`` (held-out
     measurements, planar or spatial) adds the nominal and calibrated errors there;
     ``urdf_out`` writes the calibrated URDF (``urdf_unit``: a planar robot file's
@@ -164,7 +304,8 @@ def simulate(
     trials: Optional[int] = None,  # None: 10000
     seed: Optional[int] = None,  # None: 2011
     method: Optional[Literal["exact", "iterative"]] = None,
-) -> _Result:
+    progress: Optional[_Progress] = None,
+) -> SimulateResult:
     """Monte Carlo spread of the identified errors against the prediction."""
 
 def compensate(
@@ -174,6 +315,25 @@ def compensate(
     *,
     tolerance: Optional[float] = None,
     output: Optional[_Path] = None,
-) -> _Result:
+) -> CompensateResult:
     """Joint commands for targets; ``result["q"]`` is (k, n), degrees. ``tolerance``
     (length unit) bounds the position error, and for a spatial pose target L·‖Δρ‖ too."""
+
+def information(arm: Arm, poses: Union[_Array, _Path]) -> _F64:
+    """(p, p): the plan's information on the reported parameters at the nominal arm,
+    whitened by its noise at sigma, per degree for an angle."""
+
+def estimable(arm: Arm, truth: _Errors) -> dict[str, float]:
+    """The estimable part of known true errors: what a noise-free ``identify``
+    estimates, by name (docs/theory.md §9)."""
+
+def to_json(result: Mapping[str, Any]) -> str:
+    """The CLI's ``--json`` text of a result."""
+
+def save_errors(result: Mapping[str, Any], path: _Path, *, arm: Optional[Arm] = None) -> None:
+    """Writes an identify result as an errors file (``identify -o``); a planar result
+    needs its ``arm``."""
+
+def load_errors(path: _Path, *, arm: Optional[Arm] = None) -> dict[str, Any]:
+    """Reads an errors file into a dict that ``errors=`` takes; a planar file needs its
+    ``arm``."""

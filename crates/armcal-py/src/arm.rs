@@ -24,6 +24,16 @@ use crate::errors::{input, IntoPy};
 pub struct PyArm {
     /// The robot.
     pub robot: Robot,
+    /// How it was made, for pickling: the robot file's absolute path, or the keywords.
+    pub origin: Origin,
+}
+
+/// How an `Arm` was made (what `pickle` keeps).
+pub enum Origin {
+    /// `Arm.from_toml(path)`, the path made absolute.
+    File(PathBuf),
+    /// `Arm(**keywords)`.
+    Keywords(Py<PyDict>),
 }
 
 #[pymethods]
@@ -39,6 +49,15 @@ impl PyArm {
         name: Option<String>,
         region: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let py = lengths.py();
+        let keywords = PyDict::new(py);
+        keywords.set_item("lengths", lengths)?;
+        keywords.set_item("joint_min", joint_min)?;
+        keywords.set_item("joint_max", joint_max)?;
+        keywords.set_item("base_offset", base_offset)?;
+        keywords.set_item("sigma", sigma)?;
+        keywords.set_item("name", name.clone())?;
+        keywords.set_item("region", region)?;
         let n = lengths
             .len()
             .map_err(|_| input("lengths: give a list of link lengths"))?;
@@ -83,6 +102,7 @@ impl PyArm {
         };
         Ok(PyArm {
             robot: Robot::from_arm(armcal::PlanarArm::new(spec).py()?),
+            origin: Origin::Keywords(keywords.unbind()),
         })
     }
 
@@ -90,9 +110,57 @@ impl PyArm {
     /// (planar when the chain is the planar arm of model (1), else spatial).
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<Self> {
+        let robot = armcal::io::read_robot_file(&path).py()?;
+        let path = std::path::absolute(&path).unwrap_or(path);
         Ok(PyArm {
-            robot: armcal::io::read_robot_file(&path).py()?,
+            robot,
+            origin: Origin::File(path),
         })
+    }
+
+    /// Pickling (joblib, multiprocessing): an arm from a robot file is rebuilt from that
+    /// file (read again where it is unpickled), an arm from keywords from its keywords.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let module = py.import("armcal")?;
+        let state: Bound<'py, PyAny> = match &self.origin {
+            Origin::File(p) => p.clone().into_pyobject(py)?.into_any(),
+            Origin::Keywords(k) => k.bind(py).clone().into_any(),
+        };
+        Ok((module.getattr("_restore_arm")?, (state,))
+            .into_pyobject(py)?
+            .into_any())
+    }
+
+    /// What the device measures at the readings `q` ((k, n) degrees, or one pose of n)
+    /// under `errors` (None: the nominal arm; any form `synth` takes): a (k, d) array of
+    /// the observation columns (x, y; each marker's x, y, z; or x, y, z, roll, pitch,
+    /// yaw in degrees), bit for bit what `synth(arm, q, errors, sigma=0)` measures.
+    #[pyo3(signature = (q, errors=None))]
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        errors: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let (plan, errors) = self.pose_args(q, errors)?;
+        let rows = armcal::commands::forward_kinematics(&self.robot, &plan, &errors).py()?;
+        numpy::PyArray2::from_vec2(py, &rows).map_err(|e| input(e.to_string()))
+    }
+
+    /// The parameter Jacobian at the readings `q` under `errors` (as `fk`): a (k·d, p)
+    /// array, pose i's d rows at rows i·d…, columns in `parameter_names` order, per unit
+    /// of each parameter (per degree for an angle), so that fk(errors + δ) ≈ fk(errors)
+    /// + J·δ. A pose's roll, pitch and yaw rows are in degrees (docs/formats.md).
+    #[pyo3(signature = (q, errors=None))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        errors: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let (plan, errors) = self.pose_args(q, errors)?;
+        let j = armcal::commands::reported_jacobian(&self.robot, &plan, &errors).py()?;
+        Ok(crate::convert::matrix_to_py(py, &j))
     }
 
     /// "planar" or "spatial".
@@ -249,6 +317,28 @@ impl PyArm {
 }
 
 impl PyArm {
+    /// The plan of readings `q` (one pose or k) and the errors of `fk` and `jacobian`.
+    fn pose_args(
+        &self,
+        q: &Bound<'_, PyAny>,
+        errors: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(armcal::Plan, armcal::model::robot::Errors)> {
+        let np = q.py().import("numpy")?;
+        let arr = np.call_method1("asarray", (q,))?;
+        let ndim: usize = arr.getattr("ndim")?.extract()?;
+        let q = if ndim == 1 && column_less(q)? {
+            np.call_method1("atleast_2d", (arr,))?
+        } else {
+            q.clone()
+        };
+        let plan = crate::convert::plan(&self.robot, &q, "q", false)?;
+        let errors = match errors.filter(|e| !e.is_none()) {
+            Some(e) => crate::convert::errors(&self.robot, e)?,
+            None => armcal::model::robot::Errors::of(vec![0.0; self.robot.model().param_count()]),
+        };
+        Ok((plan, errors))
+    }
+
     /// The joint limits in file units (degrees to 1e-9°; prismatic joints in the length
     /// unit); None for a planar arm without limits.
     fn limits(&self, f: impl Fn(&armcal::JointRange) -> f64) -> Option<Vec<f64>> {
@@ -279,4 +369,23 @@ fn py_str(s: &str) -> String {
 /// 59.99999999999999 after the round trip through radians.
 fn degrees(v: &[f64]) -> Vec<f64> {
     v.iter().map(|r| (r.to_degrees() * 1e9).round() / 1e9).collect()
+}
+
+/// True for an object without `.columns` (a list or an array, not a DataFrame).
+fn column_less(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    Ok(!obj.hasattr("columns")?)
+}
+
+/// Rebuilds a pickled `Arm` (`Arm.__reduce__`): from a robot file's path or from the
+/// keywords of `Arm(...)`.
+#[pyfunction]
+pub fn _restore_arm(py: Python<'_>, state: &Bound<'_, PyAny>) -> PyResult<Py<PyArm>> {
+    let arm = match state.cast::<PyDict>() {
+        Ok(k) => {
+            let cls = py.get_type::<PyArm>();
+            return Ok(cls.call((), Some(k))?.cast_into::<PyArm>()?.unbind());
+        }
+        Err(_) => PyArm::from_toml(state.extract::<PathBuf>()?)?,
+    };
+    Py::new(py, arm)
 }

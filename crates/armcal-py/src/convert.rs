@@ -74,6 +74,83 @@ pub fn vector(obj: &Bound<'_, PyAny>, what: &str, names: &[String]) -> PyResult<
 /// that is not finite is an [`crate::errors::InputError`] naming `what`, the row and
 /// the column.
 pub fn table(obj: &Bound<'_, PyAny>, what: &str, columns: &[String]) -> PyResult<Table> {
+    table_named(obj, what, columns, None)
+}
+
+/// The column names of a table with `.columns` (a pandas DataFrame), `None` for a plain
+/// array.
+fn column_names(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<String>>> {
+    if obj.cast::<PyArrayDyn<f64>>().is_ok() || !obj.hasattr("columns")? || obj.hasattr("dtype")? {
+        return Ok(None);
+    }
+    let cols = obj.getattr("columns")?;
+    let mut names = Vec::new();
+    for c in cols.try_iter()? {
+        names.push(c?.str()?.to_string());
+    }
+    Ok(Some(names))
+}
+
+/// [`table`], reading a table with `.columns` by its column names: each of `columns`
+/// (or its alias, a URDF joint name for `q1..qn`) must be there once, and no other. A
+/// plain array is read by position.
+pub fn table_named(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    columns: &[String],
+    aliases: Option<&[String]>,
+) -> PyResult<Table> {
+    let Some(names) = column_names(obj)? else {
+        return table_positional(obj, what, columns);
+    };
+    let alias = |k: usize| aliases.and_then(|a| a.get(k)).cloned();
+    let expected = || {
+        let mut e = columns.join(", ");
+        if let Some(a) = aliases.filter(|a| !a.is_empty()) {
+            e.push_str(&format!(" (or the joint names {})", a.join(", ")));
+        }
+        e
+    };
+    let mut order = Vec::with_capacity(columns.len());
+    for (k, c) in columns.iter().enumerate() {
+        let found: Vec<usize> = (0..names.len())
+            .filter(|&i| names[i] == *c || alias(k).is_some_and(|a| names[i] == a))
+            .collect();
+        match found.as_slice() {
+            [i] => order.push(*i),
+            [] => {
+                return Err(input(format!(
+                    "{what}: the column `{c}` is missing; the table's columns are {}; expected {}",
+                    names.join(", "),
+                    expected()
+                )))
+            }
+            _ => return Err(input(format!("{what}: the column `{c}` is given twice"))),
+        }
+    }
+    if let Some(extra) = (0..names.len()).find(|i| !order.contains(i)) {
+        return Err(input(format!(
+            "{what}: unknown column `{}`; expected {}",
+            names[extra],
+            expected()
+        )));
+    }
+    let all: Vec<String> = names.clone();
+    let t = table_positional(obj, what, &all)?;
+    let mut values = Vec::with_capacity(t.rows * columns.len());
+    for r in 0..t.rows {
+        for &i in &order {
+            values.push(t.values[r * t.cols + i]);
+        }
+    }
+    Ok(Table {
+        values,
+        rows: t.rows,
+        cols: columns.len(),
+    })
+}
+
+fn table_positional(obj: &Bound<'_, PyAny>, what: &str, columns: &[String]) -> PyResult<Table> {
     let arr = float_array(obj, what)?;
     let shape = arr.shape().to_vec();
     let cols = columns.len();
@@ -143,7 +220,7 @@ pub fn plan(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str, measurable: bool)
         };
     }
     let header = robot.plan_header();
-    let t = table(obj, what, &header)?;
+    let t = table_named(obj, what, &header, Some(&robot.joint_names()))?;
     plausible(robot, &t, what, &header, robot.n())?;
     let plan = robot
         .plan_from_rows(&t.values)
@@ -168,8 +245,18 @@ pub fn measurements(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str) -> PyResu
     let d = full.len() - n;
     let values = match obj.cast::<PyTuple>() {
         Ok(pair) if pair.len() == 2 => {
-            let q = table(&pair.get_item(0)?, &format!("{what}[0] (q)"), &full[..n])?;
-            let y = table(&pair.get_item(1)?, &format!("{what}[1] (observations)"), &full[n..])?;
+            let q = table_named(
+                &pair.get_item(0)?,
+                &format!("{what}[0] (q)"),
+                &full[..n],
+                Some(&robot.joint_names()),
+            )?;
+            let y = table_named(
+                &pair.get_item(1)?,
+                &format!("{what}[1] (observations)"),
+                &full[n..],
+                None,
+            )?;
             if q.rows != y.rows {
                 return Err(input(format!(
                     "{what}: {} rows of joint angles but {} rows of positions",
@@ -187,7 +274,7 @@ pub fn measurements(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str) -> PyResu
                 cols: n + d,
             }
         }
-        _ => table(obj, what, &full)?,
+        _ => table_named(obj, what, &full, Some(&robot.joint_names()))?,
     };
     plausible(robot, &values, what, &full, n)?;
     robot
@@ -402,4 +489,54 @@ fn matrix(items: &[Value]) -> Option<Vec<Vec<f64>>> {
             _ => None,
         })
         .collect()
+}
+
+/// A matrix as a 2-D float64 numpy array.
+pub fn matrix_to_py<'py>(py: Python<'py>, m: &armcal::nalgebra::DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    let rows: Vec<Vec<f64>> = (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect();
+    PyArray2::from_vec2(py, &rows).unwrap_or_else(|_| PyArray2::zeros(py, [m.nrows(), m.ncols()], false))
+}
+
+/// A Python object (dicts, lists, tuples, numpy arrays, numbers, strings, None) as
+/// JSON: the inverse of [`to_py`], NaN as null as the CLI writes it.
+pub fn to_json_value(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if obj.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = obj.cast::<pyo3::types::PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if let Ok(i) = obj.cast::<pyo3::types::PyInt>() {
+        if let Ok(v) = i.extract::<i64>() {
+            return Ok(Value::from(v));
+        }
+        return Ok(Value::from(i.extract::<u64>()?));
+    }
+    if let Ok(f) = obj.cast::<pyo3::types::PyFloat>() {
+        return Ok(serde_json::Number::from_f64(f.value()).map_or(Value::Null, Value::Number));
+    }
+    if let Ok(s) = obj.cast::<pyo3::types::PyString>() {
+        return Ok(Value::String(s.to_string()));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut map = serde_json::Map::new();
+        for (k, v) in d.iter() {
+            map.insert(k.str()?.to_string(), to_json_value(&v)?);
+        }
+        return Ok(Value::Object(map));
+    }
+    if obj.hasattr("tolist")? {
+        return to_json_value(&obj.call_method0("tolist")?);
+    }
+    if let Ok(items) = obj.try_iter() {
+        let mut out = Vec::new();
+        for item in items {
+            out.push(to_json_value(&item?)?);
+        }
+        return Ok(Value::Array(out));
+    }
+    Err(input(format!(
+        "to_json: a {} is not part of a result",
+        obj.get_type().name()?
+    )))
 }

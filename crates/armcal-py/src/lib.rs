@@ -23,6 +23,7 @@ use pyo3::prelude::*;
 mod arm;
 mod convert;
 mod errors;
+mod results;
 mod run;
 
 use arm::PyArm;
@@ -157,7 +158,7 @@ fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
 #[pyfunction]
 #[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=None, starts=None,
                     target_dl_std=None, target_dtheta_std=None, sigma=None, test_poses=None,
-                    certificate=true, svg=None, output=None, candidates=None))]
+                    certificate=true, svg=None, output=None, candidates=None, progress=None))]
 fn plan<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -175,6 +176,7 @@ fn plan<'py>(
     svg: Option<PathBuf>,
     output: Option<PathBuf>,
     candidates: Option<&Bound<'py, PyAny>>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
     let points = match (count(m, "m")?, count(points, "points")?) {
@@ -201,10 +203,18 @@ fn plan<'py>(
             .map(|t| convert::plan(robot, t, "candidates", false))
             .transpose()?,
     };
-    let outcome = run::interruptible(py, |cancel| {
+    let outcome = run::with_progress(py, progress, |cancel, done| {
+        // The certificate's budget, in thousandths (the design itself reports none).
+        done.total.store(1000, std::sync::atomic::Ordering::Relaxed);
+        let report = |f: f64| {
+            done.done.store(
+                (f.clamp(0.0, 1.0) * 1000.0) as u64,
+                std::sync::atomic::Ordering::Relaxed,
+            )
+        };
         let hooks = DesignHooks {
             cancel: Some(cancel),
-            progress: None,
+            progress: Some(&report),
         };
         armcal::commands::plan(robot, &request, &hooks)
     })?
@@ -376,7 +386,7 @@ fn identify<'py>(
 /// stream t of `seed`, whatever the thread count. Returns the `simulate --json` dict.
 /// Releases the GIL; Ctrl-C interrupts it.
 #[pyfunction]
-#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=None, seed=None, method=None))]
+#[pyo3(signature = (arm, poses, errors, *, sigma=None, trials=None, seed=None, method=None, progress=None))]
 fn simulate<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -386,6 +396,7 @@ fn simulate<'py>(
     trials: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     method: Option<&str>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
     let plan = convert::plan(robot, poses, "poses", false)?;
@@ -398,8 +409,13 @@ fn simulate<'py>(
         ..SimulateRequest::default()
     };
     request.validate(robot).py()?;
-    let o = run::interruptible(py, |cancel| {
-        armcal::commands::simulate(robot, &plan, &truth, &request, &|_| {}, cancel)
+    let o = run::with_progress(py, progress, |cancel, done| {
+        done.total
+            .store(request.trials as u64, std::sync::atomic::Ordering::Relaxed);
+        let report = |k: usize| {
+            done.done.fetch_add(k as u64, std::sync::atomic::Ordering::Relaxed);
+        };
+        armcal::commands::simulate(robot, &plan, &truth, &request, &report, cancel)
     })?
     .py()?;
     convert::to_py(py, &o.to_json())
@@ -466,11 +482,21 @@ fn armcal_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyArm>()?;
     m.add("InputError", m.py().get_type::<InputError>())?;
     m.add("UnusableResultError", m.py().get_type::<UnusableResultError>())?;
+    // Only compensate's carries a result; every other one has `result` None.
+    m.py()
+        .get_type::<UnusableResultError>()
+        .setattr("result", m.py().None())?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(synth, m)?)?;
     m.add_function(wrap_pyfunction!(identify, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(compensate, m)?)?;
+    m.add_function(wrap_pyfunction!(results::information, m)?)?;
+    m.add_function(wrap_pyfunction!(results::estimable, m)?)?;
+    m.add_function(wrap_pyfunction!(results::to_json, m)?)?;
+    m.add_function(wrap_pyfunction!(results::save_errors, m)?)?;
+    m.add_function(wrap_pyfunction!(results::load_errors, m)?)?;
+    m.add_function(wrap_pyfunction!(arm::_restore_arm, m)?)?;
     Ok(())
 }

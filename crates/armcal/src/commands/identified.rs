@@ -177,3 +177,24 @@ pub(crate) fn random_pool<M: CalibrationModel + ?Sized>(model: &M, count: usize,
         .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
     Ok(Plan::from_rows(model.dof(), &rows)?)
 }
+
+/// The estimable part of true errors `truth` (the model's full π): what a noise-free
+/// identification estimates from data of the true robot (docs/theory.md §9). A
+/// parameter held at zero by the rank leaves its effect to those that absorb it,
+/// J_f ≈ Σ_k c_kf·J_k (`information::identifiable_set`), so J·π = Σ_k J_k·(π_k +
+/// Σ_f c_kf·π_f): the identified parameter k estimates π_k + Σ_f c_kf·π_f, and a held one
+/// 0. A parameter the robot file's `fixed` holds is 0 too (its effect is not absorbed).
+/// Exact for a model linear in π; to first order otherwise.
+pub fn estimable(robot: &Robot, truth: &[f64], seed: u64) -> Result<Vec<f64>> {
+    let set = identified_set(robot, seed)?;
+    let mut out = vec![0.0; truth.len()];
+    for &k in &set.kept {
+        out[k] = truth[k];
+    }
+    for f in set.fixed.iter().filter(|f| !f.requested) {
+        for &(k, c) in &f.absorbed_into {
+            out[k] += c * truth[f.index];
+        }
+    }
+    Ok(out)
+}

@@ -26,6 +26,7 @@ mod evaluate;
 mod identified;
 mod identify;
 mod json;
+mod kinematics;
 mod noise;
 mod plan;
 mod prediction;
@@ -39,12 +40,13 @@ pub use efficiency::{BoundKind, Efficiency};
 pub use evaluate::{
     evaluate, evaluate_with, EvaluateDocument, EvaluateOutcome, EvaluateRequest, ObservabilityDocument,
 };
-pub use identified::{fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
+pub use identified::{estimable, estimated_set, fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 pub use identify::{
     identify, identify_with, DownweightedDocument, ErrorStatsDocument, EstimateDocument, IdentifyDocument,
     IdentifyOutcome, IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument, WarningDocument,
 };
 pub use json::to_value;
+pub use kinematics::{forward_kinematics, reported_information, reported_jacobian};
 pub use noise::{noise_document, optional_sigma, resolve_sigma, NoiseDocument, SigmaUse};
 pub use plan::{plan, CertificateDocument, PlanDocument, PlanOutcome, PlanRequest};
 pub use prediction::{ParamStd, PredictedDocument, Prediction, TestPosesDocument};

@@ -35,6 +35,19 @@ pub enum DataError {
     /// The plan or data set is empty.
     #[error("the plan has no poses")]
     Empty,
+    /// A pose's tool is at pitch ±90°, where roll and yaw are one angle: the
+    /// roll-pitch-yaw rates of its Jacobian do not exist.
+    #[error("pose {pose}: the tool's pitch is ±90°, where roll and yaw are one angle; its roll-pitch-yaw Jacobian does not exist")]
+    GimbalLock {
+        /// The 1-based pose.
+        pose: usize,
+    },
+    /// A pose's observation covariance is not positive definite.
+    #[error("pose {pose}: the observation covariance is not positive definite")]
+    NoiseNotDefinite {
+        /// The 1-based pose.
+        pose: usize,
+    },
     /// A vector handed to a generic algorithm has the wrong length.
     #[error("`{field}` has {found} entries where {expected} are needed")]
     Length {

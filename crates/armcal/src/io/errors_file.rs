@@ -170,35 +170,115 @@ pub fn errors_file_text(robot: &Robot, errors: &Errors, comment: Option<&str>) -
         return crate::io::toml_file::errors_to_toml_with_covariance(arm, &g, errors.sigma_hat, cov.as_ref(), comment);
     }
     let layout = robot.model().layout();
+    let values: Vec<(String, f64)> = layout
+        .params
+        .iter()
+        .zip(&errors.params)
+        .map(|(p, &v)| (p.name.clone(), Robot::shown(p.kind, v)))
+        .collect();
+    let covariance = errors.covariance.as_ref().map(|c| {
+        let unit = |i: usize| Robot::shown(layout.params[c.indices[i]].kind, 1.0);
+        let names: Vec<String> = c.indices.iter().map(|&i| layout.params[i].name.clone()).collect();
+        let k = c.indices.len();
+        let matrix = nalgebra::DMatrix::from_fn(k, k, |i, j| c.matrix[(i, j)] * unit(i) * unit(j));
+        (names, matrix)
+    });
+    named_errors_text(
+        &values,
+        errors.sigma_hat,
+        covariance.as_ref().map(|(n, m)| (n.as_slice(), m)),
+        comment,
+    )
+}
+
+/// An errors file of parameters by name (docs/formats.md), values and covariance in
+/// output units (the length unit, degrees): `sigma_hat`, `[errors]` with every non-zero
+/// value, and `[covariance]` (`names`, `matrix`). Every number in the shortest form that
+/// reads back identical.
+pub fn named_errors_text(
+    values: &[(String, f64)],
+    sigma_hat: Option<f64>,
+    covariance: Option<(&[String], &nalgebra::DMatrix<f64>)>,
+    comment: Option<&str>,
+) -> String {
     let mut out = String::new();
     if let Some(c) = comment {
         for line in c.lines() {
             out += &format!("# {line}\n");
         }
     }
-    if let Some(s) = errors.sigma_hat {
+    if let Some(s) = sigma_hat {
         out += &format!("sigma_hat = {s:?}\n");
     }
     out += "[errors]\n";
-    for (p, &v) in layout.params.iter().zip(&errors.params) {
-        if v != 0.0 {
-            out += &format!("{} = {:?}\n", p.name, Robot::shown(p.kind, v));
+    for (name, v) in values {
+        if *v != 0.0 {
+            out += &format!("{name} = {v:?}\n");
         }
     }
-    if let Some(c) = &errors.covariance {
-        let unit = |i: usize| Robot::shown(layout.params[c.indices[i]].kind, 1.0);
+    if let Some((names, matrix)) = covariance {
         out += "\n# covariance of the identified parameters (length unit, degrees)\n[covariance]\nnames = [\n";
-        for &i in &c.indices {
-            out += &format!("  \"{}\",\n", layout.params[i].name);
+        for name in names {
+            out += &format!("  \"{name}\",\n");
         }
         out += "]\nmatrix = [\n";
-        for i in 0..c.indices.len() {
-            let row: Vec<String> = (0..c.indices.len())
-                .map(|j| format!("{:?}", c.matrix[(i, j)] * unit(i) * unit(j)))
-                .collect();
+        for i in 0..names.len() {
+            let row: Vec<String> = (0..names.len()).map(|j| format!("{:?}", matrix[(i, j)])).collect();
             out += &format!("  [{}],\n", row.join(", "));
         }
         out += "]\n";
     }
     out
+}
+
+/// An errors file by name, read without a robot: its values and covariance as written
+/// (output units), for tools that keep results apart from robots (Python's
+/// `load_errors`). A planar errors file (`dl`, `dq`) needs its arm: it is refused.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedErrors {
+    /// (name, value) as written.
+    pub values: Vec<(String, f64)>,
+    /// σ̂, if written.
+    pub sigma_hat: Option<f64>,
+    /// The covariance's names and matrix, if written.
+    pub covariance: Option<(Vec<String>, DMatrix<f64>)>,
+}
+
+/// Reads an errors file by name ([`NamedErrors`]).
+pub fn read_named_errors(path: &Path) -> Result<NamedErrors, FileError> {
+    let text = read_text(path)?;
+    let raw: SpatialErrorsToml = from_toml(&text, path)?;
+    let mut values = Vec::with_capacity(raw.errors.len());
+    for (name, v) in &raw.errors {
+        if !v.get_ref().is_finite() {
+            return Err(at(path, &text, v.span(), format!("`{name}` is not finite")));
+        }
+        values.push((name.clone(), *v.get_ref()));
+    }
+    let covariance = match raw.covariance {
+        None => None,
+        Some(c) => {
+            let span = c.span();
+            let c = c.into_inner();
+            let k = c.names.len();
+            if c.matrix.len() != k
+                || c.matrix
+                    .iter()
+                    .any(|r| r.len() != k || r.iter().any(|v| !v.is_finite()))
+            {
+                return Err(at(
+                    path,
+                    &text,
+                    span,
+                    format!("`covariance.matrix` must be {k} rows of {k} finite numbers, one per name"),
+                ));
+            }
+            Some((c.names, DMatrix::from_fn(k, k, |i, j| c.matrix[i][j])))
+        }
+    };
+    Ok(NamedErrors {
+        values,
+        sigma_hat: raw.sigma_hat.map(|s| *s.get_ref()),
+        covariance,
+    })
 }

@@ -18,7 +18,9 @@ pub mod urdf_file;
 pub mod urdf_out;
 
 pub use csv_table::*;
-pub use errors_file::{errors_file_text, parse_errors_file, read_errors_file};
+pub use errors_file::{
+    errors_file_text, named_errors_text, parse_errors_file, read_errors_file, read_named_errors, NamedErrors,
+};
 pub use output::{write_all_atomic, write_atomic, Outputs};
 pub use robot_file::{parse_robot, parse_robot_file, read_robot, read_robot_file};
 pub use text::{decode_text, read_bounded, read_table_text, read_text};
