@@ -1,7 +1,7 @@
 //! The fuzz targets' bodies: each takes arbitrary bytes and panics only on a bug (a
 //! panic in armcal, or a result that breaks what the reader promises). The fuzz
 //! targets in `fuzz_targets/` call them under libFuzzer; the library's test
-//! `tests/fuzz_corpus.rs` replays every saved input of `corpus/` through them, so that
+//! `crates/armcal/tests/suite/fuzz_corpus.rs` replays every saved input of `corpus/` through them, so that
 //! a regression found once is checked by `cargo test` on every change. Each returns
 //! whether the input went all the way through (read, and identified), which the replay
 //! counts: a corpus none of whose inputs does would test nothing.

@@ -2,7 +2,7 @@
 """Writes the corpus of malformed inputs and its manifest cases.toml (issue 7).
 
 Run from this folder: python3 make_corpus.py. Each case: file, role (robot, plan,
-plan_limited, data, errors: see crates/armcal-cli/tests/bad_inputs.rs), expected exit
+plan_limited, data, errors: see crates/armcal-cli/tests/suite/bad_inputs.rs), expected exit
 code and a fragment of the expected stderr message.
 """
 import os
@@ -99,7 +99,7 @@ with open("plan/not_a_directory.csv", "w") as f:
 
 with open("cases.toml", "w") as f:
     f.write("# Written by make_corpus.py: the corpus of malformed inputs (issue 7).\n")
-    f.write("# role: robot, plan, plan_limited, data, errors (see crates/armcal-cli/tests/bad_inputs.rs)\n\n")
+    f.write("# role: robot, plan, plan_limited, data, errors (see crates/armcal-cli/tests/suite/bad_inputs.rs)\n\n")
     for (n, r, e, m) in cases:
         m2 = m.replace("\\", "\\\\").replace('"', '\\"')
         f.write(f'[[case]]\nfile = "{n}"\nrole = "{r}"\nexit = {e}\nmessage = "{m2}"\n\n')

@@ -4,6 +4,8 @@ import ast
 import inspect
 import pathlib
 
+import pytest
+
 import armcal
 
 STUB = pathlib.Path(__file__).resolve().parents[1] / "armcal.pyi"
@@ -45,39 +47,51 @@ def test_every_function_documents_its_units():
         assert doc and "degrees" in doc, name
 
 
-def _mypy(tmp_path, code):
-    """mypy --strict's verdict on `code` (skipped where mypy is not installed)."""
+
+HEAD = "import armcal\narm = armcal.Arm.from_toml('ur5.toml')\n"
+# The three cases a researcher hit (each fails at run time on a spatial arm, a spatial
+# result, and a plan's UnusableResultError), and one that is right.
+MISLEADING = {
+    "lengths": "x: float = arm.lengths[0]\n",
+    "dl": "r = armcal.identify(arm, 'meas.csv')\nx: float = r['dl'][0]\n",
+    "result": "try:\n    armcal.plan(arm, 3)\nexcept armcal.UnusableResultError as e:\n    q = e.result['q']\n",
+}
+RIGHT = "r = armcal.identify(arm, 'meas.csv')\nx = r['parameters'][0]['estimate'] + 1.0\n"
+
+
+@pytest.fixture(scope="module")
+def mypy_errors(tmp_path_factory):
+    """mypy --strict's errors on each case and example, by file name, from one run
+    (skipped where mypy is not installed; scripts/test installs it)."""
+    import importlib.util
     import subprocess
     import sys
 
-    api = __import__("importlib").util.find_spec("mypy")
-    if api is None:
-        import pytest
-
+    if importlib.util.find_spec("mypy") is None:
         pytest.skip("mypy is not installed (scripts/test installs it)")
-    f = tmp_path / "case.py"
-    f.write_text(code)
-    r = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--no-incremental", str(f)], capture_output=True, text=True)
-    return r.returncode, r.stdout
-
-
-def test_mypy_flags_what_fails_at_run_time(tmp_path):
-    """The three cases a researcher hit: each type-checks no more (they fail at run
-    time on a spatial arm, a spatial result, and a plan's UnusableResultError)."""
-    head = "import armcal\narm = armcal.Arm.from_toml('ur5.toml')\n"
-    for case in (
-        "x: float = arm.lengths[0]\n",
-        "r = armcal.identify(arm, 'meas.csv')\nx: float = r['dl'][0]\n",
-        "try:\n    armcal.plan(arm, 3)\nexcept armcal.UnusableResultError as e:\n    q = e.result['q']\n",
-    ):
-        code, out = _mypy(tmp_path, head + case)
-        assert code != 0 and "error" in out, case
-    code, out = _mypy(tmp_path, head + "r = armcal.identify(arm, 'meas.csv')\nx = r['parameters'][0]['estimate'] + 1.0\n")
-    assert code == 0, out
-
-
-def test_the_examples_pass_mypy_strict(tmp_path):
+    d = tmp_path_factory.mktemp("mypy")
+    files = {f"case_{k}.py": HEAD + v for k, v in MISLEADING.items()}
+    files["case_right.py"] = HEAD + RIGHT
     root = STUB.parents[2] / "examples"
     for name in ("notebook.py", "spatial_notebook.py"):
-        code, out = _mypy(tmp_path, (root / name).read_text())
-        assert code == 0, f"{name}: {out}"
+        files[name] = (root / name).read_text()
+    for name, text in files.items():
+        (d / name).write_text(text)
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy", "--strict", "--no-incremental", *[str(d / n) for n in files]],
+        capture_output=True,
+        text=True,
+    )
+    errors = {n: [line for line in r.stdout.splitlines() if line.startswith(str(d / n)) and ": error:" in line] for n in files}
+    return errors
+
+
+def test_mypy_flags_what_fails_at_run_time(mypy_errors):
+    for k in MISLEADING:
+        assert mypy_errors[f"case_{k}.py"], k
+    assert not mypy_errors["case_right.py"], mypy_errors["case_right.py"]
+
+
+def test_the_examples_pass_mypy_strict(mypy_errors):
+    for name in ("notebook.py", "spatial_notebook.py"):
+        assert not mypy_errors[name], mypy_errors[name]

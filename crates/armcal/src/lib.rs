@@ -7,7 +7,7 @@
 //!
 //! The library is a stack of layers, one folder each, every file one idea; a layer
 //! imports only the layers below it (`docs/architecture.md`, checked by
-//! `tests/layers.rs`):
+//! `crates/armcal/tests/suite/layers.rs`):
 //!
 //! | layer | what it holds |
 //! |---|---|

@@ -10,7 +10,7 @@ folder (a copy of it, in the tests), and states:
   `py_error` named) with `py_message` (default: `message`) in its text;
 - `setup`: "fifo" makes the case's FIFO first (a FIFO cannot be committed to git).
 
-Read by crates/armcal-cli/tests/bad_inputs.rs (its `hostile` module) and
+Read by crates/armcal-cli/tests/suite/bad_inputs.rs (its `hostile` module) and
 crates/armcal-py/tests/test_hostile.py.
 """
 import os

@@ -1,7 +1,7 @@
 //! The Monte Carlo engine: spread against the predicted covariance, with tolerances from
 //! the number of trials; the fixed-plan solvers against the general estimators.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-#[path = "../../../fuzz/harness.rs"]
+#[path = "../../../../fuzz/harness.rs"]
 #[allow(dead_code)]
 mod harness;
 

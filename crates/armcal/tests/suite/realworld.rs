@@ -1,6 +1,6 @@
 //! Robust identification, validation and compensation.
 
-mod common;
+use crate::common;
 
 use armcal::compensation::{compensate, Command, CompensationOptions, Unreachable};
 use armcal::estimate::identify_exact;

@@ -1,6 +1,6 @@
 //! Diagnostics: χ² quantiles, σ̂ consistency, outliers.
 
-mod common;
+use crate::common;
 
 use armcal::estimate::diagnostics::{chi2_quantile, normal_quantile, sigma_consistency};
 use armcal::estimate::identify_exact;

@@ -1,6 +1,6 @@
 //! Identification: noise-free recovery, exact == iterative, covariance σ̂²(JᵀJ)⁻¹.
 
-mod common;
+use crate::common;
 
 use armcal::estimate::{identify_exact, identify_iterative, IterativeOptions, Termination};
 use armcal::model::planar::kinematics::{identification_jacobian, position};

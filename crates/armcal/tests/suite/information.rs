@@ -1,6 +1,6 @@
 //! The information matrix (17)–(19), D-efficiency and accuracy (16), (24)–(25).
 
-mod common;
+use crate::common;
 
 use armcal::information::Information;
 use armcal::model::planar::kinematics::identification_jacobian;

@@ -1,6 +1,6 @@
 //! Plan design: closed forms with efficiency 1, the exchange, the certificate.
 
-mod common;
+use crate::common;
 
 use armcal::design::{self, certify, design, DesignOptions, PlanMethod};
 use armcal::information::planar::criteria::{table1_sums, Criterion};

@@ -8,7 +8,7 @@
 //! - `Tool`: a 2R arm carrying a tool point whose along-link offset is collinear with
 //!   the last link's length error, so the plan can never identify both.
 
-mod common;
+use crate::common;
 
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;

@@ -1,6 +1,6 @@
 //! Forward kinematics (1) and finite-difference checks of every Jacobian.
 
-mod common;
+use crate::common;
 
 use armcal::model::planar::kinematics::{identification_jacobian, joint_jacobian, link_points, position};
 use armcal::GeometricErrors;

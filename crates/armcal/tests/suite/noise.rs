@@ -1,7 +1,7 @@
 //! Noise models: generalised least squares is unbiased, its spread matches the
 //! predicted (Σ AᵀΣ⁻¹A)⁻¹, and it is more efficient than ordinary least squares.
 
-mod common;
+use crate::common;
 
 use std::sync::atomic::AtomicBool;
 
