@@ -6,12 +6,30 @@ dicts with the keys of the matching CLI command's ``--json`` document
 """
 
 from os import PathLike
-from typing import Any, Callable, Literal, Mapping, Optional, Sequence, Tuple, TypedDict, Union
+from typing import Any, Callable, Literal, Mapping, Optional, Sequence, Tuple, TypedDict, Union, final, type_check_only
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "__version__",
+    "Arm",
+    "InputError",
+    "UnusableResultError",
+    "plan",
+    "evaluate",
+    "synth",
+    "identify",
+    "simulate",
+    "compensate",
+    "information",
+    "estimable",
+    "to_json",
+    "save_errors",
+    "load_errors",
+    "_restore_arm",
+]
 
 _Path = Union[str, "PathLike[str]"]
 _Array = npt.ArrayLike
@@ -20,6 +38,7 @@ _Result = dict[str, Any]
 _F64 = npt.NDArray[np.float64]
 _Progress = Callable[[int, int], object]
 
+@type_check_only
 class PlanResult(TypedDict):
     """The ``plan --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
     certificate: Optional[Any]
@@ -43,6 +62,7 @@ class PlanResult(TypedDict):
     poses: _F64
     predicted: dict[str, Any]
 
+@type_check_only
 class EvaluateResult(TypedDict):
     """The ``evaluate --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
     condition_number: float
@@ -65,6 +85,7 @@ class EvaluateResult(TypedDict):
     reason: Optional[Any]
     test_poses: Optional[Any]
 
+@type_check_only
 class ParameterRow(TypedDict):
     """One identified parameter of ``identify``: estimate, standard error (posterior
     under a ``[prior]``), unit and 95 % interval."""
@@ -76,6 +97,7 @@ class ParameterRow(TypedDict):
     upper: Optional[float]
     prior: bool
 
+@type_check_only
 class FixedRow(TypedDict):
     """A parameter held at zero: by the rank (absorbed into others) or by ``fixed``."""
     name: str
@@ -83,10 +105,12 @@ class FixedRow(TypedDict):
     coefficients: _F64 | list[float]
     held_by: Literal["rank", "fixed"]
 
+@type_check_only
 class WarningRow(TypedDict):
     kind: str
     message: str
 
+@type_check_only
 class IdentifyResult(TypedDict):
     """The ``identify --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
     base: Optional[Any]
@@ -117,6 +141,7 @@ class IdentifyResult(TypedDict):
     validation: Optional[Any]
     warnings: list[WarningRow]
 
+@type_check_only
 class SimulateResult(TypedDict):
     """The ``simulate --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
     base_std: Optional[Any]
@@ -140,6 +165,7 @@ class SimulateResult(TypedDict):
     sigma: float
     trials: int
 
+@type_check_only
 class CompensateResult(TypedDict):
     """The ``compensate --json`` document (docs/formats.md): the same keys for every robot, None where a key does not apply."""
     commands: list[Any]
@@ -160,14 +186,15 @@ class UnusableResultError(RuntimeError):
     result: Optional["CompensateResult"]
     """For ``compensate``: the whole result, with the unreachable targets; None otherwise."""
 
+@final
 class Arm:
     """A robot arm, one type for every kind: a planar n-link arm (nominal link lengths,
     joint limits in degrees, base offset, measurement sigma in the length unit, the
     region the measuring device sees) or, from a robot file with ``urdf``, a spatial
     serial arm (``model == "spatial"``). Every function takes any arm."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         lengths: Sequence[float],
         joint_min: Optional[Sequence[float]] = None,
@@ -176,7 +203,7 @@ class Arm:
         sigma: Optional[float] = None,
         name: Optional[str] = None,
         region: Optional[Mapping[str, Sequence[float]]] = None,
-    ) -> None: ...
+    ) -> "Arm": ...
     @staticmethod
     def from_toml(path: _Path) -> "Arm":
         """Reads a robot file (TOML): planar, or spatial with ``urdf`` (planar when the
@@ -289,6 +316,7 @@ def identify(
     report: Optional[_Path] = None,
     urdf_out: Optional[_Path] = None,
     urdf_unit: Literal["mm", "m"] = "mm",
+    progress: Optional[_Progress] = None,
 ) -> IdentifyResult:
     """Identifies the geometric errors from measurements; ``validate`` (held-out
     measurements, planar or spatial) adds the nominal and calibrated errors there;
@@ -337,3 +365,6 @@ def save_errors(result: Mapping[str, Any], path: _Path, *, arm: Optional[Arm] = 
 def load_errors(path: _Path, *, arm: Optional[Arm] = None) -> dict[str, Any]:
     """Reads an errors file into a dict that ``errors=`` takes; a planar file needs its
     ``arm``."""
+
+def _restore_arm(state: Any) -> Arm:
+    """Rebuilds a pickled ``Arm`` (what ``Arm.__reduce__`` names)."""

@@ -327,7 +327,7 @@ fn synth<'py>(
 /// dict. Raises UnusableResultError when the data do not identify every parameter or
 /// the estimate is not usable.
 #[pyfunction]
-#[pyo3(signature = (arm, data, *, method=None, robust=None, validate=None, output=None, report=None, urdf_out=None, urdf_unit="mm"))]
+#[pyo3(signature = (arm, data, *, method=None, robust=None, validate=None, output=None, report=None, urdf_out=None, urdf_unit="mm", progress=None))]
 fn identify<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -339,6 +339,7 @@ fn identify<'py>(
     report: Option<PathBuf>,
     urdf_out: Option<PathBuf>,
     urdf_unit: &str,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
     let unit = match urdf_unit {
@@ -358,8 +359,11 @@ fn identify<'py>(
     };
     // The GIL is released for every robot and every size: releasing it is cheap beside
     // the fit, and a spatial fit or a large data set takes milliseconds and more.
-    let o = run::interruptible(py, |cancel| {
-        armcal::commands::identify_with(robot, &data, &request, cancel)
+    let o = run::with_progress(py, progress, |cancel, done| {
+        let stages = armcal::commands::IDENTIFY_STAGES as u64;
+        done.total.store(stages, std::sync::atomic::Ordering::Relaxed);
+        let report = |k: usize, _: usize| done.done.store(k as u64, std::sync::atomic::Ordering::Relaxed);
+        armcal::commands::identify_observed(robot, &data, &request, cancel, &report)
     })?
     .py()?;
     let mut files = Vec::new();

@@ -180,6 +180,10 @@ def test_progress_is_called_and_can_stop_the_work(ur5):
     armcal.simulate(ur5, q, truth(ur5, 15), trials=400, progress=lambda d, t: seen.append((d, t)))
     assert seen and seen[-1] == (400, 400) and all(t == 400 for _, t in seen)
 
+    stages = []
+    armcal.identify(ur5, armcal.synth(ur5, q, truth(ur5, 15), seed=1), progress=lambda d, t: stages.append((d, t)))
+    assert stages and stages[-1] == (5, 5)
+
     def stop(done, total):
         raise KeyboardInterrupt
 
@@ -198,3 +202,8 @@ def test_the_examples_run(name, examples, tmp_path):
     if name == "spatial_notebook.py":
         assert (tmp_path / "fig.png").stat().st_size > 1000
         assert "worst |estimate − estimable truth|" in r.stdout
+
+
+def test_a_mistyped_parameter_name_gets_the_nearest(ur5):
+    with pytest.raises(armcal.InputError, match="did you mean `d_pz_elbow_joint`"):
+        armcal.synth(ur5, poses(ur5, 3, 1), {"d_pz_elbow": 0.1})

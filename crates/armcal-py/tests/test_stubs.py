@@ -13,7 +13,7 @@ STUB = pathlib.Path(__file__).resolve().parents[1] / "armcal.pyi"
 
 def stub_functions():
     tree = ast.parse(STUB.read_text())
-    return {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    return {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
 
 
 def params(fn: ast.FunctionDef):
@@ -95,3 +95,21 @@ def test_mypy_flags_what_fails_at_run_time(mypy_errors):
 def test_the_examples_pass_mypy_strict(mypy_errors):
     for name in ("notebook.py", "spatial_notebook.py"):
         assert not mypy_errors[name], mypy_errors[name]
+
+
+def test_stubtest_is_clean():
+    """mypy's stubtest finds the stubs and the built module in agreement (the
+    extension submodule `armcal.armcal` is maturin's and has no stub of its own)."""
+    import importlib.util
+    import subprocess
+    import sys
+
+    if importlib.util.find_spec("mypy") is None:
+        pytest.skip("mypy is not installed (scripts/test installs it)")
+    allow = STUB.parent / "stubtest-allowlist.txt"
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "armcal", "--allowlist", str(allow)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -135,7 +135,24 @@ pub fn identify_with(
     request: &IdentifyRequest,
     cancel: &std::sync::atomic::AtomicBool,
 ) -> Result<IdentifyOutcome> {
-    identify_inner(robot, data, request, cancel).map_err(|e| match e {
+    identify_observed(robot, data, request, cancel, &|_, _| {})
+}
+
+/// The stages [`identify_observed`] reports: the identified set, the fit, the
+/// condition number, the residual summary and validation, the warnings.
+pub const IDENTIFY_STAGES: usize = 5;
+
+/// [`identify_with`], calling `progress(done, IDENTIFY_STAGES)` as each stage ends
+/// (Python's `progress=`).
+pub fn identify_observed(
+    robot: &Robot,
+    data: &Measurements,
+    request: &IdentifyRequest,
+    cancel: &std::sync::atomic::AtomicBool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<IdentifyOutcome> {
+    let stage = |k: usize| progress(k, IDENTIFY_STAGES);
+    identify_inner(robot, data, request, cancel, &stage).map_err(|e| match e {
         // A failed fit says what in the data points to a wrong convention.
         e @ (Error::NotConverged(_) | Error::Implausible { .. } | Error::IterativeFailed { .. }) => {
             let hints = diagnose(robot, data, robot.sigma());
@@ -158,6 +175,7 @@ fn identify_inner(
     data: &Measurements,
     request: &IdentifyRequest,
     cancel: &std::sync::atomic::AtomicBool,
+    stage: &dyn Fn(usize),
 ) -> Result<IdentifyOutcome> {
     request.validate(robot)?;
     let sigma = robot.sigma();
@@ -168,6 +186,7 @@ fn identify_inner(
         Some(_) => estimated_set(robot, IDENTIFIABILITY_SEED)?,
         None => identified_set(robot, IDENTIFIABILITY_SEED)?,
     };
+    stage(1);
     // The Gauss–Newton fit's residuals y ⊖ f(q, π̂), for the summary.
     let mut fit_residuals: Option<Vec<f64>> = None;
     let planar_fit = match robot.planar() {
@@ -264,6 +283,7 @@ fn identify_inner(
                 "iterative"
             };
             fit_residuals = Some(f.residuals.clone());
+            stage(2);
             (
                 model.expand(&f.params),
                 f.covariance.clone(),
@@ -276,6 +296,7 @@ fn identify_inner(
             )
         }
     };
+    stage(3);
     let mut summary = match (&planar, fit_residuals) {
         // The exact estimator's residual vectors P_i − f(Q_i, ΔΠ̂) are y ⊖ f(q, π).
         (Some(r), _) => {
@@ -296,6 +317,7 @@ fn identify_inner(
         Some(held) => Some(validate(robot, &params, held)?),
         None => None,
     };
+    stage(4);
     let reference_std = reference_std(robot, &set.kept, &summary, sigma)?;
     let warnings = calibration_warnings(&WarningInput {
         robot,
@@ -307,6 +329,7 @@ fn identify_inner(
         reference_std: reference_std.as_deref(),
         data: Some(data),
     });
+    stage(5);
     Ok(IdentifyOutcome {
         robot: robot.clone(),
         data: data.clone(),

@@ -42,8 +42,9 @@ pub use evaluate::{
 };
 pub use identified::{estimable, estimated_set, fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 pub use identify::{
-    identify, identify_with, DownweightedDocument, ErrorStatsDocument, EstimateDocument, IdentifyDocument,
-    IdentifyOutcome, IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument, WarningDocument,
+    identify, identify_observed, identify_with, DownweightedDocument, ErrorStatsDocument, EstimateDocument,
+    IdentifyDocument, IdentifyOutcome, IdentifyRequest, RobustDocument, RobustSummary, ValidationDocument,
+    WarningDocument, IDENTIFY_STAGES,
 };
 pub use json::to_value;
 pub use kinematics::{forward_kinematics, reported_information, reported_jacobian};
