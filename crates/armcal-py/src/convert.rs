@@ -319,36 +319,10 @@ pub fn errors(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<Errors> {
         .filter(|_| d.contains("sigma_hat").unwrap_or(false))
     {
         // An identify result.
-        let list = list
-            .cast_into::<PyList>()
-            .map_err(|_| input("errors[\"parameters\"]: not a list"))?;
-        for item in list.iter() {
-            let item = item
-                .cast_into::<PyDict>()
-                .map_err(|_| input("errors[\"parameters\"]: not a list of dicts"))?;
-            let name: String = item
-                .get_item("name")?
-                .ok_or_else(|| input("errors[\"parameters\"]: an entry without `name`"))?
-                .extract()?;
-            let v: f64 = item
-                .get_item("estimate")?
-                .ok_or_else(|| input(format!("errors[\"parameters\"]: `{name}` has no `estimate`")))?
-                .extract()?;
-            values.push((name, v));
-        }
-        sigma_hat = d
-            .get_item("sigma_hat")?
-            .filter(|v| !v.is_none())
-            .map(|v| v.extract())
-            .transpose()?;
-        if let Some(c) = d.get_item("covariance")?.filter(|v| !v.is_none()) {
-            let order: Vec<String> = values.iter().map(|(n, _)| n.clone()).collect();
-            let t = table(&c, "errors[\"covariance\"]", &order)?;
-            covariance = Some((
-                order,
-                armcal::nalgebra::DMatrix::from_row_slice(t.rows, t.cols, &t.values),
-            ));
-        }
+        let (v, sh, cov) = result_parts(&list, d, "errors")?;
+        values = v;
+        sigma_hat = sh;
+        covariance = cov;
     } else if robot.planar().is_some() && (d.contains("dl")? || d.contains("dq")?) {
         for key in d.keys() {
             let k: String = key.str()?.to_string();
@@ -389,6 +363,54 @@ pub fn errors(robot: &Robot, obj: &Bound<'_, PyAny>) -> PyResult<Errors> {
         .check_params(&e.params)
         .map_err(|e| input(format!("errors: {e}")))?;
     Ok(e)
+}
+
+/// An identify result's (name, estimate) pairs, σ̂ and covariance (in the order of the
+/// pairs), from its `parameters` list and the dict `d` that holds it; `what` names the
+/// argument in errors.
+pub type ResultParts = (
+    Vec<(String, f64)>,
+    Option<f64>,
+    Option<(Vec<String>, armcal::nalgebra::DMatrix<f64>)>,
+);
+
+/// Reads [`ResultParts`] of an identify result dict.
+pub fn result_parts(list: &Bound<'_, PyAny>, d: &Bound<'_, PyDict>, what: &str) -> PyResult<ResultParts> {
+    let list = list
+        .cast::<PyList>()
+        .map_err(|_| input(format!("{what}[\"parameters\"]: not a list")))?;
+    let mut values = Vec::with_capacity(list.len());
+    for item in list.iter() {
+        let item = item
+            .cast_into::<PyDict>()
+            .map_err(|_| input(format!("{what}[\"parameters\"]: not a list of dicts")))?;
+        let name: String = item
+            .get_item("name")?
+            .ok_or_else(|| input(format!("{what}[\"parameters\"]: an entry without `name`")))?
+            .extract()?;
+        let v: f64 = item
+            .get_item("estimate")?
+            .ok_or_else(|| input(format!("{what}[\"parameters\"]: `{name}` has no `estimate`")))?
+            .extract()?;
+        values.push((name, v));
+    }
+    let sigma_hat = d
+        .get_item("sigma_hat")?
+        .filter(|v| !v.is_none())
+        .map(|v| v.extract())
+        .transpose()?;
+    let covariance = match d.get_item("covariance")?.filter(|v| !v.is_none()) {
+        Some(c) => {
+            let order: Vec<String> = values.iter().map(|(n, _)| n.clone()).collect();
+            let t = table(&c, &format!("{what}[\"covariance\"]"), &order)?;
+            Some((
+                order,
+                armcal::nalgebra::DMatrix::from_row_slice(t.rows, t.cols, &t.values),
+            ))
+        }
+        None => None,
+    };
+    Ok((values, sigma_hat, covariance))
 }
 
 /// Targets from a (k, t) array of [`Robot::target_header`] columns, a (k, t + n) array

@@ -54,53 +54,15 @@ pub fn to_json(result: &Bound<'_, PyAny>) -> PyResult<String> {
     serde_json::to_string_pretty(&v).map_err(|e| input(format!("to_json: {e}")))
 }
 
-/// The (name, estimate) pairs, σ̂ and covariance of an identify result dict.
-type Named = (
-    Vec<(String, f64)>,
-    Option<f64>,
-    Option<(Vec<String>, armcal::nalgebra::DMatrix<f64>)>,
-);
-
-fn named_of_result(result: &Bound<'_, PyAny>) -> PyResult<Named> {
+/// The parts of an identify result `result` ([`convert::result_parts`]).
+fn named_of_result(result: &Bound<'_, PyAny>) -> PyResult<convert::ResultParts> {
     let d = result
         .cast::<PyDict>()
         .map_err(|_| input("save_errors: give an identify result (a dict)"))?;
     let list = d
         .get_item("parameters")?
         .ok_or_else(|| input("save_errors: the result has no `parameters`: give an identify result"))?;
-    let list = list
-        .cast_into::<PyList>()
-        .map_err(|_| input("save_errors: `parameters` is not a list"))?;
-    let mut values = Vec::new();
-    for item in list.iter() {
-        let item = item.cast_into::<PyDict>()?;
-        let name: String = item
-            .get_item("name")?
-            .ok_or_else(|| input("save_errors: a parameter without `name`"))?
-            .extract()?;
-        let v: f64 = item
-            .get_item("estimate")?
-            .ok_or_else(|| input(format!("save_errors: `{name}` has no `estimate`")))?
-            .extract()?;
-        values.push((name, v));
-    }
-    let sigma_hat = d
-        .get_item("sigma_hat")?
-        .filter(|v| !v.is_none())
-        .map(|v| v.extract())
-        .transpose()?;
-    let names: Vec<String> = values.iter().map(|(n, _)| n.clone()).collect();
-    let covariance = match d.get_item("covariance")?.filter(|v| !v.is_none()) {
-        Some(c) => {
-            let t = convert::table(&c, "result[\"covariance\"]", &names)?;
-            Some((
-                names,
-                armcal::nalgebra::DMatrix::from_row_slice(t.rows, t.cols, &t.values),
-            ))
-        }
-        None => None,
-    };
-    Ok((values, sigma_hat, covariance))
+    convert::result_parts(&list, d, "result")
 }
 
 /// Writes an identify result as an errors file (the TOML of `identify -o`: σ̂, the

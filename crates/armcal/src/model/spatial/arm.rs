@@ -168,20 +168,28 @@ impl Coupling {
         theta
     }
 
-    /// Columns ∂f/∂θ_j at `col + j` become ∂f/∂q_i = Σ_j ∂f/∂θ_j·C_ji, in place.
+    /// Columns ∂f/∂θ_j at `col + j` become ∂f/∂q_i = Σ_j ∂f/∂θ_j·C_ji, in place. Row
+    /// by row, the θ columns are read into a buffer first (on the stack for up to 64
+    /// joints: the Jacobian loop over poses allocates nothing).
     fn to_readings(&self, out: &mut DMatrixViewMut<'_, f64>, col: usize) {
         if self.terms.is_empty() {
             return;
         }
-        let rows = out.nrows();
-        let originals: Vec<(usize, f64, Vec<f64>)> = self
-            .terms
-            .iter()
-            .map(|t| (t.plus, t.factor, out.column(col + t.joint).iter().copied().collect()))
-            .collect();
-        for (plus, factor, v) in originals {
-            for (r, x) in v.iter().enumerate().take(rows) {
-                out[(r, col + plus)] += factor * x;
+        let n = self.terms.iter().map(|t| t.joint.max(t.plus) + 1).max().unwrap_or(0);
+        let mut stack = [0.0; 64];
+        let mut heap = Vec::new();
+        let theta: &mut [f64] = if n <= stack.len() {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        for r in 0..out.nrows() {
+            for (j, t) in theta.iter_mut().enumerate() {
+                *t = out[(r, col + j)];
+            }
+            for t in &self.terms {
+                out[(r, col + t.plus)] += t.factor * theta[t.joint];
             }
         }
     }
