@@ -142,8 +142,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
         candidates: a.candidates.as_ref().map(read_plan).transpose()?,
     };
     let cancel = crate::common::cancel_flag();
-    let pb = crate::progress::bar(1000, "certificate");
-    let progress = |f: f64| pb.set_position((f * 1000.0) as u64);
+    // Thousandths of the design's work; from worker threads, so the largest is kept.
+    let pb = crate::progress::bar(1000, "design");
+    let reached = std::sync::atomic::AtomicU64::new(0);
+    let progress = |f: f64| {
+        let t = (f * 1000.0) as u64;
+        if reached.fetch_max(t, std::sync::atomic::Ordering::Relaxed) < t {
+            pb.set_position(t);
+        }
+    };
     let hooks = DesignHooks {
         cancel: Some(cancel),
         progress: Some(&progress),

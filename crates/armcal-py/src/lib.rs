@@ -204,13 +204,14 @@ fn plan<'py>(
             .transpose()?,
     };
     let outcome = run::with_progress(py, progress, |cancel, done| {
-        // The certificate's budget, in thousandths (the design itself reports none).
+        // The design's work, in thousandths (the fractions may arrive out of order from
+        // worker threads: the largest is kept).
         done.total.store(1000, std::sync::atomic::Ordering::Relaxed);
         let report = |f: f64| {
-            done.done.store(
+            done.done.fetch_max(
                 (f.clamp(0.0, 1.0) * 1000.0) as u64,
                 std::sync::atomic::Ordering::Relaxed,
-            )
+            );
         };
         let hooks = DesignHooks {
             cancel: Some(cancel),

@@ -191,6 +191,22 @@ def test_progress_is_called_and_can_stop_the_work(ur5):
         armcal.simulate(ur5, q, truth(ur5, 15), trials=10**6, progress=stop)
 
 
+def test_plan_tells_the_progress_of_the_design_itself(ur5):
+    # A spatial arm's design: the exchange, the refinement and the reference design.
+    seen = []
+    armcal.plan(ur5, 30, starts=2, progress=lambda d, t: seen.append((d, t)))
+    done = [d for d, _ in seen]
+    assert all(t == 1000 for _, t in seen) and seen[-1] == (1000, 1000)
+    assert done == sorted(done), "the progress never goes back"
+    assert any(0 < d < 1000 for d in done), f"only the end was told: {seen}"
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        armcal.plan(ur5, 30, progress=stop)
+
+
 @pytest.mark.parametrize("name", ["notebook.py", "spatial_notebook.py"])
 def test_the_examples_run(name, examples, tmp_path):
     import subprocess

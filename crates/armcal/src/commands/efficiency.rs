@@ -21,6 +21,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use nalgebra::DMatrix;
 
 use super::identified::{factors, plan_log_det_of, random_pool};
+use crate::design::options::DesignHooks;
 use crate::design::pool::{approximate_design, approximate_design_with, ApproximateDesign, PoolOptions};
 use crate::error::{Error, Result};
 use crate::information::Information;
@@ -119,8 +120,10 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
     pool: Option<&Plan>,
     seed: u64,
     known: Option<ApproximateDesign>,
-    cancel: &AtomicBool,
+    hooks: &DesignHooks,
 ) -> Result<Efficiency> {
+    let never = AtomicBool::new(false);
+    let cancel = hooks.cancel.unwrap_or(&never);
     let p = model.param_count();
     let options = PoolOptions::default();
     let (approximate, kind) = match pool {
@@ -130,13 +133,13 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
                 .into_iter()
                 .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
                 .collect();
-            (approximate_design_with(&f, &options, cancel)?, BoundKind::Certified)
+            (approximate_design_with(&f, &options, hooks)?, BoundKind::Certified)
         }
         None => {
             let random = random_pool(model, REFERENCE_POOL, seed)?;
             let joined = Plan::from_flat(model.dof(), [random.as_flat(), &plan_sample(plan)].concat())?;
             let f: Vec<DMatrix<f64>> = factors(model, &joined, noise).into_iter().flatten().collect();
-            (approximate_design_with(&f, &options, cancel)?, BoundKind::Estimated)
+            (approximate_design_with(&f, &options, hooks)?, BoundKind::Estimated)
         }
     };
     let per_pose = |ld: f64| ld - p as f64 * (plan.m() as f64).ln();

@@ -14,6 +14,7 @@ use super::efficiency::{planar_efficiency, pool_efficiency, BoundKind, Efficienc
 use super::identified::{identified_set, IDENTIFIABILITY_SEED};
 use super::json::to_value;
 use super::noise::optional_sigma;
+use crate::design::options::DesignHooks;
 use std::sync::atomic::AtomicBool;
 
 use super::prediction::{predict_with, test_pose_rho, PredictedDocument, Prediction, TestPosesDocument};
@@ -167,7 +168,10 @@ pub fn evaluate_with(
             request.candidates.as_ref(),
             request.seed,
             None,
-            cancel,
+            &DesignHooks {
+                cancel: Some(cancel),
+                progress: None,
+            },
         )?
     } else {
         Efficiency::default()

@@ -18,8 +18,8 @@ use super::json::to_value;
 use super::noise::optional_sigma;
 use super::prediction::{predict, PredictedDocument, Prediction};
 use crate::design::exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
-use crate::design::options::CancelFlag;
-use crate::design::pool::{approximate_design, select_from_pool, PoolOptions};
+use crate::design::options::{CancelFlag, ProgressHook};
+use crate::design::pool::{approximate_design_with, select_from_pool, PoolOptions};
 use crate::design::refine::{refine, RefineCriterion, RefineOptions};
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, AccuracyTarget, DesignHooks, DesignOptions,
@@ -232,8 +232,19 @@ fn design_model(
     hooks: &DesignHooks,
 ) -> Result<PlanOutcome> {
     let cancel = CancelFlag(hooks.cancel);
+    let opts = &request.options;
+    // The progress of the stages, as parts of the whole (measured on the UR5, m = 30:
+    // the exchange about half the time, the refinement a sixth, the reference design a
+    // third; a pool's approximate design half, its exact selection the rest).
+    let stage = |lo: f64, hi: f64| move |f: f64| ProgressHook(hooks.progress).report(lo + (hi - lo) * f);
+    let (exchanged, refined) = if opts.certify { (0.5, 0.65) } else { (0.75, 1.0) };
+    let exchange_progress = stage(0.0, exchanged);
+    let refine_progress = stage(exchanged, refined);
+    let reference_progress = stage(refined, 1.0);
+    let pool_progress = stage(0.0, 0.5);
     let refine_options = RefineOptions {
         cancel,
+        progress: ProgressHook(Some(&refine_progress)),
         ..RefineOptions::default()
     };
     let model = Subset {
@@ -242,7 +253,6 @@ fn design_model(
     };
     let noise = robot.noise(sigma.unwrap_or(1.0));
     let p = model.param_count();
-    let opts = &request.options;
     let pool_options = PoolOptions {
         starts: opts.starts,
         seed: opts.seed,
@@ -260,7 +270,14 @@ fn design_model(
                 .into_iter()
                 .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
                 .collect();
-            let approx = approximate_design(&f, &pool_options)?;
+            let approx = approximate_design_with(
+                &f,
+                &pool_options,
+                &DesignHooks {
+                    cancel: hooks.cancel,
+                    progress: Some(&pool_progress),
+                },
+            )?;
             let sel = select_from_pool(&f, m, approx.as_ref(), &pool_options)?.ok_or(Error::Infeasible(
                 Infeasibility::Pool {
                     poses: pool.m(),
@@ -285,6 +302,7 @@ fn design_model(
                 sweeps: 8,
                 seed: opts.seed,
                 cancel,
+                progress: ProgressHook(Some(&exchange_progress)),
             };
             let exchanged = exchange_for_test_poses(&model, m, Some(&noise), test, &options)?.plan;
             // Polished on the test-pose criterion itself, which never rises.
@@ -312,6 +330,7 @@ fn design_model(
                     sweeps: 8,
                     seed: opts.seed,
                     cancel,
+                    progress: ProgressHook(Some(&exchange_progress)),
                 },
             )?;
             // The exchange finds the basin; a gradient step on all poses together
@@ -321,14 +340,7 @@ fn design_model(
                 _ => RefineCriterion::D,
             };
             let plan = if opts.refine {
-                refine(
-                    &model,
-                    &design.plan,
-                    Some(&noise),
-                    &criterion,
-                    &RefineOptions::default(),
-                )
-                .map_or(design.plan, |r| r.0)
+                refine(&model, &design.plan, Some(&noise), &criterion, &refine_options).map_or(design.plan, |r| r.0)
             } else {
                 design.plan
             };
@@ -341,13 +353,16 @@ fn design_model(
     if let Some(verdict) = rank_deficiency(&model, &plan, &vec![0.0; p], Some(&noise)) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
-    let never = std::sync::atomic::AtomicBool::new(false);
-    let cancel = hooks.cancel.unwrap_or(&never);
+    let reference = DesignHooks {
+        cancel: hooks.cancel,
+        progress: Some(&reference_progress),
+    };
     let mut efficiency = match (&request.candidates, opts.certify) {
-        (Some(pool), _) => pool_efficiency(&model, &noise, &plan, Some(pool), opts.seed, approximate, cancel)?,
-        (None, true) => pool_efficiency(&model, &noise, &plan, None, opts.seed, None, cancel)?,
+        (Some(pool), _) => pool_efficiency(&model, &noise, &plan, Some(pool), opts.seed, approximate, &reference)?,
+        (None, true) => pool_efficiency(&model, &noise, &plan, None, opts.seed, None, &reference)?,
         (None, false) => Efficiency::default(),
     };
+    ProgressHook(hooks.progress).report(1.0);
     // A planar arm's D-efficiency is always against the Hadamard bound.
     if let Some(d) = planar_efficiency(robot, &plan) {
         efficiency.d_efficiency = Some(d);
@@ -412,8 +427,17 @@ fn plan_for_target(
         kept: kept.to_vec(),
     };
     let (p, d) = (model.param_count(), model.obs_dim());
+    // Each design of the search reports nothing; the search tells 1 − 2⁻ᵏ after its
+    // k-th (their number is not known in advance).
+    let quiet = DesignHooks {
+        cancel: hooks.cancel,
+        progress: None,
+    };
+    let designs = std::cell::Cell::new(0);
     let design = |m: usize| -> Result<(PlanOutcome, f64)> {
-        let out = design_model(robot, kept, request, m, sigma, hooks)?;
+        let out = design_model(robot, kept, request, m, sigma, &quiet)?;
+        designs.set(designs.get() + 1);
+        ProgressHook(hooks.progress).report(1.0 - 0.5f64.powi(designs.get()));
         let r = worst_ratio(robot, kept, &out.plan, s, request);
         Ok((out, r))
     };
@@ -426,7 +450,7 @@ fn plan_for_target(
     for _ in 0..MAX_DESIGNS {
         let (out, r) = match design(m) {
             Ok(v) => v,
-            Err(Error::RankDeficient(_)) => (design_model(robot, kept, request, m + 1, sigma, hooks)?, f64::INFINITY),
+            Err(Error::RankDeficient(_)) => (design_model(robot, kept, request, m + 1, sigma, &quiet)?, f64::INFINITY),
             Err(e) => return Err(e),
         };
         if r <= 1.0 {

@@ -15,8 +15,9 @@
 use nalgebra::DMatrix;
 use rand::{Rng, RngCore, SeedableRng};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::design::options::CancelFlag;
+use crate::design::options::{CancelFlag, ProgressHook};
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, OptionsError, Result};
 use crate::information::criterion::Criterion;
@@ -41,6 +42,10 @@ pub struct ExchangeOptions<'a> {
     /// Polled at every pose of every sweep: when set, the exchange returns
     /// [`Error::Cancelled`].
     pub cancel: CancelFlag<'a>,
+    /// Told the fraction of the sweeps done (of `starts × sweeps`, twice that for the
+    /// criteria warmed by a D exchange; a start that converges early counts its sweeps
+    /// left as done).
+    pub progress: ProgressHook<'a>,
 }
 
 impl Default for ExchangeOptions<'_> {
@@ -51,6 +56,7 @@ impl Default for ExchangeOptions<'_> {
             sweeps: 30,
             seed: 2011,
             cancel: CancelFlag::default(),
+            progress: ProgressHook::default(),
         }
     }
 }
@@ -116,6 +122,8 @@ pub(crate) struct ExchangeProblem<'a> {
     pub log_det: Option<f64>,
     /// Polled at every pose: a set flag ends the sweeps with no plan.
     pub cancel: CancelFlag<'a>,
+    /// Told the fraction of all starts' sweeps done ([`ExchangeOptions::progress`]).
+    pub progress: ProgressHook<'a>,
 }
 
 /// log det(M + FᵀF) from log det M and M⁻¹ by the matrix determinant lemma:
@@ -129,12 +137,14 @@ fn log_det_update(log_det: f64, inverse: &DMatrix<f64>, f: &DMatrix<f64>) -> f64
     }
 }
 
-/// Sweeps of one start from the poses `q`: the plan and its value.
+/// Sweeps of one start from the poses `q`: the plan and its value. `tick(k)` is told
+/// of each sweep done, and of the sweeps left when the criterion stops improving.
 fn sweep(
     pb: &ExchangeProblem,
     mut q: Vec<Vec<f64>>,
     sweeps: usize,
     rng: &mut dyn RngCore,
+    tick: &dyn Fn(usize),
 ) -> Option<(f64, Vec<Vec<f64>>)> {
     let m = q.len();
     let mut f: Vec<DMatrix<f64>> = q.iter().map(|p| (pb.pose)(p)).collect::<Option<_>>()?;
@@ -142,7 +152,7 @@ fn sweep(
     let gram = |f: &DMatrix<f64>| f.transpose() * f;
     let mut total = f.iter().fold(DMatrix::zeros(p, p), |a, b| a + gram(b));
     let mut val = (pb.value)(&total);
-    for _ in 0..sweeps {
+    for s in 0..sweeps {
         let before = val;
         for i in 0..m {
             if pb.cancel.is_set() {
@@ -186,8 +196,10 @@ fn sweep(
             }
         }
         if (val - before).abs() <= 1e-10 * before.abs().max(1.0) {
+            tick(sweeps - s);
             break;
         }
+        tick(1);
     }
     Some((val, q))
 }
@@ -207,6 +219,12 @@ pub(crate) fn exchange_core(
     seed: u64,
     stream0: u64,
 ) -> Option<(f64, Vec<Vec<f64>>)> {
+    let total = (starts * sweeps * if warm.is_some() { 2 } else { 1 }).max(1);
+    let done = AtomicUsize::new(0);
+    let tick = |k: usize| {
+        let d = done.fetch_add(k, Ordering::Relaxed) + k;
+        pb.progress.report(d as f64 / total as f64);
+    };
     let results: Vec<Option<(f64, Vec<Vec<f64>>)>> = (0..starts)
         .into_par_iter()
         .map(|s| {
@@ -214,10 +232,10 @@ pub(crate) fn exchange_core(
             rng.set_stream(stream0 + s as u64);
             let q: Vec<Vec<f64>> = (0..m).map(|_| (pb.sample)(&mut rng)).collect::<Option<_>>()?;
             let q = match warm {
-                Some(w) => sweep(w, q, sweeps, &mut rng)?.1,
+                Some(w) => sweep(w, q, sweeps, &mut rng, &tick)?.1,
                 None => q,
             };
-            sweep(pb, q, sweeps, &mut rng)
+            sweep(pb, q, sweeps, &mut rng, &tick)
         })
         .collect();
     best_start(results)
@@ -301,6 +319,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         value,
         log_det: log_det.then_some(p),
         cancel: options.cancel,
+        progress: options.progress,
     };
     let warm = ExchangeProblem {
         joints: model.joints(),
@@ -311,6 +330,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         value: &d_value,
         log_det: Some(p),
         cancel: options.cancel,
+        progress: ProgressHook::default(),
     };
     let (v, rows) = exchange_core(
         &pb,

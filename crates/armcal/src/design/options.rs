@@ -176,13 +176,50 @@ pub struct DesignedPlan {
     pub inside_region: bool,
 }
 
-/// Interruption and progress of a long design (the certificate dominates).
+/// Interruption and progress of a long design.
 #[derive(Clone, Copy, Default)]
 pub struct DesignHooks<'a> {
-    /// Polled by the certificate; when set, the design returns [`Error::Cancelled`](crate::error::Error::Cancelled).
+    /// Polled by the design's loops; when set, the design returns [`Error::Cancelled`](crate::error::Error::Cancelled).
     pub cancel: Option<&'a AtomicBool>,
-    /// Called with the fraction of the certificate's budget used (0..=1).
+    /// Called with the fraction of the work done (0..=1, never decreasing): a planar
+    /// arm's certificate; a generic model's exchange, refinement and reference design
+    /// (`commands::plan`).
     pub progress: Option<&'a (dyn Fn(f64) + Sync)>,
+}
+
+/// A progress callback of a long design, called with the fraction of its work done
+/// (0..=1, never decreasing; possibly from worker threads): `None` reports nothing.
+/// Two hooks are equal when they are the same callback.
+#[derive(Clone, Copy, Default)]
+pub struct ProgressHook<'a>(pub Option<&'a (dyn Fn(f64) + Sync)>);
+
+impl ProgressHook<'_> {
+    /// Reports `fraction` (clamped to 0..=1).
+    pub fn report(&self, fraction: f64) {
+        if let Some(p) = self.0 {
+            p(fraction.clamp(0.0, 1.0));
+        }
+    }
+}
+
+impl fmt::Debug for ProgressHook<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "ProgressHook(Some(..))"
+        } else {
+            "ProgressHook(None)"
+        })
+    }
+}
+
+impl PartialEq for ProgressHook<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        match (self.0, other.0) {
+            (Some(a), Some(b)) => std::ptr::addr_eq(a, b),
+            (None, None) => true,
+            _ => false,
+        }
+    }
 }
 
 /// A cancel flag that a long design polls (Ctrl-C sets it): `None` never cancels.

@@ -23,6 +23,7 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
+use crate::design::options::{CancelFlag, DesignHooks, ProgressHook};
 use crate::error::{OptionsError, Result};
 use crate::linalg::log_det_spd;
 
@@ -113,16 +114,21 @@ fn stacked(factors: &[DMatrix<f64>]) -> DMatrix<f64> {
 /// d = 𝔸·vec M⁻¹, since tr(M⁻¹A_c) = ⟨M⁻¹, A_c⟩. `None` when the pool does not identify
 /// every parameter (M of the uniform design is singular).
 pub fn approximate_design(factors: &[DMatrix<f64>], options: &PoolOptions) -> Result<Option<ApproximateDesign>> {
-    approximate_design_with(factors, options, &std::sync::atomic::AtomicBool::new(false))
+    approximate_design_with(factors, options, &DesignHooks::default())
 }
 
-/// [`approximate_design`], stopped with [`crate::Error::Cancelled`] once `cancel` is
-/// set (checked every iteration).
+/// [`approximate_design`], stopped with [`crate::Error::Cancelled`] once the hooks'
+/// cancel flag is set (checked every iteration), and telling their progress the
+/// fraction of the way from the first iteration's gap g₀ = max_c d/p − 1 to the
+/// tolerance, on a log scale: ln(g₀/g)/ln(g₀/tolerance) (the largest so far).
 pub fn approximate_design_with(
     factors: &[DMatrix<f64>],
     options: &PoolOptions,
-    cancel: &std::sync::atomic::AtomicBool,
+    hooks: &DesignHooks,
 ) -> Result<Option<ApproximateDesign>> {
+    let cancel = CancelFlag(hooks.cancel);
+    let progress = ProgressHook(hooks.progress);
+    let mut first_gap: Option<f64> = None;
     options.validate()?;
     let n = factors.len();
     let Some(p) = factors.first().map(|f| f.ncols()) else {
@@ -139,7 +145,7 @@ pub fn approximate_design_with(
     let mut w = DVector::from_element(n, 1.0 / n as f64);
     let mut iterations = 0;
     loop {
-        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        if cancel.is_set() {
             return Err(crate::Error::Cancelled);
         }
         let m = DMatrix::from_column_slice(p, p, stack.tr_mul(&w).as_slice());
@@ -150,6 +156,11 @@ pub fn approximate_design_with(
         let d = &stack * DVector::from_column_slice(inv.as_slice());
         let max_d = d.max();
         iterations += 1;
+        let gap = (max_d / pf - 1.0).max(options.tolerance);
+        let g0 = *first_gap.get_or_insert(gap.max(options.tolerance * 1.0001));
+        progress.report(
+            ((g0 / gap).ln() / (g0 / options.tolerance).ln()).max(iterations as f64 / options.max_iterations as f64),
+        );
         if max_d <= pf * (1.0 + options.tolerance) || iterations >= options.max_iterations {
             let log_det = log_det_spd(&m).unwrap_or(f64::NEG_INFINITY);
             return Ok(Some(ApproximateDesign {

@@ -20,7 +20,7 @@
 //! basin, this polishes it: coordinate moves alone stall where the optimum couples the
 //! joints.
 
-use crate::design::options::CancelFlag;
+use crate::design::options::{CancelFlag, ProgressHook};
 use nalgebra::DMatrix;
 
 use crate::information::matrix::pose_rows;
@@ -38,6 +38,9 @@ pub struct RefineOptions<'a> {
     pub tolerance: f64,
     /// Polled at every gradient step: when set, the refinement stops where it is.
     pub cancel: CancelFlag<'a>,
+    /// Told the fraction of the gradient steps' budget used (`max_iterations` per stage;
+    /// a stage that converges counts its steps left as used).
+    pub progress: ProgressHook<'a>,
 }
 
 impl Default for RefineOptions<'_> {
@@ -46,6 +49,7 @@ impl Default for RefineOptions<'_> {
             max_iterations: 200,
             tolerance: f64::EPSILON.sqrt(),
             cancel: CancelFlag::default(),
+            progress: ProgressHook::default(),
         }
     }
 }
@@ -266,9 +270,16 @@ pub fn refine<M: CalibrationModel + ?Sized>(
     } else {
         &[1.0]
     };
-    for &sharpness in stages {
+    for (k, &sharpness) in stages.iter().enumerate() {
         objective.sharpness = sharpness;
-        ascend(model, noise, &objective, &scales, options, &mut q, &mut f)?;
+        let budget = (options.max_iterations * stages.len()).max(1) as f64;
+        let tell = |i: usize| {
+            options
+                .progress
+                .report((k * options.max_iterations + i) as f64 / budget)
+        };
+        ascend(model, noise, &objective, &scales, options, &mut q, &mut f, &tell)?;
+        tell(options.max_iterations);
     }
     let value = objective.reported(&information(&f, p), p)?;
     // The smoothed test-pose objective could end at a worse true maximum (by at most
@@ -280,7 +291,7 @@ pub fn refine<M: CalibrationModel + ?Sized>(
 }
 
 /// Projected gradient ascent on φ from the poses `q` (with factors `f`), in place
-/// (module docs).
+/// (module docs); `tell(i)` is told of each step i.
 fn ascend<M: CalibrationModel + ?Sized>(
     model: &M,
     noise: Option<&ObservationNoise>,
@@ -289,14 +300,16 @@ fn ascend<M: CalibrationModel + ?Sized>(
     options: &RefineOptions,
     q: &mut Vec<Vec<f64>>,
     f: &mut Vec<DMatrix<f64>>,
+    tell: &dyn Fn(usize),
 ) -> Option<()> {
     let p = scales.len();
     let mut value = objective.value(&information(f, p))?;
     let mut step = 0.05;
-    for _ in 0..options.max_iterations {
+    for i in 0..options.max_iterations {
         if options.cancel.is_set() {
             break;
         }
+        tell(i);
         let w = objective.weight(&information(f, p))?;
         let grad = gradient(model, q, scales, noise, &w);
         let gmax = grad.iter().flatten().fold(0.0f64, |a, g| a.max(g.abs()));

@@ -465,6 +465,72 @@ fn generic_exchange_beats_random_plans() {
     exchange_beats_random_plans(&rpr(), 8);
 }
 
+/// The exchange, the refinement and the approximate design tell their progress: every
+/// fraction in [0, 1], the largest exactly 1 once the work is done, and the exchange
+/// once per sweep at most (starts × sweeps, a start that converges counting its rest).
+/// The hooks change nothing: the same plan with and without them.
+#[test]
+fn designs_tell_their_progress_and_the_hooks_change_nothing() {
+    use armcal::design::options::{DesignHooks, ProgressHook};
+    use armcal::design::pool::{approximate_design_with, PoolOptions};
+    use armcal::design::refine::{refine, RefineCriterion, RefineOptions};
+    use std::sync::Mutex;
+    let arm = paper_arm();
+    let seen = Mutex::new(Vec::new());
+    let tell = |f: f64| seen.lock().unwrap().push(f);
+    let quiet = ExchangeOptions {
+        starts: 3,
+        sweeps: 5,
+        ..Default::default()
+    };
+    let told = ExchangeOptions {
+        progress: ProgressHook(Some(&tell)),
+        ..quiet
+    };
+    let plain = exchange(&arm, 10, None, &quiet).unwrap();
+    let reported = exchange(&arm, 10, None, &told).unwrap();
+    assert_eq!(plain, reported);
+    let check = |what: &str, most: usize| {
+        let mut v = seen.lock().unwrap();
+        assert!(!v.is_empty() && v.len() <= most, "{what}: {} calls", v.len());
+        assert!(v.iter().all(|f| (0.0..=1.0).contains(f)), "{what}: {v:?}");
+        let top = v.iter().copied().fold(0.0, f64::max);
+        assert_eq!(top, 1.0, "{what}: {v:?}");
+        v.clear();
+    };
+    check("exchange", 3 * 5);
+
+    let options = RefineOptions {
+        progress: ProgressHook(Some(&tell)),
+        ..RefineOptions::default()
+    };
+    let refined = refine(&arm, &plain.plan, None, &RefineCriterion::D, &options).unwrap();
+    let unreported = refine(&arm, &plain.plan, None, &RefineCriterion::D, &RefineOptions::default()).unwrap();
+    assert_eq!(refined, unreported);
+    check("refine", options.max_iterations + 1);
+
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let pool = random_plan(&arm, &mut rng, 200);
+    let zero = vec![0.0; arm.param_count()];
+    let factors: Vec<nalgebra::DMatrix<f64>> = pool
+        .poses()
+        .map(|q| {
+            let mut j = nalgebra::DMatrix::zeros(arm.obs_dim(), arm.param_count());
+            arm.param_jacobian(q, &zero, j.as_view_mut());
+            j
+        })
+        .collect();
+    let hooks = DesignHooks {
+        cancel: None,
+        progress: Some(&tell),
+    };
+    let approx = approximate_design_with(&factors, &PoolOptions::default(), &hooks)
+        .unwrap()
+        .unwrap();
+    assert!(approx.max_variance <= arm.param_count() as f64 * (1.0 + PoolOptions::default().tolerance));
+    check("approximate design", PoolOptions::default().max_iterations);
+}
+
 #[test]
 fn generic_monte_carlo_matches_the_predicted_covariance() {
     let rpr = rpr();

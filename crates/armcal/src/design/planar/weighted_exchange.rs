@@ -48,6 +48,7 @@ pub fn optimize_weighted(arm: &PlanarArm, m: usize, noise: &NoiseModel, options:
         value: &value,
         log_det: matches!(criterion, Criterion::D).then_some(1.0),
         cancel: crate::design::options::CancelFlag::default(),
+        progress: crate::design::options::ProgressHook::default(),
     };
     let best = exchange_core(&pb, None, m, options.starts, options.sweeps, options.seed, 5000)
         .ok_or(Error::Infeasible(Infeasibility::NoFeasiblePose))?;
