@@ -6,7 +6,7 @@
 //! - a planar arm: the Hadamard bound, M_ref = I per complex parameter (NOTES §3 of the
 //!   paper): (det G/mⁿ)^{1/n}, attained without limits;
 //! - any other arm: the D-optimal approximate design over a pool, found by the
-//!   multiplicative algorithm. The pool is the `--candidates` one (the bound is then
+//!   randomized exchange ([`crate::design::pool`]). The pool is the `--candidates` one (the bound is then
 //!   certified by the Kiefer–Wolfowitz equivalence theorem), else 1000 seeded random
 //!   poses of the joint box joined with the plan's own, at most 1000 of them
 //!   ([`REFERENCE_POOL`] evenly spaced ones of a larger plan; the bound is then estimated:

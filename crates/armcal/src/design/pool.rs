@@ -1,5 +1,5 @@
 //! Designs over a finite pool of candidate poses: the D-optimal approximate design by
-//! the multiplicative algorithm, its Kiefer–Wolfowitz certificate, and an exact
+//! a randomized exchange of weights, its Kiefer–Wolfowitz certificate, and an exact
 //! m-point selection by Fedorov exchange with rank-k updates.
 //!
 //! Candidate c has the scaled, whitened information A_c = F_cᵀF_c (F_c is k × p). An
@@ -11,9 +11,10 @@
 //! (det M(w) / det M*)^{1/p} ≥ p / max_c d(c, w)
 //!
 //! (the bound of Atwood / Kiefer), so det M* ≤ det M(w)·(max_c d/p)^p: a certificate
-//! that holds exactly over the finite pool. The multiplicative algorithm
-//! w_c ← w_c·d(c, w)/p (Titterington; Silvey, Titterington and Torsney) increases
-//! det M(w) monotonically and is stopped when max_c d ≤ p·(1 + tolerance).
+//! that holds exactly over the finite pool. The randomized exchange (REX, Harman,
+//! Filová and Richtárik 2020; docs/theory.md §7) moves weight between pairs of
+//! candidates by the optimal step of each pair, so that det M(w) never decreases, and
+//! is stopped when max_c d ≤ p·(1 + tolerance).
 //!
 //! An exact design of m poses X (repeats allowed) has M_X = Σ_{x∈X} A_x; its D-efficiency
 //! against the approximate optimum is (det(M_X/m)/det M*)^{1/p}, and since an exact
@@ -30,7 +31,8 @@ use crate::linalg::log_det_spd;
 /// Options of the pool designs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoolOptions {
-    /// Most multiplicative-algorithm iterations.
+    /// Most iterations of the approximate design (each computes every candidate's
+    /// variance, then exchanges weight between pairs).
     pub max_iterations: usize,
     /// Stop when max_c d(c, w) ≤ p·(1 + tolerance) (the certified efficiency is then
     /// at least 1/(1 + tolerance)).
@@ -108,19 +110,95 @@ fn stacked(factors: &[DMatrix<f64>]) -> DMatrix<f64> {
     out
 }
 
-/// The D-optimal approximate design over the pool by the multiplicative algorithm
-/// (module docs), from uniform weights. Each iteration is two matrix–vector products
-/// with the stacked information matrices (row c of 𝔸 is vec A_c): vec M = 𝔸ᵀw and
-/// d = 𝔸·vec M⁻¹, since tr(M⁻¹A_c) = ⟨M⁻¹, A_c⟩. `None` when the pool does not identify
-/// every parameter (M of the uniform design is singular).
+/// The D-optimal approximate design over the pool by the randomized exchange algorithm
+/// (module docs), from uniform weights. `None` when the pool does not identify every
+/// parameter (M of the uniform design is singular).
 pub fn approximate_design(factors: &[DMatrix<f64>], options: &PoolOptions) -> Result<Option<ApproximateDesign>> {
     approximate_design_with(factors, options, &DesignHooks::default())
+}
+
+/// Seed of the exchange's random pair order: the design depends on the pool alone.
+const EXCHANGE_SEED: u64 = 0x5245_5845;
+
+/// The largest weight that may move from candidate u to v (negative: from v to u),
+/// α ∈ [−w_v, w_u], maximising log det(M + α·(A_v − A_u)) (module docs): with
+/// G = [F_v; F_u], S = diag(I, −I) and H = G·M⁻¹·Gᵀ, that is Σ_i log(1 + α·μ_i) over the
+/// eigenvalues μ of H^{1/2}·S·H^{1/2} (those of S·H), concave in α; its derivative
+/// Σ μ_i/(1 + α·μ_i) is found zero by bisection. `None` when nothing should move.
+fn best_step(h: &DMatrix<f64>, kv: usize, wu: f64, wv: f64) -> Option<f64> {
+    // S·H = S·CᵀC has the eigenvalues of C·S·Cᵀ for H = CᵀC (Cholesky, C = Lᵀ); a
+    // singular H takes its square root from its eigenvectors instead.
+    let signed = |mut c: DMatrix<f64>| {
+        let mut b = c.clone();
+        for mut col in b.column_iter_mut().skip(kv) {
+            col.neg_mut();
+        }
+        c = &b * c.transpose();
+        c.symmetric_eigen().eigenvalues
+    };
+    let mu = match h.clone().cholesky() {
+        Some(ch) => signed(ch.unpack().transpose()),
+        None => {
+            let eig = h.clone().symmetric_eigen();
+            let root = DMatrix::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0).sqrt()));
+            signed(&eig.eigenvectors * root * eig.eigenvectors.transpose())
+        }
+    };
+    let slope = |a: f64| -> f64 {
+        mu.iter()
+            .map(|&m| {
+                let g = 1.0 + a * m;
+                if g <= 0.0 {
+                    if m > 0.0 {
+                        f64::INFINITY
+                    } else {
+                        f64::NEG_INFINITY
+                    }
+                } else {
+                    m / g
+                }
+            })
+            .sum()
+    };
+    let (mut lo, mut hi) = (-wv, wu);
+    if slope(0.0).abs() < 1e-14 {
+        return None;
+    }
+    if slope(hi) >= 0.0 {
+        return Some(hi);
+    }
+    if slope(lo) <= 0.0 {
+        return Some(lo);
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if slope(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-12 * (wu + wv) {
+            break;
+        }
+    }
+    Some(0.5 * (lo + hi))
 }
 
 /// [`approximate_design`], stopped with [`crate::Error::Cancelled`] once the hooks'
 /// cancel flag is set (checked every iteration), and telling their progress the
 /// fraction of the way from the first iteration's gap g₀ = max_c d/p − 1 to the
 /// tolerance, on a log scale: ln(g₀/g)/ln(g₀/tolerance) (the largest so far).
+///
+/// Each iteration (Harman, Filová and Richtárik's randomized exchange, REX, for
+/// candidates of several rows) computes the variance function d(c, w) of every
+/// candidate, stops when max_c d ≤ p·(1 + tolerance), and otherwise exchanges weight
+/// between pairs: first the support's least variance with the pool's largest, then the
+/// support in a random order against the support and the 4·p candidates of largest
+/// variance, each pair by its optimal step (`best_step`; docs/theory.md §7), with M⁻¹ updated by the
+/// Woodbury identity and recomputed from M at the next iteration. log det M(w) never
+/// decreases, and weights leave the support exactly. Candidates that Harman and
+/// Pronzato's bound rules out are set aside; the stop is checked over every candidate,
+/// so the certificate holds over the whole pool.
 pub fn approximate_design_with(
     factors: &[DMatrix<f64>],
     options: &PoolOptions,
@@ -142,26 +220,32 @@ pub fn approximate_design_with(
             .row_mut(c)
             .copy_from(&nalgebra::RowDVector::from_row_slice(a.as_slice()));
     }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(EXCHANGE_SEED);
     let mut w = DVector::from_element(n, 1.0 / n as f64);
     let mut iterations = 0;
+    // Candidates still considered, and whether the screening below may remove more.
+    let mut active = vec![true; n];
+    let mut screening = true;
+    let tolerated = pf * (1.0 + options.tolerance);
     loop {
         if cancel.is_set() {
             return Err(crate::Error::Cancelled);
         }
-        let m = DMatrix::from_column_slice(p, p, stack.tr_mul(&w).as_slice());
+        let mut m = DMatrix::from_column_slice(p, p, stack.tr_mul(&w).as_slice());
         let Some(chol) = m.clone().cholesky() else {
             return Ok(None);
         };
-        let inv = chol.inverse();
+        let mut inv = chol.inverse();
         let d = &stack * DVector::from_column_slice(inv.as_slice());
         let max_d = d.max();
+        let max_active = (0..n).filter(|&c| active[c]).map(|c| d[c]).fold(0.0, f64::max);
         iterations += 1;
-        let gap = (max_d / pf - 1.0).max(options.tolerance);
+        let gap = (max_active / pf - 1.0).max(options.tolerance);
         let g0 = *first_gap.get_or_insert(gap.max(options.tolerance * 1.0001));
         progress.report(
             ((g0 / gap).ln() / (g0 / options.tolerance).ln()).max(iterations as f64 / options.max_iterations as f64),
         );
-        if max_d <= pf * (1.0 + options.tolerance) || iterations >= options.max_iterations {
+        if max_d <= tolerated || iterations >= options.max_iterations {
             let log_det = log_det_spd(&m).unwrap_or(f64::NEG_INFINITY);
             return Ok(Some(ApproximateDesign {
                 weights: w.iter().copied().collect(),
@@ -171,8 +255,112 @@ pub fn approximate_design_with(
                 iterations,
             }));
         }
-        w.component_mul_assign(&d);
-        w /= w.sum();
+        if max_active <= tolerated {
+            // A screened-out candidate's variance exceeds the tolerance: every
+            // candidate is considered again, and none is screened any more.
+            active.iter_mut().for_each(|a| *a = true);
+            screening = false;
+        } else if screening {
+            // Harman and Pronzato's screening: with ε = max d/p − 1, a candidate of
+            // d(c) < p·(1 + ε/2 − √(ε·(4 + ε − 4/p))/2) carries no weight in any
+            // D-optimal design (proved for one row per candidate; for several rows the
+            // check over every candidate above keeps the certificate exact).
+            let eps = max_active / pf - 1.0;
+            let below = pf * (1.0 + eps / 2.0 - (eps * (4.0 + eps - 4.0 / pf)).max(0.0).sqrt() / 2.0);
+            let mut removed = false;
+            for c in 0..n {
+                if active[c] && d[c] < below {
+                    active[c] = false;
+                    removed |= w[c] > 0.0;
+                    w[c] = 0.0;
+                }
+            }
+            if removed {
+                w /= w.sum();
+                m = DMatrix::from_column_slice(p, p, stack.tr_mul(&w).as_slice());
+                match m.clone().cholesky() {
+                    Some(c) => inv = c.inverse(),
+                    None => {
+                        // Cannot happen for the D-optimal bound; undo rather than fail.
+                        active.iter_mut().for_each(|a| *a = true);
+                        screening = false;
+                        w = DVector::from_element(n, 1.0 / n as f64);
+                        continue;
+                    }
+                }
+            }
+        }
+        // The pairs of this iteration.
+        let support: Vec<usize> = (0..n).filter(|&c| w[c] > 0.0).collect();
+        let mut by_variance: Vec<usize> = (0..n).filter(|&c| active[c]).collect();
+        let greedy = (4 * p).min(by_variance.len());
+        if greedy > 0 {
+            by_variance.select_nth_unstable_by(greedy - 1, |a, b| d[*b].total_cmp(&d[*a]));
+        }
+        let mut partners: Vec<usize> = by_variance[..greedy].to_vec();
+        partners.extend(support.iter().copied());
+        partners.sort_unstable();
+        partners.dedup();
+        let least = support.iter().copied().min_by(|a, b| d[*a].total_cmp(&d[*b]));
+        let most = partners.iter().copied().max_by(|a, b| d[*a].total_cmp(&d[*b]));
+        let mut us = support.clone();
+        let mut vs = partners;
+        shuffle(&mut us, &mut rng);
+        shuffle(&mut vs, &mut rng);
+        let rounds = us.len().max(vs.len());
+        let pairs = least
+            .zip(most)
+            .into_iter()
+            .chain((0..rounds).map(|l| (us[l % us.len()], vs[l % vs.len()])));
+        for (u, v) in pairs {
+            if u == v || (w[u] <= 0.0 && w[v] <= 0.0) {
+                continue;
+            }
+            let (fu, fv) = (&factors[u], &factors[v]);
+            let (ku, kv) = (fu.nrows(), fv.nrows());
+            let mut g = DMatrix::zeros(kv + ku, p);
+            g.rows_mut(0, kv).copy_from(fv);
+            g.rows_mut(kv, ku).copy_from(fu);
+            let pm = &inv * g.transpose();
+            let h = &g * &pm;
+            let Some(alpha) = best_step(&h, kv, w[u], w[v]) else {
+                continue;
+            };
+            if alpha == 0.0 {
+                continue;
+            }
+            // (M + Gᵀ·αS·G)⁻¹ = M⁻¹ − P·(S/α + H)⁻¹·Pᵀ with P = M⁻¹Gᵀ.
+            let mut inner = h;
+            for i in 0..kv + ku {
+                inner[(i, i)] += if i < kv { 1.0 } else { -1.0 } / alpha;
+            }
+            let Some(solved) = inner.lu().solve(&pm.transpose()) else {
+                continue;
+            };
+            let next = &inv - &pm * solved;
+            if !next.iter().all(|x| x.is_finite()) {
+                continue;
+            }
+            inv = next;
+            w[u] -= alpha;
+            w[v] += alpha;
+            // A weight moved whole leaves the support exactly.
+            if w[u] < 1e-15 {
+                w[u] = 0.0;
+            }
+            if w[v] < 1e-15 {
+                w[v] = 0.0;
+            }
+        }
+        let total = w.sum();
+        w /= total;
+    }
+}
+
+/// Fisher–Yates on a ChaCha8 stream.
+fn shuffle(v: &mut [usize], rng: &mut impl Rng) {
+    for i in (1..v.len()).rev() {
+        v.swap(i, rng.random_range(0..=i));
     }
 }
 
@@ -392,5 +580,61 @@ mod tests {
         assert!((d.iter().copied().fold(0.0, f64::max) - a.max_variance).abs() < 1e-9);
         let total: f64 = d.iter().zip(&a.weights).map(|(d, w)| d * w).sum();
         assert!((total - p as f64).abs() < 1e-9);
+    }
+
+    /// Quadratic regression f(x) = (1, x, x²) on a grid of [−1, 1]: the D-optimal design
+    /// puts 1/3 on each of −1, 0 and 1, with det M* = 4/27 (Kiefer and Wolfowitz).
+    #[test]
+    fn quadratic_regression_has_its_known_optimum() {
+        let grid: Vec<f64> = (0..=40).map(|i| -1.0 + i as f64 / 20.0).collect();
+        let factors: Vec<DMatrix<f64>> = grid
+            .iter()
+            .map(|&x| DMatrix::from_row_slice(1, 3, &[1.0, x, x * x]))
+            .collect();
+        let opts = PoolOptions {
+            tolerance: 1e-8,
+            ..PoolOptions::default()
+        };
+        let a = approximate_design(&factors, &opts).unwrap().unwrap();
+        assert!((a.log_det - (4.0f64 / 27.0).ln()).abs() < 1e-7, "{}", a.log_det);
+        for (c, x) in grid.iter().enumerate() {
+            let expected = if [-1.0, 0.0, 1.0].contains(x) { 1.0 / 3.0 } else { 0.0 };
+            assert!((a.weights[c] - expected).abs() < 1e-4, "w({x}) = {}", a.weights[c]);
+        }
+    }
+
+    /// On pools of candidates of one to six rows, the exchange reaches the optimum that
+    /// Titterington's multiplicative algorithm (w_c ← w_c·d(c, w)/p, written out here)
+    /// approaches: log det within the certificates' gap, and never below it.
+    #[test]
+    fn the_exchange_agrees_with_the_multiplicative_algorithm() {
+        for (p, k, n, seed) in [(4, 1, 40, 1), (8, 3, 200, 2), (12, 6, 120, 3), (16, 3, 150, 4)] {
+            let factors = pool(n, p, k, seed);
+            let opts = PoolOptions {
+                tolerance: 1e-6,
+                ..PoolOptions::default()
+            };
+            let a = approximate_design(&factors, &opts).unwrap().unwrap();
+            assert!(a.max_variance <= p as f64 * (1.0 + 1e-6));
+            let mut w = vec![1.0 / n as f64; n];
+            let mut ld = f64::NEG_INFINITY;
+            for _ in 0..20_000 {
+                let m = factors
+                    .iter()
+                    .zip(&w)
+                    .fold(DMatrix::zeros(p, p), |acc, (f, w)| acc + f.transpose() * f * *w);
+                ld = log_det_spd(&m).unwrap();
+                let inv = m.cholesky().unwrap().inverse();
+                let d: Vec<f64> = factors.iter().map(|f| (f * &inv * f.transpose()).trace()).collect();
+                if d.iter().copied().fold(0.0, f64::max) <= p as f64 * (1.0 + 1e-4) {
+                    break;
+                }
+                w.iter_mut().zip(&d).for_each(|(w, d)| *w *= d / p as f64);
+            }
+            // Both are within p·ln(1 + tolerance) of the optimum; the exchange's is the
+            // tighter, so it may only be higher than the multiplicative one's.
+            assert!(a.log_det >= ld - 1e-9, "p={p} k={k}: {} < {ld}", a.log_det);
+            assert!(a.log_det - ld <= p as f64 * (1e-4f64).ln_1p() + 1e-9, "p={p} k={k}");
+        }
     }
 }
