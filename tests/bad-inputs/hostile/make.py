@@ -251,6 +251,12 @@ for name, extra, message in [
     ("fixed_misspelt", 'fixed = ["d_pz_j22"]\n', "did you mean `d_pz_j2`?"),
     ("prior_negative", '[prior]\nangle = -1.0\n', "`prior.angle` = -1: give a standard deviation in degrees, above 0 and at most 180"),
     ("prior_1e300", '[prior]\nlength = 1e300\n', "`prior.length` = 1e300: give a standard deviation above 0"),
+    ("compliance_unknown_joint", 'compliance = ["j2", "elbow"]\n',
+     "`compliance` names \"elbow\", which is not a moving joint of the chain; give URDF joint names (j1, j2, j3) or q1..q3"),
+    ("compliance_twice", 'compliance = ["j2", "q2"]\n', "`compliance` names j2 twice"),
+    ("compliance_word", 'compliance = "some"\n', "`compliance` = \"some\": give \"all\" or a list of joint names"),
+    ("gravity_zero", 'compliance = "all"\ngravity = [0, 0, 0]\n', "`gravity` must be a finite, non-zero vector"),
+    ("gravity_1e300", 'compliance = "all"\ngravity = [0, 0, -1e300]\n', "`gravity` must be a finite, non-zero vector of at most 1000"),
 ]:
     top, table = (extra, "") if not extra.startswith("[") else ("", extra)
     write(f"{name}.toml", robot("arm.urdf", top) + table)

@@ -125,19 +125,10 @@ fn model_commands(robot: &Robot, errors: &Errors, request: &CompensateRequest) -
     let arm = robot
         .spatial()
         .expect("the generic commands are for a robot that is not planar");
-    // Marker 1 only: a one-marker view of the arm, without the other markers' offsets.
-    let single = match &arm.measure {
-        Measure::Position { markers } if markers.len() > 1 => {
-            let mut a = arm.clone();
-            a.measure = Measure::Position {
-                markers: vec![markers[0]],
-            };
-            Some(a)
-        }
-        _ => None,
-    };
-    let model = single.as_ref().unwrap_or(arm);
-    let params: Vec<f64> = errors.params[..model.param_count()].to_vec();
+    // Marker 1 only: a one-marker view of the arm, with the other markers' offsets
+    // left out group by group (the tool's and the compliance's blocks follow them).
+    let (single, params) = arm.one_marker(0, &errors.params[..arm.param_count()]);
+    let model = &single;
     let length = model.length_scale();
     let ik = IkOptions {
         tolerance: request.tolerance.map_or(IkOptions::default().tolerance, |t| t / length),

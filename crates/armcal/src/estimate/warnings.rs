@@ -147,6 +147,13 @@ pub enum Warning {
         /// The nominal RMS residual.
         nominal_rms: f64,
     },
+    /// Compliance coefficients were identified from data of one payload: a lumped
+    /// c_{J,L} = 10⁶·k_J·m_L·|g| cannot tell the mass from the stiffness, so it predicts
+    /// the deflection under that payload only (docs/theory.md §10).
+    CompliancePayload {
+        /// The identified coefficients' names.
+        coefficients: Vec<String>,
+    },
     /// Another order of the measured markers brings the uncalibrated model far nearer
     /// the data (`estimate::conventions`).
     MarkerOrder {
@@ -162,7 +169,8 @@ pub enum Warning {
 impl Warning {
     /// The warning's kind, as JSON names it: `noise_model`, `sigma`, `outlier`,
     /// `poorly_identified`, `large_error`, `no_redundancy`, `angle_unit`,
-    /// `nominal_large`, `base_frame`, `coupling`, `marker_order`, `worse_than_nominal`.
+    /// `nominal_large`, `base_frame`, `coupling`, `marker_order`, `worse_than_nominal`,
+    /// `compliance_payload`.
     pub fn kind(&self) -> &'static str {
         match self {
             Warning::NoiseModelMismatch { .. } => "noise_model",
@@ -177,6 +185,7 @@ impl Warning {
             Warning::Coupling { .. } => "coupling",
             Warning::MarkerOrder { .. } => "marker_order",
             Warning::WorseThanNominal { .. } => "worse_than_nominal",
+            Warning::CompliancePayload { .. } => "compliance_payload",
         }
     }
 }
@@ -277,6 +286,11 @@ impl fmt::Display for Warning {
                 "the calibrated model fits these data worse than the nominal one (RMS residual {} against {}): a robust fit that down-weighted many poses, or a fit stopped in a local minimum; check the outliers and the conventions",
                 significant(*rms, 4),
                 significant(*nominal_rms, 4)
+            ),
+            Warning::CompliancePayload { coefficients } => write!(
+                f,
+                "the compliance coefficients ({}) were identified under one payload: each lumps a stiffness with the weight below it (c = 10⁶·k·m·|g|), and one payload cannot tell the two apart, so they predict the sag under this payload only; a heavier tool or part changes the coefficients of the tip (c_J_tip) in proportion to the mass it adds",
+                coefficients.join(", ")
             ),
             Warning::MarkerOrder { order, rms, baseline } => write!(
                 f,
@@ -414,6 +428,14 @@ pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
             }),
             _ => {}
         }
+    }
+    let coefficients: Vec<String> = kept
+        .iter()
+        .filter(|&&j| layout.params[j].kind == ParamKind::Compliance)
+        .map(|&j| layout.params[j].name.clone())
+        .collect();
+    if !coefficients.is_empty() {
+        w.push(Warning::CompliancePayload { coefficients });
     }
     if s.dof == 0 {
         w.push(Warning::NoRedundancy);

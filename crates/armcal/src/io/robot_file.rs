@@ -25,6 +25,7 @@ use crate::model::planar::arm::{PlanarArm, PlanarArmSpec, Region};
 use crate::model::planar::chain::{planar_chain, PlanarChain};
 use crate::model::robot::{Estimation, LengthUnit, Robot, RobotModel, UrdfSource};
 use crate::model::spatial::arm::{Box3, Coupling, CouplingTerm, ErrorModel, Measure, SpatialArm};
+use crate::model::spatial::compliance::Compliance;
 use crate::model::table_layout::{AngleUnit, ColumnSource, Delimiter, TableLayout, MAX_MAPPED_COLUMN};
 
 #[derive(Deserialize)]
@@ -43,6 +44,8 @@ struct UrdfRobotToml {
     fixed: Option<Spanned<Vec<String>>>,
     prior: Option<Spanned<PriorToml>>,
     coupling: Option<Vec<Spanned<CouplingToml>>>,
+    compliance: Option<Spanned<ErrorsToml>>,
+    gravity: Option<Spanned<[f64; 3]>>,
     measure: Option<Spanned<MeasureToml>>,
     region: Option<Spanned<Box3Toml>>,
     /// For a planar chain: also identify the base position (x₀, y₀).
@@ -389,12 +392,14 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         }
     };
     let name = raw.name.clone().unwrap_or_else(|| urdf.robot.name.clone());
+    let compliance = compliance(raw.compliance.as_ref(), raw.gravity.as_ref(), &urdf.chain, text, path)?;
     let arm = SpatialArm {
         chain: urdf.chain,
         measure,
         errors,
         region,
         coupling,
+        compliance,
     };
     let estimation = estimation(&raw, &arm, unit, text, path)?;
     // What only the spatial model carries keeps a planar chain spatial.
@@ -406,6 +411,7 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         ),
         (raw.fixed.is_some(), "fixed"),
         (raw.prior.is_some(), "[prior]"),
+        (raw.compliance.is_some(), "compliance"),
     ]
     .into_iter()
     .find_map(|(given, key)| given.then_some(key));
@@ -520,6 +526,75 @@ fn joint_index(chain: &crate::model::spatial::chain::Chain, name: &str) -> Optio
 
 /// The `[[coupling]]` tables (docs/spatial.md "Joint readings"), with the URDF's limits
 /// on θ (unbounded for a continuous joint).
+/// `compliance = ["joint_2", …]` or `"all"` (every revolute joint), and `gravity`
+/// (m/s², base frame; only its direction matters to the lumped model): docs/spatial.md
+/// "Joint compliance".
+fn compliance(
+    raw: Option<&Spanned<ErrorsToml>>,
+    gravity: Option<&Spanned<[f64; 3]>>,
+    chain: &crate::model::spatial::chain::Chain,
+    text: &str,
+    path: &Path,
+) -> Result<Compliance, FileError> {
+    let mut out = Compliance::default();
+    if let Some(g) = gravity {
+        let v = nalgebra::Vector3::from(*g.get_ref());
+        let norm = v.norm();
+        if !(v.iter().all(|x| x.is_finite()) && norm > 0.0 && norm <= 1000.0) {
+            return Err(at(
+                path,
+                text,
+                g.span(),
+                "`gravity` must be a finite, non-zero vector of at most 1000 m/s² (the default is [0, 0, -9.81])"
+                    .into(),
+            ));
+        }
+        out.gravity = nalgebra::Unit::new_normalize(v);
+    }
+    let Some(raw) = raw else {
+        return Ok(out);
+    };
+    let names: Vec<&str> = chain.joints.iter().map(|j| j.name.as_str()).collect();
+    let fail = |msg: String| Err(at(path, text, raw.span(), msg));
+    let mut joints = match raw.get_ref() {
+        ErrorsToml::One(s) if s == "all" => (0..chain.joints.len())
+            .filter(|&j| chain.joints[j].kind == JointKind::Revolute)
+            .collect(),
+        ErrorsToml::One(s) => {
+            return fail(format!(
+                "`compliance` = \"{s}\": give \"all\" or a list of joint names ({})",
+                names.join(", ")
+            ))
+        }
+        ErrorsToml::Groups(list) => {
+            let mut v = Vec::with_capacity(list.len());
+            for name in list {
+                let Some(j) = joint_index(chain, name) else {
+                    return fail(format!(
+                        "`compliance` names \"{name}\", which is not a moving joint of the chain; give URDF joint names ({}) or q1..q{}",
+                        names.join(", "),
+                        names.len()
+                    ));
+                };
+                if chain.joints[j].kind != JointKind::Revolute {
+                    return fail(format!(
+                        "`compliance` names the prismatic joint {}: only a revolute joint's deflection under gravity is modelled",
+                        names[j]
+                    ));
+                }
+                if v.contains(&j) {
+                    return fail(format!("`compliance` names {} twice", names[j]));
+                }
+                v.push(j);
+            }
+            v
+        }
+    };
+    joints.sort_unstable();
+    out.joints = joints;
+    Ok(out)
+}
+
 fn coupling(
     raw: Option<&[Spanned<CouplingToml>]>,
     chain: &crate::model::spatial::chain::Chain,
@@ -678,7 +753,7 @@ fn estimation(
             .map(|q| match q.kind {
                 ParamKind::Length => raw.length,
                 ParamKind::Angle => raw.angle.map(f64::to_radians),
-                ParamKind::Ratio => None,
+                ParamKind::Ratio | ParamKind::Compliance => None,
             })
             .collect();
         for (name, &v) in raw.names.iter().flatten() {

@@ -154,12 +154,38 @@ pub fn calibrated_urdf_text(robot: &Robot, params: &[f64], planar_unit: LengthUn
             &planar_urdf(arm, &arm.errors_from_params(params), unit.per_metre()),
             std::path::Path::new("calibrated.urdf"),
         ),
-        (None, Some(source)) => urdf_text(&calibrated_urdf(source, unit, params), &source.file),
+        (None, Some(source)) => {
+            let text = urdf_text(&calibrated_urdf(source, unit, params), &source.file)?;
+            Ok(with_compliance_note(&text, &source.chain))
+        }
         (None, None) => Err(FileError::Urdf {
             path: "calibrated.urdf".into(),
             line: 1,
             source: crate::error::urdf::UrdfError::Parse("the robot has no URDF".into()),
         }),
+    }
+}
+
+/// A URDF holds no compliance (docs/spatial.md "Joint compliance"): for a compliant arm
+/// the calibrated URDF says so in a comment before `<robot`, naming where the
+/// coefficients are.
+fn with_compliance_note(text: &str, arm: &crate::model::spatial::arm::SpatialArm) -> String {
+    if arm.compliance.is_empty() {
+        return text.to_string();
+    }
+    let joints: Vec<&str> = arm
+        .compliance
+        .joints
+        .iter()
+        .map(|&j| arm.chain.joints[j].name.as_str())
+        .collect();
+    let note = format!(
+        "<!-- armcal: the geometric calibration only. The compliance of {} (the c_* coefficients) cannot be written in a URDF: it is in the errors file of `armcal identify -o`, which `armcal compensate` applies with this geometry. -->\n",
+        joints.join(", ")
+    );
+    match text.find("<robot") {
+        Some(at) => format!("{}{note}{}", &text[..at], &text[at..]),
+        None => text.to_string(),
     }
 }
 

@@ -34,6 +34,9 @@ pub enum ParamKind {
     Angle,
     /// A dimensionless factor (a gear ratio or scale error).
     Ratio,
+    /// A lumped compliance coefficient c_{J,L}: µrad of joint deflection per length
+    /// unit of gravity lever (`model::spatial::compliance`).
+    Compliance,
 }
 
 impl ParamKind {
@@ -43,6 +46,7 @@ impl ParamKind {
             ParamKind::Length => "length",
             ParamKind::Angle => "rad",
             ParamKind::Ratio => "1",
+            ParamKind::Compliance => "µrad/length",
         }
     }
 }

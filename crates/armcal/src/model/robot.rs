@@ -155,7 +155,7 @@ pub(crate) fn check_error_bound(p: &Param, v: f64, unit: Option<LengthUnit>) -> 
             MAX_LENGTH_M * per_metre,
             format!(" {}", unit.map_or("(length unit)", |u| u.symbol())),
         ),
-        ParamKind::Ratio => return Ok(()),
+        ParamKind::Ratio | ParamKind::Compliance => return Ok(()),
     };
     if value.abs() > bound {
         return Err(DataError::ImplausibleErrors {
@@ -913,6 +913,11 @@ impl Robot {
             ParamKind::Angle => "deg",
             ParamKind::Length => self.unit.map_or("length", LengthUnit::symbol),
             ParamKind::Ratio => "1",
+            ParamKind::Compliance => match self.unit {
+                Some(LengthUnit::Mm) => "µrad/mm",
+                Some(LengthUnit::M) => "µrad/m",
+                None => "µrad/length",
+            },
         }
     }
 }

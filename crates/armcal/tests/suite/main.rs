@@ -6,6 +6,7 @@ mod common;
 
 mod calibration_model;
 mod compensation;
+mod compliance;
 mod design;
 mod diagnostics;
 mod fuzz_corpus;

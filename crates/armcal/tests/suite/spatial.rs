@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use armcal::commands::{
     identified_set, CompensateRequest, EvaluateDocument, EvaluateRequest, IdentifyOutcome, IdentifyRequest,
-    PlanOutcome, PlanRequest, SimulateRequest, SynthRequest,
+    PlanOutcome, PlanRequest, SimulateRequest,
 };
 use armcal::compensation::orientation_weight::OrientationWeighted;
 use armcal::design::{DesignHooks, DesignOptions, PlanMethod};
@@ -21,6 +21,8 @@ use armcal::model::plan::{Measurements, Plan};
 use armcal::model::robot::{Errors, LengthUnit, Robot};
 use armcal::model::spatial::arm::{Measure, SpatialArm};
 use armcal::model::spatial::chain::log_map;
+
+use crate::common::{allowed_plan, examples, lrmate_with, spread_matches_prediction, synth, write};
 use nalgebra::{DMatrix, Point3};
 use rand::{Rng, SeedableRng};
 
@@ -33,16 +35,6 @@ fn arm(robot: &Robot) -> &SpatialArm {
 
 fn sigma(robot: &Robot) -> f64 {
     robot.sigma().expect("a spatial robot has a sigma")
-}
-
-fn synth(robot: &Robot, plan: &Plan, truth: &[f64], sigma: f64, seed: u64) -> Measurements {
-    let request = SynthRequest {
-        sigma: Some(sigma),
-        seed,
-    };
-    armcal::commands::synth(robot, plan, &Errors::of(truth.to_vec()), &request)
-        .unwrap()
-        .data
 }
 
 fn identify(robot: &Robot, data: &Measurements) -> IdentifyOutcome {
@@ -59,10 +51,6 @@ fn evaluate(robot: &Robot, plan: &Plan, test: Option<&Plan>) -> EvaluateDocument
 
 fn design(robot: &Robot, request: &PlanRequest) -> PlanOutcome {
     armcal::commands::plan(robot, request, &DesignHooks::default()).unwrap()
-}
-
-fn examples() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
 }
 
 fn ur5(file: &str) -> SpatialRobot {
@@ -386,29 +374,7 @@ fn monte_carlo_spread_matches_prediction() {
     let set = identified_set(&robot, 2011).unwrap();
     let truth = random_truth(&robot, &set.kept, 12);
     let plan = random_plan(&robot, 40, 13);
-    let trials = 400;
-    let request = SimulateRequest {
-        trials,
-        seed: 2011,
-        ..SimulateRequest::default()
-    };
-    let cancel = std::sync::atomic::AtomicBool::new(false);
-    let doc = armcal::commands::simulate(&robot, &plan, &Errors::of(truth), &request, &|_| {}, &cancel)
-        .unwrap()
-        .document();
-    assert_eq!(doc.failed, 0);
-    let tol = 5.0 / (2.0 * (trials as f64 - 1.0)).sqrt() + 0.02;
-    for p in &doc.parameters {
-        let ratio = p.std / p.predicted_std;
-        assert!((ratio - 1.0).abs() < tol, "{}: ratio {ratio}", p.name);
-        // The bias is within 5 standard errors of the mean.
-        assert!(
-            p.bias.abs() < 5.0 * p.predicted_std / (trials as f64).sqrt() + 1e-12,
-            "{} bias {}",
-            p.name,
-            p.bias
-        );
-    }
+    spread_matches_prediction(&robot, &plan, truth, 400);
 }
 
 /// A pool design: certified, never beaten by its bound, and at least as good as the
@@ -448,12 +414,6 @@ fn pool_design_is_certified() {
         "{:?} vs {eff}",
         e.d_efficiency
     );
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 fn robot_with(urdf: &str, extra: &str) -> Result<SpatialRobot, FileError> {
@@ -950,37 +910,6 @@ mod real_inputs {
 
     /// The example FANUC with `extra` appended to its robot file (in a temporary folder,
     /// its URDF by absolute path).
-    fn lrmate_with(extra: &str, dir: &Path) -> Result<Robot, FileError> {
-        let text = std::fs::read_to_string(examples().join("lrmate200id.toml"))
-            .unwrap()
-            .replace(
-                "urdf = \"lrmate200id.urdf\"",
-                &format!("urdf = {:?}", examples().join("lrmate200id.urdf").display().to_string()),
-            );
-        // Top-level keys go before the first table.
-        let text = text.replacen("\n[[coupling]]\n", &format!("\n{extra}\n[[coupling]]\n"), 1);
-        let path = write(dir, "robot.toml", &text);
-        armcal::io::read_robot_file(&path)
-    }
-
-    /// A plan of allowed poses (the readings' box, and the URDF's limits on θ = C·q).
-    fn allowed_plan(robot: &Robot, m: usize, seed: u64) -> Plan {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let mut rows = vec![];
-        while rows.len() < m {
-            let q: Vec<f64> = robot
-                .model()
-                .joints()
-                .iter()
-                .map(|r| rng.random_range(r.min..r.max))
-                .collect();
-            if robot.model().pose_allowed(&q) {
-                rows.push(q);
-            }
-        }
-        Plan::from_rows(robot.n(), &rows).unwrap()
-    }
-
     /// Coupled readings (θ3 = q3 + q2) are recovered noise-free to 1e-9 under the
     /// industrial recipe (offsets, base, markers); the offsets are the readings'
     /// (f(q, δq) = f(q + δq, 0) is the arm's own property test); and the calibrated URDF

@@ -37,6 +37,7 @@ use nalgebra::{DMatrixViewMut, Point3, Rotation3, Vector3};
 use crate::model::calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
 use crate::model::joint::JointRange;
 use crate::model::spatial::chain::{log_map, placement, Chain, Frame};
+use crate::model::spatial::compliance::{Compliance, Levers, MICRO};
 
 /// What the device measures.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,6 +120,8 @@ pub struct Blocks {
     pub markers: Option<usize>,
     /// The tool's six.
     pub tool: Option<usize>,
+    /// The compliance coefficients c_{J,L}, one per term (`Compliance::terms`).
+    pub compliance: Option<usize>,
     /// The parameter count.
     pub len: usize,
 }
@@ -241,6 +244,8 @@ pub struct SpatialArm {
     pub region: Option<Box3>,
     /// Readings to URDF angles (none: the readings are the angles).
     pub coupling: Coupling,
+    /// The compliant joints (none: a rigid arm).
+    pub compliance: Compliance,
 }
 
 impl SpatialArm {
@@ -350,6 +355,8 @@ struct ErrorFrames {
     joints: Vec<ErrorFrame>,
     tool: Option<ErrorFrame>,
     offsets: Vec<f64>,
+    /// The compliance coefficients c_{J,L} (empty for a rigid arm).
+    compliance: Vec<f64>,
 }
 
 /// The frames of one evaluation of the chain.
@@ -362,6 +369,10 @@ struct Walk {
     end: Frame,
     /// θ = C·q.
     theta: Vec<f64>,
+    /// The levers h_{J,L}(θ) of the compliance's terms (empty for a rigid arm).
+    levers: Levers,
+    /// Δθ per joint (empty for a rigid arm).
+    deflection: Vec<f64>,
 }
 
 impl SpatialArm {
@@ -393,14 +404,45 @@ impl SpatialArm {
         let offsets = block(e.offsets, self.n());
         let markers = block(e.markers, 3 * self.markers());
         let tool = block(e.tool, 6);
+        let terms = self.compliance.count(self.n());
+        let compliance = block(terms > 0, terms);
         Blocks {
             base,
             placement,
             offsets,
             markers,
             tool,
+            compliance,
             len: at,
         }
+    }
+
+    /// The arm seen at marker k alone (a position measurement; the arm itself
+    /// otherwise), and π in its terms: every group's block as it is, of the markers'
+    /// only marker k's δp_k.
+    pub fn one_marker(&self, k: usize, params: &[f64]) -> (SpatialArm, Vec<f64>) {
+        let Measure::Position { markers } = &self.measure else {
+            return (self.clone(), params.to_vec());
+        };
+        let mut view = self.clone();
+        view.measure = Measure::Position {
+            markers: vec![markers[k]],
+        };
+        let (from, to) = (self.error_blocks(), view.error_blocks());
+        let mut out = vec![0.0; to.len];
+        let n = self.n();
+        let copy = |out: &mut Vec<f64>, a: Option<usize>, b: Option<usize>, len: usize| {
+            if let (Some(a), Some(b)) = (a, b) {
+                out[b..b + len].copy_from_slice(&params[a..a + len]);
+            }
+        };
+        copy(&mut out, from.base, to.base, 6);
+        copy(&mut out, from.placement, to.placement, 6 * n);
+        copy(&mut out, from.offsets, to.offsets, n);
+        copy(&mut out, from.markers.map(|m| m + 3 * k), to.markers, 3);
+        copy(&mut out, from.tool, to.tool, 6);
+        copy(&mut out, from.compliance, to.compliance, self.compliance.count(n));
+        (view, out)
     }
 
     /// The parameter names of docs/spatial.md ("Files", errors), group by group:
@@ -425,6 +467,7 @@ impl SpatialArm {
                 .map_or_else(Vec::new, |o| (0..self.n()).map(|j| site(o + 6 * j)).collect()),
             tool: b.tool.map(site),
             offsets,
+            compliance: b.compliance.map_or_else(Vec::new, |o| params[o..b.len].to_vec()),
         }
     }
 
@@ -439,6 +482,8 @@ impl SpatialArm {
             tool: None,
             end: Frame::identity(),
             theta: Vec::with_capacity(self.n()),
+            levers: Levers::default(),
+            deflection: Vec::new(),
         };
         self.walk_into(q, errors, &mut walk);
         walk
@@ -447,6 +492,12 @@ impl SpatialArm {
     /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
     fn walk_into(&self, q: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
         self.coupling.angles_into(q, &mut walk.theta);
+        if !self.compliance.is_empty() {
+            self.compliance
+                .levers_into(&self.chain, &walk.theta, false, &mut walk.levers);
+            self.compliance
+                .deflections_into(self.n(), &errors.compliance, &walk.levers.h, &mut walk.deflection);
+        }
         let sites = &mut walk.sites;
         sites.clear();
         let mut t = Frame::identity();
@@ -464,7 +515,9 @@ impl SpatialArm {
                 Some(e) => before * e.frame,
                 None => before,
             };
-            let qj = walk.theta[j] + errors.offsets.get(j).copied().unwrap_or(0.0);
+            let qj = walk.theta[j]
+                + errors.offsets.get(j).copied().unwrap_or(0.0)
+                + walk.deflection.get(j).copied().unwrap_or(0.0);
             sites.push(Site { before, after });
             t = after * joint.motion(qj);
         }
@@ -570,6 +623,18 @@ impl SpatialArm {
         }
         if let (Some(col), Some(tool), Some(e)) = (b.tool, &walk.tool, &errors.tool) {
             self.site_columns(tool, &e.y_axis, points, &mut out, col);
+        }
+        if let Some(col) = b.compliance {
+            // ∂f/∂c_{J,L} = ∂f/∂θ_J · 10⁻⁶·h_{J,L}.
+            let owners = self
+                .compliance
+                .joints
+                .iter()
+                .flat_map(|&j| (j + 1..=self.n()).map(move |_| j));
+            for (t, j) in owners.enumerate() {
+                self.joint_column(j, &walk.sites[j + 1], points, &mut out, col + t);
+                out.column_mut(col + t).scale_mut(MICRO * walk.levers.h[t]);
+            }
         }
     }
 
@@ -707,6 +772,17 @@ impl CalibrationModel for SpatialArm {
         if b.tool.is_some() {
             six("tool", &mut params);
         }
+        if b.compliance.is_some() {
+            // Δθ = 10⁻⁶·c·h with h up to the reach: c moves a point by about 10⁻⁶·c·s².
+            for (j, l) in self.compliance.terms(self.n()) {
+                let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
+                params.push(Param {
+                    name: format!("c_{}_{}", self.chain.joints[j].name, frame),
+                    kind: ParamKind::Compliance,
+                    scale: MICRO * scale * scale,
+                });
+            }
+        }
         ParamLayout { params }
     }
 
@@ -762,13 +838,31 @@ impl CalibrationModel for SpatialArm {
         self.jacobian_of(&walk, params, &errors, &mut Vec::new(), out);
     }
 
-    /// ∂f/∂q of the readings: the columns ∂f/∂θ times C.
+    /// ∂f/∂q of the readings: the columns ∂f/∂θ times (I + D)·C, with
+    /// D_{J,i} = ∂Δθ_J/∂θ₀_i of a compliant joint J (`compliance` module docs).
     fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
-        let walk = self.walk(q, params);
+        let errors = self.error_frames(params);
+        let walk = self.walk_with(q, &errors);
         let points = self.points(&walk.end, params);
         out.fill(0.0);
         for j in 0..self.n() {
             self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
+        }
+        if !self.compliance.is_empty() {
+            let n = self.n();
+            let mut levers = Levers::default();
+            self.compliance.levers_into(&self.chain, &walk.theta, true, &mut levers);
+            let at_theta = out.clone_owned();
+            let owners = self.compliance.joints.iter().flat_map(|&j| (j + 1..=n).map(move |_| j));
+            for (t, j) in owners.enumerate() {
+                let c = MICRO * errors.compliance[t];
+                for i in 0..n {
+                    let rate = c * levers.rates[t * n + i];
+                    if rate != 0.0 {
+                        out.column_mut(i).axpy(rate, &at_theta.column(j), 1.0);
+                    }
+                }
+            }
         }
         self.coupling.to_readings(&mut out, 0);
     }
@@ -918,13 +1012,25 @@ mod tests {
                 },
             ] {
                 for coupling in &couplings {
-                    out.push(SpatialArm {
+                    let rigid = SpatialArm {
                         chain: chain.clone(),
                         measure: measure.clone(),
                         errors,
                         region: None,
                         coupling: coupling.clone(),
-                    });
+                        compliance: Compliance::default(),
+                    };
+                    if errors != ErrorModel::OFFSETS {
+                        // Joints 1 and 3 compliant (joint 2 slides), gravity askew.
+                        out.push(SpatialArm {
+                            compliance: Compliance {
+                                joints: vec![0, 2],
+                                gravity: Unit::new_normalize(Vector3::new(seed[0], seed[1], -1.0)),
+                            },
+                            ..rigid.clone()
+                        });
+                    }
+                    out.push(rigid);
                 }
             }
         }
@@ -944,7 +1050,15 @@ mod tests {
             for arm in arms(&seed) {
                 let p = arm.param_count();
                 let params: Vec<f64> = (0..p)
-                    .map(|j| raw[j % raw.len()] * if arm.layout().params[j].kind == ParamKind::Length { 2.0 } else { 0.02 })
+                    .map(|j| {
+                        raw[j % raw.len()]
+                            * match arm.layout().params[j].kind {
+                                ParamKind::Length => 2.0,
+                                // Up to 0.1 rad of deflection at a lever of 500.
+                                ParamKind::Compliance => 200.0,
+                                _ => 0.02,
+                            }
+                    })
                     .collect();
                 let check = check_jacobians(&arm, &q, &params);
                 prop_assert!(check.param < 1e-6, "param {:?} {:?}", check, arm.measure);

@@ -3,6 +3,12 @@
 
 use std::f64::consts::PI;
 
+use std::path::{Path, PathBuf};
+
+use armcal::commands::{SimulateRequest, SynthRequest};
+use armcal::error::FileError;
+use armcal::model::plan::Measurements;
+use armcal::model::robot::{Errors, Robot};
 use armcal::{GeometricErrors, Plan, PlanarArm, PlanarArmSpec};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -84,4 +90,89 @@ pub fn random_errors(rng: &mut ChaCha8Rng, arm: &PlanarArm) -> GeometricErrors {
             .base_offset()
             .then(|| [rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0)]),
     }
+}
+
+/// The repository's examples/.
+pub fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+/// Writes `text` to `dir/name`.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The example FANUC LR Mate 200iD robot file with `extra` among its top-level keys.
+pub fn lrmate_with(extra: &str, dir: &Path) -> Result<Robot, FileError> {
+    let text = std::fs::read_to_string(examples().join("lrmate200id.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"lrmate200id.urdf\"",
+            &format!("urdf = {:?}", examples().join("lrmate200id.urdf").display().to_string()),
+        );
+    // Top-level keys go before the first table.
+    let text = text.replacen("\n[[coupling]]\n", &format!("\n{extra}\n[[coupling]]\n"), 1);
+    let path = write(dir, "robot.toml", &text);
+    armcal::io::read_robot_file(&path)
+}
+
+/// A plan of allowed poses (the readings' box, and the URDF's limits on θ = C·q).
+pub fn allowed_plan(robot: &Robot, m: usize, seed: u64) -> Plan {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut rows = vec![];
+    while rows.len() < m {
+        let q: Vec<f64> = robot
+            .model()
+            .joints()
+            .iter()
+            .map(|r| rng.random_range(r.min..r.max))
+            .collect();
+        if robot.model().pose_allowed(&q) {
+            rows.push(q);
+        }
+    }
+    Plan::from_rows(robot.n(), &rows).unwrap()
+}
+
+/// Simulates `trials` identifications of `plan` under `truth` and checks the spread of
+/// every identified parameter against its predicted σ: with N trials the sample
+/// standard deviation has relative standard error 1/√(2(N − 1)); 5 of them are allowed
+/// (a 1-in-3·10⁶ miss per parameter) plus 2 % for the model's nonlinearity at σ, and the
+/// bias must be within 5 standard errors of the mean. The parameters' names.
+pub fn spread_matches_prediction(robot: &Robot, plan: &Plan, truth: Vec<f64>, trials: usize) -> Vec<String> {
+    let request = SimulateRequest {
+        trials,
+        seed: 2011,
+        ..SimulateRequest::default()
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let doc = armcal::commands::simulate(robot, plan, &Errors::of(truth), &request, &|_| {}, &cancel)
+        .unwrap()
+        .document();
+    assert_eq!(doc.failed, 0);
+    let tol = 5.0 / (2.0 * (trials as f64 - 1.0)).sqrt() + 0.02;
+    for p in &doc.parameters {
+        let ratio = p.std / p.predicted_std;
+        assert!((ratio - 1.0).abs() < tol, "{}: ratio {ratio}", p.name);
+        assert!(
+            p.bias.abs() < 5.0 * p.predicted_std / (trials as f64).sqrt() + 1e-12,
+            "{} bias {}",
+            p.name,
+            p.bias
+        );
+    }
+    doc.parameters.iter().map(|p| p.name.clone()).collect()
+}
+
+/// Measurements of `plan` under `truth` with noise σ (`commands::synth`, seeded).
+pub fn synth(robot: &Robot, plan: &Plan, truth: &[f64], sigma: f64, seed: u64) -> Measurements {
+    let request = SynthRequest {
+        sigma: Some(sigma),
+        seed,
+    };
+    armcal::commands::synth(robot, plan, &Errors::of(truth.to_vec()), &request)
+        .unwrap()
+        .data
 }
