@@ -257,6 +257,9 @@ for name, extra, message in [
     ("compliance_word", 'compliance = "some"\n', "`compliance` = \"some\": give \"all\" or a list of joint names"),
     ("gravity_zero", 'compliance = "all"\ngravity = [0, 0, 0]\n', "`gravity` must be a finite, non-zero vector"),
     ("gravity_1e300", 'compliance = "all"\ngravity = [0, 0, -1e300]\n', "`gravity` must be a finite, non-zero vector of at most 1000"),
+    ("payload_lumped", 'compliance = "all"\n[payload]\nmass = 3.0\n', "`[payload]` needs the links' masses"),
+    ("payload_negative", 'compliance = "all"\n[payload]\nmass = -3.0\n', "`payload.mass` = -3: give a mass in kg, from 0 to 100000"),
+    ("payload_alone", '[payload]\nmass = 3.0\n', "`[payload]` needs `compliance`"),
 ]:
     top, table = (extra, "") if not extra.startswith("[") else ("", extra)
     write(f"{name}.toml", robot("arm.urdf", top) + table)

@@ -46,6 +46,7 @@ struct UrdfRobotToml {
     coupling: Option<Vec<Spanned<CouplingToml>>>,
     compliance: Option<Spanned<ErrorsToml>>,
     gravity: Option<Spanned<[f64; 3]>>,
+    payload: Option<Spanned<PayloadToml>>,
     measure: Option<Spanned<MeasureToml>>,
     region: Option<Spanned<Box3Toml>>,
     /// For a planar chain: also identify the base position (x₀, y₀).
@@ -131,6 +132,15 @@ fn data_layout(text: &str, path: &Path) -> Result<TableLayout, FileError> {
 enum ErrorsToml {
     One(String),
     Groups(Vec<String>),
+}
+
+/// `[payload]`: a mass (kg) at a point of the tip frame (length unit).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PayloadToml {
+    mass: f64,
+    #[serde(default)]
+    com: [f64; 3],
 }
 
 /// `[prior]`: standard deviations by kind and by name (docs/spatial.md).
@@ -392,7 +402,7 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         }
     };
     let name = raw.name.clone().unwrap_or_else(|| urdf.robot.name.clone());
-    let compliance = compliance(raw.compliance.as_ref(), raw.gravity.as_ref(), &urdf.chain, text, path)?;
+    let compliance = compliance(&raw, &urdf, per_metre, text, path)?;
     let arm = SpatialArm {
         chain: urdf.chain,
         measure,
@@ -530,13 +540,15 @@ fn joint_index(chain: &crate::model::spatial::chain::Chain, name: &str) -> Optio
 /// (m/s², base frame; only its direction matters to the lumped model): docs/spatial.md
 /// "Joint compliance".
 fn compliance(
-    raw: Option<&Spanned<ErrorsToml>>,
-    gravity: Option<&Spanned<[f64; 3]>>,
-    chain: &crate::model::spatial::chain::Chain,
+    file: &UrdfRobotToml,
+    urdf: &crate::io::urdf_file::UrdfChain,
+    per_metre: f64,
     text: &str,
     path: &Path,
 ) -> Result<Compliance, FileError> {
+    let (raw, gravity, chain) = (file.compliance.as_ref(), file.gravity.as_ref(), &urdf.chain);
     let mut out = Compliance::default();
+    let mut magnitude = 9.81;
     if let Some(g) = gravity {
         let v = nalgebra::Vector3::from(*g.get_ref());
         let norm = v.norm();
@@ -550,8 +562,44 @@ fn compliance(
             ));
         }
         out.gravity = nalgebra::Unit::new_normalize(v);
+        magnitude = norm;
     }
+    let payload = match &file.payload {
+        None => None,
+        Some(p) => {
+            let v = p.get_ref();
+            let bound = MAX_LENGTH_M * per_metre;
+            if !(v.mass.is_finite() && v.mass >= 0.0 && v.mass <= 1e5) {
+                return Err(at(
+                    path,
+                    text,
+                    p.span(),
+                    format!(
+                        "`payload.mass` = {}: give a mass in kg, from 0 to 100000",
+                        shown(v.mass)
+                    ),
+                ));
+            }
+            if !v.com.iter().all(|c| c.is_finite() && c.abs() <= bound) {
+                return Err(at(
+                    path,
+                    text,
+                    p.span(),
+                    format!("`payload.com` must be three finite coordinates of the tip frame, within ±{bound} (1 km)"),
+                ));
+            }
+            Some(v)
+        }
+    };
     let Some(raw) = raw else {
+        if let Some(p) = &file.payload {
+            return Err(at(
+                path,
+                text,
+                p.span(),
+                "`[payload]` needs `compliance`: the payload's weight only matters to compliant joints".into(),
+            ));
+        }
         return Ok(out);
     };
     let names: Vec<&str> = chain.joints.iter().map(|j| j.name.as_str()).collect();
@@ -591,6 +639,28 @@ fn compliance(
         }
     };
     joints.sort_unstable();
+    // With every moving link's mass, the torque itself (k_J); else the lumped form.
+    if let Some(&first) = joints.first() {
+        if let Some(mut points) = crate::io::urdf_file::chain_masses(&urdf.robot, chain, first, per_metre) {
+            if let (Some(p), Some(last)) = (payload, chain.joints.len().checked_sub(1)) {
+                if p.mass > 0.0 {
+                    let com = chain.tip * nalgebra::Point3::from(nalgebra::Vector3::from(p.com));
+                    points.push(crate::model::spatial::compliance::MassPoint {
+                        segment: last,
+                        at: com.coords,
+                        mass: p.mass,
+                    });
+                }
+            }
+            out.masses = Some(crate::model::spatial::compliance::Masses {
+                points,
+                gravity: magnitude,
+                per_metre,
+            });
+        } else if let Some(p) = &file.payload {
+            return Err(at(path, text, p.span(), "`[payload]` needs the links' masses (every moving link's <inertial>): the lumped model holds the payload in its tip coefficients".into()));
+        }
+    }
     out.joints = joints;
     Ok(out)
 }
@@ -753,7 +823,7 @@ fn estimation(
             .map(|q| match q.kind {
                 ParamKind::Length => raw.length,
                 ParamKind::Angle => raw.angle.map(f64::to_radians),
-                ParamKind::Ratio | ParamKind::Compliance => None,
+                ParamKind::Ratio | ParamKind::Compliance | ParamKind::TorqueCompliance => None,
             })
             .collect();
         for (name, &v) in raw.names.iter().flatten() {

@@ -464,3 +464,67 @@ pub fn check_ranges(chain: &Chain, text: &str, path: &Path, per_metre: f64) -> R
     }
     Ok(())
 }
+
+/// The arm's mass points for the compliance's torques (`model::spatial::compliance`):
+/// for each moving joint s of the chain, every link of the subtree below it up to the
+/// next moving joint of the chain (branches included, their joints at zero), as a point
+/// of its `<inertial>` mass at its centre of mass, in joint s's moved frame (the
+/// chain's unit). `None` when a link that a moving joint at or after `first` moves
+/// has no mass: a vendor URDF without inertials (massless frames on fixed joints, such
+/// as `flange` and `tool0`, are allowed).
+pub fn chain_masses(
+    robot: &urdf_rs::Robot,
+    chain: &Chain,
+    first: usize,
+    per_metre: f64,
+) -> Option<Vec<crate::model::spatial::compliance::MassPoint>> {
+    use crate::model::spatial::compliance::MassPoint;
+    let links: BTreeMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let mut below: BTreeMap<&str, Vec<&urdf_rs::Joint>> = BTreeMap::new();
+    for j in &robot.joints {
+        below.entry(j.parent.link.as_str()).or_default().push(j);
+    }
+    let by_name: BTreeMap<&str, &urdf_rs::Joint> = robot.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+    let mut points = vec![];
+    for (s, joint) in chain.joints.iter().enumerate() {
+        let start = by_name.get(joint.name.as_str())?.child.link.as_str();
+        let next = chain.joints.get(s + 1).map(|j| j.name.as_str());
+        // Depth-first from the joint's child link; a link is visited once (the tree
+        // was checked when the chain was read).
+        let mut stack: Vec<(&str, Frame, bool)> = vec![(start, Frame::identity(), true)];
+        let mut seen = BTreeSet::new();
+        while let Some((name, frame, moved)) = stack.pop() {
+            if !seen.insert(name) {
+                continue;
+            }
+            let link = links.get(name)?;
+            let m = link.inertial.mass.value;
+            if !(m.is_finite() && m >= 0.0) {
+                return None;
+            }
+            if m == 0.0 && moved && s >= first {
+                return None;
+            }
+            if m > 0.0 {
+                let at = frame * origin_frame(&link.inertial.origin, per_metre) * nalgebra::Point3::origin();
+                points.push(MassPoint {
+                    segment: s,
+                    at: at.coords,
+                    mass: m,
+                });
+            }
+            for j in below.get(name).into_iter().flatten() {
+                if Some(j.name.as_str()) == next {
+                    continue;
+                }
+                let fixed = j.joint_type == urdf_rs::JointType::Fixed;
+                stack.push((
+                    j.child.link.as_str(),
+                    frame * origin_frame(&j.origin, per_metre),
+                    moved && !fixed,
+                ));
+            }
+        }
+    }
+    Some(points)
+}

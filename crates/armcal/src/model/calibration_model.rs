@@ -37,6 +37,9 @@ pub enum ParamKind {
     /// A lumped compliance coefficient c_{J,L}: µrad of joint deflection per length
     /// unit of gravity lever (`model::spatial::compliance`).
     Compliance,
+    /// A joint's compliance k_J: µrad of deflection per N·m of gravity torque
+    /// (`model::spatial::compliance`, with the links' masses).
+    TorqueCompliance,
 }
 
 impl ParamKind {
@@ -47,6 +50,7 @@ impl ParamKind {
             ParamKind::Angle => "rad",
             ParamKind::Ratio => "1",
             ParamKind::Compliance => "µrad/length",
+            ParamKind::TorqueCompliance => "µrad/(N·m)",
         }
     }
 }

@@ -155,7 +155,7 @@ pub(crate) fn check_error_bound(p: &Param, v: f64, unit: Option<LengthUnit>) -> 
             MAX_LENGTH_M * per_metre,
             format!(" {}", unit.map_or("(length unit)", |u| u.symbol())),
         ),
-        ParamKind::Ratio | ParamKind::Compliance => return Ok(()),
+        ParamKind::Ratio | ParamKind::Compliance | ParamKind::TorqueCompliance => return Ok(()),
     };
     if value.abs() > bound {
         return Err(DataError::ImplausibleErrors {
@@ -918,6 +918,7 @@ impl Robot {
                 Some(LengthUnit::M) => "µrad/m",
                 None => "µrad/length",
             },
+            ParamKind::TorqueCompliance => "µrad/(N·m)",
         }
     }
 }

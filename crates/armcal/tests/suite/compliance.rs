@@ -217,3 +217,122 @@ fn compensation_lands_the_deflected_arm_on_its_targets() {
         assert!(miss(q, t) > 0.1, "the sag ignored misses by {} mm", miss(q, t));
     }
 }
+
+/// The two-link vertical arm again, now with the links' `<inertial>`s (m₁ at l₁/2,
+/// m₂ at l₂/2) and a `[payload]` m_p at 50 mm beyond the tip: the torques by hand,
+/// τ₁ = g·(m₁·(l₁/2)·c₁ + m₂·(l₁·c₁ + (l₂/2)·c₁₂) + m_p·(l₁·c₁ + (l₂ + 0.05)·c₁₂)) and
+/// τ₂ = g·(m₂·(l₂/2) + m_p·(l₂ + 0.05))·c₁₂ (c₁ = cos θ₁, c₁₂ = cos(θ₁ + θ₂)), and
+/// Δθ = 10⁻⁶·k·τ with k in µrad/(N·m): the model gives the same tip to 1e-12 m. The
+/// coefficients are one per joint, `k_j1` and `k_j2`.
+#[test]
+fn the_torque_model_is_the_sag_of_link_masses_and_a_payload_worked_by_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    let inertial = |m: f64, x: f64| {
+        format!(
+            r#"<inertial><mass value="{m}"/><origin xyz="{x} 0 0"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#
+        )
+    };
+    let urdf = format!(
+        r#"<robot name="v2r">
+  <link name="base"/><link name="l1">{}</link><link name="l2">{}</link><link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="t" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.25 0 0"/></joint>
+</robot>"#,
+        inertial(12.0, 0.2),
+        inertial(5.0, 0.125)
+    );
+    write(dir.path(), "v2r.urdf", &urdf);
+    let toml = "urdf = \"v2r.urdf\"\nunit = \"m\"\ncompliance = \"all\"\n[payload]\nmass = 3.0\ncom = [0.05, 0, 0]\n\
+                [measure]\nkind = \"position\"\nmarkers = [[0, 0, 0]]\n";
+    let robot = armcal::io::read_robot_file(&write(dir.path(), "v2r.toml", toml)).unwrap();
+    let names = robot.parameter_names();
+    let at = |name: &str| {
+        names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("{name}: {names:?}"))
+    };
+    let (g, m1, m2, mp) = (9.81, 12.0, 5.0, 3.0);
+    let (k1, k2) = (40.0, 90.0);
+    let mut params = vec![0.0; names.len()];
+    params[at("k_j1")] = k1;
+    params[at("k_j2")] = k2;
+    assert_eq!(names.iter().filter(|n| n.starts_with("k_")).count(), 2, "{names:?}");
+    let model = robot.model();
+    for (t1, t2) in [(0.0, 0.0), (0.3, -1.1), (-0.9, 2.0), (1.4, 0.4)] {
+        let (c1, c12) = (f64::cos(t1), f64::cos(t1 + t2));
+        let tau1 = g * (m1 * 0.2 * c1 + m2 * (0.4 * c1 + 0.125 * c12) + mp * (0.4 * c1 + 0.30 * c12));
+        let tau2 = g * (m2 * 0.125 + mp * 0.30) * c12;
+        let (a1, a2) = (t1 + 1e-6 * k1 * tau1, t1 + 1e-6 * k1 * tau1 + t2 + 1e-6 * k2 * tau2);
+        let by_hand = [
+            0.4 * a1.cos() + 0.25 * a2.cos(),
+            0.0,
+            0.3 - 0.4 * a1.sin() - 0.25 * a2.sin(),
+        ];
+        let mut f = vec![0.0; 3];
+        model.predict(&[t1, t2], &params, &mut f);
+        for c in 0..3 {
+            assert!(
+                (f[c] - by_hand[c]).abs() < 1e-12,
+                "θ = ({t1}, {t2}): {f:?} vs {by_hand:?}"
+            );
+        }
+    }
+    let doc_unit = robot.unit_of(armcal::model::calibration_model::ParamKind::TorqueCompliance);
+    assert_eq!(doc_unit, "µrad/(N·m)");
+}
+
+/// A KUKA KR 6 R900 sixx written from its published dimensions with an `<inertial>` on
+/// every moving link (tests/urdf/): A2's and A3's compliances k (µrad/(N·m)) and the
+/// industrial recipe's geometry are recovered noise-free to 1e-9 of their size.
+#[test]
+fn joint_compliances_and_geometry_are_recovered_noise_free_on_an_arm_with_inertials() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = examples().join("../tests/urdf/kuka_kr6r900sixx.urdf");
+    let toml = format!(
+        "urdf = {:?}\nbase_link = \"base\"\ntip_link = \"tool0\"\nunit = \"mm\"\nsigma = 0.03\n\
+         errors = [\"offsets\", \"base\", \"markers\"]\ncompliance = [\"joint_a2\", \"joint_a3\"]\n\
+         [payload]\nmass = 4.0\ncom = [0, 0, 60]\n\
+         [measure]\nkind = \"position\"\nmarkers = [[40.0, 0.0, 60.0], [-30.0, 50.0, 60.0], [-30.0, -50.0, 60.0]]\n",
+        urdf.display().to_string()
+    );
+    let robot = armcal::io::read_robot_file(&write(dir.path(), "kuka.toml", &toml)).unwrap();
+    let names = robot.parameter_names();
+    assert!(
+        names.iter().any(|n| n == "k_joint_a2") && names.iter().any(|n| n == "k_joint_a3"),
+        "{names:?}"
+    );
+    let set = identified_set(&robot, 2011).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(81);
+    let layout = robot.model().layout();
+    let mut truth = vec![0.0; layout.len()];
+    for &k in &set.kept {
+        truth[k] = match layout.params[k].kind {
+            ParamKind::Angle => rng.random_range(-0.05f64..0.05).to_radians(),
+            ParamKind::TorqueCompliance => rng.random_range(50.0..150.0),
+            _ => rng.random_range(-0.5..0.5),
+        };
+    }
+    assert!(set
+        .kept
+        .iter()
+        .any(|&k| layout.params[k].kind == ParamKind::TorqueCompliance));
+    let plan = allowed_plan(&robot, 40, 82);
+    let data = synth(&robot, &plan, &truth, 0.0, 1);
+    let out = armcal::commands::identify(&robot, &data, &IdentifyRequest::default()).unwrap();
+    let scales = robot.model().scales();
+    let size = robot.spatial().unwrap().length_scale();
+    for (j, (a, t)) in out.params.iter().zip(&truth).enumerate() {
+        assert!((a - t).abs() * scales[j] < 1e-9 * size, "{}: {a} vs {t}", names[j]);
+    }
+    // The masses are known: the stiffness is told from them, and no payload warning.
+    let doc = out.to_json();
+    let warnings = doc["warnings"].as_array().unwrap();
+    assert!(
+        warnings.iter().all(|w| w["kind"] != "compliance_payload"),
+        "{warnings:?}"
+    );
+}

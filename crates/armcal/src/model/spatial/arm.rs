@@ -626,12 +626,7 @@ impl SpatialArm {
         }
         if let Some(col) = b.compliance {
             // ∂f/∂c_{J,L} = ∂f/∂θ_J · 10⁻⁶·h_{J,L}.
-            let owners = self
-                .compliance
-                .joints
-                .iter()
-                .flat_map(|&j| (j + 1..=self.n()).map(move |_| j));
-            for (t, j) in owners.enumerate() {
+            for (t, j) in self.compliance.owners(self.n()).enumerate() {
                 self.joint_column(j, &walk.sites[j + 1], points, &mut out, col + t);
                 out.column_mut(col + t).scale_mut(MICRO * walk.levers.h[t]);
             }
@@ -773,13 +768,23 @@ impl CalibrationModel for SpatialArm {
             six("tool", &mut params);
         }
         if b.compliance.is_some() {
-            // Δθ = 10⁻⁶·c·h with h up to the reach: c moves a point by about 10⁻⁶·c·s².
             for (j, l) in self.compliance.terms(self.n()) {
-                let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
-                params.push(Param {
-                    name: format!("c_{}_{}", self.chain.joints[j].name, frame),
-                    kind: ParamKind::Compliance,
-                    scale: MICRO * scale * scale,
+                let joint = &self.chain.joints[j].name;
+                params.push(if self.compliance.masses.is_some() {
+                    // Δθ = 10⁻⁶·k·τ: k moves a point by about 10⁻⁶·k·τ_typ·s.
+                    Param {
+                        name: format!("k_{joint}"),
+                        kind: ParamKind::TorqueCompliance,
+                        scale: (MICRO * self.compliance.typical_torque(j, scale) * scale).max(f64::MIN_POSITIVE),
+                    }
+                } else {
+                    // Δθ = 10⁻⁶·c·h with h up to the reach: c moves a point by about 10⁻⁶·c·s².
+                    let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
+                    Param {
+                        name: format!("c_{joint}_{frame}"),
+                        kind: ParamKind::Compliance,
+                        scale: MICRO * scale * scale,
+                    }
                 });
             }
         }
@@ -853,8 +858,7 @@ impl CalibrationModel for SpatialArm {
             let mut levers = Levers::default();
             self.compliance.levers_into(&self.chain, &walk.theta, true, &mut levers);
             let at_theta = out.clone_owned();
-            let owners = self.compliance.joints.iter().flat_map(|&j| (j + 1..=n).map(move |_| j));
-            for (t, j) in owners.enumerate() {
+            for (t, j) in self.compliance.owners(n).enumerate() {
                 let c = MICRO * errors.compliance[t];
                 for i in 0..n {
                     let rate = c * levers.rates[t * n + i];
@@ -1021,14 +1025,33 @@ mod tests {
                         compliance: Compliance::default(),
                     };
                     if errors != ErrorModel::OFFSETS {
-                        // Joints 1 and 3 compliant (joint 2 slides), gravity askew.
-                        out.push(SpatialArm {
-                            compliance: Compliance {
-                                joints: vec![0, 2],
-                                gravity: Unit::new_normalize(Vector3::new(seed[0], seed[1], -1.0)),
-                            },
-                            ..rigid.clone()
-                        });
+                        // Joints 1 and 3 compliant (joint 2 slides), gravity askew: the
+                        // lumped form, and the torques of masses in every segment.
+                        let gravity = Unit::new_normalize(Vector3::new(seed[0], seed[1], -1.0));
+                        let points = (0..4)
+                            .map(|s| crate::model::spatial::compliance::MassPoint {
+                                segment: s,
+                                at: Vector3::new(seed[s] * 200.0, seed[s + 4] * 200.0, 50.0),
+                                mass: 3.0 + 2.0 * s as f64,
+                            })
+                            .collect();
+                        for masses in [
+                            None,
+                            Some(crate::model::spatial::compliance::Masses {
+                                points,
+                                gravity: 9.81,
+                                per_metre: 1000.0,
+                            }),
+                        ] {
+                            out.push(SpatialArm {
+                                compliance: Compliance {
+                                    joints: vec![0, 2],
+                                    gravity,
+                                    masses,
+                                },
+                                ..rigid.clone()
+                            });
+                        }
                     }
                     out.push(rigid);
                 }
@@ -1056,6 +1079,8 @@ mod tests {
                                 ParamKind::Length => 2.0,
                                 // Up to 0.1 rad of deflection at a lever of 500.
                                 ParamKind::Compliance => 200.0,
+                                // Up to about 0.1 rad under some 100 N·m.
+                                ParamKind::TorqueCompliance => 1000.0,
                                 _ => 0.02,
                             }
                     })

@@ -18,6 +18,11 @@
 //! by a second-order amount (an error of e on a lever of l changes the deflection by
 //! e/l of itself).
 //!
+//! With the links' masses (the URDF's `<inertial>`s, plus a payload), the torque is
+//! computed, not lumped: τ_J = |g|·Σ_p m_p·(ĝ × a_J)·(r_p − o_J) over every mass point p
+//! below J (the links of its subtree, branches included with their joints at zero), in
+//! N·m, and Δθ_J = 10⁻⁶·k_J·τ_J with k_J in µrad/(N·m).
+//!
 //! Their derivatives in θ₀ (for ∂f/∂q): a revolute joint i turns everything below it
 //! about (a_i, o_i), so for i < J both a_J and r_L − o_J turn,
 //! ∂h/∂θ_i = (ĝ × (a_i × a_J))·(r_L − o_J) + (ĝ × a_J)·(a_i × (r_L − o_J)); for
@@ -32,13 +37,39 @@ use crate::model::spatial::chain::{Chain, Frame};
 /// µrad per rad: the coefficients' unit.
 pub const MICRO: f64 = 1e-6;
 
-/// Which joints are compliant, and the direction of gravity (module docs).
+/// A point mass of the arm: its mass, and where it sits in the frame of the joint
+/// whose motion carries it (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassPoint {
+    /// The moving joint (0-based) after whose motion the point is fixed.
+    pub segment: usize,
+    /// Its position in that joint's moved frame (length unit).
+    pub at: Vector3<f64>,
+    /// Its mass (kg).
+    pub mass: f64,
+}
+
+/// The arm's masses, for the torque itself (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Masses {
+    /// The links' centres of mass and the payload, each a point.
+    pub points: Vec<MassPoint>,
+    /// |g| (m/s²).
+    pub gravity: f64,
+    /// Length units per metre (torques are in N·m).
+    pub per_metre: f64,
+}
+
+/// Which joints are compliant, the direction of gravity, and the masses when they are
+/// known (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Compliance {
     /// The compliant joints (0-based, increasing, revolute).
     pub joints: Vec<usize>,
     /// ĝ, the unit direction of gravity in the base frame.
     pub gravity: Unit<Vector3<f64>>,
+    /// The masses: one coefficient k_J per joint; `None`: the lumped c_{J,L}.
+    pub masses: Option<Masses>,
 }
 
 impl Default for Compliance {
@@ -47,6 +78,7 @@ impl Default for Compliance {
         Compliance {
             joints: vec![],
             gravity: -Vector3::z_axis(),
+            masses: None,
         }
     }
 }
@@ -57,18 +89,43 @@ impl Compliance {
         self.joints.is_empty()
     }
 
-    /// The number of terms of a chain of n moving joints: Σ_J (n − J).
+    /// The number of coefficients of a chain of n moving joints: one per compliant
+    /// joint with the masses, else Σ_J (n − J).
     pub fn count(&self, n: usize) -> usize {
-        self.joints.iter().map(|&j| n - j).sum()
+        match self.masses {
+            Some(_) => self.joints.len(),
+            None => self.joints.iter().map(|&j| n - j).sum(),
+        }
     }
 
     /// The terms (J, L) of a chain of n moving joints, coefficient by coefficient: for
-    /// each compliant J, the frames L = J + 1, …, n − 1 and the tip (L = n).
+    /// each compliant J, the frames L = J + 1, …, n − 1 and the tip (L = n) of the
+    /// lumped form; (J, n) once per joint with the masses.
     pub fn terms(&self, n: usize) -> Vec<(usize, usize)> {
-        self.joints
-            .iter()
-            .flat_map(|&j| (j + 1..=n).map(move |l| (j, l)))
-            .collect()
+        match self.masses {
+            Some(_) => self.joints.iter().map(|&j| (j, n)).collect(),
+            None => self
+                .joints
+                .iter()
+                .flat_map(|&j| (j + 1..=n).map(move |l| (j, l)))
+                .collect(),
+        }
+    }
+
+    /// The joint each coefficient deflects, in [`terms`](Self::terms)' order, without
+    /// allocating.
+    pub fn owners(&self, n: usize) -> impl Iterator<Item = usize> + '_ {
+        let per = move |j: usize| if self.masses.is_some() { 1 } else { n - j };
+        self.joints.iter().flat_map(move |&j| std::iter::repeat_n(j, per(j)))
+    }
+
+    /// The typical torque about joint J of the masses below it, |g|·Σm·reach (N·m), for
+    /// the coefficients' scale; `reach` in the length unit.
+    pub fn typical_torque(&self, j: usize, reach: f64) -> f64 {
+        self.masses.as_ref().map_or(0.0, |m| {
+            let below: f64 = m.points.iter().filter(|p| p.segment >= j).map(|p| p.mass).sum();
+            m.gravity * below * reach / m.per_metre
+        })
     }
 }
 
@@ -81,57 +138,94 @@ pub(crate) struct Levers {
     pub rates: Vec<f64>,
 }
 
-/// A joint's axis a_j and origin o_j in the base frame.
-type Axis = (Vector3<f64>, Vector3<f64>);
+/// A joint's axis a_j and origin o_j in the base frame, and its frame after its motion.
+type Axis = (Vector3<f64>, Vector3<f64>, Frame);
 
-/// The nominal frames' axes and origins at θ₀: (a_j, o_j) per joint and the tip's origin.
+/// The nominal frames' axes and origins at θ₀ per joint, and the tip's origin.
 fn axes(chain: &Chain, theta: &[f64]) -> (Vec<Axis>, Vector3<f64>) {
     let mut t = Frame::identity();
     let mut out = Vec::with_capacity(chain.joints.len());
     for (j, joint) in chain.joints.iter().enumerate() {
         t *= joint.origin;
-        out.push((t.rotation * joint.axis.into_inner(), t.translation.vector));
+        let (a, o) = (t.rotation * joint.axis.into_inner(), t.translation.vector);
         t *= joint.motion(theta[j]);
+        out.push((a, o, t));
     }
     t *= chain.tip;
     (out, t.translation.vector)
 }
 
+/// ∂h/∂θ_i of the lever h = (ĝ × a_J)·(r − o_J) of a point r that joints i < `limit`
+/// move (module docs).
+fn lever_rate(
+    g: &Vector3<f64>,
+    frames: &[Axis],
+    kind: JointKind,
+    i: usize,
+    j: usize,
+    limit: usize,
+    r: &Vector3<f64>,
+) -> f64 {
+    let (aj, oj, _) = &frames[j];
+    let (ai, oi, _) = &frames[i];
+    let lever = g.cross(aj);
+    let revolute = kind == JointKind::Revolute;
+    if i >= limit {
+        0.0
+    } else if i < j {
+        if revolute {
+            g.cross(&ai.cross(aj)).dot(&(r - oj)) + lever.dot(&ai.cross(&(r - oj)))
+        } else {
+            0.0
+        }
+    } else if revolute {
+        lever.dot(&ai.cross(&(r - oi)))
+    } else {
+        lever.dot(ai)
+    }
+}
+
 impl Compliance {
-    /// The levers h_{J,L}(θ₀) of [`terms`](Self::terms) (module docs), with their
-    /// derivatives when `rates`.
+    /// The levers h_{J,L}(θ₀) of [`terms`](Self::terms) (module docs), or with the
+    /// masses the torques τ_J(θ₀) (N·m), with their derivatives when `rates`.
     pub(crate) fn levers_into(&self, chain: &Chain, theta: &[f64], rates: bool, out: &mut Levers) {
         let n = chain.joints.len();
         let (frames, tip) = axes(chain, theta);
-        let point = |l: usize| if l == n { tip } else { frames[l].1 };
         let g = self.gravity.into_inner();
         out.h.clear();
         out.rates.clear();
-        for (j, l) in self.joints.iter().flat_map(|&j| (j + 1..=n).map(move |l| (j, l))) {
-            let (aj, oj) = frames[j];
-            let lever = g.cross(&aj);
-            let r = point(l);
-            out.h.push(lever.dot(&(r - oj)));
-            if !rates {
-                continue;
-            }
-            for (i, joint) in chain.joints.iter().enumerate() {
-                let (ai, oi) = frames[i];
-                let revolute = joint.kind == JointKind::Revolute;
-                let rate = if i >= l {
-                    0.0
-                } else if i < j {
-                    if revolute {
-                        g.cross(&ai.cross(&aj)).dot(&(r - oj)) + lever.dot(&ai.cross(&(r - oj)))
-                    } else {
-                        0.0
+        if let Some(masses) = &self.masses {
+            let weight = masses.gravity / masses.per_metre;
+            for &j in &self.joints {
+                let (aj, oj, _) = &frames[j];
+                let lever = g.cross(aj);
+                let first = out.rates.len();
+                if rates {
+                    out.rates.resize(first + n, 0.0);
+                }
+                let mut tau = 0.0;
+                for p in masses.points.iter().filter(|p| p.segment >= j) {
+                    let r = (frames[p.segment].2 * nalgebra::Point3::from(p.at)).coords;
+                    let w = weight * p.mass;
+                    tau += w * lever.dot(&(r - oj));
+                    if rates {
+                        for (i, joint) in chain.joints.iter().enumerate() {
+                            out.rates[first + i] += w * lever_rate(&g, &frames, joint.kind, i, j, p.segment + 1, &r);
+                        }
                     }
-                } else if revolute {
-                    lever.dot(&ai.cross(&(r - oi)))
-                } else {
-                    lever.dot(&ai)
-                };
-                out.rates.push(rate);
+                }
+                out.h.push(tau);
+            }
+            return;
+        }
+        for (j, l) in self.joints.iter().flat_map(|&j| (j + 1..=n).map(move |l| (j, l))) {
+            let (aj, oj, _) = &frames[j];
+            let r = if l == n { tip } else { frames[l].1 };
+            out.h.push(g.cross(aj).dot(&(r - oj)));
+            if rates {
+                for (i, joint) in chain.joints.iter().enumerate() {
+                    out.rates.push(lever_rate(&g, &frames, joint.kind, i, j, l, &r));
+                }
             }
         }
     }
@@ -141,9 +235,109 @@ impl Compliance {
     pub(crate) fn deflections_into(&self, n: usize, c: &[f64], h: &[f64], out: &mut Vec<f64>) {
         out.clear();
         out.resize(n, 0.0);
-        let owners = self.joints.iter().flat_map(|&j| (j + 1..=n).map(move |_| j));
-        for (t, j) in owners.enumerate() {
+        for (t, j) in self.owners(n).enumerate() {
             out[j] += MICRO * c[t] * h[t];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::joint::JointRange;
+    use crate::model::spatial::chain::{placement, ChainJoint};
+    use rand::{Rng, SeedableRng};
+
+    /// A random 6R chain (mm) with a mass point or two per segment.
+    fn random_arm(seed: u64) -> (Chain, Compliance) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut u = |a: f64| rng.random_range(-a..a);
+        let joints: Vec<ChainJoint> = (0..6)
+            .map(|j| ChainJoint {
+                name: format!("j{}", j + 1),
+                kind: JointKind::Revolute,
+                origin: placement(&[u(300.0), u(300.0), u(300.0), u(1.5), u(1.5), u(1.5)]),
+                axis: Unit::new_normalize(Vector3::new(u(1.0), u(1.0), 1.0)),
+            })
+            .collect();
+        let chain = Chain {
+            base_link: "base".into(),
+            tip_link: "tip".into(),
+            joints,
+            ranges: vec![JointRange::FULL; 6],
+            tip: placement(&[u(100.0), u(100.0), 80.0, 0.0, 0.0, 0.0]),
+        };
+        let points = (0..9)
+            .map(|k| MassPoint {
+                segment: k % 6,
+                at: Vector3::new(u(200.0), u(200.0), u(200.0)),
+                mass: 1.0 + u(1.0).abs() * 20.0,
+            })
+            .collect();
+        let compliance = Compliance {
+            joints: vec![1, 2, 4],
+            gravity: Unit::new_normalize(Vector3::new(u(0.3), u(0.3), -1.0)),
+            masses: Some(Masses {
+                points,
+                gravity: 9.81,
+                per_metre: 1000.0,
+            }),
+        };
+        (chain, compliance)
+    }
+
+    /// The potential energy V(θ) = −|g|·Σ_p m_p·ĝ·r_p(θ) (J, positions in m).
+    fn potential(chain: &Chain, c: &Compliance, theta: &[f64]) -> f64 {
+        let m = c.masses.as_ref().unwrap();
+        let (frames, _) = axes(chain, theta);
+        -m.gravity
+            * m.points
+                .iter()
+                .map(|p| {
+                    let r = (frames[p.segment].2 * nalgebra::Point3::from(p.at)).coords;
+                    p.mass * c.gravity.dot(&r) / m.per_metre
+                })
+                .sum::<f64>()
+    }
+
+    /// The gravity torque about each compliant joint is −∂V/∂θ_J (central differences
+    /// of the potential energy, step 10⁻⁵ rad: error O(h²·V) ≈ 10⁻⁸ N·m), and the
+    /// torques' rates are their own central differences, on random 6R chains.
+    #[test]
+    fn torques_are_the_gradient_of_the_potential_energy() {
+        for seed in 0..8 {
+            let (chain, c) = random_arm(seed);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(100 + seed);
+            let theta: Vec<f64> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
+            let mut levers = Levers::default();
+            c.levers_into(&chain, &theta, true, &mut levers);
+            let h = 1e-5;
+            let shifted = |i: usize, d: f64| {
+                let mut t = theta.clone();
+                t[i] += d;
+                t
+            };
+            let size = levers.h.iter().fold(1.0f64, |a, t| a.max(t.abs()));
+            for (t, &j) in c.joints.iter().enumerate() {
+                let fd = -(potential(&chain, &c, &shifted(j, h)) - potential(&chain, &c, &shifted(j, -h))) / (2.0 * h);
+                assert!(
+                    (levers.h[t] - fd).abs() < 1e-7 * size,
+                    "seed {seed} joint {j}: {} vs {fd}",
+                    levers.h[t]
+                );
+                for i in 0..6 {
+                    let mut up = Levers::default();
+                    let mut down = Levers::default();
+                    c.levers_into(&chain, &shifted(i, h), false, &mut up);
+                    c.levers_into(&chain, &shifted(i, -h), false, &mut down);
+                    let fd = (up.h[t] - down.h[t]) / (2.0 * h);
+                    let rate = levers.rates[t * 6 + i];
+                    assert!(
+                        (rate - fd).abs() < 1e-6 * size,
+                        "seed {seed} ∂τ{j}/∂θ{i}: {rate} vs {fd}"
+                    );
+                }
+            }
         }
     }
 }
