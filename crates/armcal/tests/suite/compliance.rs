@@ -14,7 +14,7 @@ use crate::common::{allowed_plan, examples, lrmate_with, spread_matches_predicti
 
 /// Random errors on the identified set: 0.5 mm, 0.05°, and compliance coefficients of
 /// 2 to 6 µrad/mm (a deflection of 1 to 4 mrad at a lever of 700 mm, the size the
-/// FANUC R-2000iC's J2 shows).
+/// FANUC R-2000iC's J2 shows) or 50 to 150 µrad/(N·m).
 fn truth(robot: &Robot, kept: &[usize], seed: u64) -> Vec<f64> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let layout = robot.model().layout();
@@ -23,6 +23,7 @@ fn truth(robot: &Robot, kept: &[usize], seed: u64) -> Vec<f64> {
         t[k] = match layout.params[k].kind {
             ParamKind::Angle => rng.random_range(-0.05f64..0.05).to_radians(),
             ParamKind::Compliance => rng.random_range(2.0..6.0),
+            ParamKind::TorqueCompliance => rng.random_range(50.0..150.0),
             _ => rng.random_range(-0.5..0.5),
         };
     }
@@ -306,16 +307,8 @@ fn joint_compliances_and_geometry_are_recovered_noise_free_on_an_arm_with_inerti
         "{names:?}"
     );
     let set = identified_set(&robot, 2011).unwrap();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(81);
+    let truth = truth(&robot, &set.kept, 81);
     let layout = robot.model().layout();
-    let mut truth = vec![0.0; layout.len()];
-    for &k in &set.kept {
-        truth[k] = match layout.params[k].kind {
-            ParamKind::Angle => rng.random_range(-0.05f64..0.05).to_radians(),
-            ParamKind::TorqueCompliance => rng.random_range(50.0..150.0),
-            _ => rng.random_range(-0.5..0.5),
-        };
-    }
     assert!(set
         .kept
         .iter()
