@@ -312,17 +312,25 @@ pub fn approximate_design_with(
             .zip(most)
             .into_iter()
             .chain((0..rounds).map(|l| (us[l % us.len()], vs[l % vs.len()])));
+        // Buffers of one pair's Gᵀ (p × 2k), P = M⁻¹Gᵀ and H = G·P, reused.
+        let mut gt = DMatrix::zeros(p, 0);
+        let mut pm = DMatrix::zeros(p, 0);
+        let mut h = DMatrix::zeros(0, 0);
         for (u, v) in pairs {
             if u == v || (w[u] <= 0.0 && w[v] <= 0.0) {
                 continue;
             }
             let (fu, fv) = (&factors[u], &factors[v]);
             let (ku, kv) = (fu.nrows(), fv.nrows());
-            let mut g = DMatrix::zeros(kv + ku, p);
-            g.rows_mut(0, kv).copy_from(fv);
-            g.rows_mut(kv, ku).copy_from(fu);
-            let pm = &inv * g.transpose();
-            let h = &g * &pm;
+            if gt.ncols() != kv + ku {
+                gt = DMatrix::zeros(p, kv + ku);
+                pm = DMatrix::zeros(p, kv + ku);
+                h = DMatrix::zeros(kv + ku, kv + ku);
+            }
+            gt.columns_mut(0, kv).tr_copy_from(fv);
+            gt.columns_mut(kv, ku).tr_copy_from(fu);
+            inv.mul_to(&gt, &mut pm);
+            gt.tr_mul_to(&pm, &mut h);
             let Some(alpha) = best_step(&h, kv, w[u], w[v]) else {
                 continue;
             };
@@ -330,18 +338,17 @@ pub fn approximate_design_with(
                 continue;
             }
             // (M + Gᵀ·αS·G)⁻¹ = M⁻¹ − P·(S/α + H)⁻¹·Pᵀ with P = M⁻¹Gᵀ.
-            let mut inner = h;
+            let mut inner = h.clone();
             for i in 0..kv + ku {
                 inner[(i, i)] += if i < kv { 1.0 } else { -1.0 } / alpha;
             }
             let Some(solved) = inner.lu().solve(&pm.transpose()) else {
                 continue;
             };
-            let next = &inv - &pm * solved;
-            if !next.iter().all(|x| x.is_finite()) {
+            if !solved.iter().all(|x| x.is_finite()) {
                 continue;
             }
-            inv = next;
+            inv.gemm(-1.0, &pm, &solved, 1.0);
             w[u] -= alpha;
             w[v] += alpha;
             // A weight moved whole leaves the support exactly.
