@@ -536,9 +536,9 @@ fn joint_index(chain: &crate::model::spatial::chain::Chain, name: &str) -> Optio
 
 /// The `[[coupling]]` tables (docs/spatial.md "Joint readings"), with the URDF's limits
 /// on θ (unbounded for a continuous joint).
-/// `compliance = ["joint_2", …]` or `"all"` (every revolute joint), and `gravity`
-/// (m/s², base frame; only its direction matters to the lumped model): docs/spatial.md
-/// "Joint compliance".
+/// `compliance = ["joint_2", …]` or `"all"` (every revolute joint), `gravity` (m/s²,
+/// base frame; only its direction matters to the lumped model) and `[payload]` (with
+/// the links' masses only): docs/spatial.md "Joint compliance".
 fn compliance(
     file: &UrdfRobotToml,
     urdf: &crate::io::urdf_file::UrdfChain,
@@ -660,6 +660,13 @@ fn compliance(
         } else if let Some(p) = &file.payload {
             return Err(at(path, text, p.span(), "`[payload]` needs the links' masses (every moving link's <inertial>): the lumped model holds the payload in its tip coefficients".into()));
         }
+    } else if let Some(p) = &file.payload {
+        return Err(at(
+            path,
+            text,
+            p.span(),
+            "`[payload]` needs a compliant joint: `compliance` names none".into(),
+        ));
     }
     out.joints = joints;
     Ok(out)

@@ -13,6 +13,9 @@
 //! left out is the identity (δ = 0) and has no parameters: `errors = "placement"` is
 //! base + placement + markers (or tool for a pose), `errors = "offsets"` the δq alone.
 //! An offset δq_J is a reading's zero error, so it enters through C like the reading.
+//! A compliant joint (`compliance`) turns by θ_j + (C·δq)_j + Δθ_j(q), its elastic
+//! deflection under gravity, linear in the compliance coefficients (module
+//! [`super::compliance`]).
 //!
 //! # The Jacobians
 //! Let A be the frame just before an error frame E(δ) and F = A·E(δ) the frame just after,
@@ -120,7 +123,7 @@ pub struct Blocks {
     pub markers: Option<usize>,
     /// The tool's six.
     pub tool: Option<usize>,
-    /// The compliance coefficients c_{J,L}, one per term (`Compliance::terms`).
+    /// The compliance coefficients (c_{J,L} or k_J), one per term (`Compliance::terms`).
     pub compliance: Option<usize>,
     /// The parameter count.
     pub len: usize,
@@ -355,7 +358,7 @@ struct ErrorFrames {
     joints: Vec<ErrorFrame>,
     tool: Option<ErrorFrame>,
     offsets: Vec<f64>,
-    /// The compliance coefficients c_{J,L} (empty for a rigid arm).
+    /// The compliance coefficients, c_{J,L} or k_J (empty for a rigid arm).
     compliance: Vec<f64>,
 }
 
