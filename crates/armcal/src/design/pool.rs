@@ -198,7 +198,9 @@ fn best_step(h: &DMatrix<f64>, kv: usize, wu: f64, wv: f64) -> Option<f64> {
 /// Woodbury identity and recomputed from M at the next iteration. log det M(w) never
 /// decreases, and weights leave the support exactly. Candidates that Harman and
 /// Pronzato's bound rules out are set aside; the stop is checked over every candidate,
-/// so the certificate holds over the whole pool.
+/// so the certificate holds over the whole pool. An iteration after which log det did
+/// not rise takes a step of the multiplicative algorithm w_c ← w_c·d(c)/p instead, which
+/// always raises it (Titterington), so the exchange cannot stall short of the tolerance.
 pub fn approximate_design_with(
     factors: &[DMatrix<f64>],
     options: &PoolOptions,
@@ -227,6 +229,7 @@ pub fn approximate_design_with(
     let mut active = vec![true; n];
     let mut screening = true;
     let tolerated = pf * (1.0 + options.tolerance);
+    let mut last_log_det = f64::NEG_INFINITY;
     loop {
         if cancel.is_set() {
             return Err(crate::Error::Cancelled);
@@ -254,6 +257,17 @@ pub fn approximate_design_with(
                 efficiency: pf / max_d,
                 iterations,
             }));
+        }
+        // An iteration whose exchanges did not raise log det (every pair refused, on a
+        // degenerate pool) is followed by a step of the multiplicative algorithm, which
+        // always does: the exchange never stalls short of the tolerance.
+        let log_det: f64 = chol.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
+        let stalled = log_det <= last_log_det + 1e-13 * last_log_det.abs().max(1.0);
+        last_log_det = log_det;
+        if stalled {
+            w.component_mul_assign(&d);
+            w /= w.sum();
+            continue;
         }
         if max_active <= tolerated {
             // A screened-out candidate's variance exceeds the tolerance: every
