@@ -136,15 +136,17 @@ pub(crate) struct Levers {
     pub h: Vec<f64>,
     /// ∂h_t/∂θ₀_i, row t (n entries per term), when computed.
     pub rates: Vec<f64>,
+    /// The nominal frames they were taken on (a buffer reused pose after pose).
+    frames: Vec<Axis>,
 }
 
 /// A joint's axis a_j and origin o_j in the base frame, and its frame after its motion.
 type Axis = (Vector3<f64>, Vector3<f64>, Frame);
 
-/// The nominal frames' axes and origins at θ₀ per joint, and the tip's origin.
-fn axes(chain: &Chain, theta: &[f64]) -> (Vec<Axis>, Vector3<f64>) {
+/// The nominal frames' axes and origins at θ₀ per joint into `out`, and the tip's origin.
+fn axes_into(chain: &Chain, theta: &[f64], out: &mut Vec<Axis>) -> Vector3<f64> {
     let mut t = Frame::identity();
-    let mut out = Vec::with_capacity(chain.joints.len());
+    out.clear();
     for (j, joint) in chain.joints.iter().enumerate() {
         t *= joint.origin;
         let (a, o) = (t.rotation * joint.axis.into_inner(), t.translation.vector);
@@ -152,7 +154,7 @@ fn axes(chain: &Chain, theta: &[f64]) -> (Vec<Axis>, Vector3<f64>) {
         out.push((a, o, t));
     }
     t *= chain.tip;
-    (out, t.translation.vector)
+    t.translation.vector
 }
 
 /// ∂h/∂θ_i of the lever h = (ĝ × a_J)·(r − o_J) of a point r that joints i < `limit`
@@ -190,18 +192,24 @@ impl Compliance {
     /// masses the torques τ_J(θ₀) (N·m), with their derivatives when `rates`.
     pub(crate) fn levers_into(&self, chain: &Chain, theta: &[f64], rates: bool, out: &mut Levers) {
         let n = chain.joints.len();
-        let (frames, tip) = axes(chain, theta);
+        let Levers {
+            h,
+            rates: slopes,
+            frames,
+        } = out;
+        let tip = axes_into(chain, theta, frames);
+        let frames = &frames[..];
         let g = self.gravity.into_inner();
-        out.h.clear();
-        out.rates.clear();
+        h.clear();
+        slopes.clear();
         if let Some(masses) = &self.masses {
             let weight = masses.gravity / masses.per_metre;
             for &j in &self.joints {
                 let (aj, oj, _) = &frames[j];
                 let lever = g.cross(aj);
-                let first = out.rates.len();
+                let first = slopes.len();
                 if rates {
-                    out.rates.resize(first + n, 0.0);
+                    slopes.resize(first + n, 0.0);
                 }
                 let mut tau = 0.0;
                 for p in masses.points.iter().filter(|p| p.segment >= j) {
@@ -210,21 +218,21 @@ impl Compliance {
                     tau += w * lever.dot(&(r - oj));
                     if rates {
                         for (i, joint) in chain.joints.iter().enumerate() {
-                            out.rates[first + i] += w * lever_rate(&g, &frames, joint.kind, i, j, p.segment + 1, &r);
+                            slopes[first + i] += w * lever_rate(&g, frames, joint.kind, i, j, p.segment + 1, &r);
                         }
                     }
                 }
-                out.h.push(tau);
+                h.push(tau);
             }
             return;
         }
         for (j, l) in self.joints.iter().flat_map(|&j| (j + 1..=n).map(move |l| (j, l))) {
             let (aj, oj, _) = &frames[j];
             let r = if l == n { tip } else { frames[l].1 };
-            out.h.push(g.cross(aj).dot(&(r - oj)));
+            h.push(g.cross(aj).dot(&(r - oj)));
             if rates {
                 for (i, joint) in chain.joints.iter().enumerate() {
-                    out.rates.push(lever_rate(&g, &frames, joint.kind, i, j, l, &r));
+                    slopes.push(lever_rate(&g, frames, joint.kind, i, j, l, &r));
                 }
             }
         }
@@ -289,7 +297,8 @@ mod tests {
     /// The potential energy V(θ) = −|g|·Σ_p m_p·ĝ·r_p(θ) (J, positions in m).
     fn potential(chain: &Chain, c: &Compliance, theta: &[f64]) -> f64 {
         let m = c.masses.as_ref().unwrap();
-        let (frames, _) = axes(chain, theta);
+        let mut frames = vec![];
+        axes_into(chain, theta, &mut frames);
         -m.gravity
             * m.points
                 .iter()
