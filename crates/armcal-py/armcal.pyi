@@ -59,6 +59,7 @@ class PlanResult(TypedDict):
     model: Literal["planar", "spatial"]
     n: int
     p: int
+    payloads: Optional[_F64]
     poses: _F64
     predicted: dict[str, Any]
 
@@ -274,10 +275,13 @@ def plan(
     svg: Optional[_Path] = None,
     output: Optional[_Path] = None,
     candidates: Optional[Union[_Array, _Path]] = None,
+    payloads: Optional[Sequence[float]] = None,
     progress: Optional[_Progress] = None,
 ) -> PlanResult:
     """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees.
-    ``candidates`` selects the poses from a pool, with a certified efficiency bound."""
+    ``candidates`` selects the poses from a pool, with a certified efficiency bound.
+    ``payloads`` (kg) lets the design choose each pose's payload (an arm with the
+    links' masses): the poses then end with a payload column."""
 
 def evaluate(
     arm: Arm,

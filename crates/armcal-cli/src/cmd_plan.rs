@@ -102,6 +102,11 @@ pub struct Args {
     /// the bound is then certified by the equivalence theorem.
     #[arg(long, value_name = "POOL.csv")]
     candidates: Option<PathBuf>,
+    /// Let the design choose each pose's payload (kg) among these, with its joints
+    /// (an arm with the links' masses and compliant joints); the plan gains a
+    /// `payload` column.
+    #[arg(long, value_name = "KG,...", value_delimiter = ',', num_args = 1..)]
+    payloads: Option<Vec<f64>>,
     /// Skip the efficiency certificate.
     #[arg(long)]
     no_certificate: bool,
@@ -140,6 +145,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         sigma: a.sigma,
         test_poses: a.test_poses.as_ref().map(read_plan).transpose()?,
         candidates: a.candidates.as_ref().map(read_plan).transpose()?,
+        payloads: a.payloads,
     };
     let cancel = crate::common::cancel_flag();
     // Thousandths of the design's work; from worker threads, so the largest is kept.

@@ -60,10 +60,14 @@ pub fn describe(robot: &Robot) -> String {
             };
             s.push_str(&format!(
                 ", {} joints, {measure} from {} to {}",
-                robot.n(),
+                robot.joint_count(),
                 arm.chain.base_link,
                 arm.chain.tip_link
             ));
+            if let Some(levels) = robot.payload_levels() {
+                let kg: Vec<String> = levels.iter().map(|m| format!("{m}")).collect();
+                s.push_str(&format!(", payload {} kg", kg.join(" or ")));
+            }
         }
     }
     if let Some(u) = robot.unit() {

@@ -178,7 +178,7 @@ impl PyArm {
     /// Number of links (joints) n.
     #[getter]
     fn n(&self) -> usize {
-        self.robot.n()
+        self.robot.joint_count()
     }
     /// The robot's name, if the file gives one (a URDF robot's otherwise).
     #[getter]
@@ -278,7 +278,7 @@ impl PyArm {
                 "Arm.from_toml(...)  # {} {}, {} joints from {} to {}, urdf={}",
                 self.robot.kind(),
                 py_str(self.robot.name()),
-                self.robot.n(),
+                self.robot.joint_count(),
                 py_str(&base),
                 py_str(&tip),
                 py_str(

@@ -150,6 +150,48 @@ pub fn table_named(
     })
 }
 
+/// [`table_named`] for the poses of a compliant robot, whose `payload` column may be
+/// absent (a DataFrame without it, an array one column short): every row then carries
+/// the robot file's payload, as a CSV without the column does (docs/formats.md "Joint
+/// compliance").
+fn table_with_payload(
+    robot: &Robot,
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    columns: &[String],
+    aliases: Option<&[String]>,
+) -> PyResult<Table> {
+    let Some((k, mass)) = robot.payload_column() else {
+        return table_named(obj, what, columns, aliases);
+    };
+    let absent = match column_names(obj)? {
+        Some(names) => !names.iter().any(|n| *n == columns[k]),
+        None => float_array(obj, what)?.shape().get(1) == Some(&(columns.len() - 1)),
+    };
+    if !absent {
+        return table_named(obj, what, columns, aliases);
+    }
+    let drop = |v: &[String]| -> Vec<String> {
+        v.iter()
+            .enumerate()
+            .filter(|(i, _)| *i != k)
+            .map(|(_, c)| c.clone())
+            .collect()
+    };
+    let t = table_named(obj, what, &drop(columns), aliases.map(drop).as_deref())?;
+    let mut values = Vec::with_capacity(t.rows * columns.len());
+    for row in t.values.chunks_exact(t.cols.max(1)) {
+        values.extend_from_slice(&row[..k]);
+        values.push(mass);
+        values.extend_from_slice(&row[k..]);
+    }
+    Ok(Table {
+        values,
+        rows: t.rows,
+        cols: columns.len(),
+    })
+}
+
 fn table_positional(obj: &Bound<'_, PyAny>, what: &str, columns: &[String]) -> PyResult<Table> {
     let arr = float_array(obj, what)?;
     let shape = arr.shape().to_vec();
@@ -220,7 +262,7 @@ pub fn plan(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str, measurable: bool)
         };
     }
     let header = robot.plan_header();
-    let t = table_named(obj, what, &header, Some(&robot.joint_names()))?;
+    let t = table_with_payload(robot, obj, what, &header, Some(&robot.joint_names()))?;
     plausible(robot, &t, what, &header, robot.n())?;
     let plan = robot
         .plan_from_rows(&t.values)
@@ -245,7 +287,8 @@ pub fn measurements(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str) -> PyResu
     let d = full.len() - n;
     let values = match obj.cast::<PyTuple>() {
         Ok(pair) if pair.len() == 2 => {
-            let q = table_named(
+            let q = table_with_payload(
+                robot,
                 &pair.get_item(0)?,
                 &format!("{what}[0] (q)"),
                 &full[..n],
@@ -274,7 +317,7 @@ pub fn measurements(robot: &Robot, obj: &Bound<'_, PyAny>, what: &str) -> PyResu
                 cols: n + d,
             }
         }
-        _ => table_named(obj, what, &full, Some(&robot.joint_names()))?,
+        _ => table_with_payload(robot, obj, what, &full, Some(&robot.joint_names()))?,
     };
     plausible(robot, &values, what, &full, n)?;
     robot

@@ -152,13 +152,15 @@ fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
 /// (`armcal plan`), for any arm. Returns the `plan --json` dict; `poses` is an (m, n)
 /// array of readings in degrees. `target_dl_std` (length unit) or `target_dtheta_std`
 /// (degrees) instead of `m` chooses the smallest m that reaches the accuracy;
-/// `candidates` (an array or a plan CSV path) selects the poses from a pool. Raises
+/// `candidates` (an array or a plan CSV path) selects the poses from a pool;
+/// `payloads` (kg, e.g. `[0, 10, 20]`) lets the design choose each pose's payload (an
+/// arm with the links' masses and compliant joints). Raises
 /// UnusableResultError for a plan that cannot identify every parameter. Releases the
 /// GIL; Ctrl-C interrupts it.
 #[pyfunction]
 #[pyo3(signature = (arm, m=None, *, points=None, method="auto", criterion="d", seed=None, starts=None,
                     target_dl_std=None, target_dtheta_std=None, sigma=None, test_poses=None,
-                    certificate=true, svg=None, output=None, candidates=None, progress=None))]
+                    certificate=true, svg=None, output=None, candidates=None, payloads=None, progress=None))]
 fn plan<'py>(
     py: Python<'py>,
     arm: &PyArm,
@@ -176,6 +178,7 @@ fn plan<'py>(
     svg: Option<PathBuf>,
     output: Option<PathBuf>,
     candidates: Option<&Bound<'py, PyAny>>,
+    payloads: Option<Vec<f64>>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let robot = &arm.robot;
@@ -202,6 +205,7 @@ fn plan<'py>(
         candidates: given(candidates)
             .map(|t| convert::plan(robot, t, "candidates", false))
             .transpose()?,
+        payloads,
     };
     let outcome = run::with_progress(py, progress, |cancel, done| {
         // The design's work, in thousandths (the fractions may arrive out of order from

@@ -152,3 +152,35 @@ def test_map_is_a_planar_arms(ur5, tmp_path):
     with pytest.raises(armcal.InputError, match="test-poses"):
         armcal.evaluate(ur5, plan, map=tmp_path / "map.svg")
     assert not (tmp_path / "map.svg").exists()
+
+
+def test_a_compliant_arm_carries_and_chooses_each_poses_payload(cli, tmp_path):
+    """A compliant arm's poses end with their payload (kg): `plan(payloads=...)` chooses it
+    as the CLI's `--payloads` does, and two payloads identify the stiffness k_J beside
+    the lumped coefficients, noise-free."""
+    text = (EXAMPLES / "lrmate200id.toml").read_text()
+    text = text.replace('urdf = "lrmate200id.urdf"', f'urdf = "{EXAMPLES / "lrmate200id.urdf"}"')
+    text = text.replace("\n[[coupling]]\n", '\ncompliance = ["joint_2"]\n\n[[coupling]]\n', 1)
+    (tmp_path / "lr.toml").write_text(text)
+    arm = armcal.Arm.from_toml(tmp_path / "lr.toml")
+    assert arm.n == 6 and len(arm.joint_names) == 7 and arm.joint_names[-1] == "payload"
+    assert "k_joint_2" in arm.parameter_names
+    r = armcal.plan(arm, 40, payloads=[0, 7], starts=2, certificate=False)
+    poses = r["poses"]
+    assert poses.shape == (40, 7) and list(r["payloads"]) == [0.0, 7.0]
+    assert set(poses[:, 6]) == {0.0, 7.0}
+    doc = cli.json("plan", "--robot", str(tmp_path / "lr.toml"), "--points", "40", "--starts", "2",
+                   "--no-certificate", "--payloads", "0,7")
+    np.testing.assert_allclose(poses, np.array(doc["poses"]), rtol=0, atol=1e-8)
+    assert doc["payloads"] == list(r["payloads"])
+    errors = {"k_joint_2": 40.0, "c_joint_2_tip": 3.0, "c_joint_2_joint_3": 1.5, "d_q_joint_3": 0.01}
+    meas = armcal.synth(arm, poses, errors, sigma=0.0)
+    assert meas.shape == (40, 7 + 9)
+    est = {p["name"]: p["estimate"] for p in armcal.identify(arm, meas)["parameters"]}
+    for name, value in errors.items():
+        assert est[name] == pytest.approx(value, abs=1e-7 * max(1.0, abs(value)))
+    # Poses without their payload carry the robot file's (none here), as a CSV's do;
+    # a heavier payload sags the arm further.
+    q = np.array([10.0, 20.0, -30.0, 40.0, 50.0, 60.0])
+    np.testing.assert_array_equal(arm.fk(q, errors), arm.fk(np.append(q, 0.0), errors))
+    assert not np.allclose(arm.fk(q, errors), arm.fk(np.append(q, 7.0), errors), atol=1e-3)

@@ -257,13 +257,28 @@ for name, extra, message in [
     ("compliance_word", 'compliance = "some"\n', "`compliance` = \"some\": give \"all\" or a list of joint names"),
     ("gravity_zero", 'compliance = "all"\ngravity = [0, 0, 0]\n', "`gravity` must be a finite, non-zero vector"),
     ("gravity_1e300", 'compliance = "all"\ngravity = [0, 0, -1e300]\n', "`gravity` must be a finite, non-zero vector of at most 1000"),
-    ("payload_lumped", 'compliance = "all"\n[payload]\nmass = 3.0\n', "`[payload]` needs the links' masses"),
     ("payload_negative", 'compliance = "all"\n[payload]\nmass = -3.0\n', "`payload.mass` = -3: give a mass in kg, from 0 to 100000"),
     ("payload_alone", '[payload]\nmass = 3.0\n', "`[payload]` needs `compliance`"),
 ]:
     top, table = (extra, "") if not extra.startswith("[") else ("", extra)
     write(f"{name}.toml", robot("arm.urdf", top) + table)
     case(name, ["plan", "--robot", f"{name}.toml", "--points", "12"], 2, message, py=ARM.format(f"{name}.toml"))
+
+# A payload per pose (issue 25): only compliant joints feel it; masses from 0 to 1e5 kg.
+write("compliant.toml", robot("arm.urdf", 'compliance = "all"\n'))
+case("payloads_rigid", ["plan", "--robot", "arm.toml", "--points", "12", "--payloads", "0,5"], 2,
+     "payloads per pose need compliant joints",
+     py=f"armcal.plan({ARM.format('arm.toml')}, 12, payloads=[0, 5])")
+case("payloads_negative", ["plan", "--robot", "compliant.toml", "--points", "12", "--payloads", "0,-5"], 2,
+     "payloads: -5 is not a mass in range",
+     py=f"armcal.plan({ARM.format('compliant.toml')}, 12, payloads=[0, -5])")
+write("payload_plan.csv", "q1,q2,q3,payload\n" + "".join(
+    f"{a},{b},{c},{-3 if i == 4 else 2}\n" for i, (a, b, c) in enumerate([
+        (0, 10, 20), (40, -30, 60), (-70, 45, -35), (100, -60, 15), (-120, 20, 80), (150, 70, -50),
+        (-20, -80, 30), (65, 35, 95), (-155, -15, -75), (10, 85, 5), (120, -45, -20), (-95, 5, 40)])))
+case("payload_column_negative", ["evaluate", "--robot", "compliant.toml", "--plan", "payload_plan.csv"], 2,
+     "payload_plan.csv:6: column 4 (`payload`): pose 5: payload = -3 kg is not a mass from 0 to 100000 kg",
+     py=f"armcal.evaluate({ARM.format('compliant.toml')}, d + '/payload_plan.csv')")
 
 
 def toml_str(v):

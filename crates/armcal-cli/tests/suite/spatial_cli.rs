@@ -584,3 +584,63 @@ fn an_arm_on_a_wall_is_planar_in_the_xz_plane() {
         .unwrap()
         .contains("armcal_marker1"));
 }
+
+/// A payload per pose from the command line (docs/formats.md "Joint compliance"): `plan
+/// --payloads 0,7` writes a `payload` column using both, `synth` keeps it, and
+/// `identify` of those files estimates the stiffness k_J that one payload cannot
+/// (noise-free, to 1e-6 µrad/(N·m)), with no `compliance_payload` warning.
+#[test]
+fn payloads_chosen_by_plan_go_through_synth_and_identify() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let text = std::fs::read_to_string(example("lrmate200id.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"lrmate200id.urdf\"",
+            &format!("urdf = {:?}", example("lrmate200id.urdf").display().to_string()),
+        )
+        .replacen("\n[[coupling]]\n", "\ncompliance = [\"joint_2\"]\n\n[[coupling]]\n", 1);
+    std::fs::write(p("lr.toml"), text).unwrap();
+    armcal()
+        .args([
+            "plan",
+            "--points",
+            "40",
+            "--starts",
+            "2",
+            "--no-certificate",
+            "--payloads",
+            "0,7",
+            "--robot",
+        ])
+        .arg(p("lr.toml"))
+        .arg("-o")
+        .arg(p("plan.csv"))
+        .assert()
+        .success();
+    let plan = std::fs::read_to_string(p("plan.csv")).unwrap();
+    assert!(plan.starts_with("q1,q2,q3,q4,q5,q6,payload\n"), "{plan}");
+    let payloads: Vec<f64> = csv_rows(&plan).iter().map(|r| r[6]).collect();
+    assert!(payloads.contains(&0.0) && payloads.contains(&7.0), "{payloads:?}");
+    std::fs::write(
+        p("truth.toml"),
+        "[errors]\nk_joint_2 = 60.0\nc_joint_2_tip = 3.0\nd_q_joint_3 = 0.01\n",
+    )
+    .unwrap();
+    let data = noise_free_synth(&p("lr.toml"), &p("plan.csv"), &p("truth.toml"));
+    assert!(data.starts_with("q1,q2,q3,q4,q5,q6,payload,x1,"), "{data}");
+    std::fs::write(p("data.csv"), &data).unwrap();
+    let doc = identify_json(&p("lr.toml"), &p("data.csv"), &[]);
+    let k = doc["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|q| q["name"] == "k_joint_2")
+        .expect("k_joint_2 is identified");
+    assert!((k["estimate"].as_f64().unwrap() - 60.0).abs() < 1e-6, "{k}");
+    assert!(doc["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|w| w["kind"] != "compliance_payload"));
+}

@@ -290,7 +290,7 @@ impl CompensateOutcome {
             .collect();
         CompensateDocument {
             model: self.robot.kind(),
-            n: self.robot.n(),
+            n: self.robot.joint_count(),
             q: self.commands.iter().map(|c| c.q.as_ref().map(shown)).collect(),
             targets: self.commands.len(),
             k: self.commands.len(),

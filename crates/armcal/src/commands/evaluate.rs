@@ -115,7 +115,7 @@ pub fn evaluate_with(
     cancel: &AtomicBool,
 ) -> Result<EvaluateOutcome> {
     robot.check_plan(plan)?;
-    let (robot, sigma) = optional_sigma(request.sigma, robot)?;
+    let (robot, sigma) = optional_sigma(request.sigma, &robot.with_payloads_of(plan))?;
     if request.map && robot.planar().is_none() {
         return Err(Error::Options(OptionsError::Conflict(
             "--map draws the accuracy over a planar arm's workspace; for this robot give the poses to predict at with --test-poses",
@@ -280,7 +280,7 @@ impl EvaluateOutcome {
         let o = self.observability;
         EvaluateDocument {
             model: self.robot.kind(),
-            n: self.robot.n(),
+            n: self.robot.joint_count(),
             m: self.plan.m(),
             p: self.kept.len(),
             identifiable: reason.is_none(),

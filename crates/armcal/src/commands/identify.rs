@@ -177,6 +177,9 @@ fn identify_inner(
     cancel: &std::sync::atomic::AtomicBool,
     stage: &dyn Fn(usize),
 ) -> Result<IdentifyOutcome> {
+    // Data under several payloads identify what one payload cannot (the stiffness k_J
+    // of the lumped form): the identified set is drawn over the payloads they hold.
+    let robot = &robot.with_payloads_of(&data.plan);
     request.validate(robot)?;
     let sigma = robot.sigma();
     let prior = robot.estimation().has_prior().then(|| Prior {
@@ -575,7 +578,7 @@ impl IdentifyOutcome {
         };
         IdentifyDocument {
             model: robot.kind(),
-            n: robot.n(),
+            n: robot.joint_count(),
             m: self.data.m(),
             method: self.method.clone(),
             iterations: self.iterations,

@@ -55,6 +55,10 @@ pub struct PlanRequest {
     pub test_poses: Option<Plan>,
     /// Select the poses from this pool instead of the joint box.
     pub candidates: Option<Plan>,
+    /// The payloads (kg) each pose may carry (`--payloads 0,10,20`): the design chooses
+    /// every pose's payload with its joints (docs/theory.md §10). A pool's poses are
+    /// each taken at every payload. `None`: the robot file's payload.
+    pub payloads: Option<Vec<f64>>,
 }
 
 impl PlanRequest {
@@ -170,6 +174,22 @@ fn criterion_name(c: Criterion) -> &'static str {
 pub fn plan(robot: &Robot, request: &PlanRequest, hooks: &DesignHooks) -> Result<PlanOutcome> {
     request.validate(robot)?;
     let (robot, sigma) = optional_sigma(request.sigma, robot)?;
+    let expanded;
+    let (robot, request) = match &request.payloads {
+        Some(levels) => {
+            let robot = robot.with_payload_levels(levels)?;
+            expanded = PlanRequest {
+                candidates: request
+                    .candidates
+                    .as_ref()
+                    .map(|c| at_every_payload(&robot, c))
+                    .transpose()?,
+                ..request.clone()
+            };
+            (robot, &expanded)
+        }
+        None => (robot, request),
+    };
     let set = identified_set(&robot, IDENTIFIABILITY_SEED)?;
     let mut out = match (robot.planar(), &request.candidates) {
         (Some(arm), None) => {
@@ -219,6 +239,31 @@ pub fn plan(robot: &Robot, request: &PlanRequest, hooks: &DesignHooks) -> Result
     };
     out.prediction = sigma.and_then(|s| predict(&out.robot, &out.kept, &out.plan, s));
     Ok(out)
+}
+
+/// The pool's poses, each at every payload level of `robot` (`plan --candidates` with
+/// `--payloads`). Errors: more than 10⁶ poses in all.
+fn at_every_payload(robot: &Robot, pool: &Plan) -> Result<Plan> {
+    let (Some((k, _)), Some(levels)) = (robot.payload_column(), robot.payload_levels()) else {
+        return Ok(pool.clone());
+    };
+    let total = pool.m().saturating_mul(levels.len());
+    if total > MAX_POSES {
+        return Err(Error::Options(OptionsError::OutOfRange {
+            name: "candidates",
+            value: total as f64,
+            requirement: "at most 1000000 poses times payloads (docs/formats.md \"Limits\")",
+        }));
+    }
+    let mut q = Vec::with_capacity(total * pool.n());
+    for pose in pool.poses() {
+        for &m in levels {
+            let at = q.len() + k;
+            q.extend_from_slice(pose);
+            q[at] = m;
+        }
+    }
+    Ok(Plan::from_flat(pool.n(), q)?)
 }
 
 /// A generic design of m poses on the identified set `kept` (module docs): from the
@@ -554,7 +599,7 @@ impl PlanOutcome {
         };
         PlanDocument {
             model: robot.kind(),
-            n: robot.n(),
+            n: robot.joint_count(),
             m: self.plan.m(),
             p: self.kept.len(),
             method: self.method,
@@ -581,6 +626,7 @@ impl PlanOutcome {
                 best_possible: c.best_possible,
             }),
             chosen_m: self.chosen_m,
+            payloads: robot.payload_levels().map(<[f64]>::to_vec),
             predicted: self.prediction.as_ref().map(|p| PredictedDocument::of(robot, p)),
         }
     }
@@ -630,6 +676,10 @@ pub struct PlanDocument {
     pub certificate: Option<CertificateDocument>,
     /// The m chosen for a target accuracy.
     pub chosen_m: Option<usize>,
+    /// The payloads (kg) the design chose each pose's among, when each pose carries
+    /// one (the plan's `payload` column: an arm with the links' masses); `null`
+    /// otherwise.
+    pub payloads: Option<Vec<f64>>,
     /// The predicted accuracy, with a sigma.
     pub predicted: Option<PredictedDocument>,
 }

@@ -124,7 +124,7 @@ pub fn simulate(
     cancel: &AtomicBool,
 ) -> Result<SimulateOutcome> {
     request.validate(robot)?;
-    let (robot, sigma) = resolve_sigma(request.sigma, robot, SigmaUse::Positive)?;
+    let (robot, sigma) = resolve_sigma(request.sigma, &robot.with_payloads_of(plan), SigmaUse::Positive)?;
     robot.check_plan(plan)?;
     robot.check_params(&truth.params)?;
     let params = robot.parameters();
@@ -229,7 +229,7 @@ impl SimulateOutcome {
         let c: Option<&Covariance> = r.map(|r| &r.predicted.covariance);
         SimulateDocument {
             model: self.robot.kind(),
-            n: self.robot.n(),
+            n: self.robot.joint_count(),
             m: self.plan.m(),
             trials: self.trials,
             seed: self.seed,

@@ -92,7 +92,7 @@ impl SynthOutcome {
     pub fn document(&self) -> SynthDocument {
         SynthDocument {
             model: self.robot.kind(),
-            n: self.robot.n(),
+            n: self.robot.joint_count(),
             m: self.data.plan.m(),
             sigma: self.sigma,
             sigma_angle: self

@@ -99,6 +99,9 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for OrientationWeighted<'_, 
     fn joint_kind(&self, j: usize) -> JointKind {
         self.model.joint_kind(j)
     }
+    fn levels(&self, j: usize) -> Option<&[f64]> {
+        self.model.levels(j)
+    }
     fn pose_allowed(&self, q: &[f64]) -> bool {
         self.model.pose_allowed(q)
     }

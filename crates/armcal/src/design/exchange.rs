@@ -109,6 +109,8 @@ pub(crate) struct ExchangeProblem<'a> {
     pub joints: &'a [JointRange],
     /// Which joints turn (revolute); the others slide.
     pub turns: Vec<bool>,
+    /// The values a coordinate with levels takes instead ([`CalibrationModel::levels`]).
+    pub levels: Vec<Option<Vec<f64>>>,
     /// An allowed pose, or `None` when none is found.
     pub sample: &'a (dyn Fn(&mut dyn RngCore) -> Option<Vec<f64>> + Sync),
     /// Whether a pose may be measured.
@@ -170,7 +172,11 @@ fn sweep(
                     })
                 });
                 let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
-                for v in candidates(&pb.joints[j], pb.turns[j], cur, rng) {
+                let values = match pb.levels.get(j).and_then(Option::as_ref) {
+                    Some(levels) => levels.clone(),
+                    None => candidates(&pb.joints[j], pb.turns[j], cur, rng),
+                };
+                for v in values {
                     let mut qq = q[i].clone();
                     qq[j] = v;
                     if !(pb.allowed)(&qq) {
@@ -263,13 +269,18 @@ pub struct ModelDesign {
     pub value: f64,
 }
 
-/// An allowed pose drawn uniformly from the joint ranges (rejection, 10⁵ tries).
+/// An allowed pose drawn uniformly from the joint ranges, and from the levels of a
+/// coordinate that has them (rejection, 10⁵ tries).
 pub fn sample_allowed<M: CalibrationModel + ?Sized>(model: &M, rng: &mut dyn RngCore) -> Option<Vec<f64>> {
     (0..100_000).find_map(|_| {
         let q: Vec<f64> = model
             .joints()
             .iter()
-            .map(|r| r.min + (r.max - r.min) * rng.random::<f64>())
+            .enumerate()
+            .map(|(j, r)| match model.levels(j) {
+                Some(levels) if !levels.is_empty() => levels[rng.random_range(0..levels.len())],
+                _ => r.min + (r.max - r.min) * rng.random::<f64>(),
+            })
             .collect();
         model.pose_allowed(&q).then_some(q)
     })
@@ -310,9 +321,11 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
     let turns: Vec<bool> = (0..model.dof())
         .map(|j| model.joint_kind(j) == JointKind::Revolute)
         .collect();
+    let levels: Vec<Option<Vec<f64>>> = (0..model.dof()).map(|j| model.levels(j).map(<[f64]>::to_vec)).collect();
     let pb = ExchangeProblem {
         joints: model.joints(),
         turns: turns.clone(),
+        levels: levels.clone(),
         sample: &sample,
         allowed: &allowed,
         pose: &pose,
@@ -324,6 +337,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
     let warm = ExchangeProblem {
         joints: model.joints(),
         turns,
+        levels,
         sample: &sample,
         allowed: &allowed,
         pose: &pose,

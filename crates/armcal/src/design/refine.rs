@@ -220,7 +220,8 @@ fn gradient<M: CalibrationModel + ?Sized>(
     let n = model.dof();
     let mut grad = vec![vec![0.0; n]; q.len()];
     for (i, qi) in q.iter().enumerate() {
-        for j in 0..n {
+        // A coordinate with levels (a payload) is chosen, never moved continuously.
+        for j in (0..n).filter(|&j| model.levels(j).is_none()) {
             let (mut a, mut b) = (qi.clone(), qi.clone());
             a[j] += h;
             b[j] -= h;

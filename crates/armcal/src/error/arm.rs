@@ -67,6 +67,15 @@ pub enum ArmError {
         /// What is wrong.
         what: &'static str,
     },
+    /// Payloads to choose among were given for an arm without a compliant joint.
+    #[error("payloads per pose need compliant joints: the payload's weight only matters to them; name them in the robot file's `compliance`")]
+    PayloadWithoutCompliance,
+    /// The payloads to choose among are empty or not masses from 0 to 10⁵ kg.
+    #[error("payloads: {}: give one or more masses in kg, from 0 to 100000, for example 0,10,20", match found { Some(v) => format!("{} is not a mass in range", crate::error::shown::shown(*v)), None => "none given".to_string() })]
+    BadPayloads {
+        /// The first value out of range, or `None` for an empty list.
+        found: Option<f64>,
+    },
     /// A region bound is not finite or is empty.
     #[error("region `{axis}` = [{lo}, {hi}] is not a finite interval with lo < hi")]
     BadRegion {

@@ -88,6 +88,16 @@ pub enum DataError {
         /// The upper limit (deg).
         max_deg: f64,
     },
+    /// A pose's payload (its `payload` column) is not a plausible mass.
+    #[error("pose {pose}: payload = {} kg is not a mass from 0 to 100000 kg; check the `payload` column (kg)", crate::error::shown::shown(*value))]
+    BadPayload {
+        /// The 1-based pose (data row).
+        pose: usize,
+        /// The 1-based coordinate of the payload in the pose (n + 1).
+        coordinate: usize,
+        /// The value found (kg).
+        value: f64,
+    },
     /// A pose's readings, mapped by the robot's `[[coupling]]`, give a URDF angle outside
     /// the URDF's limits.
     #[error("pose {pose}: the readings give joint {joint} the URDF angle θ{joint} = {}° (with the [[coupling]]), outside the URDF's limits [{}°, {}°]; check the readings and the coupling", tidy(*value_deg), tidy(*min_deg), tidy(*max_deg))]

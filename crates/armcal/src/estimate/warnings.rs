@@ -289,7 +289,7 @@ impl fmt::Display for Warning {
             ),
             Warning::CompliancePayload { coefficients } => write!(
                 f,
-                "the compliance coefficients ({}) were identified under one payload: each lumps a stiffness with the weight below it (c = 10⁶·k·m·|g|), and one payload cannot tell the two apart, so they predict the sag under this payload only; a heavier tool or part changes the coefficients of the tip (c_J_tip) in proportion to the mass it adds",
+                "the compliance coefficients ({}) were identified under one payload: each lumps a stiffness with the weight below it (c = 10⁶·k·m·|g|), and one payload cannot tell the two apart, so they predict the sag under this payload only; a heavier tool or part changes the coefficients of the tip (c_J_tip) in proportion to the mass it adds. Measured under two or more payloads (a `payload` column; `plan --payloads`), the stiffness k_J is identified too and predicts any payload",
                 coefficients.join(", ")
             ),
             Warning::MarkerOrder { order, rms, baseline } => write!(
@@ -434,7 +434,12 @@ pub fn calibration_warnings(input: &WarningInput) -> Vec<Warning> {
         .filter(|&&j| layout.params[j].kind == ParamKind::Compliance)
         .map(|&j| layout.params[j].name.clone())
         .collect();
-    if !coefficients.is_empty() {
+    // Under two or more payloads the lumped form identifies k_J too, which tells the
+    // stiffness from the weight.
+    let stiffness = kept
+        .iter()
+        .any(|&j| layout.params[j].kind == ParamKind::TorqueCompliance);
+    if !coefficients.is_empty() && !stiffness {
         w.push(Warning::CompliancePayload { coefficients });
     }
     if s.dof == 0 {

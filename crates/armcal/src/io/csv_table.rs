@@ -136,7 +136,9 @@ pub(crate) fn first_record_width(text: &str, delimiter: Delimiter) -> usize {
 /// or the layout's column map says which file column holds each, and a revolute joint
 /// column in radians is converted to degrees. Returns the rows (flat, row-major, in
 /// file units) and the line number of each row. A header or a map that does not give
-/// a column is refused with the column's name; a row is never echoed whole.
+/// a column is refused with the column's name; a row is never echoed whole. The
+/// column `optional` = (k, v), when given, may be absent (from the header, the map, or
+/// a headerless row one field short): every row then holds v there.
 pub(crate) fn parse_columns_as(
     text: &str,
     path: &Path,
@@ -144,7 +146,12 @@ pub(crate) fn parse_columns_as(
     alternative: Option<&[String]>,
     kinds: &[Column],
     layout: &TableLayout,
+    optional: Option<(usize, f64)>,
 ) -> Result<(Vec<f64>, Vec<usize>), FileError> {
+    // The file column of an absent optional column.
+    const ABSENT: usize = usize::MAX;
+    let is_optional = |k: usize| optional.is_some_and(|(o, _)| o == k);
+    let fill = optional.map_or(0.0, |(_, v)| v);
     let width = expected.len();
     let header_text = expected.join(",");
     let mut values = Vec::with_capacity(text.len() / 8);
@@ -194,6 +201,10 @@ pub(crate) fn parse_columns_as(
                     for k in 0..width {
                         let [a, b] = named(k);
                         let Some(source) = cols.get(&a).or_else(|| cols.get(&b)) else {
+                            if is_optional(k) {
+                                m.push(ABSENT);
+                                continue;
+                            }
                             return Err(missing(
                                 &expected[k],
                                 "is not given by the column map (--columns or [data] columns)".into(),
@@ -223,6 +234,10 @@ pub(crate) fn parse_columns_as(
                     for k in 0..width {
                         let [a, b] = named(k);
                         let Some(at) = lower.iter().position(|h| *h == a || *h == b) else {
+                            if is_optional(k) {
+                                m.push(ABSENT);
+                                continue;
+                            }
                             return Err(missing(
                                 &expected[k],
                                 format!(
@@ -236,7 +251,17 @@ pub(crate) fn parse_columns_as(
                 }
                 None => {
                     positional = true;
-                    m.extend(0..width);
+                    match optional {
+                        // A row one field short leaves the optional column out.
+                        Some((o, _)) if fields.len() + 1 == width => {
+                            m.extend((0..width).map(|k| match k.cmp(&o) {
+                                std::cmp::Ordering::Less => k,
+                                std::cmp::Ordering::Equal => ABSENT,
+                                std::cmp::Ordering::Greater => k - 1,
+                            }));
+                        }
+                        _ => m.extend(0..width),
+                    }
                 }
             }
             map = Some(m);
@@ -245,17 +270,22 @@ pub(crate) fn parse_columns_as(
             }
         }
         let m = map.as_ref().expect("set above");
-        let need = m.iter().copied().max().map_or(0, |v| v + 1);
-        if (positional && fields.len() != width) || fields.len() < need {
+        let given = m.iter().filter(|&&c| c != ABSENT).count();
+        let need = m.iter().copied().filter(|&c| c != ABSENT).max().map_or(0, |v| v + 1);
+        if (positional && fields.len() != given) || fields.len() < need {
             return Err(FileError::RowWidth {
                 path: path.to_path_buf(),
                 line,
                 found: fields.len(),
-                expected: if positional { width } else { need },
+                expected: if positional { given } else { need },
                 header: header_text.clone(),
             });
         }
         for (k, &c) in m.iter().enumerate() {
+            if c == ABSENT {
+                values.push(fill);
+                continue;
+            }
             let bad = |problem: String| FileError::BadField {
                 path: path.to_path_buf(),
                 line,
@@ -341,6 +371,7 @@ fn parse_joint_table(
         named.as_deref(),
         &joint_kinds(robot, rest.len()),
         layout,
+        robot.payload_column(),
     )
 }
 
@@ -350,6 +381,7 @@ fn located(path: &Path, lines: &[usize], e: DataError) -> FileError {
         DataError::OutsideLimits { pose, joint, .. } | DataError::CoupledOutsideLimits { pose, joint, .. } => {
             Some((*pose, *joint, format!("q{joint}")))
         }
+        DataError::BadPayload { pose, coordinate, .. } => Some((*pose, *coordinate, "payload".into())),
         DataError::PoseWidth { pose, .. } | DataError::NotFinite { pose, .. } => Some((*pose, 1, "q".into())),
         DataError::OutsideRegion { pose, .. } | DataError::OutsideBox { pose, .. } => Some((*pose, 1, "q".into())),
         _ => None,
@@ -468,7 +500,17 @@ pub fn parse_robot_targets_as(
         header.extend(robot.plan_header());
         kinds.extend(joint_kinds(robot, 0));
     }
-    let (values, _) = parse_columns_as(text, path, &header, None, &kinds, layout)?;
+    let (values, _) = parse_columns_as(
+        text,
+        path,
+        &header,
+        None,
+        &kinds,
+        layout,
+        with_seeds
+            .then(|| robot.payload_column().map(|(k, v)| (k + coords.len(), v)))
+            .flatten(),
+    )?;
     let w = header.len();
     if values.is_empty() {
         return Err(FileError::Data {

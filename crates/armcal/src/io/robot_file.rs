@@ -403,7 +403,7 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
     };
     let name = raw.name.clone().unwrap_or_else(|| urdf.robot.name.clone());
     let compliance = compliance(&raw, &urdf, per_metre, text, path)?;
-    let arm = SpatialArm {
+    let mut arm = SpatialArm {
         chain: urdf.chain,
         measure,
         errors,
@@ -411,6 +411,10 @@ fn parse_urdf_robot(text: &str, path: &Path) -> Result<Robot, FileError> {
         coupling,
         compliance,
     };
+    if let Some(p) = arm.payload() {
+        let levels = p.levels.clone();
+        arm.set_payload_levels(levels);
+    }
     let estimation = estimation(&raw, &arm, unit, text, path)?;
     // What only the spatial model carries keeps a planar chain spatial.
     let setup = [
@@ -534,11 +538,9 @@ fn joint_index(chain: &crate::model::spatial::chain::Chain, name: &str) -> Optio
     })
 }
 
-/// The `[[coupling]]` tables (docs/spatial.md "Joint readings"), with the URDF's limits
-/// on θ (unbounded for a continuous joint).
 /// `compliance = ["joint_2", …]` or `"all"` (every revolute joint), `gravity` (m/s²,
-/// base frame; only its direction matters to the lumped model) and `[payload]` (with
-/// the links' masses only): docs/spatial.md "Joint compliance".
+/// base frame) and `[payload]` (the default payload of a pose and its centre of mass):
+/// docs/spatial.md "Joint compliance".
 fn compliance(
     file: &UrdfRobotToml,
     urdf: &crate::io::urdf_file::UrdfChain,
@@ -639,27 +641,18 @@ fn compliance(
         }
     };
     joints.sort_unstable();
+    // The payload's centre of mass in the last moving joint's frame (the tip's origin
+    // without `[payload]`); its mass is each pose's, `[payload].mass` by default.
+    let (com, mass) = payload.map_or(([0.0; 3], 0.0), |p| (p.com, p.mass));
+    let com = chain.tip * nalgebra::Point3::from(nalgebra::Vector3::from(com));
+    out.weight = crate::model::spatial::compliance::Weight {
+        gravity: magnitude,
+        per_metre,
+        payload: crate::model::spatial::compliance::Payload::new(com.coords, mass),
+    };
     // With every moving link's mass, the torque itself (k_J); else the lumped form.
     if let Some(&first) = joints.first() {
-        if let Some(mut points) = crate::io::urdf_file::chain_masses(&urdf.robot, chain, first, per_metre) {
-            if let (Some(p), Some(last)) = (payload, chain.joints.len().checked_sub(1)) {
-                if p.mass > 0.0 {
-                    let com = chain.tip * nalgebra::Point3::from(nalgebra::Vector3::from(p.com));
-                    points.push(crate::model::spatial::compliance::MassPoint {
-                        segment: last,
-                        at: com.coords,
-                        mass: p.mass,
-                    });
-                }
-            }
-            out.masses = Some(crate::model::spatial::compliance::Masses {
-                points,
-                gravity: magnitude,
-                per_metre,
-            });
-        } else if let Some(p) = &file.payload {
-            return Err(at(path, text, p.span(), "`[payload]` needs the links' masses (every moving link's <inertial>): the lumped model holds the payload in its tip coefficients".into()));
-        }
+        out.masses = crate::io::urdf_file::chain_masses(&urdf.robot, chain, first, per_metre);
     } else if let Some(p) = &file.payload {
         return Err(at(
             path,
@@ -672,6 +665,8 @@ fn compliance(
     Ok(out)
 }
 
+/// The `[[coupling]]` tables (docs/spatial.md "Joint readings"), with the URDF's limits
+/// on θ (unbounded for a continuous joint).
 fn coupling(
     raw: Option<&[Spanned<CouplingToml>]>,
     chain: &crate::model::spatial::chain::Chain,

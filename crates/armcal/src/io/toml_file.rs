@@ -120,7 +120,7 @@ pub(crate) fn parse_planar_robot(text: &str, path: &Path) -> Result<PlanarArm, F
             ArmError::BadSigma { .. } => raw.sigma.as_ref().map(|s| s.span()),
             ArmError::BadRegion { .. } => raw.region.as_ref().map(|s| s.span()),
             ArmError::BadNoise { .. } => raw.noise.as_ref().map(|s| s.span()),
-            ArmError::BadJointMap => None,
+            ArmError::BadJointMap | ArmError::PayloadWithoutCompliance | ArmError::BadPayloads { .. } => None,
         };
         match span {
             Some(span) => at(path, text, span, e.to_string()),

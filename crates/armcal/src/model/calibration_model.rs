@@ -177,6 +177,16 @@ pub trait CalibrationModel: Sync {
         JointKind::Revolute
     }
 
+    /// The values coordinate `j` (0-based) may take when it is not a joint reading but
+    /// an input the operator sets from a few choices (the payload of a pose, in kg:
+    /// docs/theory.md §10): designs draw it from these values and never move it
+    /// continuously, it has no encoder noise, and [`joint_jacobian`](Self::joint_jacobian)'s
+    /// column for it is zero. `None` (the default) for a joint.
+    fn levels(&self, j: usize) -> Option<&[f64]> {
+        let _ = j;
+        None
+    }
+
     /// Whether the pose may be measured: inside the joint ranges by default; a model
     /// with a field of view narrows it.
     fn pose_allowed(&self, q: &[f64]) -> bool {

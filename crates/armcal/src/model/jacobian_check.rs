@@ -30,6 +30,10 @@ fn central<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64], w
         model.layout().scales()
     };
     for j in 0..cols {
+        // A coordinate with levels is an input, not a reading: its column is zero.
+        if wrt_joint && model.levels(j).is_some() {
+            continue;
+        }
         let x = if wrt_joint { q[j] } else { params[j] };
         // A parameter with scale s moves the observation by s per unit: step 1/s of it.
         let h = f64::EPSILON.cbrt() * x.abs().max(1.0) / scales[j].max(f64::MIN_POSITIVE).max(1.0);

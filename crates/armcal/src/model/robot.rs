@@ -42,6 +42,9 @@ use crate::model::planar::geometric_errors::GeometricErrors;
 use crate::model::spatial::arm::{Measure, SpatialArm};
 use crate::model::spatial::chain::log_map;
 
+/// The name of a pose's payload column (kg).
+pub const PAYLOAD_COLUMN: &str = "payload";
+
 /// The length unit of a robot's files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LengthUnit {
@@ -89,6 +92,9 @@ pub struct UrdfSource {
 }
 
 /// What kind of arm a robot is.
+// One per robot, never in a collection: the spatial variant's size costs nothing, and a
+// box would add an indirection to every evaluation of the model.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum RobotModel {
     /// The planar arm of model (1): a planar robot file or a planar URDF chain.
@@ -330,9 +336,15 @@ impl Robot {
         }
     }
 
-    /// Number of joints n.
+    /// Coordinates per pose: the n joints, then the payload (kg) when each pose has one
+    /// ([`Robot::payload_column`]). What plan and measurement rows hold.
     pub fn n(&self) -> usize {
         self.model().dof()
+    }
+
+    /// Number of joints n (documents' `n`): [`Robot::n`] without the payload.
+    pub fn joint_count(&self) -> usize {
+        self.n() - usize::from(self.payload_column().is_some())
     }
 
     /// The files' length unit, when the robot file states one (URDF robots do).
@@ -413,7 +425,7 @@ impl Robot {
                 }
                 ObservationNoise {
                     device,
-                    joint_sigma: vec![0.0; arm.n()],
+                    joint_sigma: vec![0.0; arm.dof()],
                 }
             }
         }
@@ -430,17 +442,74 @@ impl Robot {
         self.model().joint_kind(j)
     }
 
-    /// The joints' names: the URDF's, else `q1..qn`.
+    /// The joints' names: the URDF's, else `q1..qn`; then `payload` when each pose
+    /// has one ([`Robot::payload_column`]).
     pub fn joint_names(&self) -> Vec<String> {
         match self.urdf() {
-            Some(u) => u.chain.chain.joints.iter().map(|j| j.name.clone()).collect(),
+            Some(u) => {
+                let mut names: Vec<String> = u.chain.chain.joints.iter().map(|j| j.name.clone()).collect();
+                if self.payload_column().is_some() {
+                    names.push(PAYLOAD_COLUMN.into());
+                }
+                names
+            }
             None => self.plan_header(),
         }
     }
 
-    /// The columns of a plan: `q1..qn`.
+    /// The columns of a plan: `q1..qn`, then `payload` (kg) when each pose has one.
     pub fn plan_header(&self) -> Vec<String> {
-        (1..=self.n()).map(|j| format!("q{j}")).collect()
+        let mut h: Vec<String> = (1..=self.joint_count()).map(|j| format!("q{j}")).collect();
+        if self.payload_column().is_some() {
+            h.push(PAYLOAD_COLUMN.into());
+        }
+        h
+    }
+
+    /// Where a pose holds its payload (kg) and what a file without the column means:
+    /// (n, the robot file's `[payload]` mass), for an arm with the links' masses and
+    /// compliant joints (docs/formats.md "Joint compliance"); `None` otherwise.
+    pub fn payload_column(&self) -> Option<(usize, f64)> {
+        let arm = self.spatial()?;
+        arm.payload().map(|p| (arm.n(), p.mass))
+    }
+
+    /// The payloads (kg) a design of this robot chooses among, when each pose has one.
+    pub fn payload_levels(&self) -> Option<&[f64]> {
+        self.spatial()?.payload().map(|p| p.levels.as_slice())
+    }
+
+    /// The robot whose designs choose among its payload levels and the payloads `plan`
+    /// uses (at most 16, the extremes kept: a reference design ([`crate::commands`]'s
+    /// efficiency) of a plan that varies its payload then varies it too, as the plan's
+    /// `plan --payloads` did). Unchanged without a payload column.
+    pub fn with_payloads_of(&self, plan: &Plan) -> Robot {
+        let (Some((k, _)), Some(levels)) = (self.payload_column(), self.payload_levels()) else {
+            return self.clone();
+        };
+        let mut all: Vec<f64> = levels.to_vec();
+        all.extend(plan.poses().filter_map(|q| q.get(k).copied()));
+        all.sort_by(f64::total_cmp);
+        all.dedup();
+        const MOST: usize = 16;
+        if all.len() > MOST {
+            let last = all.len() - 1;
+            all = (0..MOST).map(|i| all[i * last / (MOST - 1)]).collect();
+            all.dedup();
+        }
+        self.with_payload_levels(&all).unwrap_or_else(|_| self.clone())
+    }
+
+    /// The robot whose designs choose each pose's payload among `levels` (kg):
+    /// `plan --payloads` ([`SpatialArm::with_payload_levels`]). Errors: a robot
+    /// without the links' masses, or a level that is not a mass from 0 to 10⁵ kg.
+    pub fn with_payload_levels(&self, levels: &[f64]) -> Result<Robot, ArmError> {
+        let mut r = self.clone();
+        match &mut r.model {
+            RobotModel::Spatial { arm, .. } => *arm = arm.with_payload_levels(levels)?,
+            RobotModel::Planar(_) => return Err(ArmError::PayloadWithoutCompliance),
+        }
+        Ok(r)
     }
 
     /// The observation columns of a measurement: `x,y` (planar, in the plane of

@@ -254,7 +254,10 @@ pub fn calibration_html(rep: &CalibrationReport<'_>) -> Result<String, PlotError
     h.push_str(&format!("<style>{CSS}</style></head><body>"));
     h.push_str(&format!("<h1>Calibration report — {}</h1>", esc(robot.name())));
     h.push_str("<h2>Robot and data</h2><table>");
-    let mut rows: Vec<(&str, String)> = vec![("model", robot.kind().to_string()), ("joints", robot.n().to_string())];
+    let mut rows: Vec<(&str, String)> = vec![
+        ("model", robot.kind().to_string()),
+        ("joints", robot.joint_count().to_string()),
+    ];
     if let Some(arm) = robot.planar() {
         let lengths: Vec<String> = arm.lengths().iter().map(|l| format!("{l}")).collect();
         rows.push(("nominal lengths", lengths.join(", ")));

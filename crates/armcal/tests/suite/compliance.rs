@@ -1,12 +1,18 @@
 //! Joint compliance in its lumped form (docs/theory.md §10): the levers and the sag
 //! against point masses worked by hand, noise-free recovery with the geometry, the
 //! held-out error of a geometry-only fit against a compliant one, the Monte Carlo
-//! spread of the coefficients against their predicted σ, and compensation of the
-//! deflected arm.
+//! spread of the coefficients against their predicted σ, compensation of the
+//! deflected arm, and the payload of each pose: read and written, identified, and
+//! chosen by the design.
 
-use armcal::commands::{identified_set, CompensateRequest, IdentifyRequest};
+use std::path::Path;
+
+use armcal::commands::{identified_set, CompensateRequest, EvaluateRequest, IdentifyRequest, PlanRequest};
+use armcal::design::{DesignHooks, DesignOptions};
+use armcal::information::criterion::Criterion;
 use armcal::io::TargetList;
 use armcal::model::calibration_model::{CalibrationModel, ParamKind};
+use armcal::model::plan::Plan;
 use armcal::model::robot::{Errors, Robot};
 use rand::{Rng, SeedableRng};
 
@@ -35,8 +41,9 @@ fn truth(robot: &Robot, kept: &[usize], seed: u64) -> Vec<f64> {
 /// by hand, τ₁ = g·(m₂·l₁·cos θ₁ + m_t·(l₁·cos θ₁ + l₂·cos(θ₁ + θ₂))) and
 /// τ₂ = g·m_t·l₂·cos(θ₁ + θ₂) (a rotation by θ about +y takes x to (cos θ, 0, −sin θ)),
 /// and the tip lands at the angles θ + k·τ. The lumped model with
-/// c_{J,L} = 10⁶·k_J·m_L·g (µrad per metre, the file's unit here) gives the same point
-/// to 1e-12, and a positive compliance lowers a horizontal arm.
+/// c_{J,L} = 10⁶·k_J·m_L·g (µrad per metre, the file's unit here), and the stiffness
+/// 10⁶·k_J (µrad/(N·m)) for a pose's own payload m_p at the tip (m_t + m_p in τ),
+/// gives the same point to 1e-12, and a positive compliance lowers a horizontal arm.
 #[test]
 fn the_lumped_model_is_the_sag_of_point_masses_worked_by_hand() {
     let dir = tempfile::tempdir().unwrap();
@@ -60,19 +67,30 @@ fn the_lumped_model_is_the_sag_of_point_masses_worked_by_hand() {
     params[at("c_j1_j2")] = 1e6 * k1 * m2 * g;
     params[at("c_j1_tip")] = 1e6 * k1 * mt * g;
     params[at("c_j2_tip")] = 1e6 * k2 * mt * g;
+    // The payload's torque (a pose's own payload at the tip) has the stiffness itself.
+    params[at("k_j1")] = 1e6 * k1;
+    params[at("k_j2")] = 1e6 * k2;
     assert_eq!(names.iter().filter(|n| n.starts_with("c_")).count(), 3, "{names:?}");
+    assert_eq!(robot.plan_header(), ["q1", "q2", "payload"]);
     let model = robot.model();
-    for (t1, t2) in [(0.0, 0.0), (0.3, -1.1), (-0.9, 2.0), (1.4, 0.4)] {
-        let tau1 = g * (m2 * l1 * f64::cos(t1) + mt * (l1 * f64::cos(t1) + l2 * f64::cos(t1 + t2)));
-        let tau2 = g * mt * l2 * f64::cos(t1 + t2);
+    for ((t1, t2), payload) in [(0.0, 0.0), (0.3, -1.1), (-0.9, 2.0), (1.4, 0.4)]
+        .into_iter()
+        .flat_map(|t| [(t, None), (t, Some(2.5))])
+    {
+        // No `[payload]`: a pose without its own payload carries none.
+        let mp = payload.unwrap_or(0.0);
+        let q: Vec<f64> = [t1, t2].into_iter().chain(payload).collect();
+        let tip = mt + mp;
+        let tau1 = g * (m2 * l1 * f64::cos(t1) + tip * (l1 * f64::cos(t1) + l2 * f64::cos(t1 + t2)));
+        let tau2 = g * tip * l2 * f64::cos(t1 + t2);
         let (a1, a2) = (t1 + k1 * tau1, t1 + k1 * tau1 + t2 + k2 * tau2);
         let by_hand = [l1 * a1.cos() + l2 * a2.cos(), 0.0, 0.3 - l1 * a1.sin() - l2 * a2.sin()];
         let mut f = vec![0.0; 3];
-        model.predict(&[t1, t2], &params, &mut f);
+        model.predict(&q, &params, &mut f);
         for c in 0..3 {
             assert!(
                 (f[c] - by_hand[c]).abs() < 1e-12,
-                "θ = ({t1}, {t2}): {f:?} vs {by_hand:?}"
+                "θ = ({t1}, {t2}), payload {mp}: {f:?} vs {by_hand:?}"
             );
         }
     }
@@ -126,7 +144,15 @@ fn a_geometry_only_fit_cannot_reach_the_floor_that_the_compliant_fit_reaches() {
     let train = synth(&compliant, &allowed_plan(&compliant, 60, 52), &truth, sigma, 2);
     let test = synth(&compliant, &allowed_plan(&compliant, 40, 53), &truth, sigma, 3);
     let floor = sigma * 3f64.sqrt();
+    // Through files, as a user would: the rigid robot reads the compliant one's
+    // measurements by their header, without the payload column it has no use for.
     let fitted = |robot: &Robot| {
+        let read = |data: &armcal::model::plan::Measurements, name: &str| {
+            let text = armcal::io::robot_measurements_csv(&compliant, data);
+            assert!(text.starts_with("q1,q2,q3,q4,q5,q6,payload,"), "{}", &text[..60]);
+            armcal::io::parse_robot_measurements(&text, std::path::Path::new(name), robot).unwrap()
+        };
+        let (train, test) = (read(&train, "train.csv"), read(&test, "test.csv"));
         let out = armcal::commands::identify(robot, &train, &IdentifyRequest::default()).unwrap();
         armcal::estimate::validation::validate(robot, &out.params, &test)
             .unwrap()
@@ -256,14 +282,21 @@ fn the_torque_model_is_the_sag_of_link_masses_and_a_payload_worked_by_hand() {
             .position(|n| n == name)
             .unwrap_or_else(|| panic!("{name}: {names:?}"))
     };
-    let (g, m1, m2, mp) = (9.81, 12.0, 5.0, 3.0);
+    let (g, m1, m2) = (9.81, 12.0, 5.0);
     let (k1, k2) = (40.0, 90.0);
     let mut params = vec![0.0; names.len()];
     params[at("k_j1")] = k1;
     params[at("k_j2")] = k2;
     assert_eq!(names.iter().filter(|n| n.starts_with("k_")).count(), 2, "{names:?}");
     let model = robot.model();
-    for (t1, t2) in [(0.0, 0.0), (0.3, -1.1), (-0.9, 2.0), (1.4, 0.4)] {
+    // The pose's payload: the file's 3 kg when the pose gives none, else its own.
+    assert_eq!(robot.plan_header(), ["q1", "q2", "payload"]);
+    for ((t1, t2), payload) in [(0.0, 0.0), (0.3, -1.1), (-0.9, 2.0), (1.4, 0.4)]
+        .into_iter()
+        .flat_map(|t| [(t, None), (t, Some(0.0)), (t, Some(7.5))])
+    {
+        let mp = payload.unwrap_or(3.0);
+        let q: Vec<f64> = [t1, t2].into_iter().chain(payload).collect();
         let (c1, c12) = (f64::cos(t1), f64::cos(t1 + t2));
         let tau1 = g * (m1 * 0.2 * c1 + m2 * (0.4 * c1 + 0.125 * c12) + mp * (0.4 * c1 + 0.30 * c12));
         let tau2 = g * (m2 * 0.125 + mp * 0.30) * c12;
@@ -274,16 +307,31 @@ fn the_torque_model_is_the_sag_of_link_masses_and_a_payload_worked_by_hand() {
             0.3 - 0.4 * a1.sin() - 0.25 * a2.sin(),
         ];
         let mut f = vec![0.0; 3];
-        model.predict(&[t1, t2], &params, &mut f);
+        model.predict(&q, &params, &mut f);
         for c in 0..3 {
             assert!(
                 (f[c] - by_hand[c]).abs() < 1e-12,
-                "θ = ({t1}, {t2}): {f:?} vs {by_hand:?}"
+                "θ = ({t1}, {t2}), payload {mp}: {f:?} vs {by_hand:?}"
             );
         }
     }
     let doc_unit = robot.unit_of(armcal::model::calibration_model::ParamKind::TorqueCompliance);
     assert_eq!(doc_unit, "µrad/(N·m)");
+}
+
+/// The KUKA KR 6 R900 sixx of tests/urdf/ (its published dimensions, an `<inertial>` on
+/// every moving link) with A2 and A3 compliant, the industrial recipe's errors, three
+/// reflectors, and a payload of `mass` kg 60 mm beyond the flange.
+fn kuka(dir: &Path, mass: f64) -> Robot {
+    let urdf = examples().join("../tests/urdf/kuka_kr6r900sixx.urdf");
+    let toml = format!(
+        "urdf = {:?}\nbase_link = \"base\"\ntip_link = \"tool0\"\nunit = \"mm\"\nsigma = 0.03\n\
+         errors = [\"offsets\", \"base\", \"markers\"]\ncompliance = [\"joint_a2\", \"joint_a3\"]\n\
+         [payload]\nmass = {mass}\ncom = [0, 0, 60]\n\
+         [measure]\nkind = \"position\"\nmarkers = [[40.0, 0.0, 60.0], [-30.0, 50.0, 60.0], [-30.0, -50.0, 60.0]]\n",
+        urdf.display().to_string()
+    );
+    armcal::io::read_robot_file(&write(dir, "kuka.toml", &toml)).unwrap()
 }
 
 /// A KUKA KR 6 R900 sixx written from its published dimensions with an `<inertial>` on
@@ -292,15 +340,7 @@ fn the_torque_model_is_the_sag_of_link_masses_and_a_payload_worked_by_hand() {
 #[test]
 fn joint_compliances_and_geometry_are_recovered_noise_free_on_an_arm_with_inertials() {
     let dir = tempfile::tempdir().unwrap();
-    let urdf = examples().join("../tests/urdf/kuka_kr6r900sixx.urdf");
-    let toml = format!(
-        "urdf = {:?}\nbase_link = \"base\"\ntip_link = \"tool0\"\nunit = \"mm\"\nsigma = 0.03\n\
-         errors = [\"offsets\", \"base\", \"markers\"]\ncompliance = [\"joint_a2\", \"joint_a3\"]\n\
-         [payload]\nmass = 4.0\ncom = [0, 0, 60]\n\
-         [measure]\nkind = \"position\"\nmarkers = [[40.0, 0.0, 60.0], [-30.0, 50.0, 60.0], [-30.0, -50.0, 60.0]]\n",
-        urdf.display().to_string()
-    );
-    let robot = armcal::io::read_robot_file(&write(dir.path(), "kuka.toml", &toml)).unwrap();
+    let robot = kuka(dir.path(), 4.0);
     let names = robot.parameter_names();
     assert!(
         names.iter().any(|n| n == "k_joint_a2") && names.iter().any(|n| n == "k_joint_a3"),
@@ -328,4 +368,174 @@ fn joint_compliances_and_geometry_are_recovered_noise_free_on_an_arm_with_inerti
         warnings.iter().all(|w| w["kind"] != "compliance_payload"),
         "{warnings:?}"
     );
+}
+
+/// A plan of `points` poses designed for `robot` choosing each pose's payload among
+/// `payloads` (none: the robot file's), by the criterion given, two starts.
+fn payload_plan(
+    robot: &Robot,
+    points: usize,
+    payloads: Option<Vec<f64>>,
+    criterion: Criterion,
+    test_poses: Option<Plan>,
+) -> armcal::commands::PlanOutcome {
+    let request = PlanRequest {
+        points: Some(points),
+        options: DesignOptions {
+            criterion,
+            starts: 2,
+            certify: false,
+            ..DesignOptions::default()
+        },
+        test_poses,
+        payloads,
+        ..PlanRequest::default()
+    };
+    armcal::commands::plan(robot, &request, &DesignHooks::default()).unwrap()
+}
+
+/// The payloads (coordinate n) of a plan's poses.
+fn payloads_of(plan: &Plan) -> Vec<f64> {
+    plan.poses().map(|q| q[q.len() - 1]).collect()
+}
+
+/// The lumped form's stiffness k_J multiplies the torque of the pose's own payload: one
+/// payload cannot tell it from c_J_tip (the identified set leaves it out and the fit
+/// warns), two payloads can. `plan --payloads 0,7` uses both; its plan and the
+/// measurements synthesized on it write and read back their `payload` column exactly
+/// under the robot file alone, a file without the column reads as the file's payload,
+/// and identification recovers k_J with the c_J_L and the geometry, noise-free, to 1e-9.
+#[test]
+fn a_payload_per_pose_tells_the_stiffness_from_the_weight() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = lrmate_with(
+        "compliance = [\"joint_2\"]\n[payload]\nmass = 1.5\ncom = [0, 0, 50]\n",
+        dir.path(),
+    )
+    .unwrap();
+    let names = robot.parameter_names();
+    let k = names.iter().position(|n| n == "k_joint_2").expect("k_joint_2");
+    let single = identified_set(&robot, 2011).unwrap();
+    assert!(!single.kept.contains(&k), "one payload cannot identify k_joint_2");
+    let two = robot.with_payload_levels(&[0.0, 7.0]).unwrap();
+    let set = identified_set(&two, 2011).unwrap();
+    assert!(set.kept.contains(&k) && set.kept.len() == single.kept.len() + 1);
+
+    let outcome = payload_plan(&robot, 40, Some(vec![0.0, 7.0]), Criterion::D, None);
+    let plan = outcome.plan.clone();
+    let used = payloads_of(&plan);
+    assert!(used.contains(&0.0) && used.contains(&7.0), "{used:?}");
+    assert_eq!(outcome.to_json()["payloads"], serde_json::json!([0.0, 7.0]));
+    let text = armcal::io::robot_plan_csv(&robot, &plan);
+    assert!(text.starts_with("q1,q2,q3,q4,q5,q6,payload\n"), "{text}");
+    let back = armcal::io::parse_robot_plan(&text, Path::new("plan.csv"), &robot).unwrap();
+    // Payloads exactly; angles to rounding (degrees in the file, radians here).
+    let same = |a: &Plan, b: &Plan| {
+        assert_eq!(payloads_of(a), payloads_of(b));
+        let gap = a
+            .as_flat()
+            .iter()
+            .zip(b.as_flat())
+            .fold(0.0f64, |g, (x, y)| g.max((x - y).abs()));
+        assert!(gap < 1e-12, "{gap}");
+    };
+    same(&back, &plan);
+
+    let truth = truth(&two, &set.kept, 61);
+    let data = synth(&robot, &plan, &truth, 0.0, 1);
+    let csv = armcal::io::robot_measurements_csv(&robot, &data);
+    let read = armcal::io::parse_robot_measurements(&csv, Path::new("data.csv"), &robot).unwrap();
+    same(&read.plan, &data.plan);
+    // Without the column every pose carries the robot file's 1.5 kg.
+    let dropped: String = csv
+        .lines()
+        .map(|l| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            f.remove(6);
+            f.join(",") + "\n"
+        })
+        .collect();
+    let fixed = armcal::io::parse_robot_measurements(&dropped, Path::new("data.csv"), &robot).unwrap();
+    assert!(payloads_of(&fixed.plan).iter().all(|&m| m == 1.5));
+
+    let out = armcal::commands::identify(&robot, &read, &IdentifyRequest::default()).unwrap();
+    let scales = robot.model().scales();
+    let size = robot.spatial().unwrap().length_scale();
+    for (j, (a, t)) in out.params.iter().zip(&truth).enumerate() {
+        assert!((a - t).abs() * scales[j] < 1e-9 * size, "{}: {a} vs {t}", names[j]);
+    }
+    let warnings = out.to_json()["warnings"].as_array().unwrap().clone();
+    assert!(
+        warnings.iter().all(|w| w["kind"] != "compliance_payload"),
+        "{warnings:?}"
+    );
+    // Under the one payload the fit warns that its coefficients hold that payload.
+    let one = synth(&robot, &allowed_plan(&robot, 40, 62), &truth, 0.03, 2);
+    let out = armcal::commands::identify(&robot, &one, &IdentifyRequest::default()).unwrap();
+    let doc = out.to_json();
+    assert!(doc["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w["kind"] == "compliance_payload"));
+}
+
+/// With the links' masses the stiffness is seen through the torque, which grows with
+/// the payload: the D-optimal design asked to choose between no payload and 6 kg puts
+/// 6 kg on most poses, and is more D-efficient than a plan without payload (both
+/// against the same reference, the design over both payloads, and with the same
+/// design effort) by more than 10 % — the KUKA KR 6 with its inertials, A2 and A3
+/// compliant.
+#[test]
+fn choosing_the_payload_raises_the_d_efficiency_on_an_arm_with_inertials() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = kuka(dir.path(), 0.0);
+    let chosen = payload_plan(&robot, 30, Some(vec![0.0, 6.0]), Criterion::D, None);
+    let heavy = payloads_of(&chosen.plan).iter().filter(|&&m| m == 6.0).count();
+    assert!(heavy > 15, "{heavy} of 30 poses at 6 kg");
+    let fixed = payload_plan(&robot, 30, None, Criterion::D, None);
+    assert!(payloads_of(&fixed.plan).iter().all(|&m| m == 0.0));
+    let both = robot.with_payload_levels(&[0.0, 6.0]).unwrap();
+    let efficiency = |plan: &Plan| {
+        armcal::commands::evaluate(&both, plan, &EvaluateRequest::default())
+            .unwrap()
+            .to_json()["d_efficiency"]
+            .as_f64()
+            .unwrap()
+    };
+    let (e_chosen, e_fixed) = (efficiency(&chosen.plan), efficiency(&fixed.plan));
+    assert!(e_chosen > 1.1 * e_fixed, "chosen {e_chosen}, fixed {e_fixed}");
+    assert!(e_chosen <= 1.0 + 1e-9, "{e_chosen}");
+}
+
+/// Klimchik's test-pose criterion with compliance: the plan designed for the worst
+/// predicted error at the working poses (carrying the 5 kg they work with, which no
+/// plan pose carries) predicts a smaller worst error there than the D-optimal plan of
+/// the same size and payloads does.
+#[test]
+fn the_test_pose_criterion_works_with_compliance_and_the_working_payload() {
+    let dir = tempfile::tempdir().unwrap();
+    let robot = lrmate_with("compliance = [\"joint_2\"]\n", dir.path()).unwrap();
+    let work: Vec<f64> = allowed_plan(&robot, 6, 71)
+        .poses()
+        .flat_map(|q| {
+            let mut q = q.to_vec();
+            *q.last_mut().unwrap() = 5.0;
+            q
+        })
+        .collect();
+    let work = Plan::from_flat(robot.n(), work).unwrap();
+    let levels = Some(vec![0.0, 7.0]);
+    let d = payload_plan(&robot, 30, levels.clone(), Criterion::D, None);
+    let t = payload_plan(&robot, 30, levels, Criterion::Test, Some(work.clone()));
+    let worst = |plan: &Plan| {
+        let request = EvaluateRequest {
+            test_poses: Some(work.clone()),
+            ..EvaluateRequest::default()
+        };
+        let out = armcal::commands::evaluate(&robot, plan, &request).unwrap();
+        out.test_pose_rho.unwrap().into_iter().fold(0.0, f64::max)
+    };
+    let (wt, wd) = (worst(&t.plan), worst(&d.plan));
+    assert!(wt < wd, "test-pose plan {wt}, D plan {wd}");
 }

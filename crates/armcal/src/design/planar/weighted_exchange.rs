@@ -42,6 +42,7 @@ pub fn optimize_weighted(arm: &PlanarArm, m: usize, noise: &NoiseModel, options:
     let pb = ExchangeProblem {
         joints: arm.limits(),
         turns: vec![true; arm.n()],
+        levels: vec![None; arm.n()],
         sample: &sample,
         allowed: &allowed,
         pose: &pose,

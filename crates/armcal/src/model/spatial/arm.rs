@@ -40,7 +40,7 @@ use nalgebra::{DMatrixViewMut, Point3, Rotation3, Vector3};
 use crate::model::calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
 use crate::model::joint::JointRange;
 use crate::model::spatial::chain::{log_map, placement, Chain, Frame};
-use crate::model::spatial::compliance::{Compliance, Levers, MICRO};
+use crate::model::spatial::compliance::{Compliance, Lever, Levers, Payload, MAX_PAYLOAD_KG, MICRO};
 
 /// What the device measures.
 #[derive(Debug, Clone, PartialEq)]
@@ -267,14 +267,23 @@ impl SpatialArm {
             }
         };
         for (i, q) in plan.poses().enumerate() {
-            if q.len() != self.n() {
+            if q.len() != self.dof() {
                 return Err(DataError::PoseWidth {
                     pose: i + 1,
-                    expected: self.n(),
+                    expected: self.dof(),
                     found: q.len(),
                 });
             }
-            for (j, (&v, r)) in q.iter().zip(&self.chain.ranges).enumerate() {
+            if let Some(&m) = q.get(self.n()) {
+                if !(0.0..=MAX_PAYLOAD_KG).contains(&m) {
+                    return Err(DataError::BadPayload {
+                        pose: i + 1,
+                        coordinate: self.n() + 1,
+                        value: m,
+                    });
+                }
+            }
+            for (j, (&v, r)) in q.iter().zip(&self.chain.ranges).take(self.n()).enumerate() {
                 if !r.contains(v) {
                     return Err(DataError::OutsideLimits {
                         pose: i + 1,
@@ -315,6 +324,52 @@ impl SpatialArm {
             };
         }
         Ok(params)
+    }
+}
+
+impl SpatialArm {
+    /// The payload, when some joint is compliant: then every pose has one more
+    /// coordinate than the arm has joints, its payload in kg (docs/theory.md §10).
+    pub fn payload(&self) -> Option<&Payload> {
+        (!self.compliance.is_empty()).then_some(&self.compliance.weight.payload)
+    }
+
+    /// The arm whose designs choose each pose's payload among `levels` (kg; sorted and
+    /// made distinct here): `plan --payloads`. The payload coordinate's range becomes
+    /// [min, max] of the levels.
+    pub fn with_payload_levels(&self, levels: &[f64]) -> Result<SpatialArm, crate::error::ArmError> {
+        use crate::error::ArmError;
+        if self.payload().is_none() {
+            return Err(ArmError::PayloadWithoutCompliance);
+        }
+        let mut sorted = levels.to_vec();
+        if sorted.is_empty() || sorted.iter().any(|m| !(0.0..=MAX_PAYLOAD_KG).contains(m)) {
+            return Err(ArmError::BadPayloads {
+                found: sorted.iter().copied().find(|m| !(0.0..=MAX_PAYLOAD_KG).contains(m)),
+            });
+        }
+        sorted.sort_by(f64::total_cmp);
+        sorted.dedup();
+        let mut arm = self.clone();
+        arm.set_payload_levels(sorted);
+        Ok(arm)
+    }
+
+    /// Sets the payload's levels (sorted, distinct, in range) and its coordinate's
+    /// range in `chain.ranges[n]`; nothing for a rigid arm.
+    pub(crate) fn set_payload_levels(&mut self, levels: Vec<f64>) {
+        let n = self.n();
+        if self.compliance.is_empty() {
+            return;
+        }
+        let payload = &mut self.compliance.weight.payload;
+        let range = JointRange {
+            min: levels.first().copied().unwrap_or(payload.mass),
+            max: levels.last().copied().unwrap_or(payload.mass),
+        };
+        payload.levels = levels;
+        self.chain.ranges.truncate(n);
+        self.chain.ranges.push(range);
     }
 }
 
@@ -494,10 +549,11 @@ impl SpatialArm {
 
     /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
     fn walk_into(&self, q: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
-        self.coupling.angles_into(q, &mut walk.theta);
+        let n = self.n();
+        self.coupling.angles_into(&q[..n.min(q.len())], &mut walk.theta);
         if !self.compliance.is_empty() {
             self.compliance
-                .levers_into(&self.chain, &walk.theta, false, &mut walk.levers);
+                .levers_into(&self.chain, &walk.theta, self.payload_of(q), false, &mut walk.levers);
             self.compliance
                 .deflections_into(self.n(), &errors.compliance, &walk.levers.h, &mut walk.deflection);
         }
@@ -533,6 +589,14 @@ impl SpatialArm {
             t = tool.after;
         }
         walk.end = t;
+    }
+
+    /// The payload (kg) of pose q: its last coordinate, when the arm has one.
+    fn payload_of(&self, q: &[f64]) -> f64 {
+        match self.payload() {
+            Some(p) => q.get(self.n()).copied().unwrap_or(p.mass),
+            None => 0.0,
+        }
     }
 
     /// The end frame T(q, π) (module docs).
@@ -773,20 +837,21 @@ impl CalibrationModel for SpatialArm {
         if b.compliance.is_some() {
             for (j, l) in self.compliance.terms(self.n()) {
                 let joint = &self.chain.joints[j].name;
-                params.push(if self.compliance.masses.is_some() {
+                params.push(match l {
                     // Δθ = 10⁻⁶·k·τ: k moves a point by about 10⁻⁶·k·τ_typ·s.
-                    Param {
+                    Lever::Torque => Param {
                         name: format!("k_{joint}"),
                         kind: ParamKind::TorqueCompliance,
                         scale: (MICRO * self.compliance.typical_torque(j, scale) * scale).max(f64::MIN_POSITIVE),
-                    }
-                } else {
+                    },
                     // Δθ = 10⁻⁶·c·h with h up to the reach: c moves a point by about 10⁻⁶·c·s².
-                    let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
-                    Param {
-                        name: format!("c_{joint}_{frame}"),
-                        kind: ParamKind::Compliance,
-                        scale: MICRO * scale * scale,
+                    Lever::Frame(l) => {
+                        let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
+                        Param {
+                            name: format!("c_{joint}_{frame}"),
+                            kind: ParamKind::Compliance,
+                            scale: MICRO * scale * scale,
+                        }
                     }
                 });
             }
@@ -826,7 +891,7 @@ impl CalibrationModel for SpatialArm {
         f: &mut [f64],
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        let (n, d) = (self.n().max(1), self.obs_dim());
+        let (n, d) = (self.dof().max(1), self.obs_dim());
         let errors = self.error_frames(params);
         let Some(first) = poses.get(..n) else {
             return;
@@ -847,7 +912,8 @@ impl CalibrationModel for SpatialArm {
     }
 
     /// ∂f/∂q of the readings: the columns ∂f/∂θ times (I + D)·C, with
-    /// D_{J,i} = ∂Δθ_J/∂θ₀_i of a compliant joint J (`compliance` module docs).
+    /// D_{J,i} = ∂Δθ_J/∂θ₀_i of a compliant joint J (`compliance` module docs). The
+    /// payload's column is zero: it is an input, not a reading ([`CalibrationModel::levels`]).
     fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
         let errors = self.error_frames(params);
         let walk = self.walk_with(q, &errors);
@@ -859,7 +925,8 @@ impl CalibrationModel for SpatialArm {
         if !self.compliance.is_empty() {
             let n = self.n();
             let mut levers = Levers::default();
-            self.compliance.levers_into(&self.chain, &walk.theta, true, &mut levers);
+            self.compliance
+                .levers_into(&self.chain, &walk.theta, self.payload_of(q), true, &mut levers);
             let at_theta = out.clone_owned();
             for (t, j) in self.compliance.owners(n).enumerate() {
                 let c = MICRO * errors.compliance[t];
@@ -910,14 +977,27 @@ impl CalibrationModel for SpatialArm {
         }
     }
 
+    /// A joint's kind; the payload coordinate is a plain value (kg), like a slide.
     fn joint_kind(&self, j: usize) -> JointKind {
-        self.chain.joints[j].kind
+        self.chain
+            .joints
+            .get(j)
+            .map_or(JointKind::Prismatic, |joint| joint.kind)
     }
 
-    /// Within the readings' ranges, within the URDF's limits under a coupling, and
-    /// every observed point inside the region.
+    /// The payload's levels for its coordinate (n, 0-based).
+    fn levels(&self, j: usize) -> Option<&[f64]> {
+        self.payload().filter(|_| j == self.n()).map(|p| p.levels.as_slice())
+    }
+
+    /// Within the readings' ranges, within the URDF's limits under a coupling, a
+    /// payload from 0 to 10⁵ kg, and every observed point inside the region.
     fn pose_allowed(&self, q: &[f64]) -> bool {
-        if q.len() != self.n() || !q.iter().zip(&self.chain.ranges).all(|(&a, r)| r.contains(a)) {
+        let n = self.n();
+        if q.len() != self.dof() || !q[..n].iter().zip(&self.chain.ranges).all(|(&a, r)| r.contains(a)) {
+            return false;
+        }
+        if q.get(n).is_some_and(|m| !(0.0..=MAX_PAYLOAD_KG).contains(m)) {
             return false;
         }
         if self.coupling.violation(q).is_some() {
@@ -1038,22 +1118,21 @@ mod tests {
                                 mass: 3.0 + 2.0 * s as f64,
                             })
                             .collect();
-                        for masses in [
-                            None,
-                            Some(crate::model::spatial::compliance::Masses {
-                                points,
-                                gravity: 9.81,
-                                per_metre: 1000.0,
-                            }),
-                        ] {
-                            out.push(SpatialArm {
+                        for masses in [None, Some(points)] {
+                            let mut arm = SpatialArm {
                                 compliance: Compliance {
                                     joints: vec![0, 2],
                                     gravity,
+                                    weight: crate::model::spatial::compliance::Weight {
+                                        payload: Payload::new(Vector3::new(5.0, -5.0, 30.0), 2.0),
+                                        ..Default::default()
+                                    },
                                     masses,
                                 },
                                 ..rigid.clone()
-                            });
+                            };
+                            arm.set_payload_levels(vec![0.0, 10.0]);
+                            out.push(arm);
                         }
                     }
                     out.push(rigid);
@@ -1074,6 +1153,11 @@ mod tests {
             raw in prop::collection::vec(-1.0f64..1.0, 40),
         ) {
             for arm in arms(&seed) {
+                // A pose of a compliant arm ends with its payload (kg).
+                let mut q = q.clone();
+                if arm.payload().is_some() {
+                    q.push(5.0 * (seed[0] + 1.0));
+                }
                 let p = arm.param_count();
                 let params: Vec<f64> = (0..p)
                     .map(|j| {

@@ -127,7 +127,13 @@ pub fn allowed_plan(robot: &Robot, m: usize, seed: u64) -> Plan {
             .model()
             .joints()
             .iter()
-            .map(|r| rng.random_range(r.min..r.max))
+            .map(|r| {
+                if r.max > r.min {
+                    rng.random_range(r.min..r.max)
+                } else {
+                    r.min
+                }
+            })
             .collect();
         if robot.model().pose_allowed(&q) {
             rows.push(q);
