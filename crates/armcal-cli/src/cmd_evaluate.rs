@@ -58,7 +58,15 @@ pub fn run(a: Args) -> Result<ExitCode> {
         seed: a.seed,
         map: a.map.is_some(),
     };
-    let o = armcal::commands::evaluate(&robot, &plan, &request)?;
+    // The box reference's design is kept in the user's cache (docs/formats.md "Cache").
+    let store = armcal::commands::FileStore::user();
+    let o = armcal::commands::evaluate_stored(
+        &robot,
+        &plan,
+        &request,
+        crate::common::cancel_flag(),
+        store.as_ref().map(|s| s as &dyn armcal::design::ReferenceStore),
+    )?;
     if a.json {
         print_json(&o.to_json())?;
     } else {

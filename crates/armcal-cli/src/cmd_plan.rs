@@ -157,9 +157,11 @@ pub fn run(a: Args) -> Result<ExitCode> {
             pb.set_position(t);
         }
     };
+    let store = armcal::commands::FileStore::user();
     let hooks = DesignHooks {
         cancel: Some(cancel),
         progress: Some(&progress),
+        store: store.as_ref().map(|s| s as &dyn armcal::design::ReferenceStore),
     };
     let outcome = armcal::commands::plan(&robot, &request, &hooks);
     pb.finish_and_clear();

@@ -217,9 +217,11 @@ fn plan<'py>(
                 std::sync::atomic::Ordering::Relaxed,
             );
         };
+        let store = armcal::commands::FileStore::user();
         let hooks = DesignHooks {
             cancel: Some(cancel),
             progress: Some(&report),
+            store: store.as_ref().map(|s| s as &dyn armcal::design::ReferenceStore),
         };
         armcal::commands::plan(robot, &request, &hooks)
     })?
@@ -270,8 +272,15 @@ fn evaluate<'py>(
         seed: seed_of(seed, 1)?,
         map: map.is_some(),
     };
+    let store = armcal::commands::FileStore::user();
     let o = run::interruptible(py, |cancel| {
-        armcal::commands::evaluate_with(robot, &plan, &request, cancel)
+        armcal::commands::evaluate_stored(
+            robot,
+            &plan,
+            &request,
+            cancel,
+            store.as_ref().map(|s| s as &dyn armcal::design::ReferenceStore),
+        )
     })?
     .py()?;
     let mut files = Vec::new();

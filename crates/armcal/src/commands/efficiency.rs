@@ -15,6 +15,14 @@
 //! The reference depends only on the robot file, the design space, the pool and the
 //! seed, which `plan` and `evaluate` share, so the plan that `plan` wrote gets the same
 //! `d_efficiency` from `evaluate`.
+//!
+//! A box's reference is found in two stages, always the same: the design over the random
+//! pool alone, to a tenth of the tolerance, then that design, mixed with the plan's
+//! poses by the best uniform share, continued over the pool and the plan to the
+//! tolerance. The first stage depends on the robot alone, and a
+//! [`crate::design::ReferenceStore`] (`DesignHooks::store`) may keep it between calls,
+//! by a key hashed from its candidates' factors bit for bit: with or without the store,
+//! the numbers are the same (docs/theory.md §7).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -22,7 +30,9 @@ use nalgebra::DMatrix;
 
 use super::identified::{factors, plan_log_det_of, random_pool};
 use crate::design::options::DesignHooks;
-use crate::design::pool::{approximate_design, approximate_design_with, ApproximateDesign, PoolOptions};
+use crate::design::pool::{
+    approximate_design, approximate_design_from, approximate_design_with, ApproximateDesign, PoolOptions,
+};
 use crate::error::{Error, Result};
 use crate::information::Information;
 use crate::model::calibration_model::CalibrationModel;
@@ -137,9 +147,24 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
         }
         None => {
             let random = random_pool(model, REFERENCE_POOL, seed)?;
-            let joined = Plan::from_flat(model.dof(), [random.as_flat(), &plan_sample(plan)].concat())?;
-            let f: Vec<DMatrix<f64>> = factors(model, &joined, noise).into_iter().flatten().collect();
-            (approximate_design_with(&f, &options, hooks)?, BoundKind::Estimated)
+            let mut f: Vec<DMatrix<f64>> = factors(model, &random, noise).into_iter().flatten().collect();
+            // The first stage to a tenth of the tolerance: kept in the store, it leaves
+            // the second a few iterations (on the UR5, 257 then 4 instead of 31 then 14).
+            let tight = PoolOptions {
+                tolerance: options.tolerance / 10.0,
+                ..options
+            };
+            let start = pool_design(&f, &tight, hooks)?;
+            let sample = Plan::from_flat(model.dof(), plan_sample(plan))?;
+            f.extend(factors(model, &sample, noise).into_iter().flatten());
+            let weights = match start {
+                Some(w) => mixed_start(&f, w),
+                None => vec![1.0; f.len()],
+            };
+            (
+                approximate_design_from(&f, Some(&weights), &options, hooks)?,
+                BoundKind::Estimated,
+            )
         }
     };
     let per_pose = |ld: f64| ld - p as f64 * (plan.m() as f64).ln();
@@ -154,6 +179,97 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
             _ => Efficiency::default(),
         },
     )
+}
+
+/// The second stage's start (module docs): the pool's design w (the first `w.len()`
+/// factors) mixed with uniform weights on the plan's poses (the rest),
+/// (1 − β)·w ⊕ β·u, with β maximizing log det((1 − β)·M(w) + β·M(u)) — a concave
+/// function of β, maximized by golden-section search to 10⁻⁶. A plan that adds nothing
+/// gets β = 0.
+fn mixed_start(factors: &[DMatrix<f64>], w: Vec<f64>) -> Vec<f64> {
+    let (pooled, n) = (w.len(), factors.len());
+    let Some(p) = factors.first().map(|f| f.ncols()) else {
+        return w;
+    };
+    let information = |range: std::ops::Range<usize>, weight: &dyn Fn(usize) -> f64| {
+        let mut m = DMatrix::zeros(p, p);
+        for c in range {
+            m += factors[c].tr_mul(&factors[c]) * weight(c);
+        }
+        m
+    };
+    let extra = n - pooled;
+    if extra == 0 {
+        return w;
+    }
+    let a = information(0..pooled, &|c| w[c]);
+    let b = information(pooled..n, &|_| 1.0 / extra as f64);
+    let value = |beta: f64| crate::linalg::log_det_spd(&(&a * (1.0 - beta) + &b * beta)).unwrap_or(f64::NEG_INFINITY);
+    let golden = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let (mut x1, mut x2) = (hi - golden * (hi - lo), lo + golden * (hi - lo));
+    let (mut f1, mut f2) = (value(x1), value(x2));
+    while hi - lo > 1e-6 {
+        if f1 < f2 {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + golden * (hi - lo);
+            f2 = value(x2);
+        } else {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - golden * (hi - lo);
+            f1 = value(x1);
+        }
+    }
+    let mut beta = 0.5 * (lo + hi);
+    if value(beta) < value(0.0) {
+        beta = 0.0;
+    }
+    let mut out: Vec<f64> = w.iter().map(|v| v * (1.0 - beta)).collect();
+    out.resize(n, beta / extra as f64);
+    out
+}
+
+/// The version of the reference design's algorithm, in the store's keys: a change to
+/// `design::pool`'s approximate design must change it.
+const REFERENCE_VERSION: u64 = 1;
+
+/// The store's key of the approximate design over `factors` under `options`: two
+/// SipHash digests of the factors' shapes and bits, the options and
+/// [`REFERENCE_VERSION`].
+fn reference_key(factors: &[DMatrix<f64>], options: &PoolOptions) -> u128 {
+    use std::hash::{Hash, Hasher};
+    let digest = |salt: u64| {
+        let mut h = std::hash::DefaultHasher::new();
+        (salt, REFERENCE_VERSION, env!("CARGO_PKG_VERSION")).hash(&mut h);
+        (options.tolerance.to_bits(), options.max_iterations, factors.len()).hash(&mut h);
+        for f in factors {
+            (f.nrows(), f.ncols()).hash(&mut h);
+            for v in f.iter() {
+                v.to_bits().hash(&mut h);
+            }
+        }
+        h.finish()
+    };
+    (u128::from(digest(0x6172_6d63_616c)) << 64) | u128::from(digest(0x7265_6665_7265))
+}
+
+/// The weights of the approximate design over the random pool's `factors` (the first
+/// stage of a box's reference, module docs): from the hooks' store when it has them,
+/// else computed (and stored). `None` when the pool does not identify the set.
+fn pool_design(factors: &[DMatrix<f64>], options: &PoolOptions, hooks: &DesignHooks) -> Result<Option<Vec<f64>>> {
+    let key = hooks.store.map(|_| reference_key(factors, options));
+    if let (Some(store), Some(key)) = (hooks.store, key) {
+        if let Some(w) = store.load(key).filter(|w| w.len() == factors.len()) {
+            return Ok(Some(w));
+        }
+    }
+    let design = approximate_design_with(factors, options, hooks)?;
+    if let (Some(store), Some(key), Some(d)) = (hooks.store, key, &design) {
+        store.save(key, &d.weights);
+    }
+    Ok(design.map(|d| d.weights))
 }
 
 /// The Hadamard-relative D-efficiency (det G/mⁿ)^{1/n} of a planar arm's plan.

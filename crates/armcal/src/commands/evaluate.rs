@@ -15,6 +15,7 @@ use super::identified::{identified_set, IDENTIFIABILITY_SEED};
 use super::json::to_value;
 use super::noise::optional_sigma;
 use crate::design::options::DesignHooks;
+use crate::design::options::ReferenceStore;
 use std::sync::atomic::AtomicBool;
 
 use super::prediction::{predict_with, test_pose_rho, PredictedDocument, Prediction, TestPosesDocument};
@@ -114,6 +115,18 @@ pub fn evaluate_with(
     request: &EvaluateRequest,
     cancel: &AtomicBool,
 ) -> Result<EvaluateOutcome> {
+    evaluate_stored(robot, plan, request, cancel, None)
+}
+
+/// [`evaluate_with`], keeping the reference design of a box in `store` between calls
+/// (`commands::efficiency`: the numbers are the same with or without it).
+pub fn evaluate_stored(
+    robot: &Robot,
+    plan: &Plan,
+    request: &EvaluateRequest,
+    cancel: &AtomicBool,
+    store: Option<&dyn ReferenceStore>,
+) -> Result<EvaluateOutcome> {
     robot.check_plan(plan)?;
     let (robot, sigma) = optional_sigma(request.sigma, &robot.with_payloads_of(plan))?;
     if request.map && robot.planar().is_none() {
@@ -171,6 +184,7 @@ pub fn evaluate_with(
             &DesignHooks {
                 cancel: Some(cancel),
                 progress: None,
+                store,
             },
         )?
     } else {

@@ -30,6 +30,7 @@ mod kinematics;
 mod noise;
 mod plan;
 mod prediction;
+mod reference_store;
 mod simulate;
 mod synth;
 
@@ -38,7 +39,7 @@ pub use compensate::{
 };
 pub use efficiency::{BoundKind, Efficiency};
 pub use evaluate::{
-    evaluate, evaluate_with, EvaluateDocument, EvaluateOutcome, EvaluateRequest, ObservabilityDocument,
+    evaluate, evaluate_stored, evaluate_with, EvaluateDocument, EvaluateOutcome, EvaluateRequest, ObservabilityDocument,
 };
 pub use identified::{estimable, estimated_set, fixed_documents, identified_set, FixedDocument, IDENTIFIABILITY_SEED};
 pub use identify::{
@@ -51,6 +52,7 @@ pub use kinematics::{forward_kinematics, reported_information, reported_jacobian
 pub use noise::{noise_document, optional_sigma, resolve_sigma, NoiseDocument, SigmaUse};
 pub use plan::{plan, CertificateDocument, PlanDocument, PlanOutcome, PlanRequest};
 pub use prediction::{ParamStd, PredictedDocument, Prediction, TestPosesDocument};
+pub use reference_store::FileStore;
 pub use simulate::{
     simulate, PredictedStdDocument, SimulateDocument, SimulateOutcome, SimulateRequest, SpreadDocument, MAX_TRIALS,
 };

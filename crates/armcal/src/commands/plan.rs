@@ -319,8 +319,8 @@ fn design_model(
                 &f,
                 &pool_options,
                 &DesignHooks {
-                    cancel: hooks.cancel,
                     progress: Some(&pool_progress),
+                    ..*hooks
                 },
             )?;
             let sel = select_from_pool(&f, m, approx.as_ref(), &pool_options)?.ok_or(Error::Infeasible(
@@ -399,8 +399,8 @@ fn design_model(
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
     let reference = DesignHooks {
-        cancel: hooks.cancel,
         progress: Some(&reference_progress),
+        ..*hooks
     };
     let mut efficiency = match (&request.candidates, opts.certify) {
         (Some(pool), _) => pool_efficiency(&model, &noise, &plan, Some(pool), opts.seed, approximate, &reference)?,
@@ -475,8 +475,8 @@ fn plan_for_target(
     // Each design of the search reports nothing; the search tells 1 − 2⁻ᵏ after its
     // k-th (their number is not known in advance).
     let quiet = DesignHooks {
-        cancel: hooks.cancel,
         progress: None,
+        ..*hooks
     };
     let designs = std::cell::Cell::new(0);
     let design = |m: usize| -> Result<(PlanOutcome, f64)> {

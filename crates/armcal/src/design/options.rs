@@ -176,7 +176,18 @@ pub struct DesignedPlan {
     pub inside_region: bool,
 }
 
-/// Interruption and progress of a long design.
+/// A store of approximate designs (their weights), by a key that the caller derives
+/// from everything the design depends on: the candidates' factors, bit for bit, and
+/// the algorithm's options. A store may forget anything; `load` returns exactly the
+/// weights `save` was given, or nothing.
+pub trait ReferenceStore: Sync {
+    /// The weights saved under `key`, if any.
+    fn load(&self, key: u128) -> Option<Vec<f64>>;
+    /// Keeps `weights` under `key` (failures are ignored: the store is a cache).
+    fn save(&self, key: u128, weights: &[f64]);
+}
+
+/// Interruption, progress and the reference store of a long design.
 #[derive(Clone, Copy, Default)]
 pub struct DesignHooks<'a> {
     /// Polled by the design's loops; when set, the design returns [`Error::Cancelled`](crate::error::Error::Cancelled).
@@ -185,6 +196,10 @@ pub struct DesignHooks<'a> {
     /// arm's certificate; a generic model's exchange, refinement and reference design
     /// (`commands::plan`).
     pub progress: Option<&'a (dyn Fn(f64) + Sync)>,
+    /// Where the D-efficiency's reference design over a box's random pool is kept
+    /// between calls (`commands::efficiency`); `None`: computed every time. The results
+    /// are the same either way.
+    pub store: Option<&'a dyn ReferenceStore>,
 }
 
 /// A progress callback of a long design, called with the fraction of its work done

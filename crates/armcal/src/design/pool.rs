@@ -206,6 +206,20 @@ pub fn approximate_design_with(
     options: &PoolOptions,
     hooks: &DesignHooks,
 ) -> Result<Option<ApproximateDesign>> {
+    approximate_design_from(factors, None, options, hooks)
+}
+
+/// [`approximate_design_with`] from the weights `start` (one per factor, ≥ 0, not all
+/// zero; normalized here) instead of uniform ones: a design over a pool continued over
+/// the pool and more candidates (the new ones at weight 0). It returns at the first
+/// iteration when `start` already meets the tolerance over every candidate. A `start`
+/// of the wrong length, or without a positive weight, starts from uniform weights.
+pub fn approximate_design_from(
+    factors: &[DMatrix<f64>],
+    start: Option<&[f64]>,
+    options: &PoolOptions,
+    hooks: &DesignHooks,
+) -> Result<Option<ApproximateDesign>> {
     let cancel = CancelFlag(hooks.cancel);
     let progress = ProgressHook(hooks.progress);
     let mut first_gap: Option<f64> = None;
@@ -224,6 +238,12 @@ pub fn approximate_design_with(
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(EXCHANGE_SEED);
     let mut w = DVector::from_element(n, 1.0 / n as f64);
+    if let Some(start) = start.filter(|s| s.len() == n && s.iter().all(|&v| v >= 0.0 && v.is_finite())) {
+        let total: f64 = start.iter().sum();
+        if total > 0.0 {
+            w = DVector::from_iterator(n, start.iter().map(|&v| v / total));
+        }
+    }
     let mut iterations = 0;
     // Candidates still considered, and whether the screening below may remove more.
     let mut active = vec![true; n];

@@ -521,8 +521,8 @@ fn designs_tell_their_progress_and_the_hooks_change_nothing() {
         })
         .collect();
     let hooks = DesignHooks {
-        cancel: None,
         progress: Some(&tell),
+        ..DesignHooks::default()
     };
     let approx = approximate_design_with(&factors, &PoolOptions::default(), &hooks)
         .unwrap()

@@ -1155,3 +1155,54 @@ mod real_inputs {
         }
     }
 }
+
+/// A store of reference designs in memory, counting its loads and saves.
+#[derive(Default)]
+struct MemoryStore {
+    kept: std::sync::Mutex<std::collections::HashMap<u128, Vec<f64>>>,
+    loads: std::sync::atomic::AtomicUsize,
+    saves: std::sync::atomic::AtomicUsize,
+}
+
+impl armcal::design::ReferenceStore for MemoryStore {
+    fn load(&self, key: u128) -> Option<Vec<f64>> {
+        self.loads.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.kept.lock().unwrap().get(&key).cloned()
+    }
+    fn save(&self, key: u128, weights: &[f64]) {
+        self.saves.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.kept.lock().unwrap().insert(key, weights.to_vec());
+    }
+}
+
+/// The box reference's first stage is kept in a store and read back (once saved, then
+/// only loaded), in memory and in files; with or without a store, for a plan at the
+/// stored design or another, `evaluate` gives the same document, bit for bit. Another
+/// σ is another key.
+#[test]
+fn a_stored_reference_gives_the_same_numbers() {
+    let robot = ur5("ur5.toml");
+    let request = EvaluateRequest::default();
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let store = MemoryStore::default();
+    let dir = tempfile::tempdir().unwrap();
+    let files = armcal::commands::FileStore::at(dir.path());
+    for seed in [3, 4] {
+        let plan = random_plan(&robot, 30, seed);
+        let bare = armcal::commands::evaluate(&robot, &plan, &request).unwrap().to_json();
+        for _ in 0..2 {
+            for s in [&store as &dyn armcal::design::ReferenceStore, &files] {
+                let kept = armcal::commands::evaluate_stored(&robot, &plan, &request, &never, Some(s)).unwrap();
+                assert_eq!(kept.to_json(), bare);
+            }
+        }
+    }
+    use std::sync::atomic::Ordering::Relaxed;
+    assert_eq!(store.saves.load(Relaxed), 1);
+    assert_eq!(store.loads.load(Relaxed), 4);
+    let other = robot.with_sigma(0.5).unwrap();
+    let plan = random_plan(&robot, 30, 3);
+    armcal::commands::evaluate_stored(&other, &plan, &request, &never, Some(&store)).unwrap();
+    assert_eq!(store.saves.load(Relaxed), 2);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
