@@ -280,8 +280,8 @@ def plan(
 ) -> PlanResult:
     """Designs a plan of m poses; ``result["poses"]`` is (m, n), degrees.
     ``candidates`` selects the poses from a pool, with a certified efficiency bound.
-    ``payloads`` (kg) lets the design choose each pose's payload (an arm with the
-    links' masses): the poses then end with a payload column."""
+    ``payloads`` (kg) lets the design choose each pose's payload (an arm with
+    compliant joints, whose poses end with their payload column)."""
 
 def evaluate(
     arm: Arm,

@@ -102,9 +102,8 @@ pub struct Args {
     /// the bound is then certified by the equivalence theorem.
     #[arg(long, value_name = "POOL.csv")]
     candidates: Option<PathBuf>,
-    /// Let the design choose each pose's payload (kg) among these, with its joints
-    /// (an arm with the links' masses and compliant joints); the plan gains a
-    /// `payload` column.
+    /// Let the design choose each pose's payload (kg) among these, with its joints (an
+    /// arm with compliant joints, whose plans have a `payload` column).
     #[arg(long, value_name = "KG,...", value_delimiter = ',', num_args = 1..)]
     payloads: Option<Vec<f64>>,
     /// Skip the efficiency certificate.

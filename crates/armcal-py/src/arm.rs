@@ -340,7 +340,8 @@ impl PyArm {
     }
 
     /// The joint limits in file units (degrees to 1e-9°; prismatic joints in the length
-    /// unit); None for a planar arm without limits.
+    /// unit), one per joint (a pose's payload is not a joint); None for a planar arm
+    /// without limits.
     fn limits(&self, f: impl Fn(&armcal::JointRange) -> f64) -> Option<Vec<f64>> {
         let ranges = match self.robot.planar() {
             Some(a) if !a.has_limits() => return None,
@@ -350,6 +351,7 @@ impl PyArm {
         Some(
             ranges
                 .iter()
+                .take(self.robot.joint_count())
                 .enumerate()
                 .map(|(j, r)| match self.robot.joint_kind(j) {
                     JointKind::Revolute => degrees(&[f(r)])[0],

@@ -154,7 +154,7 @@ fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
 /// (degrees) instead of `m` chooses the smallest m that reaches the accuracy;
 /// `candidates` (an array or a plan CSV path) selects the poses from a pool;
 /// `payloads` (kg, e.g. `[0, 10, 20]`) lets the design choose each pose's payload (an
-/// arm with the links' masses and compliant joints). Raises
+/// arm with compliant joints). Raises
 /// UnusableResultError for a plan that cannot identify every parameter. Releases the
 /// GIL; Ctrl-C interrupts it.
 #[pyfunction]

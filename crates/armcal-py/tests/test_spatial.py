@@ -164,6 +164,7 @@ def test_a_compliant_arm_carries_and_chooses_each_poses_payload(cli, tmp_path):
     (tmp_path / "lr.toml").write_text(text)
     arm = armcal.Arm.from_toml(tmp_path / "lr.toml")
     assert arm.n == 6 and len(arm.joint_names) == 7 and arm.joint_names[-1] == "payload"
+    assert len(arm.joint_min) == len(arm.joint_max) == 6
     assert "k_joint_2" in arm.parameter_names
     r = armcal.plan(arm, 40, payloads=[0, 7], starts=2, certificate=False)
     poses = r["poses"]

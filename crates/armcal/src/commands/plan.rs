@@ -677,7 +677,7 @@ pub struct PlanDocument {
     /// The m chosen for a target accuracy.
     pub chosen_m: Option<usize>,
     /// The payloads (kg) the design chose each pose's among, when each pose carries
-    /// one (the plan's `payload` column: an arm with the links' masses); `null`
+    /// one (the plan's `payload` column: an arm with compliant joints); `null`
     /// otherwise.
     pub payloads: Option<Vec<f64>>,
     /// The predicted accuracy, with a sigma.

@@ -38,7 +38,8 @@ pub enum ParamKind {
     /// unit of gravity lever (`model::spatial::compliance`).
     Compliance,
     /// A joint's compliance k_J: µrad of deflection per N·m of gravity torque
-    /// (`model::spatial::compliance`, with the links' masses).
+    /// (`model::spatial::compliance`: of the links' and the payload's torque with the
+    /// links' masses, of the payload's alone in the lumped form).
     TorqueCompliance,
 }
 

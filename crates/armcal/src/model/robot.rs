@@ -467,8 +467,8 @@ impl Robot {
     }
 
     /// Where a pose holds its payload (kg) and what a file without the column means:
-    /// (n, the robot file's `[payload]` mass), for an arm with the links' masses and
-    /// compliant joints (docs/formats.md "Joint compliance"); `None` otherwise.
+    /// (n, the robot file's `[payload]` mass), for an arm with compliant joints
+    /// (docs/formats.md "Joint compliance"); `None` otherwise.
     pub fn payload_column(&self) -> Option<(usize, f64)> {
         let arm = self.spatial()?;
         arm.payload().map(|p| (arm.n(), p.mass))
@@ -502,7 +502,7 @@ impl Robot {
 
     /// The robot whose designs choose each pose's payload among `levels` (kg):
     /// `plan --payloads` ([`SpatialArm::with_payload_levels`]). Errors: a robot
-    /// without the links' masses, or a level that is not a mass from 0 to 10⁵ kg.
+    /// without a compliant joint, or a level that is not a mass from 0 to 10⁵ kg.
     pub fn with_payload_levels(&self, levels: &[f64]) -> Result<Robot, ArmError> {
         let mut r = self.clone();
         match &mut r.model {
