@@ -259,14 +259,15 @@ fn reference_key(factors: &[DMatrix<f64>], options: &PoolOptions) -> u128 {
 /// stage of a box's reference, module docs): from the hooks' store when it has them,
 /// else computed (and stored). `None` when the pool does not identify the set.
 fn pool_design(factors: &[DMatrix<f64>], options: &PoolOptions, hooks: &DesignHooks) -> Result<Option<Vec<f64>>> {
-    let key = hooks.store.map(|_| reference_key(factors, options));
-    if let (Some(store), Some(key)) = (hooks.store, key) {
-        if let Some(w) = store.load(key).filter(|w| w.len() == factors.len()) {
-            return Ok(Some(w));
-        }
+    let Some(store) = hooks.store else {
+        return Ok(approximate_design_with(factors, options, hooks)?.map(|d| d.weights));
+    };
+    let key = reference_key(factors, options);
+    if let Some(w) = store.load(key).filter(|w| w.len() == factors.len()) {
+        return Ok(Some(w));
     }
     let design = approximate_design_with(factors, options, hooks)?;
-    if let (Some(store), Some(key), Some(d)) = (hooks.store, key, &design) {
+    if let Some(d) = &design {
         store.save(key, &d.weights);
     }
     Ok(design.map(|d| d.weights))

@@ -179,7 +179,8 @@ fn identify_inner(
 ) -> Result<IdentifyOutcome> {
     // Data under several payloads identify what one payload cannot (the stiffness k_J
     // of the lumped form): the identified set is drawn over the payloads they hold.
-    let robot = &robot.with_payloads_of(&data.plan);
+    let widened = robot.with_payloads_of(&data.plan);
+    let robot: &Robot = &widened;
     request.validate(robot)?;
     let sigma = robot.sigma();
     let prior = robot.estimation().has_prior().then(|| Prior {

@@ -483,9 +483,10 @@ impl Robot {
     /// uses (at most 16, the extremes kept: a reference design ([`crate::commands`]'s
     /// efficiency) of a plan that varies its payload then varies it too, as the plan's
     /// `plan --payloads` did). Unchanged without a payload column.
-    pub fn with_payloads_of(&self, plan: &Plan) -> Robot {
+    pub fn with_payloads_of(&self, plan: &Plan) -> std::borrow::Cow<'_, Robot> {
+        use std::borrow::Cow;
         let (Some((k, _)), Some(levels)) = (self.payload_column(), self.payload_levels()) else {
-            return self.clone();
+            return Cow::Borrowed(self);
         };
         let mut all: Vec<f64> = levels.to_vec();
         all.extend(plan.poses().filter_map(|q| q.get(k).copied()));
@@ -497,7 +498,10 @@ impl Robot {
             all = (0..MOST).map(|i| all[i * last / (MOST - 1)]).collect();
             all.dedup();
         }
-        self.with_payload_levels(&all).unwrap_or_else(|_| self.clone())
+        match self.with_payload_levels(&all) {
+            Ok(r) => Cow::Owned(r),
+            Err(_) => Cow::Borrowed(self),
+        }
     }
 
     /// The robot whose designs choose each pose's payload among `levels` (kg):

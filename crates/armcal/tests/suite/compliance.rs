@@ -36,6 +36,16 @@ fn truth(robot: &Robot, kept: &[usize], seed: u64) -> Vec<f64> {
     t
 }
 
+/// Every parameter of a noise-free fit equals the truth to 1e-9 of the robot's size, as
+/// the displacement it makes (the parameter times its scale).
+fn assert_recovered(robot: &Robot, estimate: &[f64], truth: &[f64]) {
+    let (names, scales) = (robot.parameter_names(), robot.model().scales());
+    let size = robot.spatial().unwrap().length_scale();
+    for (j, (a, t)) in estimate.iter().zip(truth).enumerate() {
+        assert!((a - t).abs() * scales[j] < 1e-9 * size, "{}: {a} vs {t}", names[j]);
+    }
+}
+
 /// A two-link arm in a vertical plane (both axes along y, gravity along −z), with point
 /// masses m₂ at the elbow and m_t at the tip and joint compliances k₁, k₂ in rad/(N·m):
 /// by hand, τ₁ = g·(m₂·l₁·cos θ₁ + m_t·(l₁·cos θ₁ + l₂·cos(θ₁ + θ₂))) and
@@ -115,11 +125,7 @@ fn compliance_and_geometry_are_recovered_noise_free() {
     let plan = allowed_plan(&robot, 40, 42);
     let data = synth(&robot, &plan, &truth, 0.0, 1);
     let out = armcal::commands::identify(&robot, &data, &IdentifyRequest::default()).unwrap();
-    let scales = robot.model().scales();
-    let size = robot.spatial().unwrap().length_scale();
-    for (j, (a, t)) in out.params.iter().zip(&truth).enumerate() {
-        assert!((a - t).abs() * scales[j] < 1e-9 * size, "{}: {a} vs {t}", names[j]);
-    }
+    assert_recovered(&robot, &out.params, &truth);
     assert!(out.summary.rms_residual < 1e-9);
     let doc = out.to_json();
     let rows = doc["parameters"].as_array().unwrap();
@@ -356,11 +362,7 @@ fn joint_compliances_and_geometry_are_recovered_noise_free_on_an_arm_with_inerti
     let plan = allowed_plan(&robot, 40, 82);
     let data = synth(&robot, &plan, &truth, 0.0, 1);
     let out = armcal::commands::identify(&robot, &data, &IdentifyRequest::default()).unwrap();
-    let scales = robot.model().scales();
-    let size = robot.spatial().unwrap().length_scale();
-    for (j, (a, t)) in out.params.iter().zip(&truth).enumerate() {
-        assert!((a - t).abs() * scales[j] < 1e-9 * size, "{}: {a} vs {t}", names[j]);
-    }
+    assert_recovered(&robot, &out.params, &truth);
     // The masses are known: the stiffness is told from them, and no payload warning.
     let doc = out.to_json();
     let warnings = doc["warnings"].as_array().unwrap();
@@ -459,11 +461,7 @@ fn a_payload_per_pose_tells_the_stiffness_from_the_weight() {
     assert!(payloads_of(&fixed.plan).iter().all(|&m| m == 1.5));
 
     let out = armcal::commands::identify(&robot, &read, &IdentifyRequest::default()).unwrap();
-    let scales = robot.model().scales();
-    let size = robot.spatial().unwrap().length_scale();
-    for (j, (a, t)) in out.params.iter().zip(&truth).enumerate() {
-        assert!((a - t).abs() * scales[j] < 1e-9 * size, "{}: {a} vs {t}", names[j]);
-    }
+    assert_recovered(&robot, &out.params, &truth);
     let warnings = out.to_json()["warnings"].as_array().unwrap().clone();
     assert!(
         warnings.iter().all(|w| w["kind"] != "compliance_payload"),
