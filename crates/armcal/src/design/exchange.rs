@@ -21,7 +21,7 @@ use crate::design::options::{CancelFlag, ProgressHook};
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, OptionsError, Result};
 use crate::information::criterion::Criterion;
-use crate::information::matrix::{criterion_value, pose_rows};
+use crate::information::matrix::{criterion_value, pose_rows, WhitenedSystem};
 use crate::model::calibration_model::{CalibrationModel, JointKind};
 use crate::model::joint::wrap_pi;
 use crate::model::joint::JointRange;
@@ -102,6 +102,9 @@ fn candidates(lim: &JointRange, turns: bool, cur: f64, rng: &mut dyn RngCore) ->
     c
 }
 
+/// The factors of a batch of poses, stacked ([`ExchangeProblem::poses`]).
+pub(crate) type BatchFactors<'a> = dyn Fn(&[f64], &mut DMatrix<f64>) -> Option<usize> + Sync + 'a;
+
 /// The pieces of an exchange: how to sample an allowed pose, a pose's information and
 /// its factor, and the value (larger is better) of a total information.
 pub(crate) struct ExchangeProblem<'a> {
@@ -118,6 +121,11 @@ pub(crate) struct ExchangeProblem<'a> {
     /// Pose information A = FᵀF and its factor F (k × p), or `None` for a pose whose
     /// covariance is singular.
     pub pose: &'a (dyn Fn(&[f64]) -> Option<DMatrix<f64>> + Sync),
+    /// The factors of several poses at once (n coordinates each, one after another),
+    /// stacked k rows per pose into the matrix, and k; `None` when some pose has no
+    /// factor (then `pose` is asked one pose at a time). A model evaluates a batch
+    /// with the work that depends on the parameters alone done once.
+    pub poses: Option<&'a BatchFactors<'a>>,
     /// The value to maximise.
     pub value: &'a (dyn Fn(&DMatrix<f64>) -> f64 + Sync),
     /// `Some(c)` when `value` is (log det)/c: the rank-k update applies.
@@ -128,15 +136,68 @@ pub(crate) struct ExchangeProblem<'a> {
     pub progress: ProgressHook<'a>,
 }
 
-/// log det(M + FᵀF) from log det M and M⁻¹ by the matrix determinant lemma:
-/// log det M + log det(I_k + F·M⁻¹·Fᵀ), for a k × p factor F (O(k·p²)).
-fn log_det_update(log_det: f64, inverse: &DMatrix<f64>, f: &DMatrix<f64>) -> f64 {
-    let k = f.nrows();
-    let small = DMatrix::identity(k, k) + f * inverse * f.transpose();
-    match small.cholesky() {
-        Some(c) => log_det + c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum::<f64>(),
-        None => f64::NEG_INFINITY,
+/// log det(M + F_cᵀF_c) for each k × p factor F_c of one coordinate's candidates, from
+/// log det M and M⁻¹ by the matrix determinant lemma:
+/// log det M + log det(I_k + F_c·M⁻¹·F_cᵀ) (O(k·p²) each). The factors come stacked,
+/// candidate c in rows c·k…, so that their products with M⁻¹ are one blocked matrix
+/// product rather than one matrix-vector product per column of each small factor;
+/// then each candidate's k × k block I + (F_c·M⁻¹)·F_cᵀ is factored.
+fn log_det_updates(log_det: f64, inverse: &DMatrix<f64>, stacked: &DMatrix<f64>, k: usize) -> Vec<f64> {
+    let product = stacked * inverse;
+    (0..stacked.nrows() / k.max(1))
+        .map(|c| {
+            let mut small = DMatrix::identity(k, k);
+            small.gemm(1.0, &product.rows(c * k, k), &stacked.rows(c * k, k).transpose(), 1.0);
+            match small.cholesky() {
+                Some(c) => log_det + c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum::<f64>(),
+                None => f64::NEG_INFINITY,
+            }
+        })
+        .collect()
+}
+
+/// The candidates' factors of one coordinate stacked into `stacked`, k rows each (the
+/// problem's batch evaluation when it has one, else one pose at a time), and the
+/// candidate values kept: those whose pose is allowed and has a factor. Returns k.
+fn candidate_factors(
+    pb: &ExchangeProblem,
+    pose: &[f64],
+    j: usize,
+    values: Vec<f64>,
+    stacked: &mut DMatrix<f64>,
+    tried: &mut Vec<f64>,
+) -> usize {
+    let mut qq = pose.to_vec();
+    let mut flat = Vec::with_capacity(values.len() * pose.len());
+    tried.clear();
+    for v in values {
+        qq[j] = v;
+        if (pb.allowed)(&qq) {
+            tried.push(v);
+            flat.extend_from_slice(&qq);
+        }
     }
+    if let Some(batch) = pb.poses {
+        if let Some(k) = batch(&flat, stacked) {
+            return k;
+        }
+    }
+    let mut factors = Vec::with_capacity(tried.len());
+    let mut kept = Vec::with_capacity(tried.len());
+    for (&v, q) in tried.iter().zip(flat.chunks_exact(pose.len().max(1))) {
+        if let Some(f) = (pb.pose)(q) {
+            factors.push(f);
+            kept.push(v);
+        }
+    }
+    *tried = kept;
+    let k = factors.first().map_or(1, DMatrix::nrows);
+    let p = stacked.ncols();
+    stacked.resize_mut(k * factors.len(), p, 0.0);
+    for (c, f) in factors.iter().enumerate() {
+        stacked.rows_mut(c * k, k).copy_from(f);
+    }
+    k
 }
 
 /// Sweeps of one start from the poses `q`: the plan and its value. `tick(k)` is told
@@ -154,46 +215,50 @@ fn sweep(
     let gram = |f: &DMatrix<f64>| f.transpose() * f;
     let mut total = f.iter().fold(DMatrix::zeros(p, p), |a, b| a + gram(b));
     let mut val = (pb.value)(&total);
+    let mut stack = DMatrix::zeros(0, p);
+    let mut tried = Vec::new();
     for s in 0..sweeps {
         let before = val;
         for i in 0..m {
             if pb.cancel.is_set() {
                 return None;
             }
+            // M₋ᵢ, the information without pose i, is the same for every coordinate of
+            // the pose: a move of q_ij changes pose i's own term only. The rank-k update
+            // needs it regular; its log det and inverse serve every candidate of every
+            // coordinate of the pose.
+            let rest = &total - gram(&f[i]);
+            let lemma = pb.log_det.and_then(|div| {
+                rest.clone().cholesky().map(|c| {
+                    let ld: f64 = c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
+                    (ld, c.inverse(), div)
+                })
+            });
             for j in 0..pb.joints.len() {
                 let cur = q[i][j];
-                let rest = &total - gram(&f[i]);
-                // The rank-k update needs M₋ᵢ regular; its log det and inverse serve every
-                // candidate of this coordinate.
-                let lemma = pb.log_det.and_then(|div| {
-                    rest.clone().cholesky().map(|c| {
-                        let ld: f64 = c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
-                        (ld, c.inverse(), div)
-                    })
-                });
                 let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
                 let values = match pb.levels.get(j).and_then(Option::as_ref) {
                     Some(levels) => levels.clone(),
                     None => candidates(&pb.joints[j], pb.turns[j], cur, rng),
                 };
-                for v in values {
-                    let mut qq = q[i].clone();
-                    qq[j] = v;
-                    if !(pb.allowed)(&qq) {
-                        continue;
-                    }
-                    let Some(fc) = (pb.pose)(&qq) else { continue };
-                    let lv = match &lemma {
-                        Some((ld, inv, div)) => log_det_update(*ld, inv, &fc) / div,
-                        None => (pb.value)(&(&rest + gram(&fc))),
-                    };
+                let k = candidate_factors(pb, &q[i], j, values, &mut stack, &mut tried);
+                let scores: Vec<f64> = match &lemma {
+                    Some((ld, inv, div)) => log_det_updates(*ld, inv, &stack, k)
+                        .into_iter()
+                        .map(|v| v / div)
+                        .collect(),
+                    None => (0..tried.len())
+                        .map(|c| (pb.value)(&(&rest + gram(&stack.rows(c * k, k).into_owned()))))
+                        .collect(),
+                };
+                for (c, (&v, lv)) in tried.iter().zip(scores).enumerate() {
                     if lv > best.0 + 1e-13 * best.0.abs().max(1.0) {
-                        best = (lv, v, Some(fc));
+                        best = (lv, v, Some(stack.rows(c * k, k).into_owned()));
                     }
                 }
                 if let (_, newq, Some(fc)) = best {
                     q[i][j] = newq;
-                    total = rest + gram(&fc);
+                    total = &rest + gram(&fc);
                     f[i] = fc;
                     // The value of the new total, so that rounding in the updates does
                     // not accumulate.
@@ -315,6 +380,17 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
             &scales,
         ))
     };
+    // A batch through the model's plan evaluation (the error frames once, the walk's
+    // buffers reused), whitened as `pose_rows` whitens: the same numbers, bit for bit.
+    let dof = model.dof();
+    let batch = |flat: &[f64], out: &mut DMatrix<f64>| -> Option<usize> {
+        let plan = Plan::from_flat(dof, flat.to_vec()).ok()?;
+        let d = model.obs_dim();
+        let mut system = WhitenedSystem::new(plan.m() * d, zero.len());
+        system.fill(model, &plan, &zero, None, noise).ok()?;
+        *out = scale_columns(system.jacobian, &scales);
+        Some(d)
+    };
     let d_value = |mat: &DMatrix<f64>| criterion_value(Criterion::D, mat).unwrap_or(f64::NEG_INFINITY);
     let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
     let allowed = |q: &[f64]| model.pose_allowed(q);
@@ -329,6 +405,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         sample: &sample,
         allowed: &allowed,
         pose: &pose,
+        poses: Some(&batch),
         value,
         log_det: log_det.then_some(p),
         cancel: options.cancel,
@@ -341,6 +418,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         sample: &sample,
         allowed: &allowed,
         pose: &pose,
+        poses: Some(&batch),
         value: &d_value,
         log_det: Some(p),
         cancel: options.cancel,
@@ -450,12 +528,18 @@ mod tests {
             let f = DMatrix::from_fn(k, p, |_, _| rng.random_range(-2.0f64..2.0));
             let c = m.clone().cholesky().unwrap();
             let ld: f64 = c.l_dirty().diagonal().iter().map(|v: &f64| 2.0 * v.ln()).sum();
-            let updated = log_det_update(ld, &c.inverse(), &f);
-            let direct = criterion_value(Criterion::D, &(&m + f.transpose() * &f)).unwrap() * p as f64;
-            assert!(
-                (updated - direct).abs() < 1e-10 * direct.abs().max(1.0),
-                "p={p} k={k}: {updated} vs {direct}"
-            );
+            // Three candidates of one coordinate together.
+            let g = DMatrix::from_fn(k, p, |_, _| rng.random_range(-2.0f64..2.0));
+            let stacked = DMatrix::from_fn(3 * k, p, |r, c| if r / k == 1 { g[(r % k, c)] } else { f[(r % k, c)] });
+            let updated = log_det_updates(ld, &c.inverse(), &stacked, k);
+            assert_eq!(updated.len(), 3);
+            for (x, updated) in [&f, &g, &f].into_iter().zip(updated) {
+                let direct = criterion_value(Criterion::D, &(&m + x.transpose() * x)).unwrap() * p as f64;
+                assert!(
+                    (updated - direct).abs() < 1e-10 * direct.abs().max(1.0),
+                    "p={p} k={k}: {updated} vs {direct}"
+                );
+            }
         }
     }
 }

@@ -20,7 +20,7 @@
 //! against the approximate optimum is (det(M_X/m)/det M*)^{1/p}, and since an exact
 //! design is an approximate one, the optimum exact design's efficiency is at most 1.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
@@ -428,7 +428,7 @@ fn whitened(
         .zip(offsets)
         .map(|(&k, &o)| {
             let uc = u.columns(o, k);
-            uc.transpose() * uc
+            uc.tr_mul(&uc)
         })
         .collect();
     Some((u, g))
@@ -468,25 +468,35 @@ fn fedorov(
             };
             let x = chosen[i];
             let ux = u.columns(offsets[x], rows[x]);
-            let cross = ux.transpose() * u; // k_x × N·k: U_xᵀU_c for every c
             let kx = rows[x];
             // det[I + G_c, U_cᵀU_x; −U_xᵀU_c, I − G_x] = det(I − G_x)·det(I + G_c + Bᵀ·H·B),
-            // B = U_xᵀU_c and H = (I − G_x)⁻¹ (a Schur complement; I − G_x is positive
-            // definite while M − A_x is).
+            // B = U_xᵀU_c and H = (I − G_x)⁻¹ = L⁻ᵀL⁻¹ (a Schur complement; I − G_x is
+            // positive definite while M − A_x is). Bᵀ·H·B = Z_cᵀZ_c with
+            // Z_c = L⁻¹U_xᵀU_c = W_xᵀU_c, W_xᵀ = L⁻¹U_xᵀ: one small triangular solve,
+            // then Uᵀ·W_x for every candidate at once (N·k × k, dot products of columns).
             let Some(h_chol) = (DMatrix::identity(kx, kx) - &g[x]).cholesky() else {
                 continue;
             };
             let det_rest: f64 = h_chol.l_dirty().diagonal().iter().map(|v| v * v).product();
-            // H·B for all candidates at once.
-            let hb = h_chol.solve(&cross);
+            let Some(w) = h_chol.l().solve_lower_triangular(&ux.transpose()) else {
+                continue;
+            };
+            let zt = u.tr_mul(&w.transpose());
             let ratio = |c: usize| {
                 let kc = rows[c];
-                let b = cross.columns(offsets[c], kc);
-                let s = DMatrix::identity(kc, kc) + &g[c] + b.transpose() * hb.columns(offsets[c], kc);
-                match s.cholesky() {
-                    Some(ch) => det_rest * ch.l_dirty().diagonal().iter().map(|v| v * v).product::<f64>(),
-                    None => 0.0,
-                }
+                let z = zt.rows(offsets[c], kc);
+                let s = |a: usize, b: usize| f64::from(u8::from(a == b)) + g[c][(a, b)] + z.row(a).dot(&z.row(b));
+                // A spatial point's three rows on the stack; other sizes on the heap.
+                let det = if kc == 3 {
+                    Matrix3::from_fn(s)
+                        .cholesky()
+                        .map(|ch| ch.l_dirty().diagonal().product())
+                } else {
+                    DMatrix::from_fn(kc, kc, s)
+                        .cholesky()
+                        .map(|ch| ch.l_dirty().diagonal().product())
+                };
+                det.map_or(0.0, |d| det_rest * d * d)
             };
             let (best, value) =
                 (0..factors.len())

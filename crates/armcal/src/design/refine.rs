@@ -23,7 +23,7 @@
 use crate::design::options::{CancelFlag, ProgressHook};
 use nalgebra::DMatrix;
 
-use crate::information::matrix::pose_rows;
+use crate::information::matrix::WhitenedSystem;
 use crate::linalg::log_det_spd;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
@@ -54,14 +54,20 @@ impl Default for RefineOptions<'_> {
     }
 }
 
-fn factor<M: CalibrationModel + ?Sized>(
+/// The scaled, whitened factors F(q_i)·S of the poses `q`, stacked d rows per pose, from
+/// one evaluation of the model over them all (its work on the parameters done once);
+/// `None` when some pose's covariance is singular.
+fn factors<M: CalibrationModel + ?Sized>(
     model: &M,
-    q: &[f64],
+    q: &[Vec<f64>],
     scales: &[f64],
     noise: Option<&ObservationNoise>,
 ) -> Option<DMatrix<f64>> {
+    let plan = Plan::from_rows(model.dof(), q).ok()?;
     let zero = vec![0.0; scales.len()];
-    let mut f = pose_rows(model, q, &zero, None, noise)?.jacobian;
+    let mut system = WhitenedSystem::new(plan.m() * model.obs_dim(), scales.len());
+    system.fill(model, &plan, &zero, None, noise).ok()?;
+    let mut f = system.jacobian;
     for (j, s) in scales.iter().enumerate() {
         f.column_mut(j).scale_mut(*s);
     }
@@ -76,8 +82,9 @@ fn factor<M: CalibrationModel + ?Sized>(
 /// of the maximum itself).
 const SHARPNESS: [f64; 4] = [10.0, 30.0, 100.0, 300.0];
 
-fn information(factors: &[DMatrix<f64>], p: usize) -> DMatrix<f64> {
-    factors.iter().fold(DMatrix::zeros(p, p), |a, f| a + f.transpose() * f)
+/// M = Σ_i A(q_i) = FᵀF of the stacked factors.
+fn information(f: &DMatrix<f64>) -> DMatrix<f64> {
+    f.tr_mul(f)
 }
 
 /// The criterion a refinement improves (module docs).
@@ -207,8 +214,10 @@ impl Objective {
 }
 
 /// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) for every pose i and joint j (module docs), ∂A by
-/// central differences with step ε^{1/3}; zero where a side of the difference is not
-/// a valid pose.
+/// central differences with step ε^{1/3}: with F_± the factors at q_ij ± h,
+/// tr(W·(F_+ᵀF_+ − F_−ᵀF_−)) = Σ_rows (F_+·W ⊙ F_+) − Σ_rows (F_−·W ⊙ F_−), the factors
+/// of every shifted pose stacked so that the products with W are one matrix product.
+/// Zero everywhere when some shifted pose has no factor.
 fn gradient<M: CalibrationModel + ?Sized>(
     model: &M,
     q: &[Vec<f64>],
@@ -218,18 +227,30 @@ fn gradient<M: CalibrationModel + ?Sized>(
 ) -> Vec<Vec<f64>> {
     let h = f64::EPSILON.cbrt();
     let n = model.dof();
+    let d = model.obs_dim();
     let mut grad = vec![vec![0.0; n]; q.len()];
-    for (i, qi) in q.iter().enumerate() {
-        // A coordinate with levels (a payload) is chosen, never moved continuously.
-        for j in (0..n).filter(|&j| model.levels(j).is_none()) {
-            let (mut a, mut b) = (qi.clone(), qi.clone());
-            a[j] += h;
-            b[j] -= h;
-            let (Some(fa), Some(fb)) = (factor(model, &a, scales, noise), factor(model, &b, scales, noise)) else {
-                continue;
-            };
-            let da = fa.transpose() * fa - fb.transpose() * fb;
-            grad[i][j] = w.component_mul(&da).sum() / (2.0 * h);
+    // A coordinate with levels (a payload) is chosen, never moved continuously.
+    let moving: Vec<usize> = (0..n).filter(|&j| model.levels(j).is_none()).collect();
+    let mut shifted = Vec::with_capacity(2 * q.len() * moving.len());
+    for qi in q {
+        for &j in &moving {
+            for side in [h, -h] {
+                let mut a = qi.clone();
+                a[j] += side;
+                shifted.push(a);
+            }
+        }
+    }
+    let Some(f) = factors(model, &shifted, scales, noise) else {
+        return grad;
+    };
+    let fw = &f * w;
+    let quadratic = |pose: usize| -> f64 { (pose * d..(pose + 1) * d).map(|r| fw.row(r).dot(&f.row(r))).sum() };
+    let mut at = 0;
+    for g in grad.iter_mut() {
+        for &j in &moving {
+            g[j] = (quadratic(at) - quadratic(at + 1)) / (2.0 * h);
+            at += 2;
         }
     }
     grad
@@ -261,11 +282,8 @@ pub fn refine<M: CalibrationModel + ?Sized>(
     let p = scales.len();
     let mut objective = Objective::new(model, criterion, &scales);
     let mut q: Vec<Vec<f64>> = plan.poses().map(|r| r.to_vec()).collect();
-    let mut f: Vec<DMatrix<f64>> = q
-        .iter()
-        .map(|r| factor(model, r, &scales, noise))
-        .collect::<Option<_>>()?;
-    let start = objective.reported(&information(&f, p), p)?;
+    let mut f = factors(model, &q, &scales, noise)?;
+    let start = objective.reported(&information(&f), p)?;
     let stages: &[f64] = if objective.kind == Kind::Test {
         &SHARPNESS
     } else {
@@ -282,7 +300,7 @@ pub fn refine<M: CalibrationModel + ?Sized>(
         ascend(model, noise, &objective, &scales, options, &mut q, &mut f, &tell)?;
         tell(options.max_iterations);
     }
-    let value = objective.reported(&information(&f, p), p)?;
+    let value = objective.reported(&information(&f), p)?;
     // The smoothed test-pose objective could end at a worse true maximum (by at most
     // the factor 1 + log T/β of its last stage): keep the plan given then.
     if value > start && objective.kind == Kind::Test {
@@ -300,18 +318,18 @@ fn ascend<M: CalibrationModel + ?Sized>(
     scales: &[f64],
     options: &RefineOptions,
     q: &mut Vec<Vec<f64>>,
-    f: &mut Vec<DMatrix<f64>>,
+    f: &mut DMatrix<f64>,
     tell: &dyn Fn(usize),
 ) -> Option<()> {
     let p = scales.len();
-    let mut value = objective.value(&information(f, p))?;
+    let mut value = objective.value(&information(f))?;
     let mut step = 0.05;
     for i in 0..options.max_iterations {
         if options.cancel.is_set() {
             break;
         }
         tell(i);
-        let w = objective.weight(&information(f, p))?;
+        let w = objective.weight(&information(f))?;
         let grad = gradient(model, q, scales, noise, &w);
         let gmax = grad.iter().flatten().fold(0.0f64, |a, g| a.max(g.abs()));
         if gmax == 0.0 {
@@ -333,12 +351,12 @@ fn ascend<M: CalibrationModel + ?Sized>(
                 })
                 .collect();
             let ok = trial.iter().all(|r| model.pose_allowed(r));
-            let tf: Option<Vec<DMatrix<f64>>> = if ok {
-                trial.iter().map(|r| factor(model, r, scales, noise)).collect()
+            let tf = if ok {
+                factors(model, &trial, scales, noise)
             } else {
                 None
             };
-            if let Some(v) = tf.as_ref().and_then(|tf| objective.value(&information(tf, p))) {
+            if let Some(v) = tf.as_ref().and_then(|tf| objective.value(&information(tf))) {
                 if v >= value + 1e-4 * t * g2 {
                     let gain = objective.gain(value, v, p);
                     *q = trial;
@@ -385,8 +403,8 @@ mod tests {
             .collect();
         let plan = Plan::from_rows(3, &rows).unwrap();
         let scales = arm.scales();
-        let before: Vec<DMatrix<f64>> = plan.poses().map(|q| factor(&arm, q, &scales, None).unwrap()).collect();
-        let v0 = log_det_spd(&information(&before, scales.len())).unwrap() / scales.len() as f64;
+        let before = factors(&arm, &rows, &scales, None).unwrap();
+        let v0 = log_det_spd(&information(&before)).unwrap() / scales.len() as f64;
         let (refined, v1) = refine_d(&arm, &plan, None, &RefineOptions::default()).unwrap();
         assert!(v1 > v0 + 1e-3, "{v0} -> {v1}");
         assert!(refined.poses().all(|q| arm.pose_allowed(q)));
@@ -422,7 +440,6 @@ mod tests {
     fn criterion_gradients_match_finite_differences() {
         let arm = limited_arm();
         let scales = arm.scales();
-        let p = scales.len();
         let plan = wavy_plan(9, 0.0);
         let tests = wavy_plan(4, 1.3);
         let q: Vec<Vec<f64>> = plan.poses().map(|r| r.to_vec()).collect();
@@ -430,20 +447,19 @@ mod tests {
             .map(|i| (0..3).map(|j| ((i * 7 + j * 3) as f64).cos()).collect())
             .collect();
         let phi = |objective: &Objective, t: f64| {
-            let moved: Vec<DMatrix<f64>> = q
+            let moved: Vec<Vec<f64>> = q
                 .iter()
                 .zip(&direction)
-                .map(|(qi, di)| {
-                    let r: Vec<f64> = qi.iter().zip(di).map(|(a, d)| a + t * d).collect();
-                    factor(&arm, &r, &scales, None).unwrap()
-                })
+                .map(|(qi, di)| qi.iter().zip(di).map(|(a, d)| a + t * d).collect())
                 .collect();
-            objective.value(&information(&moved, p)).unwrap()
+            objective
+                .value(&information(&factors(&arm, &moved, &scales, None).unwrap()))
+                .unwrap()
         };
         for criterion in [RefineCriterion::D, RefineCriterion::A, RefineCriterion::Test(&tests)] {
             let objective = Objective::new(&arm, &criterion, &scales);
-            let f: Vec<DMatrix<f64>> = q.iter().map(|r| factor(&arm, r, &scales, None).unwrap()).collect();
-            let w = objective.weight(&information(&f, p)).unwrap();
+            let f = factors(&arm, &q, &scales, None).unwrap();
+            let w = objective.weight(&information(&f)).unwrap();
             let grad = gradient(&arm, &q, &scales, None, &w);
             let analytic: f64 = grad
                 .iter()
@@ -470,10 +486,9 @@ mod tests {
         let tests = wavy_plan(5, 2.1);
         for criterion in [RefineCriterion::A, RefineCriterion::Test(&tests)] {
             let objective = Objective::new(&arm, &criterion, &scales);
-            let f: Vec<DMatrix<f64>> = plan.poses().map(|r| factor(&arm, r, &scales, None).unwrap()).collect();
-            let before = objective
-                .reported(&information(&f, scales.len()), scales.len())
-                .unwrap();
+            let rows: Vec<Vec<f64>> = plan.poses().map(<[f64]>::to_vec).collect();
+            let f = factors(&arm, &rows, &scales, None).unwrap();
+            let before = objective.reported(&information(&f), scales.len()).unwrap();
             let (refined, after) = refine(&arm, &plan, None, &criterion, &RefineOptions::default()).unwrap();
             assert!(after < 0.99 * before, "{criterion:?}: {before} -> {after}");
             assert!(refined.poses().all(|q| arm.pose_allowed(q)));

@@ -8,6 +8,10 @@ use nalgebra::{DMatrix, DMatrixViewMut};
 use crate::model::calibration_model::{CalibrationModel, JointKind, ParamLayout};
 use crate::model::joint::JointRange;
 
+/// Poses per call of the full model in [`Subset`]'s plan evaluation (its full Jacobian
+/// of these poses is a few kilobytes).
+const SUBSET_CHUNK_POSES: usize = 16;
+
 /// `model` with only the parameters `kept` (indices into its layout, increasing) free.
 #[derive(Debug, Clone)]
 pub struct Subset<'a, M: CalibrationModel + ?Sized> {
@@ -76,11 +80,23 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for Subset<'_, M> {
         f: &mut [f64],
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        let mut full = DMatrix::zeros(jacobian.nrows(), self.model.param_count());
-        self.model
-            .predict_many_with_jacobian(poses, &self.expand(params), f, full.as_view_mut());
-        for (c, &k) in self.kept.iter().enumerate() {
-            jacobian.column_mut(c).copy_from(&full.column(k));
+        // The full Jacobian a few poses at a time, into one buffer small enough to stay
+        // in the first-level cache, rather than the whole plan's full J at once.
+        let (n, d) = (self.dof().max(1), self.obs_dim());
+        let full_params = self.expand(params);
+        let chunk = SUBSET_CHUNK_POSES.min(poses.len() / n).max(1);
+        let mut full = DMatrix::zeros(chunk * d, self.model.param_count());
+        for (i, group) in poses.chunks(chunk * n).enumerate() {
+            let rows = group.len() / n * d;
+            let at = i * chunk * d;
+            let mut view = full.rows_mut(0, rows);
+            self.model
+                .predict_many_with_jacobian(group, &full_params, &mut f[at..at + rows], view.as_view_mut());
+            for (c, &k) in self.kept.iter().enumerate() {
+                jacobian
+                    .view_mut((at, c), (rows, 1))
+                    .copy_from(&view.view((0, k), (rows, 1)));
+            }
         }
     }
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {

@@ -46,6 +46,7 @@ pub fn optimize_weighted(arm: &PlanarArm, m: usize, noise: &NoiseModel, options:
         sample: &sample,
         allowed: &allowed,
         pose: &pose,
+        poses: None,
         value: &value,
         log_det: matches!(criterion, Criterion::D).then_some(1.0),
         cancel: crate::design::options::CancelFlag::default(),

@@ -385,6 +385,8 @@ struct Site {
 #[derive(Clone, Copy)]
 struct ErrorFrame {
     frame: Frame,
+    /// δ = 0: E(δ) is the identity, and a walk skips its product.
+    identity: bool,
     y_axis: Vector3<f64>,
 }
 
@@ -401,6 +403,7 @@ impl ErrorFrame {
         };
         ErrorFrame {
             frame: placement(d),
+            identity: d.iter().all(|v| *v == 0.0),
             y_axis,
         }
     }
@@ -571,14 +574,14 @@ impl SpatialArm {
         for (j, joint) in self.chain.joints.iter().enumerate() {
             let before = t * joint.origin;
             let after = match errors.joints.get(j) {
-                Some(e) => before * e.frame,
-                None => before,
+                Some(e) if !e.identity => before * e.frame,
+                _ => before,
             };
             let qj = walk.theta[j]
                 + errors.offsets.get(j).copied().unwrap_or(0.0)
                 + walk.deflection.get(j).copied().unwrap_or(0.0);
             sites.push(Site { before, after });
-            t = after * joint.motion(qj);
+            t = joint.after(&after, qj);
         }
         t *= self.chain.tip;
         walk.tool = errors.tool.as_ref().map(|e| Site {

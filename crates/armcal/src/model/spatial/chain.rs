@@ -76,6 +76,33 @@ pub struct ChainJoint {
 }
 
 impl ChainJoint {
+    /// F·M_j(q) for a frame F, without forming M_j(q) when a_j is a coordinate axis
+    /// (as most URDFs give it): a turn by q about ±e_k mixes two columns of F's
+    /// rotation, R·R_k(q) with columns (c·r_a + s·r_b, −s·r_a + c·r_b) for the other
+    /// two axes (a, b) in cyclic order, and keeps F's origin; a slide adds q·R·a_j.
+    pub fn after(&self, frame: &Frame, q: f64) -> Frame {
+        let a = self.axis.into_inner();
+        let r = frame.rotation.matrix();
+        match self.kind {
+            JointKind::Prismatic => {
+                Frame::from_parts(Translation3::from(frame.translation.vector + r * a * q), frame.rotation)
+            }
+            JointKind::Revolute => {
+                let along = (0..3).find(|&k| a[k].abs() == 1.0 && a.iter().filter(|v| **v == 0.0).count() == 2);
+                let Some(k) = along else {
+                    return frame * self.motion(q);
+                };
+                let (s, c) = (a[k] * q).sin_cos();
+                let (ia, ib) = ((k + 1) % 3, (k + 2) % 3);
+                let (ra, rb) = (r.column(ia).into_owned(), r.column(ib).into_owned());
+                let mut m = *r;
+                m.set_column(ia, &(ra * c + rb * s));
+                m.set_column(ib, &(rb * c - ra * s));
+                Frame::from_parts(frame.translation, Rotation3::from_matrix_unchecked(m))
+            }
+        }
+    }
+
     /// M_j(q): the rotation by q about a_j, or the translation q·a_j.
     pub fn motion(&self, q: f64) -> Frame {
         match self.kind {
@@ -123,5 +150,40 @@ impl Chain {
             .map(|j| j.origin.translation.vector.norm())
             .sum::<f64>()
             + self.tip.translation.vector.norm()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// F·M_j(q) without M_j on a coordinate axis equals the product with M_j(q) itself,
+    /// for every signed coordinate axis and a skew one, revolute and prismatic.
+    #[test]
+    fn a_motion_after_a_frame_is_the_product_with_the_motion() {
+        let frame = Frame::from_parts(
+            Translation3::new(0.3, -1.2, 0.7),
+            Rotation3::from_euler_angles(0.4, -1.1, 2.3),
+        );
+        let mut axes: Vec<Vector3<f64>> = (0..3)
+            .flat_map(|k| [1.0, -1.0].map(|s| Vector3::from_fn(|i, _| if i == k { s } else { 0.0 })))
+            .collect();
+        axes.push(Vector3::new(0.3, -0.5, 0.8));
+        for axis in axes {
+            for kind in [JointKind::Revolute, JointKind::Prismatic] {
+                let joint = ChainJoint {
+                    name: "j".into(),
+                    kind,
+                    origin: Frame::identity(),
+                    axis: Unit::new_normalize(axis),
+                };
+                for q in [-2.9, -0.4, 0.0, 1.3, 3.1] {
+                    let fast = joint.after(&frame, q);
+                    let product = frame * joint.motion(q);
+                    let gap = (fast.to_homogeneous() - product.to_homogeneous()).abs().max();
+                    assert!(gap < 1e-15, "{axis:?} {kind:?} q={q}: {gap}");
+                }
+            }
+        }
     }
 }
