@@ -6,7 +6,7 @@
 //! the factor of all rows (a TSQR-style update). The residual sum of squares is the
 //! squared norm of the discarded part of Qᴴy. Nothing here forms normal equations.
 
-use nalgebra::{ComplexField, DMatrix, DVector};
+use nalgebra::{ComplexField, DMatrix, DVector, Matrix3};
 
 /// Rows processed per block: large enough to amortise the refactorisation, small
 /// enough to stay in cache.
@@ -69,6 +69,25 @@ impl<T: ComplexField<RealField = f64>> LsAccumulator<T> {
         self.rows += 1;
         if self.filled == self.block {
             self.flush();
+        }
+    }
+
+    /// Adds the rows of `a` (r × p) with observations `y` (r), in pieces that fill the
+    /// block: the same factor as r calls of [`push_row`](Self::push_row), with the rows
+    /// copied a column at a time.
+    pub fn push_rows(&mut self, a: nalgebra::DMatrixView<'_, T>, y: nalgebra::DVectorView<'_, T>) {
+        let mut at = 0;
+        while at < a.nrows() {
+            let take = (self.block - self.filled).min(a.nrows() - at);
+            let i = self.p + self.filled;
+            self.stack.view_mut((i, 0), (take, self.p)).copy_from(&a.rows(at, take));
+            self.rhs.rows_mut(i, take).copy_from(&y.rows(at, take));
+            self.filled += take;
+            self.rows += take;
+            at += take;
+            if self.filled == self.block {
+                self.flush();
+            }
         }
     }
 
@@ -225,4 +244,58 @@ pub(crate) fn pivoted_qr(mut a: DMatrix<f64>) -> PivotedQr {
 pub(crate) fn log_det_spd(m: &DMatrix<f64>) -> Option<f64> {
     let c = m.clone().cholesky()?;
     Some(c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum())
+}
+
+/// [`log_det_spd`] of the small k × k matrix with entries `entry(a, b)`, as the design
+/// loops score each candidate's I + (…): on the stack for k = 3 (a spatial point's rows,
+/// where a heap matrix and the general product would cost more than the arithmetic).
+pub(crate) fn small_log_det_spd(k: usize, entry: impl Fn(usize, usize) -> f64) -> Option<f64> {
+    let log_det = |diagonal: &mut dyn Iterator<Item = f64>| diagonal.map(|v| 2.0 * v.ln()).sum();
+    if k == 3 {
+        let c = Matrix3::from_fn(entry).cholesky()?;
+        Some(log_det(&mut c.l_dirty().diagonal().iter().copied()))
+    } else {
+        let c = DMatrix::from_fn(k, k, entry).cholesky()?;
+        Some(log_det(&mut c.l_dirty().diagonal().iter().copied()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Rows pushed in blocks (across the accumulator's flushes, blocks of 1 to 700 rows)
+    /// give the factor of the same rows pushed one at a time: the same RᵀR, c's norm and
+    /// residual sum of squares, to rounding.
+    #[test]
+    fn rows_pushed_in_blocks_give_the_factor_of_rows_pushed_one_by_one() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (p, rows) = (9, 1500);
+        let a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
+        let y = DVector::from_fn(rows, |_, _| rng.random_range(-1.0f64..1.0));
+        let mut one = LsAccumulator::<f64>::new(p);
+        let mut row = vec![0.0; p];
+        for i in 0..rows {
+            row.iter_mut().enumerate().for_each(|(j, v)| *v = a[(i, j)]);
+            one.push_row(&row, y[i]);
+        }
+        let one = one.finish();
+        let mut blocks = LsAccumulator::<f64>::new(p);
+        let mut at = 0;
+        for size in [1, 255, 700, 3, 541].iter().cycle() {
+            let take = (*size).min(rows - at);
+            blocks.push_rows(a.rows(at, take), y.rows(at, take));
+            at += take;
+            if at == rows {
+                break;
+            }
+        }
+        let blocks = blocks.finish();
+        assert_eq!(blocks.rows, rows);
+        let gram = |r: &DMatrix<f64>| r.tr_mul(r);
+        assert!((gram(&blocks.r) - gram(&one.r)).abs().max() < 1e-10 * gram(&one.r).abs().max());
+        assert!((blocks.rss - one.rss).abs() < 1e-10 * one.rss);
+        assert!((blocks.c.norm() - one.c.norm()).abs() < 1e-10 * one.c.norm());
+    }
 }

@@ -22,6 +22,7 @@ use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, OptionsError, Result};
 use crate::information::criterion::Criterion;
 use crate::information::matrix::{criterion_value, pose_rows, WhitenedSystem};
+use crate::linalg::small_log_det_spd;
 use crate::model::calibration_model::{CalibrationModel, JointKind};
 use crate::model::joint::wrap_pi;
 use crate::model::joint::JointRange;
@@ -146,12 +147,9 @@ fn log_det_updates(log_det: f64, inverse: &DMatrix<f64>, stacked: &DMatrix<f64>,
     let product = stacked * inverse;
     (0..stacked.nrows() / k.max(1))
         .map(|c| {
-            let mut small = DMatrix::identity(k, k);
-            small.gemm(1.0, &product.rows(c * k, k), &stacked.rows(c * k, k).transpose(), 1.0);
-            match small.cholesky() {
-                Some(c) => log_det + c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum::<f64>(),
-                None => f64::NEG_INFINITY,
-            }
+            let entry =
+                |a: usize, b: usize| f64::from(u8::from(a == b)) + product.row(c * k + a).dot(&stacked.row(c * k + b));
+            small_log_det_spd(k, entry).map_or(f64::NEG_INFINITY, |ld| log_det + ld)
         })
         .collect()
 }

@@ -20,13 +20,13 @@
 //! against the approximate optimum is (det(M_X/m)/det M*)^{1/p}, and since an exact
 //! design is an approximate one, the optimum exact design's efficiency is at most 1.
 
-use nalgebra::{DMatrix, DVector, Matrix3};
+use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use crate::design::options::{CancelFlag, DesignHooks, ProgressHook};
 use crate::error::{OptionsError, Result};
-use crate::linalg::log_det_spd;
+use crate::linalg::{log_det_spd, small_log_det_spd};
 
 /// Options of the pool designs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -486,17 +486,8 @@ fn fedorov(
                 let kc = rows[c];
                 let z = zt.rows(offsets[c], kc);
                 let s = |a: usize, b: usize| f64::from(u8::from(a == b)) + g[c][(a, b)] + z.row(a).dot(&z.row(b));
-                // A spatial point's three rows on the stack; other sizes on the heap.
-                let det = if kc == 3 {
-                    Matrix3::from_fn(s)
-                        .cholesky()
-                        .map(|ch| ch.l_dirty().diagonal().product())
-                } else {
-                    DMatrix::from_fn(kc, kc, s)
-                        .cholesky()
-                        .map(|ch| ch.l_dirty().diagonal().product())
-                };
-                det.map_or(0.0, |d| det_rest * d * d)
+                let det = small_log_det_spd(kc, s).map(f64::exp);
+                det.map_or(0.0, |d| det_rest * d)
             };
             let (best, value) =
                 (0..factors.len())

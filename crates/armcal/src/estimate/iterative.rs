@@ -64,7 +64,6 @@ fn stacked<M: CalibrationModel + ?Sized>(
     let chunk = CHUNK_POSES.min(m).max(1);
     let mut system = WhitenedSystem::new(chunk * d, p);
     let mut acc = LsAccumulator::<f64>::with_rows_hint(p, rows);
-    let mut row = vec![0.0; p];
     for start in (0..m).step_by(chunk) {
         if cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -72,13 +71,14 @@ fn stacked<M: CalibrationModel + ?Sized>(
         let poses = start..(start + chunk).min(m);
         let k = poses.len();
         system.fill_poses(model, plan, poses, params, observations, noise)?;
-        for local in 0..k * d {
-            let s = weights.map_or(1.0, |w| w[start + local / d].sqrt());
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = s * system.jacobian[(local, j)];
+        if let Some(w) = weights {
+            for local in 0..k * d {
+                let s = w[start + local / d].sqrt();
+                system.jacobian.row_mut(local).scale_mut(s);
+                system.residual[local] *= s;
             }
-            acc.push_row(&row, s * system.residual[local]);
         }
+        acc.push_rows(system.jacobian.rows(0, k * d), system.residual.rows(0, k * d));
     }
     if let Some(prior) = prior {
         prior.push_rows(params, &mut acc);

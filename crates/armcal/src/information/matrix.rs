@@ -240,7 +240,7 @@ pub fn plan_factor<M: CalibrationModel + ?Sized>(
         residual: DVector::zeros(d),
     };
     let mut f = vec![0.0; d];
-    let mut row = vec![0.0; p];
+    let zeros = DVector::zeros(d);
     for (i, q) in plan.poses().enumerate() {
         if i % CHUNK_POSES == 0 && cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -249,12 +249,7 @@ pub fn plan_factor<M: CalibrationModel + ?Sized>(
             singular_noise = true;
             continue;
         }
-        for k in 0..d {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = buffer.jacobian[(k, j)];
-            }
-            acc.push_row(&row, 0.0);
-        }
+        acc.push_rows(buffer.jacobian.as_view(), zeros.as_view());
     }
     Ok(PlanFactor {
         r: acc.finish().r,
