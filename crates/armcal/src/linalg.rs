@@ -97,8 +97,17 @@ impl<T: ComplexField<RealField = f64>> LsAccumulator<T> {
         }
         let p = self.p;
         let k = p + self.filled;
-        let qr = self.stack.rows(0, k).into_owned().qr();
-        let mut b = self.rhs.rows(0, k).into_owned();
+        // A full block is the whole buffer: one copy of its storage, not an element-wise
+        // one of its rows.
+        let qr = if k == self.stack.nrows() {
+            self.stack.clone().qr()
+        } else {
+            let mut head = DMatrix::zeros(k, p);
+            head.copy_from(&self.stack.rows(0, k));
+            head.qr()
+        };
+        let mut b = DVector::zeros(k);
+        b.copy_from(&self.rhs.rows(0, k));
         qr.q_tr_mul(&mut b);
         let r = qr.r();
         self.stack.view_mut((0, 0), (p, p)).copy_from(&r.view((0, 0), (p, p)));
