@@ -8,9 +8,12 @@ use nalgebra::{DMatrix, DMatrixViewMut};
 use crate::model::calibration_model::{CalibrationModel, JointKind, ParamLayout};
 use crate::model::joint::JointRange;
 
-/// Poses per call of the full model in [`Subset`]'s plan evaluation (its full Jacobian
-/// of these poses is a few kilobytes).
-const SUBSET_CHUNK_POSES: usize = 16;
+/// Poses per call of the full model in [`Subset`]'s plan evaluation: the full Jacobian of
+/// these poses stays in the second-level cache (tens of kilobytes for a few markers),
+/// and the full model's work on the parameters (a spatial arm's error frames) is shared
+/// by enough poses not to show (measured on the UR5: 16 poses made a Monte Carlo trial
+/// of m = 60 7 % slower than one call, 64 as fast).
+const SUBSET_CHUNK_POSES: usize = 64;
 
 /// `model` with only the parameters `kept` (indices into its layout, increasing) free.
 #[derive(Debug, Clone)]
@@ -80,8 +83,8 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for Subset<'_, M> {
         f: &mut [f64],
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        // The full Jacobian a few poses at a time, into one buffer small enough to stay
-        // in the first-level cache, rather than the whole plan's full J at once.
+        // The full Jacobian a chunk of poses at a time, into one buffer small enough to
+        // stay in cache, rather than the whole plan's full J at once.
         let (n, d) = (self.dof().max(1), self.obs_dim());
         let full_params = self.expand(params);
         let chunk = SUBSET_CHUNK_POSES.min(poses.len() / n).max(1);
