@@ -357,6 +357,38 @@ fn scale_columns(mut j: DMatrix<f64>, scales: &[f64]) -> DMatrix<f64> {
     j
 }
 
+/// One pose's scaled, whitened factor F(q)·S at the nominal parameters, or `None` when
+/// its covariance is singular.
+fn pose_factor<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    scales: &[f64],
+    noise: Option<&ObservationNoise>,
+) -> Option<DMatrix<f64>> {
+    let zero = vec![0.0; scales.len()];
+    Some(scale_columns(pose_rows(model, q, &zero, None, noise)?.jacobian, scales))
+}
+
+/// [`pose_factor`] of several poses (n coordinates each, one after another), stacked d
+/// rows per pose into `out`, through the model's plan evaluation (a spatial arm's error
+/// frames once, the walk's buffers reused) and whitened as `pose_rows` whitens: the same
+/// numbers, bit for bit. Returns d, or `None` when some pose's covariance is singular.
+fn batch_factors<M: CalibrationModel + ?Sized>(
+    model: &M,
+    flat: &[f64],
+    scales: &[f64],
+    noise: Option<&ObservationNoise>,
+    out: &mut DMatrix<f64>,
+) -> Option<usize> {
+    let plan = Plan::from_flat(model.dof(), flat.to_vec()).ok()?;
+    let d = model.obs_dim();
+    let zero = vec![0.0; scales.len()];
+    let mut system = WhitenedSystem::new(plan.m() * d, scales.len());
+    system.fill(model, &plan, &zero, None, noise).ok()?;
+    *out = scale_columns(system.jacobian, scales);
+    Some(d)
+}
+
 /// The exchange of a generic model for the criterion `value` (larger is better) of the
 /// scaled information: `log_det` when `value` is (1/p)·log det (the rank-k update
 /// applies), and with each start first running the D exchange when `warm_d`.
@@ -371,24 +403,8 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
 ) -> Result<(f64, Plan)> {
     let scales = model.layout().scales();
     let p = scales.len() as f64;
-    let zero = vec![0.0; scales.len()];
-    let pose = |q: &[f64]| {
-        Some(scale_columns(
-            pose_rows(model, q, &zero, None, noise)?.jacobian,
-            &scales,
-        ))
-    };
-    // A batch through the model's plan evaluation (the error frames once, the walk's
-    // buffers reused), whitened as `pose_rows` whitens: the same numbers, bit for bit.
-    let dof = model.dof();
-    let batch = |flat: &[f64], out: &mut DMatrix<f64>| -> Option<usize> {
-        let plan = Plan::from_flat(dof, flat.to_vec()).ok()?;
-        let d = model.obs_dim();
-        let mut system = WhitenedSystem::new(plan.m() * d, zero.len());
-        system.fill(model, &plan, &zero, None, noise).ok()?;
-        *out = scale_columns(system.jacobian, &scales);
-        Some(d)
-    };
+    let pose = |q: &[f64]| pose_factor(model, q, &scales, noise);
+    let batch = |flat: &[f64], out: &mut DMatrix<f64>| batch_factors(model, flat, &scales, noise, out);
     let d_value = |mat: &DMatrix<f64>| criterion_value(Criterion::D, mat).unwrap_or(f64::NEG_INFINITY);
     let sample = |rng: &mut dyn RngCore| sample_allowed(model, rng);
     let allowed = |q: &[f64]| model.pose_allowed(q);
@@ -514,6 +530,35 @@ pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// A batch of poses through the plan evaluation gives each pose's own factor bit for
+    /// bit, under a uniform noise (rows scaled) and under encoder noise (each pose's
+    /// covariance factored), on a planar arm with a base offset.
+    #[test]
+    fn a_batch_of_poses_has_each_poses_own_factor() {
+        use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
+        let arm = PlanarArm::new(PlanarArmSpec {
+            lengths: vec![260.0, 180.0, 120.0],
+            base_offset: true,
+            ..PlanarArmSpec::default()
+        })
+        .unwrap();
+        let scales = arm.scales();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let flat: Vec<f64> = (0..3 * 7).map(|_| rng.random_range(-3.0f64..3.0)).collect();
+        let uniform = ObservationNoise::isotropic(0.1, arm.obs_dim(), 3);
+        let mut encoders = uniform.clone();
+        encoders.joint_sigma = vec![1e-3, 2e-3, 5e-4];
+        for noise in [None, Some(&uniform), Some(&encoders)] {
+            let mut out = DMatrix::zeros(0, 0);
+            let d = batch_factors(&arm, &flat, &scales, noise, &mut out).unwrap();
+            assert_eq!(out.nrows(), 7 * d);
+            for (i, q) in flat.chunks_exact(3).enumerate() {
+                let one = pose_factor(&arm, q, &scales, noise).unwrap();
+                assert_eq!(out.rows(i * d, d).into_owned(), one, "pose {i}");
+            }
+        }
+    }
 
     /// The rank-k update of the log-determinant equals a factorisation of M + FᵀF, for
     /// k = 1, 2 and 3 (planar points, spatial points) on random positive definite M.

@@ -438,8 +438,10 @@ fn whitened(
 /// that maximises det(M − A_x + A_c)/det M = det[I + G_c, U_cᵀU_x; −U_xᵀU_c, I − G_x]
 /// (the determinant lemma for the rank-2k change, with U = L⁻¹Fᵀ and G_c = U_cᵀU_c of
 /// the current M = L·Lᵀ), evaluated as det(I − G_x)·det(I + G_c + Bᵀ(I − G_x)⁻¹B)
-/// with B = U_xᵀU_c: O(k·p·N) per pose for the cross products, and U is
-/// recomputed only after an accepted exchange; until a sweep changes nothing.
+/// with B = U_xᵀU_c, the last term as Z_cᵀZ_c with Z_c = L⁻¹B for I − G_x = L·Lᵀ
+/// (`docs/spatial.md`, "How the work is organised"): O(k·p·N) per pose for the cross
+/// products, and U is recomputed only after an accepted exchange; until a sweep changes
+/// nothing.
 fn fedorov(
     factors: &[DMatrix<f64>],
     ft: &DMatrix<f64>,
