@@ -259,13 +259,12 @@ pub(crate) fn log_det_spd(m: &DMatrix<f64>) -> Option<f64> {
 /// loops score each candidate's I + (…): on the stack for k = 3 (a spatial point's rows,
 /// where a heap matrix and the general product would cost more than the arithmetic).
 pub(crate) fn small_log_det_spd(k: usize, entry: impl Fn(usize, usize) -> f64) -> Option<f64> {
-    let log_det = |diagonal: &mut dyn Iterator<Item = f64>| diagonal.map(|v| 2.0 * v.ln()).sum();
     if k == 3 {
         let c = Matrix3::from_fn(entry).cholesky()?;
-        Some(log_det(&mut c.l_dirty().diagonal().iter().copied()))
+        Some(c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum())
     } else {
         let c = DMatrix::from_fn(k, k, entry).cholesky()?;
-        Some(log_det(&mut c.l_dirty().diagonal().iter().copied()))
+        Some(c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum())
     }
 }
 
