@@ -19,10 +19,16 @@
 //! A box's reference is found in two stages, always the same: the design over the random
 //! pool alone, to a tenth of the tolerance, then that design, mixed with the plan's
 //! poses by the best uniform share, continued over the pool and the plan to the
-//! tolerance. The first stage depends on the robot alone, and a
-//! [`crate::design::ReferenceStore`] (`DesignHooks::store`) may keep it between calls,
-//! by a key hashed from its candidates' factors bit for bit: with or without the store,
-//! the numbers are the same (docs/theory.md §7).
+//! tolerance. The first stage depends on the robot alone; the second on the robot and
+//! the plan; a `--candidates` pool's design on the robot and the pool. A
+//! [`crate::design::ReferenceStore`] (`DesignHooks::store`) may keep each of them
+//! between calls, by a key hashed from its candidates' factors bit for bit, so that
+//! `evaluate` of the plan `plan` wrote reads its reference rather than recomputing it.
+//! A kept design (the second stage's, a pool's) is always taken through one more
+//! iteration from its weights, whether they were just computed or read: that iteration
+//! recomputes the information, log det and every candidate's variance (the certificate)
+//! from the weights, so with or without the store the numbers are the same to the bit
+//! (docs/theory.md §7).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -143,28 +149,28 @@ pub(crate) fn pool_efficiency<M: CalibrationModel + ?Sized>(
                 .into_iter()
                 .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
                 .collect();
-            (approximate_design_with(&f, &options, hooks)?, BoundKind::Certified)
+            (kept_design(&f, &options, hooks, |_| Ok(None))?, BoundKind::Certified)
         }
         None => {
             let random = random_pool(model, REFERENCE_POOL, seed)?;
             let mut f: Vec<DMatrix<f64>> = factors(model, &random, noise).into_iter().flatten().collect();
-            // The first stage to a tenth of the tolerance: kept in the store, it leaves
-            // the second a few iterations (on the UR5, 257 then 4 instead of 31 then 14).
-            let tight = PoolOptions {
-                tolerance: options.tolerance / 10.0,
-                ..options
-            };
-            let start = pool_design(&f, &tight, hooks)?;
+            let pooled = f.len();
             let sample = Plan::from_flat(model.dof(), plan_sample(plan))?;
             f.extend(factors(model, &sample, noise).into_iter().flatten());
-            let weights = match start {
-                Some(w) => mixed_start(&f, w),
-                None => vec![1.0; f.len()],
-            };
-            (
-                approximate_design_from(&f, Some(&weights), &options, hooks)?,
-                BoundKind::Estimated,
-            )
+            let second = kept_design(&f, &options, hooks, |f| {
+                // The first stage to a tenth of the tolerance: kept in the store, it
+                // leaves the second a few iterations (on the UR5, 257 then 4 instead
+                // of 31 then 14).
+                let tight = PoolOptions {
+                    tolerance: options.tolerance / 10.0,
+                    ..options
+                };
+                Ok(Some(match pool_design(&f[..pooled], &tight, hooks)? {
+                    Some(w) => mixed_start(f, w),
+                    None => vec![1.0; f.len()],
+                }))
+            })?;
+            (second, BoundKind::Estimated)
         }
     };
     let per_pose = |ld: f64| ld - p as f64 * (plan.m() as f64).ln();
@@ -194,7 +200,11 @@ fn mixed_start(factors: &[DMatrix<f64>], w: Vec<f64>) -> Vec<f64> {
     let information = |range: std::ops::Range<usize>, weight: &dyn Fn(usize) -> f64| {
         let mut m = DMatrix::zeros(p, p);
         for c in range {
-            m += factors[c].tr_mul(&factors[c]) * weight(c);
+            // The pool's design has a small support: the rest adds nothing.
+            let w = weight(c);
+            if w > 0.0 {
+                m += factors[c].tr_mul(&factors[c]) * w;
+            }
         }
         m
     };
@@ -233,26 +243,34 @@ fn mixed_start(factors: &[DMatrix<f64>], w: Vec<f64>) -> Vec<f64> {
 
 /// The version of the reference design's algorithm, in the store's keys: a change to
 /// `design::pool`'s approximate design must change it.
-const REFERENCE_VERSION: u64 = 1;
+const REFERENCE_VERSION: u64 = 2;
 
 /// The store's key of the approximate design over `factors` under `options`: two
 /// SipHash digests of the factors' shapes and bits, the options and
 /// [`REFERENCE_VERSION`].
 fn reference_key(factors: &[DMatrix<f64>], options: &PoolOptions) -> u128 {
     use std::hash::{Hash, Hasher};
-    let digest = |salt: u64| {
+    let mut digests = [0x6172_6d63_616c_u64, 0x7265_6665_7265].map(|salt| {
         let mut h = std::hash::DefaultHasher::new();
         (salt, REFERENCE_VERSION, env!("CARGO_PKG_VERSION")).hash(&mut h);
         (options.tolerance.to_bits(), options.max_iterations, factors.len()).hash(&mut h);
-        for f in factors {
-            (f.nrows(), f.ncols()).hash(&mut h);
-            for v in f.iter() {
-                v.to_bits().hash(&mut h);
-            }
+        h
+    });
+    // Each factor's bits in one write to each digest (a write per number took 6 % of
+    // `evaluate`).
+    let mut bytes = Vec::new();
+    for f in factors {
+        bytes.clear();
+        for v in f.as_slice() {
+            bytes.extend_from_slice(&v.to_bits().to_le_bytes());
         }
-        h.finish()
-    };
-    (u128::from(digest(0x6172_6d63_616c)) << 64) | u128::from(digest(0x7265_6665_7265))
+        for h in &mut digests {
+            (f.nrows(), f.ncols()).hash(h);
+            h.write(&bytes);
+        }
+    }
+    let [a, b] = digests.map(|h| h.finish());
+    (u128::from(a) << 64) | u128::from(b)
 }
 
 /// The weights of the approximate design over the random pool's `factors` (the first
@@ -271,6 +289,45 @@ fn pool_design(factors: &[DMatrix<f64>], options: &PoolOptions, hooks: &DesignHo
         store.save(key, &d.weights);
     }
     Ok(design.map(|d| d.weights))
+}
+
+/// The approximate design over `factors` under `options` (module docs), its weights
+/// kept in the hooks' store: read from it when it has them, else found from the
+/// weights `start` gives (`None`: uniform ones) and kept. Either way the design
+/// returned is one more iteration from those weights (and is therefore the same to the
+/// bit with or without the store, and whether or not it held them). `None` when the
+/// factors do not identify the set.
+pub(crate) fn kept_design(
+    factors: &[DMatrix<f64>],
+    options: &PoolOptions,
+    hooks: &DesignHooks,
+    start: impl FnOnce(&[DMatrix<f64>]) -> Result<Option<Vec<f64>>>,
+) -> Result<Option<ApproximateDesign>> {
+    let key = hooks.store.map(|_| reference_key(factors, options));
+    let kept = hooks
+        .store
+        .zip(key)
+        .and_then(|(store, key)| store.load(key))
+        .filter(|w| w.len() == factors.len());
+    let weights = match kept {
+        Some(w) => w,
+        None => {
+            let start = start(factors)?;
+            let Some(design) = approximate_design_from(factors, start.as_deref(), options, hooks)? else {
+                return Ok(None);
+            };
+            if let Some((store, key)) = hooks.store.zip(key) {
+                store.save(key, &design.weights);
+            }
+            design.weights
+        }
+    };
+    // The last iteration reports no progress: the design's own run already reached 1.
+    let quiet = DesignHooks {
+        progress: None,
+        ..*hooks
+    };
+    approximate_design_from(factors, Some(&weights), options, &quiet)
 }
 
 /// The Hadamard-relative D-efficiency (det G/mⁿ)^{1/n} of a planar arm's plan.

@@ -12,14 +12,14 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use serde_json::Value;
 
-use super::efficiency::{planar_efficiency, pool_efficiency, BoundKind, Efficiency};
+use super::efficiency::{kept_design, planar_efficiency, pool_efficiency, BoundKind, Efficiency};
 use super::identified::{factors, identified_set, random_pool, IDENTIFIABILITY_SEED};
 use super::json::to_value;
 use super::noise::optional_sigma;
 use super::prediction::{predict, PredictedDocument, Prediction};
 use crate::design::exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
 use crate::design::options::{CancelFlag, ProgressHook};
-use crate::design::pool::{approximate_design_with, select_from_pool, PoolOptions};
+use crate::design::pool::{select_from_pool, PoolOptions};
 use crate::design::refine::{refine, RefineCriterion, RefineOptions};
 use crate::design::{
     design_for_test_poses, design_with, poses_for_target_with, AccuracyTarget, DesignHooks, DesignOptions,
@@ -315,13 +315,15 @@ fn design_model(
                 .into_iter()
                 .map(|f| f.unwrap_or_else(|| DMatrix::zeros(model.obs_dim(), p)))
                 .collect();
-            let approx = approximate_design_with(
+            // Kept in the store, as `evaluate --candidates` reads it (the same design).
+            let approx = kept_design(
                 &f,
                 &pool_options,
                 &DesignHooks {
                     progress: Some(&pool_progress),
                     ..*hooks
                 },
+                |_| Ok(None),
             )?;
             let sel = select_from_pool(&f, m, approx.as_ref(), &pool_options)?.ok_or(Error::Infeasible(
                 Infeasibility::Pool {
@@ -395,6 +397,7 @@ fn design_model(
     if cancel.is_set() {
         return Err(Error::Cancelled);
     }
+    let plan = as_written(robot, plan);
     if let Some(verdict) = rank_deficiency(&model, &plan, &vec![0.0; p], Some(&noise)) {
         return Err(Error::RankDeficient(Box::new(verdict)));
     }
@@ -427,6 +430,30 @@ fn design_model(
         designed: None,
         prediction: None,
     })
+}
+
+/// The plan as its file reads back: the poses through the robot's readings and back
+/// ([`Robot::plan_rows`], [`Robot::plan_from_rows`]; a file writes every digit of a
+/// reading) until they no longer change, at most four times (radians → degrees →
+/// radians settles in two). What `plan` reports is then what `evaluate` computes from
+/// the file, to the bit, and `evaluate` finds the reference design `plan` kept.
+fn as_written(robot: &Robot, plan: Plan) -> Plan {
+    let mut plan = plan;
+    for _ in 0..4 {
+        let Ok(back) = robot.plan_from_rows(&robot.plan_rows(&plan).concat()) else {
+            break;
+        };
+        let same = back
+            .as_flat()
+            .iter()
+            .zip(plan.as_flat())
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        plan = back;
+        if same {
+            break;
+        }
+    }
+    plan
 }
 
 /// Most plans designed in one search for a target.

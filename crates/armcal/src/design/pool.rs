@@ -212,7 +212,8 @@ pub fn approximate_design_with(
 /// [`approximate_design_with`] from the weights `start` (one per factor, ≥ 0, not all
 /// zero; normalized here) instead of uniform ones: a design over a pool continued over
 /// the pool and more candidates (the new ones at weight 0). It returns at the first
-/// iteration when `start` already meets the tolerance over every candidate. A `start`
+/// iteration when `start` already meets the tolerance over every candidate, checked
+/// without building the iteration's stack (`optimal_at`). A `start`
 /// of the wrong length, or without a positive weight, starts from uniform weights.
 pub fn approximate_design_from(
     factors: &[DMatrix<f64>],
@@ -229,6 +230,12 @@ pub fn approximate_design_from(
         return Ok(None);
     };
     let pf = p as f64;
+    let tolerated = pf * (1.0 + options.tolerance);
+    if let Some(w) = start.and_then(|s| normalized(s, n)) {
+        if let Some(done) = optimal_at(factors, w, tolerated) {
+            return Ok(Some(done));
+        }
+    }
     let mut stack = DMatrix::zeros(n, p * p);
     for (c, f) in factors.iter().enumerate() {
         let a = f.transpose() * f;
@@ -237,18 +244,13 @@ pub fn approximate_design_from(
             .copy_from(&nalgebra::RowDVector::from_row_slice(a.as_slice()));
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(EXCHANGE_SEED);
-    let mut w = DVector::from_element(n, 1.0 / n as f64);
-    if let Some(start) = start.filter(|s| s.len() == n && s.iter().all(|&v| v >= 0.0 && v.is_finite())) {
-        let total: f64 = start.iter().sum();
-        if total > 0.0 {
-            w = DVector::from_iterator(n, start.iter().map(|&v| v / total));
-        }
-    }
+    let mut w = start
+        .and_then(|s| normalized(s, n))
+        .map_or_else(|| DVector::from_element(n, 1.0 / n as f64), DVector::from_vec);
     let mut iterations = 0;
     // Candidates still considered, and whether the screening below may remove more.
     let mut active = vec![true; n];
     let mut screening = true;
-    let tolerated = pf * (1.0 + options.tolerance);
     let mut last_log_det = f64::NEG_INFINITY;
     loop {
         if cancel.is_set() {
@@ -396,6 +398,55 @@ pub fn approximate_design_from(
         let total = w.sum();
         w /= total;
     }
+}
+
+/// `start` divided by its sum, when it has `n` finite weights ≥ 0 and a positive sum.
+fn normalized(start: &[f64], n: usize) -> Option<Vec<f64>> {
+    if start.len() != n || !start.iter().all(|&v| v >= 0.0 && v.is_finite()) {
+        return None;
+    }
+    let total: f64 = start.iter().sum();
+    (total > 0.0).then(|| start.iter().map(|&v| v / total).collect())
+}
+
+/// The design of weights `w` when it is already optimal to the tolerance, max_c d(c, w)
+/// ≤ `tolerated` (the stop of [`approximate_design_from`], found without its p² × N
+/// stack of the candidates' A_c): M = Σ_{w_c > 0} w_c·F_cᵀF_c over the support (one
+/// product of the rows √w_c·F_c), M = L·Lᵀ, and d(c, w) = tr(M⁻¹F_cᵀF_c) = ‖L⁻¹F_cᵀ‖²_F
+/// from one triangular solve with every candidate's rows (p² flops a row, 8·p·N·k bytes
+/// rather than 8·p²·N). `None` when M is singular or some candidate's variance exceeds
+/// the tolerance.
+fn optimal_at(factors: &[DMatrix<f64>], w: Vec<f64>, tolerated: f64) -> Option<ApproximateDesign> {
+    let p = factors.first()?.ncols();
+    let support: Vec<usize> = (0..factors.len()).filter(|&c| w[c] > 0.0).collect();
+    let rows: usize = support.iter().map(|&c| factors[c].nrows()).sum();
+    let mut weighted = DMatrix::zeros(rows, p);
+    let mut r = 0;
+    for &c in &support {
+        let f = &factors[c];
+        weighted.rows_mut(r, f.nrows()).copy_from(&(f * w[c].sqrt()));
+        r += f.nrows();
+    }
+    let l = weighted.tr_mul(&weighted).cholesky()?.unpack();
+    let u = l.solve_lower_triangular(&stacked(factors))?;
+    let mut max_d = 0.0f64;
+    let mut col = 0;
+    for f in factors {
+        let d: f64 = u.columns(col, f.nrows()).iter().map(|v| v * v).sum();
+        max_d = max_d.max(d);
+        col += f.nrows();
+    }
+    if !(max_d <= tolerated) {
+        return None;
+    }
+    let pf = p as f64;
+    Some(ApproximateDesign {
+        weights: w,
+        log_det: l.diagonal().iter().map(|v| 2.0 * v.ln()).sum(),
+        max_variance: max_d,
+        efficiency: pf / max_d,
+        iterations: 1,
+    })
 }
 
 /// Fisher–Yates on a ChaCha8 stream.

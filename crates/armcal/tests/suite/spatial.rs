@@ -1175,12 +1175,14 @@ impl armcal::design::ReferenceStore for MemoryStore {
     }
 }
 
-/// The box reference's first stage is kept in a store and read back (once saved, then
-/// only loaded), in memory and in files; with or without a store, for a plan at the
-/// stored design or another, `evaluate` gives the same document, bit for bit. Another
-/// σ is another key.
+/// The box reference's two stages and a pool's design are kept in a store and read
+/// back (each saved once, then only loaded), in memory and in files; with or without a
+/// store, for a plan at a stored design or another, `evaluate` gives the same document,
+/// bit for bit. Another σ is another key. `plan` keeps its plan's reference, and
+/// reports exactly what `evaluate` finds from its file, which then computes nothing.
 #[test]
 fn a_stored_reference_gives_the_same_numbers() {
+    use std::sync::atomic::Ordering::Relaxed;
     let robot = ur5("ur5.toml");
     let request = EvaluateRequest::default();
     let never = std::sync::atomic::AtomicBool::new(false);
@@ -1197,12 +1199,63 @@ fn a_stored_reference_gives_the_same_numbers() {
             }
         }
     }
-    use std::sync::atomic::Ordering::Relaxed;
-    assert_eq!(store.saves.load(Relaxed), 1);
-    assert_eq!(store.loads.load(Relaxed), 4);
+    // The first plan: both stages computed and saved; then read. The second: its own
+    // second stage, from the first stage read.
+    assert_eq!(store.saves.load(Relaxed), 3);
+    assert_eq!(store.loads.load(Relaxed), 6);
     let other = robot.with_sigma(0.5).unwrap();
     let plan = random_plan(&robot, 30, 3);
     armcal::commands::evaluate_stored(&other, &plan, &request, &never, Some(&store)).unwrap();
-    assert_eq!(store.saves.load(Relaxed), 2);
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    assert_eq!(store.saves.load(Relaxed), 5);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+
+    // A pool's design: the same with and without the store, saved once.
+    let pool = random_plan(&robot, 60, 9);
+    let with_pool = EvaluateRequest {
+        candidates: Some(pool.clone()),
+        ..EvaluateRequest::default()
+    };
+    let bare = armcal::commands::evaluate(&robot, &plan, &with_pool).unwrap().to_json();
+    for _ in 0..2 {
+        let kept = armcal::commands::evaluate_stored(&robot, &plan, &with_pool, &never, Some(&store)).unwrap();
+        assert_eq!(kept.to_json(), bare);
+    }
+    assert_eq!(store.saves.load(Relaxed), 6);
+
+    // `plan`, then `evaluate` of the file it writes: the same efficiency to the bit,
+    // from the reference `plan` kept (nothing more is saved).
+    for candidates in [None, Some(pool)] {
+        let plan_request = PlanRequest {
+            points: Some(30),
+            options: DesignOptions {
+                starts: 1,
+                seed: 5,
+                ..DesignOptions::default()
+            },
+            candidates: candidates.clone(),
+            ..PlanRequest::default()
+        };
+        let hooks = DesignHooks {
+            store: Some(&store),
+            ..DesignHooks::default()
+        };
+        let out = armcal::commands::plan(&robot, &plan_request, &hooks).unwrap();
+        let text = armcal::io::robot_plan_csv(&robot, &out.plan);
+        let back = armcal::io::parse_robot_plan(&text, Path::new("plan.csv"), &robot).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(back.as_flat()), bits(out.plan.as_flat()));
+        let saves = store.saves.load(Relaxed);
+        let eval = EvaluateRequest {
+            candidates,
+            seed: 5,
+            ..EvaluateRequest::default()
+        };
+        let doc = armcal::commands::evaluate_stored(&robot, &back, &eval, &never, Some(&store))
+            .unwrap()
+            .document();
+        assert_eq!(store.saves.load(Relaxed), saves);
+        let efficiency = out.efficiency.d_efficiency.unwrap();
+        assert_eq!(doc.d_efficiency.unwrap().to_bits(), efficiency.to_bits());
+        assert!(efficiency > 0.9 && efficiency <= 1.0 + 1e-12, "{efficiency}");
+    }
 }
