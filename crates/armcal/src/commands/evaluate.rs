@@ -235,12 +235,7 @@ pub(crate) fn equilibrated_condition<M: CalibrationModel + ?Sized>(
 
 /// (σ_max/σ_min)² of unit-column singular values (largest first); ∞ when singular.
 fn condition_of(sv: &[f64]) -> f64 {
-    let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
-    if smin > 0.0 {
-        (smax / smin).powi(2)
-    } else {
-        f64::INFINITY
-    }
+    crate::information::matrix::squared_condition(sv)
 }
 
 impl EvaluateOutcome {

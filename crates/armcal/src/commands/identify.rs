@@ -296,7 +296,10 @@ fn identify_inner(
                 method.to_string(),
                 robust,
                 None,
-                equilibrated_condition(&model, &data.plan, &noise, cancel)?,
+                match f.nominal_condition {
+                    Some(c) => c,
+                    None => equilibrated_condition(&model, &data.plan, &noise, cancel)?,
+                },
             )
         }
     };

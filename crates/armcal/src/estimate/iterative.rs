@@ -13,9 +13,9 @@ use crate::estimate::identification::{
     check_inputs, check_plausible, finish, Identification, IterativeOptions, Method, Termination, TerminationReport,
 };
 use crate::estimate::prior::Prior;
-use crate::information::matrix::{plan_factor, WhitenedSystem, CHUNK_POSES};
+use crate::information::matrix::{plan_factor, PlanFactor, WhitenedSystem, CHUNK_POSES};
 use crate::information::Covariance;
-use crate::linalg::LsAccumulator;
+use crate::linalg::{LsAccumulator, LsFactor};
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
@@ -35,12 +35,20 @@ pub struct Fit {
     /// The scale s = √(RSS_w/(m·d − p)) (σ̂ without a noise model; ≈ 1 with a right
     /// one); `None` without redundancy.
     pub sigma_hat: Option<f64>,
-    /// M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ at π̂, from the QR factor of the stacked rows.
+    /// M⁻¹ = (Σ J̃ᵢᵀJ̃ᵢ)⁻¹ at π̂, from the QR factor of the stacked rows of the last
+    /// Gauss–Newton step, whose linearisation point π̂ − δ differs from π̂ by that
+    /// converged step (max_j s_j·|δ_j| ≤ `step_tolerance`·L, 1.8·10⁻¹² L by default):
+    /// M⁻¹ then differs from its value at π̂ by O(‖δ‖), far below its own rounding.
     pub inverse_information: Option<DMatrix<f64>>,
     /// The covariance of π̂: s²·M⁻¹ (16).
     pub covariance: Option<DMatrix<f64>>,
     /// How the iteration ended.
     pub report: TerminationReport,
+    /// The squared condition number (σ_max/σ_min)² of the whitened Jacobian at the
+    /// nominal π = 0 with unit columns ([`PlanFactor::condition_number`]), read from the
+    /// first step's factor, which is the rank check's; `None` when the fit did not
+    /// compute it (a weighted fit, a prior's).
+    pub nominal_condition: Option<f64>,
 }
 
 /// Stacks the whitened rows of every pose at `params` ([`WhitenedSystem`]), each pose's
@@ -159,11 +167,44 @@ pub fn fit_with<M: CalibrationModel + ?Sized>(
 ) -> Result<Fit> {
     options.validate()?;
     check_lengths(model, plan, observations, weights)?;
-    let zero = vec![0.0; model.layout().len()];
-    if let Some(verdict) = plan_factor(model, plan, &zero, noise, cancel)?.deficiency(model) {
-        return Err(Error::RankDeficient(Box::new(verdict)));
+    if weights.is_some() {
+        // The rank is the plan's, whatever the weights (a zero weight is an outlier).
+        let zero = vec![0.0; model.layout().len()];
+        if let Some(verdict) = plan_factor(model, plan, &zero, noise, cancel)?.deficiency(model) {
+            return Err(Error::RankDeficient(Box::new(verdict)));
+        }
+        return gauss_newton(model, plan, observations, noise, weights, None, options, cancel, |_| {
+            Ok(())
+        });
     }
-    gauss_newton(model, plan, observations, noise, weights, None, options, cancel)
+    // Unweighted, the first step's rows are the plan's at π = 0: its factor gives the
+    // rank verdict and the condition number, without a pass of its own.
+    let mut nominal = None;
+    let mut fit = gauss_newton(
+        model,
+        plan,
+        observations,
+        noise,
+        None,
+        None,
+        options,
+        cancel,
+        |factor| {
+            let first = PlanFactor {
+                r: factor.r.clone(),
+                rows: factor.rows,
+                m: plan.m(),
+                singular_noise: false,
+            };
+            if let Some(verdict) = first.deficiency(model) {
+                return Err(Error::RankDeficient(Box::new(verdict)));
+            }
+            nominal = Some(first.condition_number());
+            Ok(())
+        },
+    )?;
+    fit.nominal_condition = nominal;
+    Ok(fit)
 }
 
 /// The maximum a posteriori fit under a zero-mean Gaussian `prior` (`estimate::prior`,
@@ -192,24 +233,49 @@ pub fn fit_map_with<M: CalibrationModel + ?Sized>(
             return Err(Error::RankDeficient(Box::new(verdict)));
         }
     }
-    gauss_newton(model, plan, observations, noise, None, Some(prior), options, cancel)
+    gauss_newton(
+        model,
+        plan,
+        observations,
+        noise,
+        None,
+        Some(prior),
+        options,
+        cancel,
+        |_| Ok(()),
+    )
 }
 
-/// The Gauss–Newton iteration alone (no rank verdict, no covariance) from `start` (the
-/// nominal π = 0 when `None`): π̂ and how the iteration ended, for callers that have
-/// checked the shapes, the options and the rank already (a Monte Carlo trial, whose
-/// plan was checked once).
-pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
-    model: &M,
-    plan: &Plan,
-    observations: &[f64],
-    noise: Option<&ObservationNoise>,
-    weights: Option<&[f64]>,
+/// What a Gauss–Newton iteration solves: the model, the plan and its observations, the
+/// noise model, the weights and the prior.
+struct System<'a, M: CalibrationModel + ?Sized> {
+    model: &'a M,
+    plan: &'a Plan,
+    observations: &'a [f64],
+    noise: Option<&'a ObservationNoise>,
+    weights: Option<&'a [f64]>,
+    prior: Option<&'a Prior>,
+}
+
+/// Gauss–Newton from `start` (π = 0 when `None`): each step δ = R⁻¹c from the QR factor
+/// of the whitened rows at π, until max_j s_j·|δ_j| ≤ `step_tolerance`·L. `first` sees
+/// the first step's factor (its error ends the iteration). π̂, how it ended, and the
+/// last step's factor (at π̂ − δ, the converged last step).
+fn newton<M: CalibrationModel + ?Sized>(
+    system: &System<'_, M>,
     options: &IterativeOptions,
     start: Option<&[f64]>,
-    prior: Option<&Prior>,
     cancel: &AtomicBool,
-) -> Result<(Vec<f64>, TerminationReport)> {
+    first: impl FnOnce(&LsFactor<f64>) -> Result<()>,
+) -> Result<(Vec<f64>, TerminationReport, LsFactor<f64>)> {
+    let System {
+        model,
+        plan,
+        observations,
+        noise,
+        weights,
+        prior,
+    } = *system;
     let scales = model.scales();
     let p = scales.len();
     let mut params = start.map_or_else(|| vec![0.0; p], <[f64]>::to_vec);
@@ -220,8 +286,13 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
         final_step: f64::INFINITY,
         rss: f64::INFINITY,
     };
+    let mut first = Some(first);
+    let mut last = None;
     for it in 1..=options.max_iterations {
         let factor = stacked(model, plan, &params, Some(observations), noise, weights, prior, cancel)?;
+        if let Some(check) = first.take() {
+            check(&factor)?;
+        }
         report.iterations = it;
         report.rss = factor.rss;
         let Some(step) = factor.solve().filter(|s| s.iter().all(|v| v.is_finite())) else {
@@ -233,15 +304,16 @@ pub(crate) fn iterate<M: CalibrationModel + ?Sized>(
             *a += dv;
         }
         report.final_step = size;
+        last = Some(factor);
         if size <= tolerance {
             report.termination = Termination::Converged;
             break;
         }
     }
-    if !report.was_successful() {
-        return Err(Error::NotConverged(Box::new(report)));
+    match last {
+        Some(factor) if report.was_successful() => Ok((params, report, factor)),
+        _ => Err(Error::NotConverged(Box::new(report))),
     }
-    Ok((params, report))
 }
 
 /// The iteration of [`fit`], for callers that have checked the shapes, the options and
@@ -255,12 +327,22 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     prior: Option<&Prior>,
     options: &IterativeOptions,
     cancel: &AtomicBool,
+    first: impl FnOnce(&LsFactor<f64>) -> Result<()>,
 ) -> Result<Fit> {
     let d = model.obs_dim();
     let m = plan.m();
-    let (params, report) = iterate(model, plan, observations, noise, weights, options, None, prior, cancel)?;
+    let system = System {
+        model,
+        plan,
+        observations,
+        noise,
+        weights,
+        prior,
+    };
+    let (params, report, last) = newton(&system, options, None, cancel, first)?;
     let p = params.len();
-    let inverse_information = stacked(model, plan, &params, None, noise, weights, prior, cancel)?.inverse_gram();
+    // The last step's factor, at π̂ less that converged step (`Fit::inverse_information`).
+    let inverse_information = last.inverse_gram();
     let mut residuals = vec![0.0; m * d];
     let mut f = vec![0.0; d];
     for (i, q) in plan.poses().enumerate() {
@@ -286,6 +368,7 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
             covariance: inverse_information.clone(),
             inverse_information,
             report,
+            nominal_condition: None,
         });
     }
     let sigma_hat = dof.map(|v| (report.rss / v as f64).sqrt());
@@ -299,6 +382,7 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
         inverse_information,
         covariance,
         report,
+        nominal_condition: None,
     })
 }
 
@@ -322,6 +406,7 @@ pub fn identify_iterative(arm: &PlanarArm, data: &Measurements, options: &Iterat
         None,
         options,
         &AtomicBool::new(false),
+        |_| Ok(()),
     )?;
     let errors = arm.errors_from_params(&fit.params);
     check_plausible(arm, errors.dl.iter().copied())?;

@@ -213,7 +213,7 @@ pub(crate) fn iterate_preconditioned<M: CalibrationModel + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimate::iterative::iterate;
+    use crate::estimate::iterative::fit;
     use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
@@ -261,18 +261,7 @@ mod tests {
                         y.push(f[0] + l[(0, 0)] * e[0]);
                         y.push(f[1] + l[(1, 0)] * e[0] + l[(1, 1)] * e[1]);
                     }
-                    let (nominal, _) = iterate(
-                        &arm,
-                        &plan,
-                        &y,
-                        Some(&noise),
-                        None,
-                        &options,
-                        None,
-                        None,
-                        &std::sync::atomic::AtomicBool::new(false),
-                    )
-                    .unwrap();
+                    let nominal = fit(&arm, &plan, &y, Some(&noise), None, &options).unwrap().params;
                     let (trial, report) =
                         iterate_preconditioned(&arm, &plan, &y, Some(&noise), &options, &truth, &pre).unwrap();
                     assert!(report.was_successful());

@@ -281,6 +281,13 @@ impl PlanFactor {
         sv
     }
 
+    /// The squared condition number (σ_max/σ_min)² of W·D⁻¹ (unit columns,
+    /// [`PlanFactor::unit_column_singular_values`]), the condition of the equilibrated
+    /// information matrix; ∞ when singular.
+    pub fn condition_number(&self) -> f64 {
+        squared_condition(&self.unit_column_singular_values())
+    }
+
     /// The rank verdict of [`rank_deficiency`] read from the factor.
     pub fn deficiency<M: CalibrationModel + ?Sized>(&self, model: &M) -> Option<RankDeficiency> {
         let layout = model.layout();
@@ -291,6 +298,17 @@ impl PlanFactor {
             r.column_mut(j).scale_mut(*s);
         }
         deficiency_of(r, self.rows, self.m, &layout.names())
+    }
+}
+
+/// (σ_max/σ_min)² of singular values sorted largest first; ∞ when the last is 0 (or
+/// there are none).
+pub fn squared_condition(sv: &[f64]) -> f64 {
+    let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
+    if smin > 0.0 {
+        (smax / smin).powi(2)
+    } else {
+        f64::INFINITY
     }
 }
 
