@@ -91,6 +91,16 @@ impl<T: ComplexField<RealField = f64>> LsAccumulator<T> {
         }
     }
 
+    /// Adds the rows of another problem through its factor: min ‖A₂x − y₂‖² =
+    /// ‖R₂x − c₂‖² + rss₂, so R₂'s rows are pushed with c₂, and its rss and row count
+    /// are added (a tall problem factored in pieces, the pieces joined in order).
+    pub fn push_factor(&mut self, f: &LsFactor<T>) {
+        let rows = self.rows + f.rows;
+        self.push_rows(f.r.as_view(), f.c.as_view());
+        self.rows = rows;
+        self.rss += f.rss;
+    }
+
     fn flush(&mut self) {
         if self.filled == 0 {
             return;
@@ -305,5 +315,40 @@ mod tests {
         assert!((gram(&blocks.r) - gram(&one.r)).abs().max() < 1e-10 * gram(&one.r).abs().max());
         assert!((blocks.rss - one.rss).abs() < 1e-10 * one.rss);
         assert!((blocks.c.norm() - one.c.norm()).abs() < 1e-10 * one.c.norm());
+    }
+
+    /// A tall problem factored in pieces (of 1 to 700 rows, one of them fewer rows than
+    /// unknowns), the pieces' factors joined in order, is the problem factored whole:
+    /// the same rows, solution, RᵀR and residual sum of squares, to rounding, and the
+    /// solution against the normal equations' (a reference from the formula).
+    #[test]
+    fn factors_of_pieces_join_into_the_factor_of_the_whole() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (p, rows) = (7, 1800);
+        let a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
+        let y = DVector::from_fn(rows, |_, _| rng.random_range(-1.0f64..1.0));
+        let mut whole = LsAccumulator::<f64>::new(p);
+        whole.push_rows(a.as_view(), y.as_view());
+        let whole = whole.finish();
+        let mut joined = LsAccumulator::<f64>::new(p);
+        let mut at = 0;
+        for size in [700, 3, 541, 1, 555] {
+            let mut piece = LsAccumulator::<f64>::with_rows_hint(p, size);
+            piece.push_rows(a.rows(at, size), y.rows(at, size));
+            joined.push_factor(&piece.finish());
+            at += size;
+        }
+        assert_eq!(at, rows);
+        let joined = joined.finish();
+        assert_eq!(joined.rows, rows);
+        let gram = |r: &DMatrix<f64>| r.tr_mul(r);
+        assert!((gram(&joined.r) - gram(&whole.r)).abs().max() < 1e-10 * gram(&whole.r).abs().max());
+        assert!((joined.rss - whole.rss).abs() < 1e-10 * whole.rss);
+        let normal = a.tr_mul(&a).cholesky().unwrap().solve(&a.tr_mul(&y));
+        let x = joined.solve().unwrap();
+        assert!((&x - &whole.solve().unwrap()).norm() < 1e-12 * x.norm());
+        assert!((&x - &normal).norm() < 1e-10 * x.norm());
+        let rss = (&a * &x - &y).norm_squared();
+        assert!((joined.rss - rss).abs() < 1e-10 * rss);
     }
 }

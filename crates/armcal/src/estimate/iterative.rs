@@ -53,7 +53,11 @@ pub struct Fit {
 
 /// Stacks the whitened rows of every pose at `params` ([`WhitenedSystem`]), each pose's
 /// rows weighted by √w_i, with its whitened residual when `observations` are given, and
-/// factors them by QR.
+/// factors them by QR. A plan of more than [`CHUNK_POSES`] poses is factored a chunk at
+/// a time, the chunks in parallel (each its own QR factor), and the chunks' factors
+/// are then joined in the plan's order ([`LsAccumulator::push_factor`]): the chunks and
+/// the order are fixed by the plan alone, so the factor is the same bit for bit
+/// whatever the number of threads.
 fn stacked<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
@@ -64,15 +68,15 @@ fn stacked<M: CalibrationModel + ?Sized>(
     prior: Option<&Prior>,
     cancel: &AtomicBool,
 ) -> Result<crate::linalg::LsFactor<f64>> {
+    use rayon::prelude::*;
     let d = model.obs_dim();
     let p = params.len();
     let m = plan.m();
-    let rows = d * m;
-    // A chunk of poses at a time: memory O(chunk·d·p + p²), whatever m.
+    // A chunk of poses at a time: memory O(chunk·d·p + p²) a thread, whatever m.
     let chunk = CHUNK_POSES.min(m).max(1);
-    let mut system = WhitenedSystem::new(chunk * d, p);
-    let mut acc = LsAccumulator::<f64>::with_rows_hint(p, rows);
-    for start in (0..m).step_by(chunk) {
+    let starts: Vec<usize> = (0..m).step_by(chunk).collect();
+    // The rows of the chunk from `start`, in an accumulator of their own.
+    let rows_of = |system: &mut WhitenedSystem, start: usize| -> Result<LsAccumulator<f64>> {
         if cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
         }
@@ -86,12 +90,62 @@ fn stacked<M: CalibrationModel + ?Sized>(
                 system.residual[local] *= s;
             }
         }
+        let mut acc = LsAccumulator::<f64>::with_rows_hint(p, k * d);
         acc.push_rows(system.jacobian.rows(0, k * d), system.residual.rows(0, k * d));
-    }
+        Ok(acc)
+    };
+    let mut acc = if starts.len() == 1 {
+        rows_of(&mut WhitenedSystem::new(chunk * d, p), 0)?
+    } else {
+        let pieces: Vec<crate::linalg::LsFactor<f64>> = starts
+            .par_iter()
+            .map_init(
+                || WhitenedSystem::new(chunk * d, p),
+                |system, &start| rows_of(system, start).map(LsAccumulator::finish),
+            )
+            .collect::<Result<_>>()?;
+        let mut acc = LsAccumulator::<f64>::with_rows_hint(p, (pieces.len() + 1) * p);
+        for piece in &pieces {
+            acc.push_factor(piece);
+        }
+        acc
+    };
     if let Some(prior) = prior {
         prior.push_rows(params, &mut acc);
     }
     Ok(acc.finish())
+}
+
+/// The residuals y_i ⊖ f(q_i, π) of every pose, m·d values pose by pose (not whitened):
+/// a chunk of [`CHUNK_POSES`] poses at a time, the chunks in parallel (each pose's
+/// residual is its own, so they are the same whatever the number of threads); stopped
+/// with [`Error::Cancelled`] within a chunk once `cancel` is set.
+pub(crate) fn residuals_of<M: CalibrationModel + ?Sized>(
+    model: &M,
+    plan: &Plan,
+    observations: &[f64],
+    params: &[f64],
+    cancel: &AtomicBool,
+) -> Result<Vec<f64>> {
+    use rayon::prelude::*;
+    let d = model.obs_dim().max(1);
+    let mut residuals = vec![0.0; plan.m() * d];
+    residuals
+        .par_chunks_mut(CHUNK_POSES * d)
+        .enumerate()
+        .try_for_each(|(c, out)| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            let mut f = vec![0.0; d];
+            for (local, r) in out.chunks_exact_mut(d).enumerate() {
+                let i = c * CHUNK_POSES + local;
+                model.predict(plan.pose(i), params, &mut f);
+                model.residual(&observations[i * d..(i + 1) * d], &f, r);
+            }
+            Ok(())
+        })?;
+    Ok(residuals)
 }
 
 /// Checks the shapes handed to a generic algorithm: n angles per pose, m·d
@@ -343,19 +397,7 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     let p = params.len();
     // The last step's factor, at π̂ less that converged step (`Fit::inverse_information`).
     let inverse_information = last.inverse_gram();
-    let mut residuals = vec![0.0; m * d];
-    let mut f = vec![0.0; d];
-    for (i, q) in plan.poses().enumerate() {
-        if i % CHUNK_POSES == 0 && cancel.load(Ordering::Relaxed) {
-            return Err(Error::Cancelled);
-        }
-        model.predict(q, &params, &mut f);
-        model.residual(
-            &observations[i * d..(i + 1) * d],
-            &f,
-            &mut residuals[i * d..(i + 1) * d],
-        );
-    }
+    let residuals = residuals_of(model, plan, observations, &params, cancel)?;
     let rss = residuals.iter().map(|r| r * r).sum();
     let dof = (m * d).checked_sub(p).filter(|&v| v > 0);
     if prior.is_some() {

@@ -13,9 +13,9 @@
 //!   noise model, and `sigma_hat` = `sigma_scale`·σ in the length unit. Without any σ
 //!   the residuals are not whitened and σ̂ = √(Σ‖r_i‖²/(d·m − p)).
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::{Measurements, Plan};
@@ -81,18 +81,7 @@ pub fn residuals_with(
     params: &[f64],
     cancel: &AtomicBool,
 ) -> Result<Vec<f64>> {
-    let d = model.obs_dim();
-    let (mut f, mut r) = (vec![0.0; d], vec![0.0; d]);
-    let mut out = Vec::with_capacity(data.observations.len());
-    for (i, q) in data.plan.poses().enumerate() {
-        if i % 4096 == 0 && cancel.load(Ordering::Relaxed) {
-            return Err(Error::Cancelled);
-        }
-        model.predict(q, params, &mut f);
-        model.residual(data.observation(i), &f, &mut r);
-        out.extend_from_slice(&r);
-    }
-    Ok(out)
+    crate::estimate::iterative::residuals_of(model, &data.plan, &data.observations, params, cancel)
 }
 
 /// The RMS and the largest position residual of the observed points of `residuals`.

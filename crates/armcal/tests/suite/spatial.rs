@@ -1259,3 +1259,67 @@ fn a_stored_reference_gives_the_same_numbers() {
         assert!(efficiency > 0.9 && efficiency <= 1.0 + 1e-12, "{efficiency}");
     }
 }
+
+/// A plan of more poses than one chunk (2·4096 + 500 UR5 poses): Gauss–Newton factors
+/// its chunks in parallel and joins them in order. Noise-free, it recovers the truth
+/// to 1e-9 (length unit); with noise, the fit is the same bit for bit under one thread
+/// and three, and its covariance is σ²·(JᵀJ)⁻¹ at π̂ from the normal equations summed
+/// directly (a reference from the formula), to 1e-9.
+#[test]
+fn a_fit_in_parallel_chunks_is_exact_and_the_same_whatever_the_threads() {
+    use armcal::estimate::identification::IterativeOptions;
+    use armcal::model::subset::Subset;
+    let robot = ur5("ur5.toml");
+    let a = arm(&robot);
+    let set = identified_set(&robot, 2011).unwrap();
+    let truth = random_truth(&robot, &set.kept, 12);
+    let plan = random_plan(&robot, 2 * 4096 + 500, 13);
+    let model = Subset {
+        model: a,
+        kept: set.kept.clone(),
+    };
+    let sd = sigma(&robot);
+    let noise = robot.noise(sd);
+    let fit_in = |threads: usize, data: &Measurements| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            armcal::estimate::iterative::fit(
+                &model,
+                &data.plan,
+                &data.observations,
+                Some(&noise),
+                None,
+                &IterativeOptions::default(),
+            )
+            .unwrap()
+        })
+    };
+    let exact = synth(&robot, &plan, &truth, 0.0, 1);
+    let fit = fit_in(2, &exact);
+    let scales = a.scales();
+    for (i, &k) in set.kept.iter().enumerate() {
+        let gap = (fit.params[i] - truth[k]).abs() * scales[k];
+        assert!(gap < 1e-9 * a.length_scale(), "{}: {gap:e}", a.param_names()[k]);
+    }
+    let noisy = synth(&robot, &plan, &truth, sd, 2);
+    let one = fit_in(1, &noisy);
+    let three = fit_in(3, &noisy);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&one.params), bits(&three.params));
+    let (c1, c3) = (one.covariance.unwrap(), three.covariance.unwrap());
+    assert_eq!(bits(c1.as_slice()), bits(c3.as_slice()));
+    let p = set.kept.len();
+    let mut gram = DMatrix::zeros(p, p);
+    let mut j = DMatrix::zeros(3, p);
+    for q in plan.poses() {
+        model.param_jacobian(q, &one.params, j.as_view_mut());
+        gram += j.tr_mul(&j);
+    }
+    let reference = gram.cholesky().unwrap().inverse() * (sd * sd);
+    let s = one.sigma_hat.unwrap();
+    let worst = (0..p)
+        .flat_map(|r| (0..p).map(move |c| (r, c)))
+        .map(|(r, c)| (c1[(r, c)] / (s * s) - reference[(r, c)]).abs() / (reference[(r, r)] * reference[(c, c)]).sqrt())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst:e}");
+}
