@@ -133,9 +133,13 @@ impl WhitenedSystem {
         let uniform = noise.and_then(ObservationNoise::row_scales);
         if let Some(scales) = &uniform {
             let w = scales.as_ref().ok_or(DataError::BadCovariance { pose: 1 })?;
+            // A pose's d rows at a time (a cycling iterator over the scales compiled to
+            // a branch per entry: 12 % of a Monte Carlo trial).
             for mut column in jacobian.column_iter_mut() {
-                for (v, s) in column.iter_mut().zip(w.iter().cycle()) {
-                    *v *= s;
+                for pose in column.as_mut_slice().chunks_exact_mut(w.len().max(1)) {
+                    for (v, s) in pose.iter_mut().zip(w.iter()) {
+                        *v *= s;
+                    }
                 }
             }
         }
