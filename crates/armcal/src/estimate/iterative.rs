@@ -6,7 +6,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::{
@@ -49,71 +49,6 @@ pub struct Fit {
     /// first step's factor, which is the rank check's; `None` when the fit did not
     /// compute it (a weighted fit, a prior's).
     pub nominal_condition: Option<f64>,
-}
-
-/// Stacks the whitened rows of every pose at `params` ([`WhitenedSystem`]), each pose's
-/// rows weighted by √w_i, with its whitened residual when `observations` are given, and
-/// factors them by QR. A plan of more than [`CHUNK_POSES`] poses is factored a chunk at
-/// a time, the chunks in parallel (each its own QR factor), and the chunks' factors
-/// are then joined in the plan's order ([`LsAccumulator::push_factor`]): the chunks and
-/// the order are fixed by the plan alone, so the factor is the same bit for bit
-/// whatever the number of threads.
-fn stacked<M: CalibrationModel + ?Sized>(
-    model: &M,
-    plan: &Plan,
-    params: &[f64],
-    observations: Option<&[f64]>,
-    noise: Option<&ObservationNoise>,
-    weights: Option<&[f64]>,
-    prior: Option<&Prior>,
-    cancel: &AtomicBool,
-) -> Result<crate::linalg::LsFactor<f64>> {
-    use rayon::prelude::*;
-    let d = model.obs_dim();
-    let p = params.len();
-    let m = plan.m();
-    // A chunk of poses at a time: memory O(chunk·d·p + p²) a thread, whatever m.
-    let chunk = CHUNK_POSES.min(m).max(1);
-    let starts: Vec<usize> = (0..m).step_by(chunk).collect();
-    // The rows of the chunk from `start`, in an accumulator of their own.
-    let rows_of = |system: &mut WhitenedSystem, start: usize| -> Result<LsAccumulator<f64>> {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(Error::Cancelled);
-        }
-        let poses = start..(start + chunk).min(m);
-        let k = poses.len();
-        system.fill_poses(model, plan, poses, params, observations, noise)?;
-        if let Some(w) = weights {
-            for local in 0..k * d {
-                let s = w[start + local / d].sqrt();
-                system.jacobian.row_mut(local).scale_mut(s);
-                system.residual[local] *= s;
-            }
-        }
-        let mut acc = LsAccumulator::<f64>::with_rows_hint(p, k * d);
-        acc.push_rows(system.jacobian.rows(0, k * d), system.residual.rows(0, k * d));
-        Ok(acc)
-    };
-    let mut acc = if starts.len() == 1 {
-        rows_of(&mut WhitenedSystem::new(chunk * d, p), 0)?
-    } else {
-        let pieces: Vec<crate::linalg::LsFactor<f64>> = starts
-            .par_iter()
-            .map_init(
-                || WhitenedSystem::new(chunk * d, p),
-                |system, &start| rows_of(system, start).map(LsAccumulator::finish),
-            )
-            .collect::<Result<_>>()?;
-        let mut acc = LsAccumulator::<f64>::with_rows_hint(p, (pieces.len() + 1) * p);
-        for piece in &pieces {
-            acc.push_factor(piece);
-        }
-        acc
-    };
-    if let Some(prior) = prior {
-        prior.push_rows(params, &mut acc);
-    }
-    Ok(acc.finish())
 }
 
 /// The residuals y_i ⊖ f(q_i, π) of every pose, m·d values pose by pose (not whitened):
@@ -227,9 +162,17 @@ pub fn fit_with<M: CalibrationModel + ?Sized>(
         if let Some(verdict) = plan_factor(model, plan, &zero, noise, cancel)?.deficiency(model) {
             return Err(Error::RankDeficient(Box::new(verdict)));
         }
-        return gauss_newton(model, plan, observations, noise, weights, None, options, cancel, |_| {
-            Ok(())
-        });
+        return gauss_newton(
+            model,
+            plan,
+            observations,
+            noise,
+            weights,
+            None,
+            options,
+            cancel,
+            |_, _| Ok(()),
+        );
     }
     // Unweighted, the first step's rows are the plan's at π = 0: its factor gives the
     // rank verdict and the condition number, without a pass of its own.
@@ -243,17 +186,11 @@ pub fn fit_with<M: CalibrationModel + ?Sized>(
         None,
         options,
         cancel,
-        |factor| {
-            let first = PlanFactor {
-                r: factor.r.clone(),
-                rows: factor.rows,
-                m: plan.m(),
-                singular_noise: false,
-            };
+        |first, condition| {
             if let Some(verdict) = first.deficiency(model) {
                 return Err(Error::RankDeficient(Box::new(verdict)));
             }
-            nominal = Some(first.condition_number());
+            nominal = Some(condition);
             Ok(())
         },
     )?;
@@ -296,7 +233,7 @@ pub fn fit_map_with<M: CalibrationModel + ?Sized>(
         Some(prior),
         options,
         cancel,
-        |_| Ok(()),
+        |_, _| Ok(()),
     )
 }
 
@@ -311,6 +248,137 @@ struct System<'a, M: CalibrationModel + ?Sized> {
     prior: Option<&'a Prior>,
 }
 
+/// The normal equations of one step, G·δ = g with G = J̃ᵀJ̃ and g = J̃ᵀr̃, and r̃ᵀr̃.
+struct NormalEquations {
+    gram: DMatrix<f64>,
+    rhs: DVector<f64>,
+    rss: f64,
+}
+
+/// How a step was solved, kept for the last step's M⁻¹.
+enum Solver {
+    /// The QR factor of the stacked rows: M⁻¹ = R⁻¹R⁻ᵀ.
+    Qr(LsFactor<f64>),
+    /// The Cholesky factor of the normal equations' G: M⁻¹ = G⁻¹.
+    Normal(nalgebra::Cholesky<f64, nalgebra::Dyn>),
+}
+
+impl Solver {
+    /// M⁻¹ of the step's rows.
+    fn inverse(self) -> Option<DMatrix<f64>> {
+        match self {
+            Solver::Qr(factor) => factor.inverse_gram(),
+            Solver::Normal(chol) => Some(chol.inverse()),
+        }
+    }
+}
+
+/// The largest squared condition number (σ_max/σ_min)² of the first step's whitened
+/// Jacobian with unit columns for which the later steps solve the normal equations
+/// rather than a QR factor: their relative error is then at most about 10⁶·ε ≈ 10⁻¹⁰
+/// (Cholesky's error grows with the condition of the equilibrated G, van der Sluis),
+/// which changes neither the iteration's fixed point J̃ᵀr̃ = 0 nor, beyond 10⁻¹⁰ of
+/// itself, the covariance G⁻¹.
+const NORMAL_EQUATIONS_CONDITION: f64 = 1e6;
+
+impl<M: CalibrationModel + ?Sized> System<'_, M> {
+    /// The results of `each` on every chunk of [`CHUNK_POSES`] poses, its rows (whitened,
+    /// weighted by √w_i, with their residuals) filled at `params`, given with their
+    /// count: the chunks in parallel when there are several (their partition and
+    /// order fixed by the plan alone, so the results do not depend on the threads).
+    fn chunks<T: Send>(
+        &self,
+        params: &[f64],
+        cancel: &AtomicBool,
+        each: impl Fn(&WhitenedSystem, usize) -> T + Sync,
+    ) -> Result<Vec<T>> {
+        use rayon::prelude::*;
+        let d = self.model.obs_dim();
+        let p = params.len();
+        let m = self.plan.m();
+        // A chunk of poses at a time: memory O(chunk·d·p + p²) a thread, whatever m.
+        let chunk = CHUNK_POSES.min(m).max(1);
+        let fill = |rows: &mut WhitenedSystem, start: usize| -> Result<T> {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(Error::Cancelled);
+            }
+            let poses = start..(start + chunk).min(m);
+            let k = poses.len();
+            rows.fill_poses(
+                self.model,
+                self.plan,
+                poses,
+                params,
+                Some(self.observations),
+                self.noise,
+            )?;
+            if let Some(w) = self.weights {
+                for local in 0..k * d {
+                    let s = w[start + local / d].sqrt();
+                    rows.jacobian.row_mut(local).scale_mut(s);
+                    rows.residual[local] *= s;
+                }
+            }
+            Ok(each(rows, k * d))
+        };
+        let starts: Vec<usize> = (0..m).step_by(chunk).collect();
+        if starts.len() <= 1 {
+            return Ok(vec![fill(&mut WhitenedSystem::new(chunk * d, p), 0)?]);
+        }
+        starts
+            .par_iter()
+            .map_init(|| WhitenedSystem::new(chunk * d, p), |rows, &start| fill(rows, start))
+            .collect()
+    }
+
+    /// The QR factor of the stacked rows at `params` (and the prior's rows): each chunk
+    /// its own factor, joined in the plan's order ([`LsAccumulator::push_factor`]).
+    fn factor(&self, params: &[f64], cancel: &AtomicBool) -> Result<LsFactor<f64>> {
+        let p = params.len();
+        let mut pieces = self.chunks(params, cancel, |rows, n| {
+            let mut acc = LsAccumulator::<f64>::with_rows_hint(p, n);
+            acc.push_rows(rows.jacobian.rows(0, n), rows.residual.rows(0, n));
+            acc
+        })?;
+        let mut acc = if pieces.len() == 1 {
+            pieces.remove(0)
+        } else {
+            let mut acc = LsAccumulator::<f64>::with_rows_hint(p, (pieces.len() + 1) * p);
+            for piece in pieces {
+                acc.push_factor(&piece.finish());
+            }
+            acc
+        };
+        if let Some(prior) = self.prior {
+            prior.push_rows(params, &mut acc);
+        }
+        Ok(acc.finish())
+    }
+
+    /// The normal equations at `params`, the chunks' sums added in the plan's order
+    /// (no prior: its fits keep QR).
+    fn normal(&self, params: &[f64], cancel: &AtomicBool) -> Result<NormalEquations> {
+        let p = params.len();
+        let pieces = self.chunks(params, cancel, |rows, n| {
+            // Jᵀ once, so that both products are the blocked kind.
+            let jt = rows.jacobian.rows(0, n).transpose();
+            let r = rows.residual.rows(0, n);
+            (&jt * jt.transpose(), &jt * r, r.norm_squared())
+        })?;
+        let mut sum = NormalEquations {
+            gram: DMatrix::zeros(p, p),
+            rhs: DVector::zeros(p),
+            rss: 0.0,
+        };
+        for (gram, rhs, rss) in pieces {
+            sum.gram += gram;
+            sum.rhs += rhs;
+            sum.rss += rss;
+        }
+        Ok(sum)
+    }
+}
+
 /// Gauss–Newton from `start` (π = 0 when `None`): each step δ = R⁻¹c from the QR factor
 /// of the whitened rows at π, until max_j s_j·|δ_j| ≤ `step_tolerance`·L. `first` sees
 /// the first step's factor (its error ends the iteration). π̂, how it ended, and the
@@ -320,16 +388,9 @@ fn newton<M: CalibrationModel + ?Sized>(
     options: &IterativeOptions,
     start: Option<&[f64]>,
     cancel: &AtomicBool,
-    first: impl FnOnce(&LsFactor<f64>) -> Result<()>,
-) -> Result<(Vec<f64>, TerminationReport, LsFactor<f64>)> {
-    let System {
-        model,
-        plan,
-        observations,
-        noise,
-        weights,
-        prior,
-    } = *system;
+    first: impl FnOnce(&PlanFactor, f64) -> Result<()>,
+) -> Result<(Vec<f64>, TerminationReport, Option<DMatrix<f64>>)> {
+    let System { model, plan, prior, .. } = *system;
     let scales = model.scales();
     let p = scales.len();
     let mut params = start.map_or_else(|| vec![0.0; p], <[f64]>::to_vec);
@@ -341,15 +402,43 @@ fn newton<M: CalibrationModel + ?Sized>(
         rss: f64::INFINITY,
     };
     let mut first = Some(first);
+    // The last step's solver (its M⁻¹ is the fit's), and whether the steps after the
+    // first solve the normal equations.
     let mut last = None;
+    let mut normal = false;
     for it in 1..=options.max_iterations {
-        let factor = stacked(model, plan, &params, Some(observations), noise, weights, prior, cancel)?;
-        if let Some(check) = first.take() {
-            check(&factor)?;
-        }
+        let from_normal = if normal {
+            let ne = system.normal(&params, cancel)?;
+            ne.gram.clone().cholesky().map(|chol| {
+                let step = chol.solve(&ne.rhs);
+                // The residual left by the step: r̃ᵀr̃ − gᵀδ.
+                let rss = (ne.rss - ne.rhs.dot(&step)).max(0.0);
+                (Some(step), rss, Solver::Normal(chol))
+            })
+        } else {
+            None
+        };
+        let (step, rss, solver) = match from_normal {
+            Some(s) => s,
+            None => {
+                let factor = system.factor(&params, cancel)?;
+                if let Some(check) = first.take() {
+                    let at_start = PlanFactor {
+                        r: factor.r.clone(),
+                        rows: factor.rows,
+                        m: plan.m(),
+                        singular_noise: false,
+                    };
+                    let condition = at_start.condition_number();
+                    check(&at_start, condition)?;
+                    normal = prior.is_none() && condition <= NORMAL_EQUATIONS_CONDITION;
+                }
+                (factor.solve(), factor.rss, Solver::Qr(factor))
+            }
+        };
         report.iterations = it;
-        report.rss = factor.rss;
-        let Some(step) = factor.solve().filter(|s| s.iter().all(|v| v.is_finite())) else {
+        report.rss = rss;
+        let Some(step) = step.filter(|s| s.iter().all(|v| v.is_finite())) else {
             report.termination = Termination::Diverged;
             break;
         };
@@ -358,14 +447,14 @@ fn newton<M: CalibrationModel + ?Sized>(
             *a += dv;
         }
         report.final_step = size;
-        last = Some(factor);
+        last = Some(solver);
         if size <= tolerance {
             report.termination = Termination::Converged;
             break;
         }
     }
     match last {
-        Some(factor) if report.was_successful() => Ok((params, report, factor)),
+        Some(solver) if report.was_successful() => Ok((params, report, solver.inverse())),
         _ => Err(Error::NotConverged(Box::new(report))),
     }
 }
@@ -381,7 +470,7 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
     prior: Option<&Prior>,
     options: &IterativeOptions,
     cancel: &AtomicBool,
-    first: impl FnOnce(&LsFactor<f64>) -> Result<()>,
+    first: impl FnOnce(&PlanFactor, f64) -> Result<()>,
 ) -> Result<Fit> {
     let d = model.obs_dim();
     let m = plan.m();
@@ -393,10 +482,9 @@ fn gauss_newton<M: CalibrationModel + ?Sized>(
         weights,
         prior,
     };
-    let (params, report, last) = newton(&system, options, None, cancel, first)?;
+    // M⁻¹ of the last step, at π̂ less that converged step (`Fit::inverse_information`).
+    let (params, report, inverse_information) = newton(&system, options, None, cancel, first)?;
     let p = params.len();
-    // The last step's factor, at π̂ less that converged step (`Fit::inverse_information`).
-    let inverse_information = last.inverse_gram();
     let residuals = residuals_of(model, plan, observations, &params, cancel)?;
     let rss = residuals.iter().map(|r| r * r).sum();
     let dof = (m * d).checked_sub(p).filter(|&v| v > 0);
@@ -448,7 +536,7 @@ pub fn identify_iterative(arm: &PlanarArm, data: &Measurements, options: &Iterat
         None,
         options,
         &AtomicBool::new(false),
-        |_| Ok(()),
+        |_, _| Ok(()),
     )?;
     let errors = arm.errors_from_params(&fit.params);
     check_plausible(arm, errors.dl.iter().copied())?;

@@ -1323,3 +1323,76 @@ fn a_fit_in_parallel_chunks_is_exact_and_the_same_whatever_the_threads() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-9, "{worst:e}");
 }
+
+/// The fit's steps after the first solve the normal equations when the first step's
+/// whitened Jacobian is well conditioned, and QR factors otherwise: either way the
+/// estimate is exact without noise, and the fit's M⁻¹ is (RᵀR)⁻¹ of the QR factor of
+/// the rows at π̂ to 1e-9 of √(M⁻¹_ii·M⁻¹_jj) (a poorly conditioned plan: poses within
+/// a few degrees of one another, whose steps stay on QR).
+#[test]
+fn the_fit_is_exact_on_normal_equations_and_on_qr() {
+    use armcal::estimate::identification::IterativeOptions;
+    use armcal::model::subset::Subset;
+    let robot = ur5("ur5.toml");
+    let a = arm(&robot);
+    let set = identified_set(&robot, 2011).unwrap();
+    let model = Subset {
+        model: a,
+        kept: set.kept.clone(),
+    };
+    let noise = robot.noise(sigma(&robot));
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let spread = random_plan(&robot, 60, 21);
+    let centre = spread.pose(0).to_vec();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(22);
+    let rows: Vec<Vec<f64>> = (0..60)
+        .map(|_| {
+            centre
+                .iter()
+                .map(|c| c + rng.random_range(-4f64..4.0).to_radians())
+                .collect()
+        })
+        .collect();
+    let clustered = Plan::from_rows(centre.len(), &rows).unwrap();
+    let mut conditions = vec![];
+    for plan in [&spread, &clustered] {
+        let truth = random_truth(&robot, &set.kept, 23);
+        let kept: Vec<f64> = set.kept.iter().map(|&k| truth[k]).collect();
+        let exact = synth(&robot, plan, &truth, 0.0, 1);
+        let fit = armcal::estimate::iterative::fit(
+            &model,
+            &exact.plan,
+            &exact.observations,
+            Some(&noise),
+            None,
+            &IterativeOptions::default(),
+        )
+        .unwrap();
+        let scales = model.scales();
+        for (j, (x, t)) in fit.params.iter().zip(&kept).enumerate() {
+            assert!((x - t).abs() * scales[j] < 1e-9 * a.length_scale(), "{j}");
+        }
+        let factor = armcal::information::matrix::plan_factor(&model, plan, &fit.params, Some(&noise), &never).unwrap();
+        // (RᵀR)⁻¹ = R⁻¹R⁻ᵀ, from triangular solves (the condition is not squared).
+        let r_inv = factor
+            .r
+            .solve_upper_triangular(&DMatrix::identity(factor.r.ncols(), factor.r.ncols()))
+            .unwrap();
+        let reference = &r_inv * r_inv.transpose();
+        let inverse = fit.inverse_information.unwrap();
+        let p = kept.len();
+        for r in 0..p {
+            for c in 0..p {
+                let gap = (inverse[(r, c)] - reference[(r, c)]).abs() / (reference[(r, r)] * reference[(c, c)]).sqrt();
+                assert!(
+                    gap < 1e-9,
+                    "({r}, {c}): {gap:e} at κ² = {:e}",
+                    fit.nominal_condition.unwrap()
+                );
+            }
+        }
+        conditions.push(fit.nominal_condition.unwrap());
+    }
+    // The first plan's steps are the normal equations', the second's QR's.
+    assert!(conditions[0] < 1e6 && conditions[1] > 1e6, "{conditions:?}");
+}
