@@ -433,11 +433,12 @@ fn optimal_at(factors: &[DMatrix<f64>], w: Vec<f64>, tolerated: f64) -> Option<A
     let mut col = 0;
     for f in factors {
         let d: f64 = u.columns(col, f.nrows()).iter().map(|v| v * v).sum();
+        // A variance above the tolerance, or not a number, is no certificate.
+        if d.is_nan() || d > tolerated {
+            return None;
+        }
         max_d = max_d.max(d);
         col += f.nrows();
-    }
-    if !(max_d <= tolerated) {
-        return None;
     }
     let pf = p as f64;
     Some(ApproximateDesign {

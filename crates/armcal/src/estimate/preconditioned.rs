@@ -154,7 +154,10 @@ fn qr_step(j: &DMatrix<f64>, r: &DVector<f64>) -> Option<DVector<f64>> {
 /// converges linearly near a non-zero-residual optimum, at a rate of the order of the
 /// noise): that saves the evaluation that would only confirm convergence. The
 /// report's RSS is the whitened RSS at the start of the last step. For callers that
-/// have checked the shapes and the plan's rank (a Monte Carlo trial).
+/// have checked the shapes and the plan's rank (a Monte Carlo trial). `at_start`, when
+/// given, is the plan's system at `start` without observations
+/// ([`WhitenedSystem::start_from`]): the first step then reuses its J̃ (trials that
+/// share a plan and a start, with no encoder noise, share that Jacobian).
 pub(crate) fn iterate_preconditioned<M: CalibrationModel + ?Sized>(
     model: &M,
     plan: &Plan,
@@ -163,6 +166,7 @@ pub(crate) fn iterate_preconditioned<M: CalibrationModel + ?Sized>(
     options: &IterativeOptions,
     start: &[f64],
     pre: &Preconditioner,
+    at_start: Option<&WhitenedSystem>,
 ) -> Result<(Vec<f64>, TerminationReport)> {
     let scales = model.scales();
     let mut params = start.to_vec();
@@ -177,7 +181,10 @@ pub(crate) fn iterate_preconditioned<M: CalibrationModel + ?Sized>(
     };
     let mut previous: Option<f64> = None;
     for it in 1..=options.max_iterations {
-        system.fill(model, plan, &params, Some(observations), noise)?;
+        match at_start.filter(|_| it == 1) {
+            Some(first) => system.start_from(first, model, plan, &params, observations, noise)?,
+            None => system.fill(model, plan, &params, Some(observations), noise)?,
+        }
         report.iterations = it;
         report.rss = system.residual.norm_squared();
         let step = cgls(&system.jacobian, &system.residual, &pre.r, floor)
@@ -222,7 +229,8 @@ mod tests {
     /// is the estimate of Gauss–Newton from the nominal model with QR steps, to the
     /// step tolerance: under isotropic noise, correlated noise and encoder noise (the
     /// per-pose whitening), and with a preconditioner taken far from the data's
-    /// parameters (slow CGLS, the QR fallback).
+    /// parameters (slow CGLS, the QR fallback); a trial that reuses the plan's system at
+    /// π* is the same trial, bit for bit.
     #[test]
     fn trial_estimate_is_the_nominal_start_estimate() {
         let arm = PlanarArm::new(PlanarArmSpec {
@@ -263,8 +271,27 @@ mod tests {
                     }
                     let nominal = fit(&arm, &plan, &y, Some(&noise), None, &options).unwrap().params;
                     let (trial, report) =
-                        iterate_preconditioned(&arm, &plan, &y, Some(&noise), &options, &truth, &pre).unwrap();
+                        iterate_preconditioned(&arm, &plan, &y, Some(&noise), &options, &truth, &pre, None).unwrap();
                     assert!(report.was_successful());
+                    // The system at π* computed once and reused: the same trial, bit for
+                    // bit (for a noise without encoder noise, the only kind it serves).
+                    if !noise.has_joint_noise() {
+                        let mut at_start = WhitenedSystem::new(plan.m() * 2, 6);
+                        at_start.fill(&arm, &plan, &truth, None, Some(&noise)).unwrap();
+                        let (again, _) = iterate_preconditioned(
+                            &arm,
+                            &plan,
+                            &y,
+                            Some(&noise),
+                            &options,
+                            &truth,
+                            &pre,
+                            Some(&at_start),
+                        )
+                        .unwrap();
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(bits(&again), bits(&trial));
+                    }
                     for j in 0..6 {
                         let gap = (trial[j] - nominal[j]).abs() * scales[j];
                         assert!(gap <= tolerance, "parameter {j}: {gap:e} > {tolerance:e}");

@@ -73,8 +73,9 @@ pub fn residuals(model: &dyn CalibrationModel, data: &Measurements, params: &[f6
     residuals_with(model, data, params, &AtomicBool::new(false)).unwrap_or_default()
 }
 
-/// [`residuals`], stopped with [`Error::Cancelled`] once `cancel` is set (checked every
-/// 4096 poses).
+/// [`residuals`], stopped with [`Error::Cancelled`](crate::error::Error::Cancelled) once
+/// `cancel` is set (checked every chunk of 4096 poses; the chunks are computed in
+/// parallel, each pose's residual its own).
 pub fn residuals_with(
     model: &dyn CalibrationModel,
     data: &Measurements,
@@ -161,7 +162,7 @@ impl FitSummary {
         }
     }
 
-    /// [`FitSummary::with_residuals`], stopped with [`Error::Cancelled`] once `cancel`
+    /// [`FitSummary::with_residuals`], stopped with [`Error::Cancelled`](crate::error::Error::Cancelled) once `cancel`
     /// is set (its pass over the poses, the nominal model's residuals, checks it).
     pub fn with_residuals_with(
         robot: &Robot,

@@ -13,7 +13,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DMatrixViewMut, DVector, SymmetricEigen};
 
 use crate::error::identifiability::{Combination, RankDeficiency};
 use crate::error::{DataError, Error};
@@ -154,6 +154,44 @@ impl WhitenedSystem {
             match (&uniform, noise) {
                 (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
                 (None, Some(nm)) if !nm.whiten_rows(model, q, params, jacobian.rows_mut(local * d, d), r) => {
+                    return Err(DataError::BadCovariance { pose: i + 1 });
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+impl WhitenedSystem {
+    /// The system of `start` (J̃ and f at its parameters, [`fill`](Self::fill)ed
+    /// without observations) with the whitened residuals r̃ = L⁻¹(y ⊖ f) of
+    /// `observations`: J̃ copied, r̃ computed as [`fill`](Self::fill) computes it, so the
+    /// system is the one `fill` would give at those parameters, bit for bit. For a
+    /// noise whose whitening does not depend on the pose's readings, the only kind for
+    /// which a plan's J̃ can be reused with new observations (no encoder noise).
+    pub fn start_from<M: CalibrationModel + ?Sized>(
+        &mut self,
+        start: &WhitenedSystem,
+        model: &M,
+        plan: &Plan,
+        params: &[f64],
+        observations: &[f64],
+        noise: Option<&ObservationNoise>,
+    ) -> Result<(), DataError> {
+        let (d, n) = (model.obs_dim(), plan.n());
+        self.jacobian.copy_from(&start.jacobian);
+        self.predicted.copy_from_slice(&start.predicted);
+        let uniform = noise.and_then(ObservationNoise::row_scales);
+        for (i, q) in plan.as_flat().chunks_exact(n.max(1)).enumerate() {
+            let rows = i * d..(i + 1) * d;
+            let r = &mut self.residual.as_mut_slice()[rows.clone()];
+            model.residual(&observations[rows.clone()], &self.predicted[rows], r);
+            match (&uniform, noise) {
+                (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
+                (Some(None), _) => return Err(DataError::BadCovariance { pose: 1 }),
+                // The rows' J̃ is whitened already: the residual alone.
+                (None, Some(nm)) if !nm.whiten_rows(model, q, params, DMatrixViewMut::from_slice(&mut [], d, 0), r) => {
                     return Err(DataError::BadCovariance { pose: i + 1 });
                 }
                 _ => {}

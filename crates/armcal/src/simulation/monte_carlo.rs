@@ -24,7 +24,7 @@ use rand_distr::StandardNormal;
 use crate::error::{DataError, Error, Result};
 use crate::estimate::identification::IterativeOptions;
 use crate::estimate::preconditioned::{iterate_preconditioned, Preconditioner};
-use crate::information::matrix::rank_deficiency;
+use crate::information::matrix::{rank_deficiency, WhitenedSystem};
 use crate::model::calibration_model::CalibrationModel;
 use crate::model::observation_noise::ObservationNoise;
 use crate::model::plan::Plan;
@@ -173,6 +173,15 @@ pub fn simulate_model<M: CalibrationModel + ?Sized>(
     let predicted = pre.inverse_gram().ok_or_else(singular)?;
     let (exact, l) = (exact_observations(model, plan, truth), device_factor(noise)?);
     let predicted_std = (0..p).map(|j| predicted[(j, j)].max(0.0).sqrt()).collect();
+    // Every trial starts at π* on the same plan: without encoder noise its whitened
+    // Jacobian there is the same for all of them, computed once.
+    let at_start = if noise.has_joint_noise() {
+        None
+    } else {
+        let mut system = WhitenedSystem::new(plan.m() * model.obs_dim(), p);
+        system.fill(model, plan, truth, None, Some(noise))?;
+        Some(system)
+    };
     // Per chunk: Σ(π̂ − π*), Σ(π̂ − π*)², successes, failures.
     let new_state = || (vec![0.0; p], vec![0.0; p], 0usize, 0usize);
     let (s1, s2, ok, failed) = run_trials(
@@ -183,7 +192,16 @@ pub fn simulate_model<M: CalibrationModel + ?Sized>(
         |(s1, s2, ok, failed), t| {
             let mut rng = trial_rng(options.seed, t as u64);
             let fitted = synthesize_from(model, plan, &exact, &l, noise, &mut rng).and_then(|(reported, obs)| {
-                iterate_preconditioned(model, &reported, &obs, Some(noise), &options.iterative, truth, &pre)
+                iterate_preconditioned(
+                    model,
+                    &reported,
+                    &obs,
+                    Some(noise),
+                    &options.iterative,
+                    truth,
+                    &pre,
+                    at_start.as_ref(),
+                )
             });
             match fitted {
                 Ok((estimate, _)) => {
