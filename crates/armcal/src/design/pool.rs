@@ -678,6 +678,45 @@ mod tests {
         assert!((total - p as f64).abs() < 1e-9);
     }
 
+    /// A start that is already optimal is certified at once (`optimal_at`, without the
+    /// stack): the same weights, log det and largest variance as the full iteration
+    /// finds from them (to rounding), the variance checked against d(c) = tr(M⁻¹A_c)
+    /// computed directly; a start short of the optimum is iterated on as before.
+    #[test]
+    fn an_optimal_start_is_certified_at_once() {
+        let (p, k, n) = (8, 3, 90);
+        let factors = pool(n, p, k, 7);
+        let opts = PoolOptions::default();
+        let full = approximate_design(&factors, &opts).unwrap().unwrap();
+        let again = approximate_design_from(&factors, Some(&full.weights), &opts, &DesignHooks::default())
+            .unwrap()
+            .unwrap();
+        assert_eq!(again.iterations, 1);
+        let total: f64 = full.weights.iter().sum();
+        for (a, b) in again.weights.iter().zip(&full.weights) {
+            assert!((a - b / total).abs() <= 1e-15);
+        }
+        assert!((again.log_det - full.log_det).abs() < 1e-10 * full.log_det.abs().max(1.0));
+        let m = factors
+            .iter()
+            .zip(&again.weights)
+            .fold(DMatrix::zeros(p, p), |acc, (f, w)| acc + f.transpose() * f * *w);
+        let inv = m.clone().cholesky().unwrap().inverse();
+        let d = factors
+            .iter()
+            .map(|f| (f * &inv * f.transpose()).trace())
+            .fold(0.0, f64::max);
+        assert!((again.max_variance - d).abs() < 1e-10 * d);
+        assert!((again.log_det - log_det_spd(&m).unwrap()).abs() < 1e-10);
+        // Uniform weights are not optimal: the exchange runs.
+        let uniform = vec![1.0; n];
+        let from_uniform = approximate_design_from(&factors, Some(&uniform), &opts, &DesignHooks::default())
+            .unwrap()
+            .unwrap();
+        assert!(from_uniform.iterations > 1);
+        assert!(from_uniform.max_variance <= p as f64 * (1.0 + opts.tolerance));
+    }
+
     /// Quadratic regression f(x) = (1, x, x²) on a grid of [−1, 1]: the D-optimal design
     /// puts 1/3 on each of −1, 0 and 1, with det M* = 4/27 (Kiefer and Wolfowitz).
     #[test]
