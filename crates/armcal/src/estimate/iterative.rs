@@ -255,6 +255,11 @@ struct NormalEquations {
     rss: f64,
 }
 
+/// Poses per chunk of a fit's steps, each chunk's rows filled, factored (or summed into
+/// the normal equations) by one thread: a few hundred kilobytes of rows, which stay in
+/// cache, and so little a thread that the memory grows with the data alone.
+const FIT_CHUNK_POSES: usize = 512;
+
 /// How a step was solved, kept for the last step's M⁻¹.
 enum Solver {
     /// The QR factor of the stacked rows: M⁻¹ = R⁻¹R⁻ᵀ.
@@ -282,7 +287,7 @@ impl Solver {
 const NORMAL_EQUATIONS_CONDITION: f64 = 1e6;
 
 impl<M: CalibrationModel + ?Sized> System<'_, M> {
-    /// The results of `each` on every chunk of [`CHUNK_POSES`] poses, its rows (whitened,
+    /// The results of `each` on every chunk of [`FIT_CHUNK_POSES`] poses, its rows (whitened,
     /// weighted by √w_i, with their residuals) filled at `params`, given with their
     /// count: the chunks in parallel when there are several (their partition and
     /// order fixed by the plan alone, so the results do not depend on the threads).
@@ -297,7 +302,7 @@ impl<M: CalibrationModel + ?Sized> System<'_, M> {
         let p = params.len();
         let m = self.plan.m();
         // A chunk of poses at a time: memory O(chunk·d·p + p²) a thread, whatever m.
-        let chunk = CHUNK_POSES.min(m).max(1);
+        let chunk = FIT_CHUNK_POSES.min(m).max(1);
         let fill = |rows: &mut WhitenedSystem, start: usize| -> Result<T> {
             if cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
@@ -361,9 +366,10 @@ impl<M: CalibrationModel + ?Sized> System<'_, M> {
         let p = params.len();
         let pieces = self.chunks(params, cancel, |rows, n| {
             // Jᵀ once, so that both products are the blocked kind.
-            let jt = rows.jacobian.rows(0, n).transpose();
+            let j = rows.jacobian.rows(0, n);
+            let jt = j.transpose();
             let r = rows.residual.rows(0, n);
-            (&jt * jt.transpose(), &jt * r, r.norm_squared())
+            (&jt * j, &jt * r, r.norm_squared())
         })?;
         let mut sum = NormalEquations {
             gram: DMatrix::zeros(p, p),

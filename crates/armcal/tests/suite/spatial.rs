@@ -1260,8 +1260,8 @@ fn a_stored_reference_gives_the_same_numbers() {
     }
 }
 
-/// A plan of more poses than one chunk (2·4096 + 500 UR5 poses): Gauss–Newton factors
-/// its chunks in parallel and joins them in order. Noise-free, it recovers the truth
+/// A plan of many chunks (8692 UR5 poses, 17 chunks of 512): Gauss–Newton factors its
+/// chunks in parallel and joins them in order. Noise-free, it recovers the truth
 /// to 1e-9 (length unit); with noise, the fit is the same bit for bit under one thread
 /// and three, and its covariance is σ²·(JᵀJ)⁻¹ at π̂ from the normal equations summed
 /// directly (a reference from the formula), to 1e-9.
