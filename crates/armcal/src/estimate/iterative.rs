@@ -385,10 +385,13 @@ impl<M: CalibrationModel + ?Sized> System<'_, M> {
     }
 }
 
-/// Gauss–Newton from `start` (π = 0 when `None`): each step δ = R⁻¹c from the QR factor
-/// of the whitened rows at π, until max_j s_j·|δ_j| ≤ `step_tolerance`·L. `first` sees
-/// the first step's factor (its error ends the iteration). π̂, how it ended, and the
-/// last step's factor (at π̂ − δ, the converged last step).
+/// Gauss–Newton from `start` (π = 0 when `None`), until max_j s_j·|δ_j| ≤
+/// `step_tolerance`·L: the first step δ = R⁻¹c from the QR factor of the whitened rows
+/// at π; the later ones the same, or from the normal equations when the first step's
+/// condition allows it ([`NORMAL_EQUATIONS_CONDITION`]; never under a prior, or when G
+/// is not positive definite). `first` sees the first step's factor and its condition
+/// number ([`PlanFactor::condition_number`]); its error ends the iteration. Returns π̂,
+/// how it ended, and M⁻¹ of the last step's rows (at π̂ − δ, the converged last step).
 fn newton<M: CalibrationModel + ?Sized>(
     system: &System<'_, M>,
     options: &IterativeOptions,
@@ -415,7 +418,7 @@ fn newton<M: CalibrationModel + ?Sized>(
     for it in 1..=options.max_iterations {
         let from_normal = if normal {
             let ne = system.normal(&params, cancel)?;
-            ne.gram.clone().cholesky().map(|chol| {
+            ne.gram.cholesky().map(|chol| {
                 let step = chol.solve(&ne.rhs);
                 // The residual left by the step: r̃ᵀr̃ − gᵀδ.
                 let rss = (ne.rss - ne.rhs.dot(&step)).max(0.0);
