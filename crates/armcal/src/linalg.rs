@@ -283,15 +283,21 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// A random problem of `rows` rows and p unknowns, entries uniform in (−1, 1).
+    fn random_problem(p: usize, rows: usize, seed: u64) -> (DMatrix<f64>, DVector<f64>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
+        let y = DVector::from_fn(rows, |_, _| rng.random_range(-1.0f64..1.0));
+        (a, y)
+    }
+
     /// Rows pushed in blocks (across the accumulator's flushes, blocks of 1 to 700 rows)
     /// give the factor of the same rows pushed one at a time: the same RᵀR, c's norm and
     /// residual sum of squares, to rounding.
     #[test]
     fn rows_pushed_in_blocks_give_the_factor_of_rows_pushed_one_by_one() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let (p, rows) = (9, 1500);
-        let a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
-        let y = DVector::from_fn(rows, |_, _| rng.random_range(-1.0f64..1.0));
+        let (a, y) = random_problem(p, rows, 7);
         let mut one = LsAccumulator::<f64>::new(p);
         let mut row = vec![0.0; p];
         for i in 0..rows {
@@ -323,10 +329,8 @@ mod tests {
     /// solution against the normal equations' (a reference from the formula).
     #[test]
     fn factors_of_pieces_join_into_the_factor_of_the_whole() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let (p, rows) = (7, 1800);
-        let a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
-        let y = DVector::from_fn(rows, |_, _| rng.random_range(-1.0f64..1.0));
+        let (a, y) = random_problem(p, rows, 11);
         let mut whole = LsAccumulator::<f64>::new(p);
         whole.push_rows(a.as_view(), y.as_view());
         let whole = whole.finish();

@@ -151,15 +151,44 @@ impl WhitenedSystem {
                 Some(y) => model.residual(&y[i * d..(i + 1) * d], &self.predicted[rows], r),
                 None => r.fill(0.0),
             }
-            match (&uniform, noise) {
-                (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
-                (None, Some(nm)) if !nm.whiten_rows(model, q, params, jacobian.rows_mut(local * d, d), r) => {
-                    return Err(DataError::BadCovariance { pose: i + 1 });
-                }
-                _ => {}
+            if !whiten_pose(
+                model,
+                q,
+                params,
+                noise,
+                uniform.as_ref(),
+                jacobian.rows_mut(local * d, d),
+                r,
+            ) {
+                return Err(DataError::BadCovariance { pose: i + 1 });
             }
         }
         Ok(())
+    }
+}
+
+/// Whitens one pose's residual `r` as [`WhitenedSystem::fill_poses`] does: by the
+/// uniform scales 1/σ_k when the noise has them (`uniform`, its
+/// [`ObservationNoise::row_scales`]; its J̃ rows are scaled apart, by columns), else by
+/// L⁻¹ of Σ(q) together with the pose's J̃ rows `j` (which may have no columns, for a
+/// J̃ whitened already). False when the covariance is not positive definite.
+fn whiten_pose<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    params: &[f64],
+    noise: Option<&ObservationNoise>,
+    uniform: Option<&Option<Vec<f64>>>,
+    j: DMatrixViewMut<'_, f64>,
+    r: &mut [f64],
+) -> bool {
+    match (uniform, noise) {
+        (Some(Some(w)), _) => {
+            r.iter_mut().zip(w).for_each(|(v, s)| *v *= s);
+            true
+        }
+        (Some(None), _) => false,
+        (None, Some(nm)) => nm.whiten_rows(model, q, params, j, r),
+        (None, None) => true,
     }
 }
 
@@ -187,14 +216,10 @@ impl WhitenedSystem {
             let rows = i * d..(i + 1) * d;
             let r = &mut self.residual.as_mut_slice()[rows.clone()];
             model.residual(&observations[rows.clone()], &self.predicted[rows], r);
-            match (&uniform, noise) {
-                (Some(Some(w)), _) => r.iter_mut().zip(w).for_each(|(v, s)| *v *= s),
-                (Some(None), _) => return Err(DataError::BadCovariance { pose: 1 }),
-                // The rows' J̃ is whitened already: the residual alone.
-                (None, Some(nm)) if !nm.whiten_rows(model, q, params, DMatrixViewMut::from_slice(&mut [], d, 0), r) => {
-                    return Err(DataError::BadCovariance { pose: i + 1 });
-                }
-                _ => {}
+            // The rows' J̃ is whitened already: the residual alone.
+            let none = DMatrixViewMut::from_slice(&mut [], d, 0);
+            if !whiten_pose(model, q, params, noise, uniform.as_ref(), none, r) {
+                return Err(DataError::BadCovariance { pose: i + 1 });
             }
         }
         Ok(())
