@@ -72,11 +72,14 @@ pub(crate) fn residuals_of<M: CalibrationModel + ?Sized>(
             if cancel.load(Ordering::Relaxed) {
                 return Err(Error::Cancelled);
             }
-            let mut f = vec![0.0; d];
-            for (local, r) in out.chunks_exact_mut(d).enumerate() {
-                let i = c * CHUNK_POSES + local;
-                model.predict(plan.pose(i), params, &mut f);
-                model.residual(&observations[i * d..(i + 1) * d], &f, r);
+            let k = out.len() / d;
+            let first = c * CHUNK_POSES;
+            let n = plan.n();
+            let mut f = vec![0.0; k * d];
+            model.predict_many(&plan.as_flat()[first * n..(first + k) * n], params, &mut f);
+            for (local, (r, f)) in out.chunks_exact_mut(d).zip(f.chunks_exact(d)).enumerate() {
+                let i = first + local;
+                model.residual(&observations[i * d..(i + 1) * d], f, r);
             }
             Ok(())
         })?;

@@ -11,9 +11,17 @@
 //! kinematics. The planar [`PlanarArm`](crate::model::planar::arm::PlanarArm) implements it (in
 //! `planar.rs`) beside its own fast paths.
 
-use nalgebra::DMatrixViewMut;
+use nalgebra::{DMatrix, DMatrixViewMut};
 
 use crate::model::joint::JointRange;
+
+/// Poses per call of the whole Jacobian in the default
+/// [`CalibrationModel::predict_many_with_jacobian_columns`]: the full Jacobian of these
+/// poses stays in the second-level cache (tens of kilobytes for a few markers), and a
+/// model's work on the parameters is shared by enough poses not to show (measured on
+/// the UR5: 16 poses made a Monte Carlo trial of m = 60 7 % slower than one call, 64
+/// as fast).
+pub const CHUNK_POSES_OF_COLUMNS: usize = 64;
 
 /// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -146,6 +154,49 @@ pub trait CalibrationModel: Sync {
         let (n, d) = (self.dof(), self.obs_dim());
         for (i, q) in poses.chunks_exact(n.max(1)).enumerate() {
             self.predict_with_jacobian(q, params, &mut f[i * d..(i + 1) * d], jacobian.rows_mut(i * d, d));
+        }
+    }
+
+    /// f at many poses for one parameter vector: `poses` holds m poses of n angles,
+    /// back to back, and pose i's d observations go to `f[i·d..(i+1)·d]`. By default
+    /// [`predict`](Self::predict) pose by pose; a model with work that depends on π
+    /// alone overrides it to do that work once (as for
+    /// [`predict_many_with_jacobian`](Self::predict_many_with_jacobian)).
+    fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
+        let (n, d) = (self.dof(), self.obs_dim());
+        for (i, q) in poses.chunks_exact(n.max(1)).enumerate() {
+            self.predict(q, params, &mut f[i * d..(i + 1) * d]);
+        }
+    }
+
+    /// f and the columns `columns` of ∂f/∂π at many poses: J·P with P the selection
+    /// of the layout's columns `columns` (indices below p, increasing), the Jacobian of
+    /// the model restricted to those parameters ([`Subset`](crate::model::subset::Subset)).
+    /// `jacobian` is m·d × `columns.len()`, its column c holding ∂f/∂π_{columns\[c\]}.
+    /// By default the whole Jacobian of [`CHUNK_POSES_OF_COLUMNS`] poses at a time,
+    /// of which the columns are copied; a model that can write only the columns asked
+    /// for (the spatial arm) overrides it.
+    fn predict_many_with_jacobian_columns(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        columns: &[usize],
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let (n, d) = (self.dof().max(1), self.obs_dim());
+        let chunk = CHUNK_POSES_OF_COLUMNS.min(poses.len() / n).max(1);
+        let mut full = DMatrix::zeros(chunk * d, self.param_count());
+        for (i, group) in poses.chunks(chunk * n).enumerate() {
+            let rows = group.len() / n * d;
+            let at = i * chunk * d;
+            let mut view = full.rows_mut(0, rows);
+            self.predict_many_with_jacobian(group, params, &mut f[at..at + rows], view.as_view_mut());
+            for (c, &k) in columns.iter().enumerate() {
+                jacobian
+                    .view_mut((at, c), (rows, 1))
+                    .copy_from(&view.view((0, k), (rows, 1)));
+            }
         }
     }
 

@@ -1,19 +1,13 @@
 //! A model restricted to a subset of its parameters: the identified set of a model
 //! whose full parameter vector is not identifiable. The parameters left out are held
 //! at zero, π = P·π_s with P the selection of the kept columns, so the restricted
-//! Jacobian is J·P (the kept columns of J).
+//! Jacobian is J·P (the kept columns of J), which the full model writes directly
+//! ([`CalibrationModel::predict_many_with_jacobian_columns`]).
 
-use nalgebra::{DMatrix, DMatrixViewMut};
+use nalgebra::DMatrixViewMut;
 
 use crate::model::calibration_model::{CalibrationModel, JointKind, ParamLayout};
 use crate::model::joint::JointRange;
-
-/// Poses per call of the full model in [`Subset`]'s plan evaluation: the full Jacobian of
-/// these poses stays in the second-level cache (tens of kilobytes for a few markers),
-/// and the full model's work on the parameters (a spatial arm's error frames) is shared
-/// by enough poses not to show (measured on the UR5: 16 poses made a Monte Carlo trial
-/// of m = 60 7 % slower than one call, 64 as fast).
-const SUBSET_CHUNK_POSES: usize = 64;
 
 /// `model` with only the parameters `kept` (indices into its layout, increasing) free.
 #[derive(Debug, Clone)]
@@ -61,46 +55,40 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for Subset<'_, M> {
     fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]) {
         self.model.predict(q, &self.expand(params), out)
     }
-    fn param_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
-        let mut full = DMatrix::zeros(self.model.obs_dim(), self.model.param_count());
-        self.model.param_jacobian(q, &self.expand(params), full.as_view_mut());
-        for (c, &k) in self.kept.iter().enumerate() {
-            out.column_mut(c).copy_from(&full.column(k));
-        }
+    fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
+        self.model.predict_many(poses, &self.expand(params), f)
     }
-    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], mut jacobian: DMatrixViewMut<'_, f64>) {
-        let mut full = DMatrix::zeros(self.model.obs_dim(), self.model.param_count());
+    fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
+        let mut f = vec![0.0; self.model.obs_dim()];
+        self.predict_with_jacobian(q, params, &mut f, out);
+    }
+    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
         self.model
-            .predict_with_jacobian(q, &self.expand(params), f, full.as_view_mut());
-        for (c, &k) in self.kept.iter().enumerate() {
-            jacobian.column_mut(c).copy_from(&full.column(k));
-        }
+            .predict_many_with_jacobian_columns(q, &self.expand(params), &self.kept, f, jacobian);
     }
     fn predict_many_with_jacobian(
         &self,
         poses: &[f64],
         params: &[f64],
         f: &mut [f64],
-        mut jacobian: DMatrixViewMut<'_, f64>,
+        jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        // The full Jacobian a chunk of poses at a time, into one buffer small enough to
-        // stay in cache, rather than the whole plan's full J at once.
-        let (n, d) = (self.dof().max(1), self.obs_dim());
-        let full_params = self.expand(params);
-        let chunk = SUBSET_CHUNK_POSES.min(poses.len() / n).max(1);
-        let mut full = DMatrix::zeros(chunk * d, self.model.param_count());
-        for (i, group) in poses.chunks(chunk * n).enumerate() {
-            let rows = group.len() / n * d;
-            let at = i * chunk * d;
-            let mut view = full.rows_mut(0, rows);
-            self.model
-                .predict_many_with_jacobian(group, &full_params, &mut f[at..at + rows], view.as_view_mut());
-            for (c, &k) in self.kept.iter().enumerate() {
-                jacobian
-                    .view_mut((at, c), (rows, 1))
-                    .copy_from(&view.view((0, k), (rows, 1)));
-            }
-        }
+        self.model
+            .predict_many_with_jacobian_columns(poses, &self.expand(params), &self.kept, f, jacobian);
+    }
+    /// The columns `columns` of the subset's J·P are the full model's columns
+    /// `kept[columns[c]]`.
+    fn predict_many_with_jacobian_columns(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        columns: &[usize],
+        f: &mut [f64],
+        jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let chosen: Vec<usize> = columns.iter().map(|&c| self.kept[c]).collect();
+        self.model
+            .predict_many_with_jacobian_columns(poses, &self.expand(params), &chosen, f, jacobian);
     }
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
         self.model.joint_jacobian(q, &self.expand(params), out)

@@ -85,9 +85,7 @@ pub fn synthesize_model<M: CalibrationModel + ?Sized, R: Rng + ?Sized>(
 fn exact_observations<M: CalibrationModel + ?Sized>(model: &M, plan: &Plan, truth: &[f64]) -> Vec<f64> {
     let d = model.obs_dim();
     let mut exact = vec![0.0; plan.m() * d];
-    for (i, q) in plan.poses().enumerate() {
-        model.predict(q, truth, &mut exact[i * d..(i + 1) * d]);
-    }
+    model.predict_many(plan.as_flat(), truth, &mut exact);
     exact
 }
 

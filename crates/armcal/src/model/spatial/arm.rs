@@ -654,96 +654,136 @@ impl SpatialArm {
         }
     }
 
-    /// ∂f/∂π from the frames of one walk (module docs), group by group.
+    /// ∂f/∂π from the frames of one walk (module docs), group by group: the columns
+    /// `columns` asks for, each written whole (every row, zeros included), so `out`
+    /// needs no clearing.
     fn jacobian_of(
         &self,
         walk: &Walk,
         params: &[f64],
         errors: &ErrorFrames,
-        points: &mut Vec<Vector3<f64>>,
-        mut out: DMatrixViewMut<'_, f64>,
+        scratch: &mut Scratch,
+        columns: Columns<'_>,
+        out: &mut DMatrixViewMut<'_, f64>,
     ) {
-        self.points_into(&walk.end, params, points);
-        let points = &points[..];
-        out.fill(0.0);
+        self.points_into(&walk.end, params, &mut scratch.points);
+        let points = &scratch.points[..];
         let b = self.error_blocks();
         if let (Some(col), Some(e)) = (b.base, &errors.base) {
-            self.site_columns(&walk.sites[0], &e.y_axis, points, &mut out, col);
+            self.site_columns(&walk.sites[0], &e.y_axis, points, columns, out, col);
         }
         if let Some(col) = b.placement {
             for (j, e) in errors.joints.iter().enumerate() {
-                self.site_columns(&walk.sites[j + 1], &e.y_axis, points, &mut out, col + 6 * j);
+                self.site_columns(&walk.sites[j + 1], &e.y_axis, points, columns, out, col + 6 * j);
             }
         }
         if let Some(col) = b.offsets {
-            for j in 0..self.n() {
-                self.joint_column(j, &walk.sites[j + 1], points, &mut out, col + j);
+            if self.coupling.is_identity() {
+                for j in 0..self.n() {
+                    if let Some(c) = columns.at(col + j) {
+                        self.joint_column(j, &walk.sites[j + 1], points, out, c);
+                    }
+                }
+            } else {
+                // A reading's column mixes the θ columns: all of them into the scratch
+                // matrix, mixed there, then the columns asked for copied out.
+                let (d, n) = (out.nrows(), self.n());
+                let mut theta = scratch
+                    .theta
+                    .get_or_insert_with(|| nalgebra::DMatrix::zeros(d, n))
+                    .as_view_mut();
+                for j in 0..n {
+                    self.joint_column(j, &walk.sites[j + 1], points, &mut theta, j);
+                }
+                self.coupling.to_readings(&mut theta, 0);
+                for j in 0..n {
+                    if let Some(c) = columns.at(col + j) {
+                        out.column_mut(c).copy_from(&theta.column(j));
+                    }
+                }
             }
-            self.coupling.to_readings(&mut out, col);
         }
         if let (Some(col), Measure::Position { markers }) = (b.markers, &self.measure) {
             let r = walk.end.rotation.matrix();
             for k in 0..markers.len() {
                 for i in 0..3 {
-                    for c in 0..3 {
-                        out[(3 * k + c, col + 3 * k + i)] = r[(c, i)];
+                    if let Some(c) = columns.at(col + 3 * k + i) {
+                        let mut column = out.column_mut(c);
+                        column.fill(0.0);
+                        for row in 0..3 {
+                            column[3 * k + row] = r[(row, i)];
+                        }
                     }
                 }
             }
         }
         if let (Some(col), Some(tool), Some(e)) = (b.tool, &walk.tool, &errors.tool) {
-            self.site_columns(tool, &e.y_axis, points, &mut out, col);
+            self.site_columns(tool, &e.y_axis, points, columns, out, col);
         }
         if let Some(col) = b.compliance {
             // ∂f/∂c_{J,L} = ∂f/∂θ_J · 10⁻⁶·h_{J,L}.
             for (t, j) in self.compliance.owners(self.n()).enumerate() {
-                self.joint_column(j, &walk.sites[j + 1], points, &mut out, col + t);
-                out.column_mut(col + t).scale_mut(MICRO * walk.levers.h[t]);
+                if let Some(c) = columns.at(col + t) {
+                    self.joint_column(j, &walk.sites[j + 1], points, out, c);
+                    out.column_mut(c).scale_mut(MICRO * walk.levers.h[t]);
+                }
             }
         }
     }
 
-    /// Writes the columns of one placement error site (module docs) from `col`;
-    /// `y_axis` is the site's Rz(φ_z)·Ry(φ_y)·e_y.
+    /// Writes the columns of one placement error site (module docs) whose layout
+    /// indices start at `col`, those of them `columns` asks for; `y_axis` is the
+    /// site's Rz(φ_z)·Ry(φ_y)·e_y.
     fn site_columns(
         &self,
         site: &Site,
         y_axis: &Vector3<f64>,
         points: &[Vector3<f64>],
+        columns: Columns<'_>,
         out: &mut DMatrixViewMut<'_, f64>,
         col: usize,
     ) {
         let ra = site.before.rotation.matrix();
-        let o = site.after.translation.vector;
-        let wx = site.after.rotation.matrix().column(0).into_owned();
-        let wy = ra * y_axis;
-        let wz = ra.column(2).into_owned();
         let pose = self.measure == Measure::Pose;
-        for (k, x) in points.iter().enumerate() {
-            let r = 3 * k;
-            for i in 0..3 {
-                for c in 0..3 {
-                    out[(r + c, col + i)] = ra[(c, i)];
+        for i in 0..3 {
+            let Some(c) = columns.at(col + i) else { continue };
+            let mut column = out.column_mut(c);
+            for k in 0..points.len() {
+                for row in 0..3 {
+                    column[3 * k + row] = ra[(row, i)];
                 }
             }
-            for (i, w) in [wx, wy, wz].iter().enumerate() {
-                let v = w.cross(&(x - o));
-                for c in 0..3 {
-                    out[(r + c, col + 3 + i)] = v[c];
+            if pose {
+                for row in 3..6 {
+                    column[row] = 0.0;
                 }
             }
         }
-        if pose {
-            for (i, w) in [wx, wy, wz].iter().enumerate() {
-                for c in 0..3 {
-                    out[(3 + c, col + i)] = 0.0;
-                    out[(3 + c, col + 3 + i)] = w[c];
+        let o = site.after.translation.vector;
+        for i in 0..3 {
+            let Some(c) = columns.at(col + 3 + i) else { continue };
+            let w = match i {
+                0 => site.after.rotation.matrix().column(0).into_owned(),
+                1 => ra * y_axis,
+                _ => ra.column(2).into_owned(),
+            };
+            let mut column = out.column_mut(c);
+            for (k, x) in points.iter().enumerate() {
+                let v = w.cross(&(x - o));
+                for row in 0..3 {
+                    column[3 * k + row] = v[row];
+                }
+            }
+            if pose {
+                for row in 0..3 {
+                    column[3 + row] = w[row];
                 }
             }
         }
     }
 
-    /// Writes the column ∂f/∂θ_j of joint j's motion (its angle or its offset).
+    /// Writes the column ∂f/∂θ_j of joint j's motion (its angle or its offset) into
+    /// column `col` of `out`, every row.
     fn joint_column(
         &self,
         j: usize,
@@ -756,18 +796,72 @@ impl SpatialArm {
         let w = site.after.rotation * joint.axis.into_inner();
         let o = site.after.translation.vector;
         let revolute = joint.kind == JointKind::Revolute;
+        let mut column = out.column_mut(col);
         for (k, x) in points.iter().enumerate() {
             let v = if revolute { w.cross(&(x - o)) } else { w };
-            for c in 0..3 {
-                out[(3 * k + c, col)] = v[c];
+            for row in 0..3 {
+                column[3 * k + row] = v[row];
             }
         }
         if self.measure == Measure::Pose {
-            for c in 0..3 {
-                out[(3 + c, col)] = if revolute { w[c] } else { 0.0 };
+            for row in 0..3 {
+                column[3 + row] = if revolute { w[row] } else { 0.0 };
             }
         }
     }
+
+    /// f and the columns of ∂f/∂π that `columns` asks for at every pose of `poses`,
+    /// the error frames of π computed once.
+    fn evaluate_many(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        columns: Columns<'_>,
+        f: &mut [f64],
+        jacobian: &mut DMatrixViewMut<'_, f64>,
+    ) {
+        let (n, d) = (self.dof().max(1), self.obs_dim());
+        let errors = self.error_frames(params);
+        let Some(first) = poses.get(..n) else {
+            return;
+        };
+        let mut walk = self.walk_with(first, &errors);
+        let mut scratch = Scratch::default();
+        for (i, q) in poses.chunks_exact(n).enumerate() {
+            self.walk_into(q, &errors, &mut walk);
+            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
+            let mut rows = jacobian.rows_mut(i * d, d);
+            self.jacobian_of(&walk, params, &errors, &mut scratch, columns, &mut rows);
+        }
+    }
+}
+
+/// Where the columns of ∂f/∂π go: every column of the layout in its place, or those
+/// of a subset ([`CalibrationModel::predict_many_with_jacobian_columns`]): the layout's
+/// column k to `map[k]`, or nowhere.
+#[derive(Clone, Copy)]
+enum Columns<'a> {
+    All,
+    Chosen(&'a [Option<usize>]),
+}
+
+impl Columns<'_> {
+    /// The output column of the layout's column k, if it is asked for.
+    #[inline]
+    fn at(self, k: usize) -> Option<usize> {
+        match self {
+            Columns::All => Some(k),
+            Columns::Chosen(map) => map[k],
+        }
+    }
+}
+
+/// Buffers reused from pose to pose: the observed points, and the θ columns of a
+/// coupled arm's offsets (d × n, made on first use).
+#[derive(Default)]
+struct Scratch {
+    points: Vec<Vector3<f64>>,
+    theta: Option<nalgebra::DMatrix<f64>>,
 }
 
 impl CalibrationModel for SpatialArm {
@@ -880,11 +974,21 @@ impl CalibrationModel for SpatialArm {
         self.observe(&end, params, out);
     }
 
-    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], jacobian: DMatrixViewMut<'_, f64>) {
+    fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
+        let (n, d) = (self.dof().max(1), self.obs_dim());
         let errors = self.error_frames(params);
-        let walk = self.walk_with(q, &errors);
-        self.observe(&walk.end, params, f);
-        self.jacobian_of(&walk, params, &errors, &mut Vec::new(), jacobian);
+        let Some(first) = poses.get(..n) else {
+            return;
+        };
+        let mut walk = self.walk_with(first, &errors);
+        for (i, q) in poses.chunks_exact(n).enumerate() {
+            self.walk_into(q, &errors, &mut walk);
+            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
+        }
+    }
+
+    fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], mut jacobian: DMatrixViewMut<'_, f64>) {
+        self.evaluate_many(q, params, Columns::All, f, &mut jacobian);
     }
 
     fn predict_many_with_jacobian(
@@ -894,24 +998,29 @@ impl CalibrationModel for SpatialArm {
         f: &mut [f64],
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        let (n, d) = (self.dof().max(1), self.obs_dim());
-        let errors = self.error_frames(params);
-        let Some(first) = poses.get(..n) else {
-            return;
-        };
-        let mut walk = self.walk_with(first, &errors);
-        let mut points = Vec::with_capacity(self.markers().max(1));
-        for (i, q) in poses.chunks_exact(n).enumerate() {
-            self.walk_into(q, &errors, &mut walk);
-            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
-            self.jacobian_of(&walk, params, &errors, &mut points, jacobian.rows_mut(i * d, d));
-        }
+        self.evaluate_many(poses, params, Columns::All, f, &mut jacobian);
     }
 
-    fn param_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
-        let errors = self.error_frames(params);
-        let walk = self.walk_with(q, &errors);
-        self.jacobian_of(&walk, params, &errors, &mut Vec::new(), out);
+    /// Only the columns asked for are computed: a subset's identified set skips the
+    /// rest (the UR5's one-marker set keeps 27 of its 57 columns).
+    fn predict_many_with_jacobian_columns(
+        &self,
+        poses: &[f64],
+        params: &[f64],
+        columns: &[usize],
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let mut map = vec![None; self.param_count()];
+        for (c, &k) in columns.iter().enumerate() {
+            map[k] = Some(c);
+        }
+        self.evaluate_many(poses, params, Columns::Chosen(&map), f, &mut jacobian);
+    }
+
+    fn param_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
+        let mut f = vec![0.0; self.obs_dim()];
+        self.evaluate_many(q, params, Columns::All, &mut f, &mut out);
     }
 
     /// ∂f/∂q of the readings: the columns ∂f/∂θ times (I + D)·C, with
@@ -1178,6 +1287,47 @@ mod tests {
                 let check = check_jacobians(&arm, &q, &params);
                 prop_assert!(check.param < 1e-6, "param {:?} {:?}", check, arm.measure);
                 prop_assert!(check.joint < 1e-6, "joint {:?} {:?}", check, arm.measure);
+            }
+        }
+
+        /// The Jacobian of chosen columns is those columns of the whole Jacobian, bit
+        /// for bit, and every entry of both is written (the buffers start as NaN): over
+        /// every error model, both measurements, a coupling, three poses at once, and
+        /// f equal to [`CalibrationModel::predict_many`]'s and to the single pose's.
+        #[test]
+        fn chosen_columns_are_the_columns_of_the_whole_jacobian(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 12),
+            raw in prop::collection::vec(-1.0f64..1.0, 40),
+            pick in prop::collection::vec(any::<bool>(), 64),
+        ) {
+            for arm in arms(&seed) {
+                let n = arm.dof();
+                let mut poses = Vec::with_capacity(3 * n);
+                for i in 0..3 {
+                    poses.extend((0..n).map(|j| if j < 4 { q[4 * i + j] } else { 2.0 + i as f64 }));
+                }
+                let p = arm.param_count();
+                let d = arm.obs_dim();
+                let params: Vec<f64> = (0..p).map(|j| 0.01 * raw[j % raw.len()]).collect();
+                let columns: Vec<usize> = (0..p).filter(|&k| pick[k % pick.len()]).collect();
+                let (mut f, mut g, mut h) = (vec![f64::NAN; 3 * d], vec![f64::NAN; 3 * d], vec![f64::NAN; 3 * d]);
+                let mut whole = nalgebra::DMatrix::from_element(3 * d, p, f64::NAN);
+                let mut chosen = nalgebra::DMatrix::from_element(3 * d, columns.len(), f64::NAN);
+                arm.predict_many_with_jacobian(&poses, &params, &mut f, whole.as_view_mut());
+                arm.predict_many_with_jacobian_columns(&poses, &params, &columns, &mut g, chosen.as_view_mut());
+                arm.predict_many(&poses, &params, &mut h);
+                prop_assert!(whole.iter().all(|v| v.is_finite()), "{:?}", arm.errors);
+                prop_assert_eq!(&f, &g);
+                prop_assert_eq!(&f, &h);
+                for (c, &k) in columns.iter().enumerate() {
+                    prop_assert_eq!(chosen.column(c), whole.column(k));
+                }
+                let mut one = vec![0.0; d];
+                let mut single = nalgebra::DMatrix::from_element(d, p, f64::NAN);
+                arm.predict_with_jacobian(&poses[n..2 * n], &params, &mut one, single.as_view_mut());
+                prop_assert_eq!(&one[..], &f[d..2 * d]);
+                prop_assert_eq!(single, whole.rows(d, d).into_owned());
             }
         }
 
