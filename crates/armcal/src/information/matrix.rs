@@ -135,10 +135,19 @@ impl WhitenedSystem {
             let w = scales.as_ref().ok_or(DataError::BadCovariance { pose: 1 })?;
             // A pose's d rows at a time (a cycling iterator over the scales compiled to
             // a branch per entry: 12 % of a Monte Carlo trial).
+            // An isotropic noise (one σ, the usual device) is one scale for every
+            // entry, a loop the compiler vectorises.
+            let one = w.first().copied().filter(|s| w.iter().all(|v| v == s));
             for mut column in jacobian.column_iter_mut() {
-                for pose in column.as_mut_slice().chunks_exact_mut(w.len().max(1)) {
-                    for (v, s) in pose.iter_mut().zip(w.iter()) {
-                        *v *= s;
+                let column = column.as_mut_slice();
+                match one {
+                    Some(s) => column.iter_mut().for_each(|v| *v *= s),
+                    None => {
+                        for pose in column.chunks_exact_mut(w.len().max(1)) {
+                            for (v, s) in pose.iter_mut().zip(w.iter()) {
+                                *v *= s;
+                            }
+                        }
                     }
                 }
             }
@@ -398,13 +407,19 @@ pub fn rank_deficiency<M: CalibrationModel + ?Sized>(
 /// The verdict of a scaled factor R·S of `rows` stacked rows over `m` poses.
 fn deficiency_of(r: DMatrix<f64>, rows: usize, m: usize, names: &[String]) -> Option<RankDeficiency> {
     let p = r.ncols();
+    // The singular values alone first (the verdict of a full-rank plan, the usual
+    // case, needs no vectors); the bidiagonal iteration computes the same values with
+    // or without the vectors.
+    let below = |sv: &DVector<f64>| -> Vec<usize> {
+        let tol = (rows.max(p) as f64) * f64::EPSILON * sv.max();
+        (0..p).filter(|&i| sv[i].is_nan() || sv[i] <= tol).collect()
+    };
+    if below(&r.singular_values_unordered()).is_empty() {
+        return None;
+    }
     let svd = r.svd(false, true);
     let v_t = svd.v_t.as_ref()?;
-    let smax = svd.singular_values.max();
-    let tol = (rows.max(p) as f64) * f64::EPSILON * smax;
-    let null: Vec<usize> = (0..p)
-        .filter(|&i| svd.singular_values[i].is_nan() || svd.singular_values[i] <= tol)
-        .collect();
+    let null = below(&svd.singular_values);
     if null.is_empty() {
         return None;
     }

@@ -748,15 +748,13 @@ impl SpatialArm {
         for i in 0..3 {
             let Some(c) = columns.at(col + i) else { continue };
             let mut column = out.column_mut(c);
+            let column = column.as_mut_slice();
+            let a = [ra[(0, i)], ra[(1, i)], ra[(2, i)]];
             for k in 0..points.len() {
-                for row in 0..3 {
-                    column[3 * k + row] = ra[(row, i)];
-                }
+                column[3 * k..3 * k + 3].copy_from_slice(&a);
             }
             if pose {
-                for row in 3..6 {
-                    column[row] = 0.0;
-                }
+                column[3..6].fill(0.0);
             }
         }
         let o = site.after.translation.vector;
@@ -767,18 +765,7 @@ impl SpatialArm {
                 1 => ra * y_axis,
                 _ => ra.column(2).into_owned(),
             };
-            let mut column = out.column_mut(c);
-            for (k, x) in points.iter().enumerate() {
-                let v = w.cross(&(x - o));
-                for row in 0..3 {
-                    column[3 * k + row] = v[row];
-                }
-            }
-            if pose {
-                for row in 0..3 {
-                    column[3 + row] = w[row];
-                }
-            }
+            write_turn(out.column_mut(c).as_mut_slice(), &w, &o, points, pose);
         }
     }
 
@@ -795,17 +782,18 @@ impl SpatialArm {
         let joint = &self.chain.joints[j];
         let w = site.after.rotation * joint.axis.into_inner();
         let o = site.after.translation.vector;
-        let revolute = joint.kind == JointKind::Revolute;
+        let pose = self.measure == Measure::Pose;
         let mut column = out.column_mut(col);
-        for (k, x) in points.iter().enumerate() {
-            let v = if revolute { w.cross(&(x - o)) } else { w };
-            for row in 0..3 {
-                column[3 * k + row] = v[row];
-            }
-        }
-        if self.measure == Measure::Pose {
-            for row in 0..3 {
-                column[3 + row] = if revolute { w[row] } else { 0.0 };
+        let column = column.as_mut_slice();
+        match joint.kind {
+            JointKind::Revolute => write_turn(column, &w, &o, points, pose),
+            JointKind::Prismatic => {
+                for k in 0..points.len() {
+                    column[3 * k..3 * k + 3].copy_from_slice(w.as_slice());
+                }
+                if pose {
+                    column[3..6].fill(0.0);
+                }
             }
         }
     }
@@ -833,6 +821,18 @@ impl SpatialArm {
             let mut rows = jacobian.rows_mut(i * d, d);
             self.jacobian_of(&walk, params, &errors, &mut scratch, columns, &mut rows);
         }
+    }
+}
+
+/// The column of a turn about the axis w through o: w × (x − o) for each observed
+/// point x, and w itself in a pose's orientation rows.
+#[inline]
+fn write_turn(column: &mut [f64], w: &Vector3<f64>, o: &Vector3<f64>, points: &[Vector3<f64>], pose: bool) {
+    for (k, x) in points.iter().enumerate() {
+        column[3 * k..3 * k + 3].copy_from_slice(w.cross(&(x - o)).as_slice());
+    }
+    if pose {
+        column[3..6].copy_from_slice(w.as_slice());
     }
 }
 
@@ -1002,7 +1002,7 @@ impl CalibrationModel for SpatialArm {
     }
 
     /// Only the columns asked for are computed: a subset's identified set skips the
-    /// rest (the UR5's one-marker set keeps 27 of its 57 columns).
+    /// rest (the UR5 of `examples/ur5.toml` keeps 27 of its 45 columns).
     fn predict_many_with_jacobian_columns(
         &self,
         poses: &[f64],
