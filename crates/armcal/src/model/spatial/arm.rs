@@ -418,6 +418,8 @@ struct ErrorFrames {
     offsets: Vec<f64>,
     /// The compliance coefficients, c_{J,L} or k_J (empty for a rigid arm).
     compliance: Vec<f64>,
+    /// The markers in the tip frame with their errors, p_k + δp_k (none for a pose).
+    markers: Vec<Point3<f64>>,
 }
 
 /// The frames of one evaluation of the chain.
@@ -529,6 +531,20 @@ impl SpatialArm {
             tool: b.tool.map(site),
             offsets,
             compliance: b.compliance.map_or_else(Vec::new, |o| params[o..b.len].to_vec()),
+            markers: match &self.measure {
+                Measure::Position { markers } => markers
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| {
+                        let p = match b.markers.map(|o| o + 3 * k) {
+                            Some(o) => p + Vector3::new(params[o], params[o + 1], params[o + 2]),
+                            None => p,
+                        };
+                        Point3::from(p)
+                    })
+                    .collect(),
+                Measure::Pose => vec![],
+            },
         }
     }
 
@@ -607,43 +623,29 @@ impl SpatialArm {
         self.walk(q, params).end
     }
 
-    /// Marker k's point x_k = T·(p_k + δp_k) in the base frame.
-    fn marker_point(&self, end: &Frame, params: &[f64], k: usize) -> Vector3<f64> {
-        let Measure::Position { markers } = &self.measure else {
-            return end.translation.vector;
-        };
-        let mut p = markers[k];
-        if let Some(o) = self.error_blocks().markers {
-            let o = o + 3 * k;
-            p += Vector3::new(params[o], params[o + 1], params[o + 2]);
-        }
-        (end * Point3::from(p)).coords
-    }
-
-    /// The observed points: every marker, or the tip's origin for a pose.
-    fn points(&self, end: &Frame, params: &[f64]) -> Vec<Vector3<f64>> {
+    /// The observed points: marker k at x_k = T·(p_k + δp_k) in the base frame, or
+    /// the tip's origin for a pose.
+    fn points(&self, end: &Frame, errors: &ErrorFrames) -> Vec<Vector3<f64>> {
         let mut points = Vec::with_capacity(self.markers().max(1));
-        self.points_into(end, params, &mut points);
+        self.points_into(end, errors, &mut points);
         points
     }
 
     /// [`points`](Self::points) into a reused buffer.
-    fn points_into(&self, end: &Frame, params: &[f64], points: &mut Vec<Vector3<f64>>) {
+    fn points_into(&self, end: &Frame, errors: &ErrorFrames, points: &mut Vec<Vector3<f64>>) {
         points.clear();
         match &self.measure {
-            Measure::Position { markers } => {
-                points.extend((0..markers.len()).map(|k| self.marker_point(end, params, k)))
-            }
+            Measure::Position { .. } => points.extend(errors.markers.iter().map(|p| (end * p).coords)),
             Measure::Pose => points.push(end.translation.vector),
         }
     }
 
-    /// The observation of the end frame (positions of the markers, or the pose).
-    fn observe(&self, end: &Frame, params: &[f64], out: &mut [f64]) {
+    /// The observation of the end frame from its observed points
+    /// ([`points_into`](Self::points_into)): the markers' positions, or the pose.
+    fn observe(&self, end: &Frame, points: &[Vector3<f64>], out: &mut [f64]) {
         match &self.measure {
-            Measure::Position { markers } => {
-                for k in 0..markers.len() {
-                    let x = self.marker_point(end, params, k);
+            Measure::Position { .. } => {
+                for (k, x) in points.iter().enumerate() {
                     out[3 * k..3 * k + 3].copy_from_slice(x.as_slice());
                 }
             }
@@ -660,14 +662,12 @@ impl SpatialArm {
     fn jacobian_of(
         &self,
         walk: &Walk,
-        params: &[f64],
         errors: &ErrorFrames,
-        scratch: &mut Scratch,
+        points: &[Vector3<f64>],
+        theta_columns: &mut Option<nalgebra::DMatrix<f64>>,
         columns: Columns<'_>,
         out: &mut DMatrixViewMut<'_, f64>,
     ) {
-        self.points_into(&walk.end, params, &mut scratch.points);
-        let points = &scratch.points[..];
         let b = self.error_blocks();
         if let (Some(col), Some(e)) = (b.base, &errors.base) {
             self.site_columns(&walk.sites[0], &e.y_axis, points, columns, out, col);
@@ -688,8 +688,7 @@ impl SpatialArm {
                 // A reading's column mixes the θ columns: all of them into the scratch
                 // matrix, mixed there, then the columns asked for copied out.
                 let (d, n) = (out.nrows(), self.n());
-                let mut theta = scratch
-                    .theta
+                let mut theta = theta_columns
                     .get_or_insert_with(|| nalgebra::DMatrix::zeros(d, n))
                     .as_view_mut();
                 for j in 0..n {
@@ -798,28 +797,35 @@ impl SpatialArm {
         }
     }
 
-    /// f and the columns of ∂f/∂π that `columns` asks for at every pose of `poses`,
-    /// the error frames of π computed once.
-    fn evaluate_many(
+    /// f and the columns of ∂f/∂π that `columns` asks for at every pose of `poses`
+    /// (pose i's d observations and rows at i·d), the error frames of π computed once;
+    /// without `jacobian`, f alone.
+    fn evaluate_poses<'q>(
         &self,
-        poses: &[f64],
+        poses: impl IntoIterator<Item = &'q [f64]>,
         params: &[f64],
         columns: Columns<'_>,
         f: &mut [f64],
-        jacobian: &mut DMatrixViewMut<'_, f64>,
+        mut jacobian: Option<&mut DMatrixViewMut<'_, f64>>,
     ) {
-        let (n, d) = (self.dof().max(1), self.obs_dim());
+        let d = self.obs_dim();
         let errors = self.error_frames(params);
-        let Some(first) = poses.get(..n) else {
-            return;
-        };
-        let mut walk = self.walk_with(first, &errors);
+        let mut walk: Option<Walk> = None;
         let mut scratch = Scratch::default();
-        for (i, q) in poses.chunks_exact(n).enumerate() {
-            self.walk_into(q, &errors, &mut walk);
-            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
-            let mut rows = jacobian.rows_mut(i * d, d);
-            self.jacobian_of(&walk, params, &errors, &mut scratch, columns, &mut rows);
+        for (i, q) in poses.into_iter().enumerate() {
+            let walk = match &mut walk {
+                Some(w) => {
+                    self.walk_into(q, &errors, w);
+                    w
+                }
+                None => walk.insert(self.walk_with(q, &errors)),
+            };
+            self.points_into(&walk.end, &errors, &mut scratch.points);
+            self.observe(&walk.end, &scratch.points, &mut f[i * d..(i + 1) * d]);
+            if let Some(jacobian) = jacobian.as_deref_mut() {
+                let mut rows = jacobian.rows_mut(i * d, d);
+                self.jacobian_of(walk, &errors, &scratch.points, &mut scratch.theta, columns, &mut rows);
+            }
         }
     }
 }
@@ -970,25 +976,16 @@ impl CalibrationModel for SpatialArm {
     }
 
     fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]) {
-        let end = self.walk(q, params).end;
-        self.observe(&end, params, out);
+        self.evaluate_poses([q], params, Columns::All, out, None);
     }
 
     fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
-        let (n, d) = (self.dof().max(1), self.obs_dim());
-        let errors = self.error_frames(params);
-        let Some(first) = poses.get(..n) else {
-            return;
-        };
-        let mut walk = self.walk_with(first, &errors);
-        for (i, q) in poses.chunks_exact(n).enumerate() {
-            self.walk_into(q, &errors, &mut walk);
-            self.observe(&walk.end, params, &mut f[i * d..(i + 1) * d]);
-        }
+        let n = self.dof().max(1);
+        self.evaluate_poses(poses.chunks_exact(n), params, Columns::All, f, None);
     }
 
     fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], mut jacobian: DMatrixViewMut<'_, f64>) {
-        self.evaluate_many(q, params, Columns::All, f, &mut jacobian);
+        self.evaluate_poses([q], params, Columns::All, f, Some(&mut jacobian));
     }
 
     fn predict_many_with_jacobian(
@@ -998,7 +995,8 @@ impl CalibrationModel for SpatialArm {
         f: &mut [f64],
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        self.evaluate_many(poses, params, Columns::All, f, &mut jacobian);
+        let n = self.dof().max(1);
+        self.evaluate_poses(poses.chunks_exact(n), params, Columns::All, f, Some(&mut jacobian));
     }
 
     /// Only the columns asked for are computed: a subset's identified set skips the
@@ -1015,12 +1013,19 @@ impl CalibrationModel for SpatialArm {
         for (c, &k) in columns.iter().enumerate() {
             map[k] = Some(c);
         }
-        self.evaluate_many(poses, params, Columns::Chosen(&map), f, &mut jacobian);
+        // A single pose may lack its payload coordinate (the arm's payload then).
+        let n = self.dof().max(1);
+        let chosen = Columns::Chosen(&map);
+        if poses.len() < n {
+            self.evaluate_poses([poses], params, chosen, f, Some(&mut jacobian));
+        } else {
+            self.evaluate_poses(poses.chunks_exact(n), params, chosen, f, Some(&mut jacobian));
+        }
     }
 
     fn param_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
         let mut f = vec![0.0; self.obs_dim()];
-        self.evaluate_many(q, params, Columns::All, &mut f, &mut out);
+        self.evaluate_poses([q], params, Columns::All, &mut f, Some(&mut out));
     }
 
     /// ∂f/∂q of the readings: the columns ∂f/∂θ times (I + D)·C, with
@@ -1029,7 +1034,7 @@ impl CalibrationModel for SpatialArm {
     fn joint_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
         let errors = self.error_frames(params);
         let walk = self.walk_with(q, &errors);
-        let points = self.points(&walk.end, params);
+        let points = self.points(&walk.end, &errors);
         out.fill(0.0);
         for j in 0..self.n() {
             self.joint_column(j, &walk.sites[j + 1], &points, &mut out, j);
@@ -1118,9 +1123,9 @@ impl CalibrationModel for SpatialArm {
         let Some(region) = &self.region else {
             return true;
         };
-        let zero = vec![0.0; self.param_count()];
-        let end = self.walk(q, &zero).end;
-        self.points(&end, &zero).iter().all(|p| region.contains(p))
+        let errors = self.error_frames(&vec![0.0; self.param_count()]);
+        let end = self.walk_with(q, &errors).end;
+        self.points(&end, &errors).iter().all(|p| region.contains(p))
     }
 }
 

@@ -80,6 +80,10 @@ impl ChainJoint {
     /// (as most URDFs give it): a turn by q about ±e_k mixes two columns of F's
     /// rotation, R·R_k(q) with columns (c·r_a + s·r_b, −s·r_a + c·r_b) for the other
     /// two axes (a, b) in cyclic order, and keeps F's origin; a slide adds q·R·a_j.
+    ///
+    /// Inlined: it runs once per joint and pose inside the chain's walk, and a call
+    /// that returns a frame through memory stalled the walk on the frame's reload.
+    #[inline]
     pub fn after(&self, frame: &Frame, q: f64) -> Frame {
         let a = self.axis.into_inner();
         let r = frame.rotation.matrix();
@@ -88,9 +92,11 @@ impl ChainJoint {
                 Frame::from_parts(Translation3::from(frame.translation.vector + r * a * q), frame.rotation)
             }
             JointKind::Revolute => {
-                let along = (0..3).find(|&k| a[k].abs() == 1.0 && a.iter().filter(|v| **v == 0.0).count() == 2);
-                let Some(k) = along else {
-                    return frame * self.motion(q);
+                let k = match (a.x == 0.0, a.y == 0.0, a.z == 0.0) {
+                    (false, true, true) if a.x.abs() == 1.0 => 0,
+                    (true, false, true) if a.y.abs() == 1.0 => 1,
+                    (true, true, false) if a.z.abs() == 1.0 => 2,
+                    _ => return frame * self.motion(q),
                 };
                 let (s, c) = (a[k] * q).sin_cos();
                 let (ia, ib) = ((k + 1) % 3, (k + 2) % 3);
