@@ -45,24 +45,19 @@ pub(crate) enum Column {
 }
 
 /// Calls `f(line, fields)` for every record of `text` split by `delimiter`
-/// ([`Delimiter::Auto`] sniffed from the first line that holds data). Blank lines and
-/// lines starting with `#` are skipped; CRLF and spaces around fields are accepted;
-/// `,` `;` and tab fields may be quoted.
+/// ([`Delimiter::Auto`] sniffed from the first line that holds data), `text` being a
+/// piece of a file from its line `first` (1 for the whole file): lines, in `f` and in
+/// errors, are the file's. Blank lines and lines starting with `#` are skipped; CRLF
+/// and spaces around fields are accepted; `,` `;` and tab fields may be quoted.
 fn visit_records(
     text: &str,
     path: &Path,
     delimiter: Delimiter,
+    first: usize,
     mut f: impl FnMut(usize, &[&str]) -> Result<(), FileError>,
 ) -> Result<(), FileError> {
-    let delimiter = match delimiter {
-        Delimiter::Auto => Delimiter::sniff(
-            text.lines()
-                .map(str::trim)
-                .find(|l| !l.is_empty() && !l.starts_with('#'))
-                .unwrap_or(""),
-        ),
-        d => d,
-    };
+    let at = |line: usize| if line == 0 { 0 } else { line + first - 1 };
+    let delimiter = resolved(text, delimiter);
     let byte = match delimiter {
         Delimiter::Comma | Delimiter::Auto => b',',
         Delimiter::Semicolon => b';',
@@ -76,7 +71,7 @@ fn visit_records(
                 }
                 fields.clear();
                 fields.extend(l.split_whitespace());
-                f(i + 1, &fields)?;
+                f(at(i + 1), &fields)?;
             }
             return Ok(());
         }
@@ -93,12 +88,12 @@ fn visit_records(
         let line = e.position().map_or(0, |p| p.line() as usize);
         FileError::Csv {
             path: path.to_path_buf(),
-            line,
+            line: at(line),
             message: e.to_string(),
         }
     };
     while rdr.read_record(&mut rec).map_err(csv_err)? {
-        let line = rec.position().map_or(0, |p| p.line() as usize);
+        let line = at(rec.position().map_or(0, |p| p.line() as usize));
         if rec.len() == 1 && rec[0].is_empty() {
             continue; // a line of blanks
         }
@@ -106,6 +101,42 @@ fn visit_records(
         f(line, &fields)?;
     }
     Ok(())
+}
+
+/// The delimiter itself, or for [`Delimiter::Auto`] the one sniffed from the first
+/// line of `text` that holds data.
+fn resolved(text: &str, delimiter: Delimiter) -> Delimiter {
+    match delimiter {
+        Delimiter::Auto => Delimiter::sniff(
+            text.lines()
+                .map(str::trim)
+                .find(|l| !l.is_empty() && !l.starts_with('#'))
+                .unwrap_or(""),
+        ),
+        d => d,
+    }
+}
+
+/// A file larger than this is parsed in pieces in parallel ([`parse_columns_as`]).
+const PARALLEL_PARSE_BYTES: usize = 1 << 22;
+
+/// `text` cut after a newline into pieces of about `size` bytes, each with the line
+/// number (1-based) of its first line. Only for text without quotes, where every
+/// newline ends a record.
+fn pieces(text: &str, size: usize) -> Vec<(usize, &str)> {
+    let mut out = Vec::with_capacity(text.len() / size.max(1) + 1);
+    let (mut start, mut line) = (0, 1);
+    while start < text.len() {
+        let end = match text[(start + size).min(text.len())..].find('\n') {
+            Some(at) if start + size < text.len() => start + size + at + 1,
+            _ => text.len(),
+        };
+        let piece = &text[start..end];
+        out.push((line, piece));
+        line += piece.bytes().filter(|&b| b == b'\n').count();
+        start = end;
+    }
+    out
 }
 
 /// The number of fields of the first record of `text` ([`visit_records`]'s rules,
@@ -148,13 +179,18 @@ pub(crate) fn parse_columns_as(
     layout: &TableLayout,
     optional: Option<(usize, f64)>,
 ) -> Result<(Vec<f64>, Vec<usize>), FileError> {
-    // The file column of an absent optional column.
-    const ABSENT: usize = usize::MAX;
     let is_optional = |k: usize| optional.is_some_and(|(o, _)| o == k);
     let fill = optional.map_or(0.0, |(_, v)| v);
     let width = expected.len();
     let header_text = expected.join(",");
-    let mut values = Vec::with_capacity(text.len() / 8);
+    // A large file without quotes (where every newline ends a record) is cut into
+    // pieces: the first read as it comes (its header, the columns' map), the others
+    // in parallel under that map, then joined in the file's order. The first error in
+    // the file's order is the one returned, as when reading in one pass.
+    let parallel = text.len() > PARALLEL_PARSE_BYTES && !text.contains('"');
+    let size = (text.len() / (4 * rayon::current_num_threads().max(1))).max(PARALLEL_PARSE_BYTES / 4);
+    let parts = if parallel { pieces(text, size) } else { vec![(1, text)] };
+    let mut values = Vec::with_capacity(parts.first().map_or(0, |p| p.1.len()) / 8);
     let mut lines = Vec::new();
     // The file column of each of armcal's columns, once the first record is seen.
     let mut map: Option<Vec<usize>> = None;
@@ -165,7 +201,16 @@ pub(crate) fn parse_columns_as(
         let alt = alternative.map_or_else(|| expected[k].clone(), |a| a[k].clone());
         [expected[k].to_ascii_lowercase(), alt.to_ascii_lowercase()]
     };
-    visit_records(text, path, layout.delimiter, |line, fields| {
+    let rules = RowRules {
+        path,
+        expected,
+        kinds,
+        layout,
+        fill,
+        header_text: &header_text,
+    };
+    let mapped = std::cell::Cell::new(false);
+    let mut visit = |line: usize, fields: &[&str]| -> Result<(), FileError> {
         seen_any = true;
         if map.is_none() {
             let text = |f: &&str| f.parse::<f64>().is_err();
@@ -265,32 +310,102 @@ pub(crate) fn parse_columns_as(
                 }
             }
             map = Some(m);
+            mapped.set(true);
             if header {
                 return Ok(());
             }
         }
         let m = map.as_ref().expect("set above");
+        rules.push(m, positional, line, fields, &mut values, &mut lines)
+    };
+    let delimiter = resolved(text, layout.delimiter);
+    let mut rest = parts.iter();
+    for &(first, piece) in rest.by_ref() {
+        visit_records(piece, path, delimiter, first, &mut visit)?;
+        if mapped.get() {
+            break;
+        }
+    }
+    if let Some(m) = map.clone() {
+        use rayon::prelude::*;
+        let tail: Vec<Result<Rows, FileError>> = rest
+            .as_slice()
+            .par_iter()
+            .map(|&(first, piece)| {
+                let (mut v, mut l) = (Vec::with_capacity(piece.len() / 16), Vec::new());
+                visit_records(piece, path, delimiter, first, |line, fields| {
+                    rules.push(&m, positional, line, fields, &mut v, &mut l)
+                })?;
+                Ok((v, l))
+            })
+            .collect();
+        let mut tail = tail.into_iter().collect::<Result<Vec<_>, _>>()?;
+        values.reserve_exact(tail.iter().map(|(v, _)| v.len()).sum());
+        lines.reserve_exact(tail.iter().map(|(_, l)| l.len()).sum());
+        for (v, l) in tail.drain(..) {
+            values.extend_from_slice(&v);
+            lines.extend_from_slice(&l);
+        }
+    }
+    if !seen_any {
+        return Err(FileError::MissingHeader {
+            path: path.to_path_buf(),
+            expected: header_text,
+        });
+    }
+    Ok((values, lines))
+}
+
+/// A piece's rows: their values, flat, and their lines.
+type Rows = (Vec<f64>, Vec<usize>);
+
+/// The file column of an absent optional column ([`parse_columns_as`]).
+const ABSENT: usize = usize::MAX;
+
+/// What a data row of [`parse_columns_as`] must satisfy, once the columns' map is
+/// known: the same for every row, wherever in the file.
+struct RowRules<'a> {
+    path: &'a Path,
+    expected: &'a [String],
+    kinds: &'a [Column],
+    layout: &'a TableLayout,
+    fill: f64,
+    header_text: &'a str,
+}
+
+impl RowRules<'_> {
+    /// Checks one row's fields against the map `m` (armcal's column k is the file's
+    /// column m\[k\], or absent) and pushes its values and its line.
+    fn push(
+        &self,
+        m: &[usize],
+        positional: bool,
+        line: usize,
+        fields: &[&str],
+        values: &mut Vec<f64>,
+        lines: &mut Vec<usize>,
+    ) -> Result<(), FileError> {
         let given = m.iter().filter(|&&c| c != ABSENT).count();
         let need = m.iter().copied().filter(|&c| c != ABSENT).max().map_or(0, |v| v + 1);
         if (positional && fields.len() != given) || fields.len() < need {
             return Err(FileError::RowWidth {
-                path: path.to_path_buf(),
+                path: self.path.to_path_buf(),
                 line,
                 found: fields.len(),
                 expected: if positional { given } else { need },
-                header: header_text.clone(),
+                header: self.header_text.to_string(),
             });
         }
         for (k, &c) in m.iter().enumerate() {
             if c == ABSENT {
-                values.push(fill);
+                values.push(self.fill);
                 continue;
             }
             let bad = |problem: String| FileError::BadField {
-                path: path.to_path_buf(),
+                path: self.path.to_path_buf(),
                 line,
                 column: c + 1,
-                field: expected[k].clone(),
+                field: self.expected[k].clone(),
                 problem,
             };
             let s = fields[c];
@@ -298,11 +413,11 @@ pub(crate) fn parse_columns_as(
             if !v.is_finite() {
                 return Err(bad(format!("`{s}` is not a finite number")));
             }
-            let v = match (kinds[k], layout.angle_unit) {
+            let v = match (self.kinds[k], self.layout.angle_unit) {
                 (Column::Angle, AngleUnit::Rad) => v.to_degrees(),
                 _ => v,
             };
-            match kinds[k] {
+            match self.kinds[k] {
                 Column::Angle if v.abs() > MAX_ANGLE_DEG => {
                     return Err(bad(format!(
                         "`{}`° is not a plausible joint angle (|q| ≤ {MAX_ANGLE_DEG}°)",
@@ -321,14 +436,7 @@ pub(crate) fn parse_columns_as(
         }
         lines.push(line);
         Ok(())
-    })?;
-    if !seen_any {
-        return Err(FileError::MissingHeader {
-            path: path.to_path_buf(),
-            expected: header_text,
-        });
     }
-    Ok((values, lines))
 }
 
 /// A field as a message shows it: at most 40 characters.

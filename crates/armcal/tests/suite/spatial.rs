@@ -1396,3 +1396,40 @@ fn the_fit_is_exact_on_normal_equations_and_on_qr() {
     // The first plan's steps are the normal equations', the second's QR's.
     assert!(conditions[0] < 1e6 && conditions[1] > 1e6, "{conditions:?}");
 }
+
+/// A measurement file of more than 4 MB is read in pieces in parallel: the same
+/// measurements, bit for bit, as one pass over it (a quote in a comment keeps a file
+/// in one piece), and a bad field far into the file is reported at the same line,
+/// with the same message, under one thread and two.
+#[test]
+fn a_large_file_read_in_pieces_is_the_file_read_in_one_pass() {
+    let robot = ur5("ur5.toml");
+    let plan = random_plan(&robot, 50_000, 77);
+    let set = identified_set(&robot, 2011).unwrap();
+    let truth = random_truth(&robot, &set.kept, 78);
+    let data = synth(&robot, &plan, &truth, 0.03, 79);
+    let text = armcal::io::robot_measurements_csv(&robot, &data);
+    assert!(text.len() > 1 << 22 && !text.contains('"'), "{} bytes", text.len());
+    let one_pass = format!("{text}# a \"quoted\" comment keeps the file in one piece\n");
+    // A bad field on the data line 40 000 (the header is line 1).
+    let mut bad_lines: Vec<&str> = text.lines().collect();
+    let broken = bad_lines[40_000].replacen(',', ",x", 1);
+    bad_lines[40_000] = &broken;
+    let bad = bad_lines.join("\n") + "\n";
+    let bad_one_pass = format!("{bad}# \"one piece\"\n");
+    let path = Path::new("big.csv");
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let pieces = armcal::io::parse_robot_measurements(&text, path, &robot).unwrap();
+            let whole = armcal::io::parse_robot_measurements(&one_pass, path, &robot).unwrap();
+            assert_eq!(pieces.plan.as_flat(), whole.plan.as_flat());
+            assert_eq!(pieces.observations, whole.observations);
+            assert_eq!(pieces.plan.m(), 50_000);
+            let e = armcal::io::parse_robot_measurements(&bad, path, &robot).unwrap_err();
+            let e_one = armcal::io::parse_robot_measurements(&bad_one_pass, path, &robot).unwrap_err();
+            assert_eq!(e.to_string(), e_one.to_string());
+            assert!(e.to_string().starts_with("big.csv:40001:"), "{e}");
+        });
+    }
+}
