@@ -68,6 +68,14 @@ fn identify_and_evaluate_grow_by_the_data_alone() {
     let robot = ur5();
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let truth = armcal::io::read_errors_file(&examples.join("ur5-errors.toml"), &robot).unwrap();
+    // What a first call computes once per robot (the warnings' reference design) is
+    // not growth: both commands run once before anything is measured.
+    let small = plan(100);
+    let warm = armcal::commands::synth(&robot, &small, &truth, &SynthRequest::default())
+        .unwrap()
+        .data;
+    assert!(armcal::commands::identify(&robot, &warm, &IdentifyRequest::default()).is_ok());
+    assert!(armcal::commands::evaluate(&robot, &small, &EvaluateRequest::default()).is_ok());
     let mut peaks = vec![];
     for m in [6_000, 18_000] {
         let plan = plan(m);
