@@ -185,6 +185,15 @@ pub trait CalibrationModel: Sync {
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
         let (n, d) = (self.dof().max(1), self.obs_dim());
+        if poses.len() < n {
+            // One pose without its optional coordinates (a payload the model fills in).
+            let mut full = DMatrix::zeros(d, self.param_count());
+            self.predict_with_jacobian(poses, params, f, full.as_view_mut());
+            for (c, &k) in columns.iter().enumerate() {
+                jacobian.column_mut(c).copy_from(&full.column(k));
+            }
+            return;
+        }
         let chunk = CHUNK_POSES_OF_COLUMNS.min(poses.len() / n).max(1);
         let mut full = DMatrix::zeros(chunk * d, self.param_count());
         for (i, group) in poses.chunks(chunk * n).enumerate() {

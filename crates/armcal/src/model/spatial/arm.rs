@@ -1333,6 +1333,20 @@ mod tests {
                 arm.predict_with_jacobian(&poses[n..2 * n], &params, &mut one, single.as_view_mut());
                 prop_assert_eq!(&one[..], &f[d..2 * d]);
                 prop_assert_eq!(single, whole.rows(d, d).into_owned());
+                // A pose without its payload (the arm's own then) is one pose too.
+                if arm.payload().is_some() {
+                    let short = &poses[..n - 1];
+                    let mut g = vec![f64::NAN; d];
+                    let mut whole_short = nalgebra::DMatrix::from_element(d, p, f64::NAN);
+                    let mut chosen_short = nalgebra::DMatrix::from_element(d, columns.len(), f64::NAN);
+                    arm.predict_with_jacobian(short, &params, &mut one, whole_short.as_view_mut());
+                    arm.predict_many_with_jacobian_columns(short, &params, &columns, &mut g, chosen_short.as_view_mut());
+                    prop_assert!(one.iter().all(|v| v.is_finite()));
+                    prop_assert_eq!(&one, &g);
+                    for (c, &k) in columns.iter().enumerate() {
+                        prop_assert_eq!(chosen_short.column(c), whole_short.column(k));
+                    }
+                }
             }
         }
 
