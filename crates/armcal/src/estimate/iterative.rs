@@ -190,8 +190,12 @@ pub fn fit_with<M: CalibrationModel + ?Sized>(
         options,
         cancel,
         |first, condition| {
-            if let Some(verdict) = first.deficiency(model) {
-                return Err(Error::RankDeficient(Box::new(verdict)));
+            // A well-conditioned factor is of full rank by a bound; the SVD's verdict
+            // otherwise.
+            if !first.full_rank_by(condition, &model.scales()) {
+                if let Some(verdict) = first.deficiency(model) {
+                    return Err(Error::RankDeficient(Box::new(verdict)));
+                }
             }
             nominal = Some(condition);
             Ok(())

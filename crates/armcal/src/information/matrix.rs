@@ -364,6 +364,30 @@ impl PlanFactor {
         squared_condition(&self.unit_column_singular_values())
     }
 
+    /// Whether the squared unit-column condition `condition` of this factor
+    /// ([`PlanFactor::condition_number`]) proves the verdict of
+    /// [`deficiency`](Self::deficiency) to be "full rank" without computing it:
+    /// W·S = (W·D⁻¹)·(D·S) with D·S diagonal, so κ(W·S) ≤ κ(W·D⁻¹)·max_j(d_j·s_j)/min_j(d_j·s_j)
+    /// (d_j = ‖r_j‖, s_j the layout's scales), and a κ(W·S) below a tenth of
+    /// 1/(max(m·d, p)·ε) puts σ_min ten times above the verdict's tolerance, far beyond
+    /// the SVD's rounding.
+    pub fn full_rank_by(&self, condition: f64, scales: &[f64]) -> bool {
+        let p = self.r.ncols();
+        if !condition.is_finite() || scales.len() < p {
+            return false;
+        }
+        let ds: Vec<f64> = (0..p).map(|j| self.r.column(j).norm() * scales[j]).collect();
+        let (lo, hi) = ds
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        let positive = lo > 0.0 && hi.is_finite();
+        if !positive {
+            return false;
+        }
+        let bound = condition.sqrt() * hi / lo;
+        bound < 0.1 / ((self.rows.max(p) as f64) * f64::EPSILON)
+    }
+
     /// The rank verdict of [`rank_deficiency`] read from the factor.
     pub fn deficiency<M: CalibrationModel + ?Sized>(&self, model: &M) -> Option<RankDeficiency> {
         let layout = model.layout();
@@ -448,4 +472,56 @@ fn deficiency_of(r: DMatrix<f64>, rows: usize, m: usize, names: &[String]) -> Op
         rank: p - null.len(),
         unidentified,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The bound of [`PlanFactor::full_rank_by`] never contradicts the SVD's verdict:
+    /// over random factors with columns scaled across eight decades and a column
+    /// made nearly (or exactly) dependent on another, whenever the bound says "full
+    /// rank" the verdict finds no null direction; and both kinds of case occur.
+    #[test]
+    fn the_full_rank_bound_never_contradicts_the_verdict() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (p, rows) = (6, 30);
+        let names: Vec<String> = (0..p).map(|j| format!("x{j}")).collect();
+        let (mut proved, mut deficient) = (0, 0);
+        for case in 0..400 {
+            let mut a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
+            let gap = if case % 4 == 0 {
+                0.0
+            } else {
+                10f64.powf(-rng.random_range(0.0..16.0))
+            };
+            let noise = DMatrix::from_fn(rows, 1, |_, _| rng.random_range(-1.0f64..1.0));
+            let dependent = a.column(4) + noise.column(0) * gap;
+            a.set_column(5, &dependent);
+            for j in 0..p {
+                let s = 10f64.powf(rng.random_range(-4.0..4.0));
+                a.column_mut(j).scale_mut(s);
+            }
+            let factor = PlanFactor {
+                r: a.qr().r(),
+                rows,
+                m: rows / 3,
+                singular_noise: false,
+            };
+            let scales: Vec<f64> = (0..p).map(|_| 10f64.powf(rng.random_range(-3.0..3.0))).collect();
+            let condition = factor.condition_number();
+            let mut r = factor.r.clone();
+            for (j, s) in scales.iter().enumerate() {
+                r.column_mut(j).scale_mut(*s);
+            }
+            let verdict = deficiency_of(r, rows, factor.m, &names);
+            if factor.full_rank_by(condition, &scales) {
+                proved += 1;
+                assert!(verdict.is_none(), "case {case}: the bound said full rank");
+            }
+            deficient += usize::from(verdict.is_some());
+        }
+        assert!(proved > 100 && deficient > 50, "{proved} proved, {deficient} deficient");
+    }
 }
