@@ -127,9 +127,12 @@ fn pieces(text: &str, size: usize) -> Vec<(usize, &str)> {
     let mut out = Vec::with_capacity(text.len() / size.max(1) + 1);
     let (mut start, mut line) = (0, 1);
     while start < text.len() {
-        let end = match text[(start + size).min(text.len())..].find('\n') {
-            Some(at) if start + size < text.len() => start + size + at + 1,
-            _ => text.len(),
+        // The search runs on bytes: start + size may fall inside a character of a
+        // comment or a header, and a newline byte always ends a character.
+        let from = (start + size).min(text.len());
+        let end = match text.as_bytes()[from..].iter().position(|&b| b == b'\n') {
+            Some(at) => from + at + 1,
+            None => text.len(),
         };
         let piece = &text[start..end];
         out.push((line, piece));
@@ -739,4 +742,31 @@ pub fn parse_targets(text: &str, path: &Path, arm: &PlanarArm) -> Result<Targets
 /// Reads a targets CSV of a planar arm.
 pub fn read_targets(path: &Path, arm: &PlanarArm) -> Result<Targets, FileError> {
     parse_targets(&read_table_text(path)?, path, arm)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pieces cut anywhere, inside a character of several bytes included, join into
+    /// the text, each ends after a newline (the last may end the text without one), and
+    /// each knows the line it starts at.
+    #[test]
+    fn pieces_join_into_the_text_at_line_starts() {
+        let text: String = (0..40)
+            .map(|i| format!("# {i} µm, 3°, ½\n1,2,{i}\n"))
+            .collect::<String>()
+            + "9,9,9";
+        for size in 1..60 {
+            let parts = pieces(&text, size);
+            let joined: String = parts.iter().map(|(_, p)| *p).collect();
+            assert_eq!(joined, text, "size {size}");
+            let mut line = 1;
+            for (i, (first, piece)) in parts.iter().enumerate() {
+                assert_eq!(*first, line, "size {size}, piece {i}");
+                assert!(piece.ends_with('\n') || i + 1 == parts.len(), "size {size}, piece {i}");
+                line += piece.matches('\n').count();
+            }
+        }
+    }
 }
