@@ -23,6 +23,15 @@ use crate::model::joint::JointRange;
 /// as fast).
 pub const CHUNK_POSES_OF_COLUMNS: usize = 64;
 
+/// The poses of `poses`, n coordinates each and back to back, as the many-pose
+/// methods of [`CalibrationModel`] take them: a non-empty slice shorter than one pose
+/// is one pose without its optional coordinates (a payload the model fills in, as its
+/// single-pose methods accept).
+pub fn poses_of(poses: &[f64], n: usize) -> impl Iterator<Item = &[f64]> {
+    let short = (!poses.is_empty() && poses.len() < n).then_some(poses);
+    short.into_iter().chain(poses.chunks_exact(n.max(1)))
+}
+
 /// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum JointKind {
@@ -152,7 +161,7 @@ pub trait CalibrationModel: Sync {
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
         let (n, d) = (self.dof(), self.obs_dim());
-        for (i, q) in poses.chunks_exact(n.max(1)).enumerate() {
+        for (i, q) in poses_of(poses, n).enumerate() {
             self.predict_with_jacobian(q, params, &mut f[i * d..(i + 1) * d], jacobian.rows_mut(i * d, d));
         }
     }
@@ -164,7 +173,7 @@ pub trait CalibrationModel: Sync {
     /// [`predict_many_with_jacobian`](Self::predict_many_with_jacobian)).
     fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
         let (n, d) = (self.dof(), self.obs_dim());
-        for (i, q) in poses.chunks_exact(n.max(1)).enumerate() {
+        for (i, q) in poses_of(poses, n).enumerate() {
             self.predict(q, params, &mut f[i * d..(i + 1) * d]);
         }
     }

@@ -37,7 +37,7 @@
 
 use nalgebra::{DMatrixViewMut, Point3, Rotation3, Vector3};
 
-use crate::model::calibration_model::{CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
+use crate::model::calibration_model::{poses_of, CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
 use crate::model::joint::JointRange;
 use crate::model::spatial::chain::{log_map, placement, Chain, Frame};
 use crate::model::spatial::compliance::{Compliance, Lever, Levers, Payload, MAX_PAYLOAD_KG, MICRO};
@@ -980,8 +980,7 @@ impl CalibrationModel for SpatialArm {
     }
 
     fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
-        let n = self.dof().max(1);
-        self.evaluate_poses(poses.chunks_exact(n), params, Columns::All, f, None);
+        self.evaluate_poses(poses_of(poses, self.dof()), params, Columns::All, f, None);
     }
 
     fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], mut jacobian: DMatrixViewMut<'_, f64>) {
@@ -995,8 +994,8 @@ impl CalibrationModel for SpatialArm {
         f: &mut [f64],
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
-        let n = self.dof().max(1);
-        self.evaluate_poses(poses.chunks_exact(n), params, Columns::All, f, Some(&mut jacobian));
+        let poses = poses_of(poses, self.dof());
+        self.evaluate_poses(poses, params, Columns::All, f, Some(&mut jacobian));
     }
 
     /// Only the columns asked for are computed: a subset's identified set skips the
@@ -1013,14 +1012,8 @@ impl CalibrationModel for SpatialArm {
         for (c, &k) in columns.iter().enumerate() {
             map[k] = Some(c);
         }
-        // A single pose may lack its payload coordinate (the arm's payload then).
-        let n = self.dof().max(1);
-        let chosen = Columns::Chosen(&map);
-        if poses.len() < n {
-            self.evaluate_poses([poses], params, chosen, f, Some(&mut jacobian));
-        } else {
-            self.evaluate_poses(poses.chunks_exact(n), params, chosen, f, Some(&mut jacobian));
-        }
+        let poses = poses_of(poses, self.dof());
+        self.evaluate_poses(poses, params, Columns::Chosen(&map), f, Some(&mut jacobian));
     }
 
     fn param_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
@@ -1343,6 +1336,9 @@ mod tests {
                     arm.predict_many_with_jacobian_columns(short, &params, &columns, &mut g, chosen_short.as_view_mut());
                     prop_assert!(one.iter().all(|v| v.is_finite()));
                     prop_assert_eq!(&one, &g);
+                    let mut h = vec![f64::NAN; d];
+                    arm.predict_many(short, &params, &mut h);
+                    prop_assert_eq!(&one, &h);
                     for (c, &k) in columns.iter().enumerate() {
                         prop_assert_eq!(chosen_short.column(c), whole_short.column(k));
                     }
