@@ -213,11 +213,18 @@ impl Objective {
     }
 }
 
+/// Poses of a plan whose shifted copies one task of [`gradient`] evaluates: a fixed
+/// number, so that the blocks, and hence every product and sum, are the same whatever
+/// the thread count.
+const GRADIENT_BLOCK_POSES: usize = 4;
+
 /// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) for every pose i and joint j (module docs), ∂A by
 /// central differences with step ε^{1/3}: with F_± the factors at q_ij ± h,
 /// tr(W·(F_+ᵀF_+ − F_−ᵀF_−)) = Σ_rows (F_+·W ⊙ F_+) − Σ_rows (F_−·W ⊙ F_−), the factors
-/// of every shifted pose stacked so that the products with W are one matrix product.
-/// Zero everywhere when some shifted pose has no factor.
+/// of every shifted pose of a block of [`GRADIENT_BLOCK_POSES`] poses stacked so that
+/// their products with W are one matrix product, and the blocks evaluated in parallel
+/// (each pose's entries are its own). Zero everywhere when some shifted pose has no
+/// factor.
 fn gradient<M: CalibrationModel + ?Sized>(
     model: &M,
     q: &[Vec<f64>],
@@ -225,35 +232,46 @@ fn gradient<M: CalibrationModel + ?Sized>(
     noise: Option<&ObservationNoise>,
     w: &DMatrix<f64>,
 ) -> Vec<Vec<f64>> {
+    use rayon::prelude::*;
     let h = f64::EPSILON.cbrt();
     let n = model.dof();
     let d = model.obs_dim();
-    let mut grad = vec![vec![0.0; n]; q.len()];
     // A coordinate with levels (a payload) is chosen, never moved continuously.
     let moving: Vec<usize> = (0..n).filter(|&j| model.levels(j).is_none()).collect();
-    let mut shifted = Vec::with_capacity(2 * q.len() * moving.len());
-    for qi in q {
-        for &j in &moving {
-            for side in [h, -h] {
-                let mut a = qi.clone();
-                a[j] += side;
-                shifted.push(a);
+    let block = |poses: &[Vec<f64>]| -> Option<Vec<Vec<f64>>> {
+        let mut shifted = Vec::with_capacity(2 * poses.len() * moving.len());
+        for qi in poses {
+            for &j in &moving {
+                for side in [h, -h] {
+                    let mut a = qi.clone();
+                    a[j] += side;
+                    shifted.push(a);
+                }
             }
         }
-    }
-    let Some(f) = factors(model, &shifted, scales, noise) else {
-        return grad;
+        let f = factors(model, &shifted, scales, noise)?;
+        let fw = &f * w;
+        let quadratic = |pose: usize| -> f64 { (pose * d..(pose + 1) * d).map(|r| fw.row(r).dot(&f.row(r))).sum() };
+        let mut at = 0;
+        Some(
+            poses
+                .iter()
+                .map(|_| {
+                    let mut g = vec![0.0; n];
+                    for &j in &moving {
+                        g[j] = (quadratic(at) - quadratic(at + 1)) / (2.0 * h);
+                        at += 2;
+                    }
+                    g
+                })
+                .collect(),
+        )
     };
-    let fw = &f * w;
-    let quadratic = |pose: usize| -> f64 { (pose * d..(pose + 1) * d).map(|r| fw.row(r).dot(&f.row(r))).sum() };
-    let mut at = 0;
-    for g in grad.iter_mut() {
-        for &j in &moving {
-            g[j] = (quadratic(at) - quadratic(at + 1)) / (2.0 * h);
-            at += 2;
-        }
+    let blocks: Option<Vec<Vec<Vec<f64>>>> = q.par_chunks(GRADIENT_BLOCK_POSES).map(block).collect();
+    match blocks {
+        Some(blocks) => blocks.into_iter().flatten().collect(),
+        None => vec![vec![0.0; n]; q.len()],
     }
-    grad
 }
 
 /// The refined plan for the D criterion and its (1/p)·log det M_s
@@ -408,6 +426,26 @@ mod tests {
         let (refined, v1) = refine_d(&arm, &plan, None, &RefineOptions::default()).unwrap();
         assert!(v1 > v0 + 1e-3, "{v0} -> {v1}");
         assert!(refined.poses().all(|q| arm.pose_allowed(q)));
+    }
+
+    /// The gradient's blocks of poses run in parallel, and the refined plan is the same,
+    /// bit for bit, under one thread and three (11 poses: blocks of 4, 4 and 3).
+    #[test]
+    fn the_refinement_is_the_same_whatever_the_thread_count() {
+        let arm = limited_arm();
+        let plan = wavy_plan(11, 0.4);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| refine_d(&arm, &plan, None, &RefineOptions::default()).unwrap())
+        };
+        let (one, v1) = run(1);
+        let (three, v3) = run(3);
+        assert_eq!(one, three);
+        assert_eq!(v1.to_bits(), v3.to_bits());
+        assert_ne!(one, plan, "the refinement moved no pose");
     }
 
     fn limited_arm() -> PlanarArm {

@@ -393,11 +393,13 @@ impl<M: CalibrationModel + ?Sized> System<'_, M> {
 }
 
 /// Gauss–Newton from `start` (π = 0 when `None`), until max_j s_j·|δ_j| ≤
-/// `step_tolerance`·L: the first step δ = R⁻¹c from the QR factor of the whitened rows
-/// at π; the later ones the same, or from the normal equations when the first step's
-/// condition allows it ([`NORMAL_EQUATIONS_CONDITION`]; never under a prior, or when G
-/// is not positive definite). `first` sees the first step's factor and its condition
-/// number ([`PlanFactor::condition_number`]); its error ends the iteration. Returns π̂,
+/// `step_tolerance`·L. Every step solves the normal equations G·δ = J̃ᵀr̃ by Cholesky,
+/// G = RᵀR, when the first step's squared condition allows it
+/// ([`NORMAL_EQUATIONS_CONDITION`], read from that R); otherwise, and always under a
+/// prior or when G is not positive definite, δ = R⁻¹c from the QR factor of the
+/// whitened rows at π. `first` sees the first step's factor R (Cholesky's or QR's) and
+/// its condition number ([`PlanFactor::condition_number`]); its error ends the
+/// iteration. Returns π̂,
 /// how it ended, and M⁻¹ of the last step's rows (at π̂ − δ, the converged last step).
 fn newton<M: CalibrationModel + ?Sized>(
     system: &System<'_, M>,
@@ -423,17 +425,40 @@ fn newton<M: CalibrationModel + ?Sized>(
     let mut last = None;
     let mut normal = false;
     for it in 1..=options.max_iterations {
-        let from_normal = if normal {
+        // The first step tries the normal equations too (without a prior): when their
+        // Cholesky factor is well conditioned, it is the QR factor's R up to rounding
+        // of relative size ε·κ² ≤ 10⁶·ε, and serves the rank check and the condition
+        // number; the QR factor is computed otherwise, from a second pass.
+        let from_normal = if normal || (first.is_some() && prior.is_none()) {
             let ne = system.normal(&params, cancel)?;
-            ne.gram.cholesky().map(|chol| {
+            ne.gram.cholesky().and_then(|chol| {
+                if !normal {
+                    let at_start = PlanFactor {
+                        r: chol.l().transpose(),
+                        rows: plan.m() * model.obs_dim(),
+                        m: plan.m(),
+                        singular_noise: false,
+                    };
+                    let condition = at_start.condition_number();
+                    if condition > NORMAL_EQUATIONS_CONDITION {
+                        return None;
+                    }
+                    normal = true;
+                    if let Some(check) = first.take() {
+                        if let Err(e) = check(&at_start, condition) {
+                            return Some(Err(e));
+                        }
+                    }
+                }
                 let step = chol.solve(&ne.rhs);
                 // The residual left by the step: r̃ᵀr̃ − gᵀδ.
                 let rss = (ne.rss - ne.rhs.dot(&step)).max(0.0);
-                (Some(step), rss, Solver::Normal(chol))
+                Some(Ok((Some(step), rss, Solver::Normal(chol))))
             })
         } else {
             None
-        };
+        }
+        .transpose()?;
         let (step, rss, solver) = match from_normal {
             Some(s) => s,
             None => {

@@ -1324,11 +1324,13 @@ fn a_fit_in_parallel_chunks_is_exact_and_the_same_whatever_the_threads() {
     assert!(worst < 1e-9, "{worst:e}");
 }
 
-/// The fit's steps after the first solve the normal equations when the first step's
-/// whitened Jacobian is well conditioned, and QR factors otherwise: either way the
-/// estimate is exact without noise, and the fit's M⁻¹ is (RᵀR)⁻¹ of the QR factor of
-/// the rows at π̂ to 1e-9 of √(M⁻¹_ii·M⁻¹_jj) (a poorly conditioned plan: poses within
-/// a few degrees of one another, whose steps stay on QR).
+/// The fit's steps solve the normal equations when the first step's whitened Jacobian
+/// is well conditioned, and QR factors otherwise: either way the estimate is exact
+/// without noise, the fit's M⁻¹ is (RᵀR)⁻¹ of the QR factor of the rows at π̂ to 1e-9
+/// of √(M⁻¹_ii·M⁻¹_jj), and the condition it reports, read from the first step's
+/// Cholesky factor or from its QR factor, is the QR factor's at π = 0 to 1e-9 (a poorly
+/// conditioned plan: poses within a few degrees of one another, whose steps stay on
+/// QR).
 #[test]
 fn the_fit_is_exact_on_normal_equations_and_on_qr() {
     use armcal::estimate::identification::IterativeOptions;
@@ -1391,7 +1393,16 @@ fn the_fit_is_exact_on_normal_equations_and_on_qr() {
                 );
             }
         }
-        conditions.push(fit.nominal_condition.unwrap());
+        let zero = vec![0.0; p];
+        let at_start = armcal::information::matrix::plan_factor(&model, plan, &zero, Some(&noise), &never)
+            .unwrap()
+            .condition_number();
+        let reported = fit.nominal_condition.unwrap();
+        assert!(
+            (reported - at_start).abs() < 1e-9 * at_start,
+            "{reported} against the QR factor's {at_start}"
+        );
+        conditions.push(reported);
     }
     // The first plan's steps are the normal equations', the second's QR's.
     assert!(conditions[0] < 1e6 && conditions[1] > 1e6, "{conditions:?}");
