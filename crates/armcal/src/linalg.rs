@@ -278,6 +278,35 @@ pub(crate) fn small_log_det_spd(k: usize, entry: impl Fn(usize, usize) -> f64) -
     }
 }
 
+/// X = F·L⁻ᵀ in place, for a lower triangular L (p × p) and F (r × p): Xᵀ = L⁻¹Fᵀ, the
+/// forward substitution of L·Xᵀ = Fᵀ for all r right-hand sides at once. Column j of X
+/// is (F_j − Σ_{i<j} L_ji·X_i)/L_jj with the terms subtracted in the order i = 0, 1, …:
+/// the operations of nalgebra's `solve_lower_triangular` one right-hand side at a time,
+/// bit for bit, each here an update of a whole contiguous column, which vectorises
+/// across the right-hand sides (r = N·k of a pool of N candidates). `false`, with `f`
+/// partly overwritten, when some L_jj is zero.
+pub(crate) fn solve_lower_transposed_in_place(l: &DMatrix<f64>, f: &mut DMatrix<f64>) -> bool {
+    let (r, p) = f.shape();
+    debug_assert_eq!(l.shape(), (p, p));
+    let data = f.as_mut_slice();
+    for j in 0..p {
+        let (done, rest) = data.split_at_mut(j * r);
+        let xj = &mut rest[..r];
+        for i in 0..j {
+            let lji = -l[(j, i)];
+            for (y, x) in xj.iter_mut().zip(&done[i * r..(i + 1) * r]) {
+                *y += lji * x;
+            }
+        }
+        let d = l[(j, j)];
+        if d == 0.0 {
+            return false;
+        }
+        xj.iter_mut().for_each(|y| *y /= d);
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,6 +318,30 @@ mod tests {
         let a = DMatrix::from_fn(rows, p, |_, _| rng.random_range(-1.0f64..1.0));
         let y = DVector::from_fn(rows, |_, _| rng.random_range(-1.0f64..1.0));
         (a, y)
+    }
+
+    /// The substitution across right-hand sides is nalgebra's one at a time, bit for
+    /// bit, and X·Lᵀ = F to rounding; a zero on L's diagonal is refused.
+    #[test]
+    fn the_transposed_substitution_is_the_substitution_of_each_right_hand_side() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+        for (p, r) in [(1, 4), (7, 30), (27, 1500)] {
+            let a = DMatrix::from_fn(p + 5, p, |_, _| rng.random_range(-1.0f64..1.0));
+            let l = a.tr_mul(&a).cholesky().unwrap().unpack();
+            let f = DMatrix::from_fn(r, p, |_, _| rng.random_range(-3.0f64..3.0));
+            let mut x = f.clone();
+            assert!(solve_lower_transposed_in_place(&l, &mut x));
+            let one_at_a_time = l.solve_lower_triangular(&f.transpose()).unwrap();
+            assert_eq!(x.transpose(), one_at_a_time, "p={p} r={r}");
+            let gap = (&x * l.transpose() - &f).abs().max();
+            assert!(gap < 1e-12 * p as f64, "p={p} r={r}: {gap:e}");
+        }
+        let mut l = DMatrix::<f64>::identity(3, 3);
+        l[(1, 1)] = 0.0;
+        assert!(!solve_lower_transposed_in_place(
+            &l,
+            &mut DMatrix::from_element(2, 3, 1.0)
+        ));
     }
 
     /// Rows pushed in blocks (across the accumulator's flushes, blocks of 1 to 700 rows)

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 use crate::design::options::{CancelFlag, DesignHooks, ProgressHook};
 use crate::error::{OptionsError, Result};
-use crate::linalg::{log_det_spd, small_log_det_spd};
+use crate::linalg::{log_det_spd, small_log_det_spd, solve_lower_transposed_in_place};
 
 /// Options of the pool designs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -428,7 +428,11 @@ fn optimal_at(factors: &[DMatrix<f64>], w: Vec<f64>, tolerated: f64) -> Option<A
         r += f.nrows();
     }
     let l = weighted.tr_mul(&weighted).cholesky()?.unpack();
-    let u = l.solve_lower_triangular(&stacked(factors))?;
+    let mut ut = stacked(factors).transpose();
+    if !solve_lower_transposed_in_place(&l, &mut ut) {
+        return None;
+    }
+    let u = ut.transpose();
     let mut max_d = 0.0f64;
     let mut col = 0;
     for f in factors {
@@ -466,15 +470,20 @@ pub struct PoolSelection {
     pub log_det: f64,
 }
 
-/// U = L⁻¹·Fᵀ for M = L·Lᵀ (p × N·k), and each candidate's block G_c = U_cᵀU_c.
+/// U = L⁻¹·Fᵀ for M = L·Lᵀ (p × N·k), from the factors stacked as rows F (N·k × p)
+/// ([`solve_lower_transposed_in_place`]), and each candidate's block G_c = U_cᵀU_c.
 fn whitened(
     total: &DMatrix<f64>,
-    ft: &DMatrix<f64>,
+    f: &DMatrix<f64>,
     rows: &[usize],
     offsets: &[usize],
 ) -> Option<(DMatrix<f64>, Vec<DMatrix<f64>>)> {
     let l = total.clone().cholesky()?.unpack();
-    let u = l.solve_lower_triangular(ft)?;
+    let mut ut = f.clone();
+    if !solve_lower_transposed_in_place(&l, &mut ut) {
+        return None;
+    }
+    let u = ut.transpose();
     let g = rows
         .iter()
         .zip(offsets)
@@ -496,12 +505,12 @@ fn whitened(
 /// nothing.
 fn fedorov(
     factors: &[DMatrix<f64>],
-    ft: &DMatrix<f64>,
+    f: &DMatrix<f64>,
     rows: &[usize],
     mut chosen: Vec<usize>,
     sweeps: usize,
 ) -> Option<PoolSelection> {
-    let p = ft.nrows();
+    let p = f.ncols();
     let gram = |c: usize| factors[c].transpose() * &factors[c];
     let mut total = chosen.iter().fold(DMatrix::zeros(p, p), |a, &c| a + gram(c));
     let offsets: Vec<usize> = rows
@@ -512,7 +521,7 @@ fn fedorov(
             Some(o)
         })
         .collect();
-    let mut current = whitened(&total, ft, rows, &offsets);
+    let mut current = whitened(&total, f, rows, &offsets);
     for _ in 0..sweeps {
         let mut changed = false;
         for i in 0..chosen.len() {
@@ -550,7 +559,7 @@ fn fedorov(
             if best != x && value > 1.0 + 1e-10 {
                 chosen[i] = best;
                 total = &total - gram(x) + gram(best);
-                current = whitened(&total, ft, rows, &offsets);
+                current = whitened(&total, f, rows, &offsets);
                 changed = true;
             }
         }
@@ -577,7 +586,8 @@ pub fn select_from_pool(
     if n == 0 || m == 0 {
         return Ok(None);
     }
-    let ft = stacked(factors);
+    // The factors stacked as rows, F (N·k × p).
+    let f = stacked(factors).transpose();
     let rows: Vec<usize> = factors.iter().map(|f| f.nrows()).collect();
     let rounded = approximate.map(|a| {
         // Rounding: round(m·w_c) copies of each candidate, heaviest first, trimmed or
@@ -608,7 +618,7 @@ pub fn select_from_pool(
                     (0..m).map(|_| rng.random_range(0..n)).collect()
                 }
             };
-            fedorov(factors, &ft, &rows, start, options.sweeps).map(|sel| (sel.log_det, sel))
+            fedorov(factors, &f, &rows, start, options.sweeps).map(|sel| (sel.log_det, sel))
         })
         .collect();
     Ok(crate::design::exchange::best_start(results).map(|(_, s)| s))

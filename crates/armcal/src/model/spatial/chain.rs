@@ -14,7 +14,7 @@
 //! δ = (dp, φ) ∈ ℝ⁶ is the frame E(δ) = Trans(dp)·Rz(φ_z)·Ry(φ_y)·Rx(φ_x) (URDF's
 //! roll-pitch-yaw convention, [`placement`]).
 
-use nalgebra::{IsometryMatrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{IsometryMatrix3, Matrix3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::model::calibration_model::JointKind;
 use crate::model::joint::JointRange;
@@ -79,7 +79,8 @@ impl ChainJoint {
     /// F·M_j(q) for a frame F, without forming M_j(q) when a_j is a coordinate axis
     /// (as most URDFs give it): a turn by q about ±e_k mixes two columns of F's
     /// rotation, R·R_k(q) with columns (c·r_a + s·r_b, −s·r_a + c·r_b) for the other
-    /// two axes (a, b) in cyclic order, and keeps F's origin; a slide adds q·R·a_j.
+    /// two axes (a, b) in cyclic order (s, c the sine and cosine of ±q), and keeps F's
+    /// origin; a slide adds q·R·a_j.
     ///
     /// Inlined: it runs once per joint and pose inside the chain's walk, and a call
     /// that returns a frame through memory stalled the walk on the frame's reload.
@@ -99,11 +100,19 @@ impl ChainJoint {
                     _ => return frame * self.motion(q),
                 };
                 let (s, c) = (a[k] * q).sin_cos();
-                let (ia, ib) = ((k + 1) % 3, (k + 2) % 3);
-                let (ra, rb) = (r.column(ia).into_owned(), r.column(ib).into_owned());
-                let mut m = *r;
-                m.set_column(ia, &(ra * c + rb * s));
-                m.set_column(ib, &(rb * c - ra * s));
+                // Each axis its own expression, so that the columns stay in registers
+                // (columns written at a computed index went through the stack, and
+                // their reload as a whole missed store forwarding: 13 % of the walk).
+                let (c0, c1, c2) = (
+                    r.column(0).into_owned(),
+                    r.column(1).into_owned(),
+                    r.column(2).into_owned(),
+                );
+                let m = match k {
+                    0 => Matrix3::from_columns(&[c0, c1 * c + c2 * s, c2 * c - c1 * s]),
+                    1 => Matrix3::from_columns(&[c0 * c - c2 * s, c1, c2 * c + c0 * s]),
+                    _ => Matrix3::from_columns(&[c0 * c + c1 * s, c1 * c - c0 * s, c2]),
+                };
                 Frame::from_parts(frame.translation, Rotation3::from_matrix_unchecked(m))
             }
         }
