@@ -508,6 +508,89 @@ impl SpatialArm {
         (view, out)
     }
 
+    /// The parameters of [`CalibrationModel::layout`] group by group, their names made
+    /// only when `named` (else empty, which allocates nothing).
+    fn parameters(&self, named: bool) -> ParamLayout {
+        let name = |make: &dyn Fn() -> String| if named { make() } else { String::new() };
+        let scale = self.length_scale();
+        let b = self.error_blocks();
+        let mut params = Vec::with_capacity(b.len);
+        let six = |site: &str, params: &mut Vec<Param>| {
+            for (axis, kind) in [
+                ("px", ParamKind::Length),
+                ("py", ParamKind::Length),
+                ("pz", ParamKind::Length),
+                ("phix", ParamKind::Angle),
+                ("phiy", ParamKind::Angle),
+                ("phiz", ParamKind::Angle),
+            ] {
+                params.push(Param {
+                    name: name(&|| format!("d_{axis}_{site}")),
+                    kind,
+                    scale: if kind == ParamKind::Length { 1.0 } else { scale },
+                });
+            }
+        };
+        if b.base.is_some() {
+            six("base", &mut params);
+        }
+        if b.placement.is_some() {
+            for j in &self.chain.joints {
+                six(&j.name, &mut params);
+            }
+        }
+        if b.offsets.is_some() {
+            for j in &self.chain.joints {
+                let (kind, s) = match j.kind {
+                    JointKind::Revolute => (ParamKind::Angle, scale),
+                    JointKind::Prismatic => (ParamKind::Length, 1.0),
+                };
+                params.push(Param {
+                    name: name(&|| format!("d_q_{}", j.name)),
+                    kind,
+                    scale: s,
+                });
+            }
+        }
+        if b.markers.is_some() {
+            for k in 1..=self.markers() {
+                for axis in ["px", "py", "pz"] {
+                    params.push(Param {
+                        name: name(&|| format!("d_{axis}_marker{k}")),
+                        kind: ParamKind::Length,
+                        scale: 1.0,
+                    });
+                }
+            }
+        }
+        if b.tool.is_some() {
+            six("tool", &mut params);
+        }
+        if b.compliance.is_some() {
+            for (j, l) in self.compliance.terms(self.n()) {
+                let joint = &self.chain.joints[j].name;
+                params.push(match l {
+                    // Δθ = 10⁻⁶·k·τ: k moves a point by about 10⁻⁶·k·τ_typ·s.
+                    Lever::Torque => Param {
+                        name: name(&|| format!("k_{joint}")),
+                        kind: ParamKind::TorqueCompliance,
+                        scale: (MICRO * self.compliance.typical_torque(j, scale) * scale).max(f64::MIN_POSITIVE),
+                    },
+                    // Δθ = 10⁻⁶·c·h with h up to the reach: c moves a point by about 10⁻⁶·c·s².
+                    Lever::Frame(l) => {
+                        let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
+                        Param {
+                            name: name(&|| format!("c_{joint}_{frame}")),
+                            kind: ParamKind::Compliance,
+                            scale: MICRO * scale * scale,
+                        }
+                    }
+                });
+            }
+        }
+        ParamLayout { params }
+    }
+
     /// The parameter names of docs/spatial.md ("Files", errors), group by group:
     /// `d_px_base` … `d_phiz_base`, `d_px_J` … `d_phiz_J` per joint J, `d_q_J`,
     /// `d_px_marker{k}` …, `d_px_tool` ….
@@ -883,83 +966,13 @@ impl CalibrationModel for SpatialArm {
     }
 
     fn layout(&self) -> ParamLayout {
-        let scale = self.length_scale();
-        let b = self.error_blocks();
-        let mut params = Vec::with_capacity(b.len);
-        let six = |site: &str, params: &mut Vec<Param>| {
-            for (axis, kind) in [
-                ("px", ParamKind::Length),
-                ("py", ParamKind::Length),
-                ("pz", ParamKind::Length),
-                ("phix", ParamKind::Angle),
-                ("phiy", ParamKind::Angle),
-                ("phiz", ParamKind::Angle),
-            ] {
-                params.push(Param {
-                    name: format!("d_{axis}_{site}"),
-                    kind,
-                    scale: if kind == ParamKind::Length { 1.0 } else { scale },
-                });
-            }
-        };
-        if b.base.is_some() {
-            six("base", &mut params);
-        }
-        if b.placement.is_some() {
-            for j in &self.chain.joints {
-                six(&j.name, &mut params);
-            }
-        }
-        if b.offsets.is_some() {
-            for j in &self.chain.joints {
-                let (kind, s) = match j.kind {
-                    JointKind::Revolute => (ParamKind::Angle, scale),
-                    JointKind::Prismatic => (ParamKind::Length, 1.0),
-                };
-                params.push(Param {
-                    name: format!("d_q_{}", j.name),
-                    kind,
-                    scale: s,
-                });
-            }
-        }
-        if b.markers.is_some() {
-            for k in 1..=self.markers() {
-                for axis in ["px", "py", "pz"] {
-                    params.push(Param {
-                        name: format!("d_{axis}_marker{k}"),
-                        kind: ParamKind::Length,
-                        scale: 1.0,
-                    });
-                }
-            }
-        }
-        if b.tool.is_some() {
-            six("tool", &mut params);
-        }
-        if b.compliance.is_some() {
-            for (j, l) in self.compliance.terms(self.n()) {
-                let joint = &self.chain.joints[j].name;
-                params.push(match l {
-                    // Δθ = 10⁻⁶·k·τ: k moves a point by about 10⁻⁶·k·τ_typ·s.
-                    Lever::Torque => Param {
-                        name: format!("k_{joint}"),
-                        kind: ParamKind::TorqueCompliance,
-                        scale: (MICRO * self.compliance.typical_torque(j, scale) * scale).max(f64::MIN_POSITIVE),
-                    },
-                    // Δθ = 10⁻⁶·c·h with h up to the reach: c moves a point by about 10⁻⁶·c·s².
-                    Lever::Frame(l) => {
-                        let frame = self.chain.joints.get(l).map_or("tip", |f| f.name.as_str());
-                        Param {
-                            name: format!("c_{joint}_{frame}"),
-                            kind: ParamKind::Compliance,
-                            scale: MICRO * scale * scale,
-                        }
-                    }
-                });
-            }
-        }
-        ParamLayout { params }
+        self.parameters(true)
+    }
+
+    /// The layout's scales alone, without making its names (a Monte Carlo trial asks
+    /// for them: 45 formatted names a trial were 3 % of its time).
+    fn scales(&self) -> Vec<f64> {
+        self.parameters(false).scales()
     }
 
     /// The chain's link length plus the farthest marker, at least 1.
@@ -1393,6 +1406,19 @@ mod tests {
             let end = arm.end_frame(&q, &vec![0.0; arm.param_count()]);
             let nominal = arm.chain.forward(&arm.coupling.angles(&q));
             assert!((end.to_homogeneous() - nominal.to_homogeneous()).amax() < 1e-12);
+        }
+    }
+
+    /// The scales made without the names are the layout's, for every error model,
+    /// measurement and coupling, and every name is made only for the layout.
+    #[test]
+    fn the_scales_without_names_are_the_layouts() {
+        let seed: Vec<f64> = (0..28).map(|i| ((i * 53 % 19) as f64 / 9.5) - 1.0).collect();
+        for arm in arms(&seed) {
+            let layout = arm.layout();
+            assert_eq!(arm.scales(), layout.scales());
+            assert!(layout.names().iter().all(|n| !n.is_empty()));
+            assert!(arm.parameters(false).names().iter().all(String::is_empty));
         }
     }
 }
