@@ -12,8 +12,12 @@
 //!   log T/β, with W = M⁻¹·(Σ_t π_t·G_tᵀG_t)·M⁻¹ and π = softmax(β·v), in stages of
 //!   growing β (β·max_t v_t = 10, 30, 100, 300). The plan given is kept if the true maximum did not fall.
 //!
-//! So ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij), with ∂A taken by central differences (step
-//! h = ε^{1/3} rad). A step moves every coordinate along the gradient, clamped into the
+//! So ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) = 2·tr(W·F_iᵀ·∂F_i/∂q_ij): from the model's
+//! derivatives of its Jacobian along the joints when the whitening is a constant scale
+//! per row ([`CalibrationModel::param_jacobian_joint_derivatives`], in closed form for a
+//! rigid spatial arm, central differences of J otherwise), and under a whitening that
+//! moves with the pose (encoder noise, a correlated device) with ∂A taken by central
+//! differences (step h = ε^{1/3} rad). A step moves every coordinate along the gradient, clamped into the
 //! joint ranges; it is accepted when φ increases by Armijo's condition (c = 10⁻⁴) and
 //! every pose stays allowed, else halved, so φ never decreases (nor, for the test
 //! poses, the true maximum, by the check at the end). The exchange finds the
@@ -218,8 +222,10 @@ impl Objective {
 /// the thread count.
 const GRADIENT_BLOCK_POSES: usize = 4;
 
-/// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) for every pose i and joint j (module docs), ∂A by
-/// central differences with step ε^{1/3}: with F_± the factors at q_ij ± h,
+/// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) for every pose i and joint j (module docs): by
+/// [`analytic_gradient`] under a whitening that scales rows (or none); under one that
+/// moves with the pose, ∂A by central differences with step ε^{1/3}: with F_± the
+/// factors at q_ij ± h,
 /// tr(W·(F_+ᵀF_+ − F_−ᵀF_−)) = Σ_rows (F_+·W ⊙ F_+) − Σ_rows (F_−·W ⊙ F_−), the factors
 /// of every shifted pose of a block of [`GRADIENT_BLOCK_POSES`] poses stacked so that
 /// their products with W are one matrix product, and the blocks evaluated in parallel
@@ -233,6 +239,13 @@ fn gradient<M: CalibrationModel + ?Sized>(
     w: &DMatrix<f64>,
 ) -> Vec<Vec<f64>> {
     use rayon::prelude::*;
+    // A whitening that does not depend on the pose (none, or a scale per row) commutes
+    // with ∂/∂q: the model's own derivatives of its Jacobian serve.
+    match noise.map(ObservationNoise::row_scales) {
+        None => return analytic_gradient(model, q, scales, None, w),
+        Some(Some(Some(rows))) => return analytic_gradient(model, q, scales, Some(&rows), w),
+        _ => {}
+    }
     let h = f64::EPSILON.cbrt();
     let n = model.dof();
     let d = model.obs_dim();
@@ -272,6 +285,58 @@ fn gradient<M: CalibrationModel + ?Sized>(
         Some(blocks) => blocks.into_iter().flatten().collect(),
         None => vec![vec![0.0; n]; q.len()],
     }
+}
+
+/// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) = 2·tr(W·F_iᵀ·∂F_i/∂q_ij) = 2·Σ (F_i·W) ⊙ ∂F_i/∂q_ij
+/// (W symmetric), with F_i = D_r·J(q_i)·S the pose's factor under a whitening D_r that
+/// is a constant scale per row (`rows`, or none) and ∂F_i/∂q_ij = D_r·(∂J/∂q_j)·S from
+/// the model ([`CalibrationModel::param_jacobian_joint_derivatives`]): one evaluation
+/// per pose instead of 2·n shifted ones, blocks of [`GRADIENT_BLOCK_POSES`] poses in
+/// parallel.
+fn analytic_gradient<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[Vec<f64>],
+    scales: &[f64],
+    rows: Option<&[f64]>,
+    w: &DMatrix<f64>,
+) -> Vec<Vec<f64>> {
+    use rayon::prelude::*;
+    let (n, d, p) = (model.dof(), model.obs_dim(), scales.len());
+    let zero = vec![0.0; p];
+    let row_scale = |r: usize| rows.map_or(1.0, |s| s[r % d]);
+    let block = |poses: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        let mut f = DMatrix::zeros(d, p);
+        let mut derivatives = DMatrix::zeros(n * d, p);
+        poses
+            .iter()
+            .map(|qi| {
+                model.param_jacobian(qi, &zero, f.as_view_mut());
+                model.param_jacobian_joint_derivatives(qi, &zero, derivatives.as_view_mut());
+                for c in 0..p {
+                    for r in 0..d {
+                        f[(r, c)] *= row_scale(r) * scales[c];
+                    }
+                }
+                let fw = &f * w;
+                (0..n)
+                    .map(|j| {
+                        // A coordinate with levels (a payload) is chosen, never moved.
+                        if model.levels(j).is_some() {
+                            return 0.0;
+                        }
+                        let mut g = 0.0;
+                        for c in 0..p {
+                            for r in 0..d {
+                                g += fw[(r, c)] * row_scale(r) * scales[c] * derivatives[(j * d + r, c)];
+                            }
+                        }
+                        2.0 * g
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    q.par_chunks(GRADIENT_BLOCK_POSES).flat_map(block).collect()
 }
 
 /// The refined plan for the D criterion and its (1/p)·log det M_s

@@ -113,6 +113,37 @@ impl ParamLayout {
     }
 }
 
+/// ∂J/∂q_j by central differences of the identification Jacobian,
+/// (J(q + h·e_j) − J(q − h·e_j))/(2h) with h = ε^{1/3}·max(1, |q_j|): error O(h²) from
+/// truncation and O(ε/h) from rounding, both about ε^{2/3} ≈ 4·10⁻¹¹ relative to J
+/// ([`CalibrationModel::param_jacobian_joint_derivatives`]; `out` is n·d × p). A
+/// coordinate with levels (a payload) is an input chosen from its levels, never moved:
+/// its rows are zero.
+pub fn joint_derivatives_by_differences<M: CalibrationModel + ?Sized>(
+    model: &M,
+    q: &[f64],
+    params: &[f64],
+    mut out: DMatrixViewMut<'_, f64>,
+) {
+    let (d, p) = (model.obs_dim(), params.len());
+    let (mut plus, mut minus) = (DMatrix::zeros(d, p), DMatrix::zeros(d, p));
+    let mut shifted = q.to_vec();
+    for j in 0..q.len().min(out.nrows() / d.max(1)) {
+        let mut rows = out.rows_mut(j * d, d);
+        if model.levels(j).is_some() {
+            rows.fill(0.0);
+            continue;
+        }
+        let h = f64::EPSILON.cbrt() * q[j].abs().max(1.0);
+        shifted[j] = q[j] + h;
+        model.param_jacobian(&shifted, params, plus.as_view_mut());
+        shifted[j] = q[j] - h;
+        model.param_jacobian(&shifted, params, minus.as_view_mut());
+        shifted[j] = q[j];
+        rows.copy_from(&((&plus - &minus) / (2.0 * h)));
+    }
+}
+
 /// A robot as the generic algorithms see it (module documentation).
 ///
 /// Every method is pure: no I/O, no interior state. `params` always has
@@ -220,6 +251,16 @@ pub trait CalibrationModel: Sync {
 
     /// The joint Jacobian ∂f/∂q (d × n) at (q, π) into `out`.
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
+
+    /// The derivatives of the identification Jacobian along the joint coordinates,
+    /// ∂J/∂q_j = ∂²f/∂π∂q_j (d × p each) at (q, π), stacked into `out` (n·d × p, rows
+    /// j·d… for coordinate j): what the refinement's gradient of a design criterion
+    /// needs (`design::refine`). By default central differences of
+    /// [`param_jacobian`](Self::param_jacobian) ([`joint_derivatives_by_differences`]);
+    /// a model with them in closed form overrides it.
+    fn param_jacobian_joint_derivatives(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
+        joint_derivatives_by_differences(self, q, params, out)
+    }
 
     /// The residual y ⊖ f of an observation `observed` against a prediction
     /// `predicted` into `out` (d entries): y − f for coordinates in a vector space,

@@ -7,7 +7,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::model::calibration_model::CalibrationModel;
+use crate::model::calibration_model::{joint_derivatives_by_differences, CalibrationModel};
 
 /// The largest differences between the analytic Jacobians and central differences,
 /// relative to the largest entry of each Jacobian (or 1).
@@ -68,4 +68,17 @@ pub fn check_jacobians<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], param
         param: rel(&jp, &central(model, q, params, false)),
         joint: rel(&jq, &central(model, q, params, true)),
     }
+}
+
+/// The largest difference between a model's derivatives of its identification Jacobian
+/// along the joints ([`CalibrationModel::param_jacobian_joint_derivatives`]) and central
+/// differences of that Jacobian ([`joint_derivatives_by_differences`]), relative to
+/// the largest derivative (or 1).
+pub fn check_joint_derivatives<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64]) -> f64 {
+    let rows = q.len() * model.obs_dim();
+    let mut analytic = DMatrix::zeros(rows, params.len());
+    model.param_jacobian_joint_derivatives(q, params, analytic.as_view_mut());
+    let mut differences = DMatrix::zeros(rows, params.len());
+    joint_derivatives_by_differences(model, q, params, differences.as_view_mut());
+    (&analytic - &differences).amax() / analytic.amax().max(1.0)
 }

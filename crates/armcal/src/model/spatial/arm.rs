@@ -37,7 +37,9 @@
 
 use nalgebra::{DMatrixViewMut, Point3, Rotation3, Vector3};
 
-use crate::model::calibration_model::{poses_of, CalibrationModel, JointKind, Param, ParamKind, ParamLayout};
+use crate::model::calibration_model::{
+    joint_derivatives_by_differences, poses_of, CalibrationModel, JointKind, Param, ParamKind, ParamLayout,
+};
 use crate::model::joint::JointRange;
 use crate::model::spatial::chain::{log_map, placement, Chain, Frame};
 use crate::model::spatial::compliance::{Compliance, Lever, Levers, Payload, MAX_PAYLOAD_KG, MICRO};
@@ -880,6 +882,107 @@ impl SpatialArm {
         }
     }
 
+    /// ∂J/∂θ_l into `out` (d × p) from one walk, its whole Jacobian `jac` and its
+    /// columns ∂f/∂θ (`theta`, d × n, used with the offsets' group): the
+    /// columns are made of vectors tied to one site of the chain, reached after J_s
+    /// joints (the base 0, joint j's site and its θ_j column j, the tool and the
+    /// markers n). A turn of an earlier joint (l < J_s) turns the whole column,
+    /// ∂c = w_l × c block by block (w_l, o_l joint l's axis and origin in the base
+    /// frame); a turn of a later one moves the observed points alone,
+    /// ∂x = w_l × (x − o_l), so a turn column w × (x − o) gains w × ∂x and a
+    /// translation column nothing. A slide of joint l (∂x = w_l) translates what comes
+    /// after it: nothing for an earlier joint, w × w_l for a later one.
+    fn theta_derivative(
+        &self,
+        l: usize,
+        walk: &Walk,
+        errors: &ErrorFrames,
+        points: &[Vector3<f64>],
+        jac: &nalgebra::DMatrix<f64>,
+        theta: &nalgebra::DMatrix<f64>,
+        out: &mut nalgebra::DMatrix<f64>,
+    ) {
+        let b = self.error_blocks();
+        let d = jac.nrows();
+        let joint = &self.chain.joints[l];
+        let wl = walk.sites[l + 1].after.rotation * joint.axis.into_inner();
+        let ol = walk.sites[l + 1].after.translation.vector;
+        let turns = joint.kind == JointKind::Revolute;
+        out.fill(0.0);
+        let put = |out: &mut nalgebra::DMatrix<f64>, row: usize, col: usize, v: &Vector3<f64>| {
+            for i in 0..3 {
+                out[(row + i, col)] = v[i];
+            }
+        };
+        // ∂c = w_l × c, block by block (a slide turns nothing).
+        let turned = |src: &nalgebra::DMatrix<f64>, from: usize, out: &mut nalgebra::DMatrix<f64>, to: usize| {
+            if turns {
+                for k in 0..d / 3 {
+                    let v = Vector3::new(src[(3 * k, from)], src[(3 * k + 1, from)], src[(3 * k + 2, from)]);
+                    put(out, 3 * k, to, &wl.cross(&v));
+                }
+            }
+        };
+        // ∂c = w × ∂x at each observed point.
+        let moved = |w: &Vector3<f64>, out: &mut nalgebra::DMatrix<f64>, to: usize| {
+            for (k, x) in points.iter().enumerate() {
+                let dx = if turns { wl.cross(&(x - ol)) } else { wl };
+                put(out, 3 * k, to, &w.cross(&dx));
+            }
+        };
+        let site = |s: &Site, y_axis: &Vector3<f64>, at: usize, col: usize, out: &mut nalgebra::DMatrix<f64>| {
+            if l < at {
+                for i in 0..6 {
+                    turned(jac, col + i, out, col + i);
+                }
+            } else {
+                let ra = s.before.rotation.matrix();
+                for i in 0..3 {
+                    let w = match i {
+                        0 => s.after.rotation.matrix().column(0).into_owned(),
+                        1 => ra * y_axis,
+                        _ => ra.column(2).into_owned(),
+                    };
+                    moved(&w, out, col + 3 + i);
+                }
+            }
+        };
+        if let (Some(col), Some(e)) = (b.base, &errors.base) {
+            site(&walk.sites[0], &e.y_axis, 0, col, out);
+        }
+        if let Some(col) = b.placement {
+            for (j, e) in errors.joints.iter().enumerate() {
+                site(&walk.sites[j + 1], &e.y_axis, j, col + 6 * j, out);
+            }
+        }
+        if let Some(col) = b.offsets {
+            // The θ columns and their derivatives, then mixed into the readings'
+            // columns as the Jacobian's are (C is constant).
+            let n = self.n();
+            let mut dtheta = nalgebra::DMatrix::zeros(d, n);
+            for j in 0..n {
+                if l < j {
+                    turned(theta, j, &mut dtheta, j);
+                } else if self.chain.joints[j].kind == JointKind::Revolute {
+                    let wj = walk.sites[j + 1].after.rotation * self.chain.joints[j].axis.into_inner();
+                    moved(&wj, &mut dtheta, j);
+                }
+            }
+            self.coupling.to_readings(&mut dtheta.as_view_mut(), 0);
+            out.columns_mut(col, n).copy_from(&dtheta);
+        }
+        if let (Some(col), Measure::Position { markers }) = (b.markers, &self.measure) {
+            for c in col..col + 3 * markers.len() {
+                turned(jac, c, out, c);
+            }
+        }
+        if let (Some(col), Some(_)) = (b.tool, &walk.tool) {
+            for c in col..col + 6 {
+                turned(jac, c, out, c);
+            }
+        }
+    }
+
     /// f and the columns of ∂f/∂π that `columns` asks for at every pose of `poses`
     /// (pose i's d observations and rows at i·d), the error frames of π computed once;
     /// without `jacobian`, f alone.
@@ -1062,6 +1165,42 @@ impl CalibrationModel for SpatialArm {
             }
         }
         self.coupling.to_readings(&mut out, 0);
+    }
+
+    /// In closed form for a rigid arm, per joint angle θ_l: a column tied to a site
+    /// after joint l turns with it, ∂c = w_l × c; one before it sees only the observed
+    /// points move, by w_l × (x − o_l) (docs/spatial.md, "The model"); then ∂/∂q = Cᵀ·∂/∂θ
+    /// for the readings θ = C·q. By differences under compliance, whose levers move
+    /// with every angle. A payload coordinate moves nothing of a rigid arm: its rows
+    /// are zero.
+    fn param_jacobian_joint_derivatives(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
+        if !self.compliance.is_empty() {
+            return joint_derivatives_by_differences(self, q, params, out);
+        }
+        let (d, n) = (self.obs_dim(), self.n());
+        let errors = self.error_frames(params);
+        let walk = self.walk_with(q, &errors);
+        let points = self.points(&walk.end, &errors);
+        let mut jac = nalgebra::DMatrix::zeros(d, out.ncols());
+        self.jacobian_of(&walk, &errors, &points, &mut None, Columns::All, &mut jac.as_view_mut());
+        let mut theta = nalgebra::DMatrix::zeros(d, n);
+        if self.error_blocks().offsets.is_some() {
+            for j in 0..n {
+                self.joint_column(j, &walk.sites[j + 1], &points, &mut theta.as_view_mut(), j);
+            }
+        }
+        let mut by_theta = nalgebra::DMatrix::zeros(d, out.ncols());
+        out.fill(0.0);
+        for l in 0..n {
+            self.theta_derivative(l, &walk, &errors, &points, &jac, &theta, &mut by_theta);
+            // θ_l = q_l + Σ_t factor_t·q_plus (t.joint = l).
+            let mut rows = out.rows_mut(l * d, d);
+            rows += &by_theta;
+            for t in self.coupling.terms.iter().filter(|t| t.joint == l) {
+                let mut rows = out.rows_mut(t.plus * d, d);
+                rows += &by_theta * t.factor;
+            }
+        }
     }
 
     fn residual(&self, observed: &[f64], predicted: &[f64], out: &mut [f64]) {
@@ -1298,6 +1437,31 @@ mod tests {
                 let check = check_jacobians(&arm, &q, &params);
                 prop_assert!(check.param < 1e-6, "param {:?} {:?}", check, arm.measure);
                 prop_assert!(check.joint < 1e-6, "joint {:?} {:?}", check, arm.measure);
+            }
+        }
+
+        /// ∂J/∂q_j in closed form matches central differences of J over every error
+        /// model, both measurements, a coupling and a prismatic joint, at random poses
+        /// and errors (a compliant arm's are the differences themselves).
+        #[test]
+        fn jacobian_derivatives_along_the_joints_match_differences(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 4),
+            raw in prop::collection::vec(-1.0f64..1.0, 40),
+        ) {
+            for arm in arms(&seed) {
+                let mut q = q.clone();
+                if arm.payload().is_some() {
+                    q.push(5.0 * (seed[0] + 1.0));
+                }
+                let p = arm.param_count();
+                let layout = arm.layout();
+                let params: Vec<f64> = (0..p)
+                    .map(|j| raw[j % raw.len()] * if layout.params[j].kind == ParamKind::Length { 2.0 } else { 0.02 })
+                    .collect();
+                let params = if arm.compliance.is_empty() { params } else { vec![0.0; p] };
+                let gap = crate::model::jacobian_check::check_joint_derivatives(&arm, &q, &params);
+                prop_assert!(gap < 1e-6, "{gap:e} {:?} {:?}", arm.measure, arm.errors);
             }
         }
 
