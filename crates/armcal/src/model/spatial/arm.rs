@@ -438,6 +438,8 @@ struct Walk {
     levers: Levers,
     /// Δθ per joint (empty for a rigid arm).
     deflection: Vec<f64>,
+    /// The previous pose's θ, while the next one's frames are made.
+    previous: Vec<f64>,
 }
 
 impl SpatialArm {
@@ -646,14 +648,22 @@ impl SpatialArm {
             theta: Vec::with_capacity(self.n()),
             levers: Levers::default(),
             deflection: Vec::new(),
+            previous: Vec::with_capacity(self.n()),
         };
         self.walk_into(q, errors, &mut walk);
         walk
     }
 
     /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
+    ///
+    /// A walk that holds the previous pose of a rigid arm keeps that pose's sites
+    /// before the first joint whose angle θ_j changed: the frames up to joint j's own
+    /// site depend on θ_0 … θ_{j−1} alone, so they are the same numbers (the
+    /// candidates of one coordinate of an exchange share all of them before it).
     fn walk_into(&self, q: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
         let n = self.n();
+        let held = self.compliance.is_empty() && n > 0 && walk.sites.len() == n + 1 && walk.theta.len() == n;
+        std::mem::swap(&mut walk.theta, &mut walk.previous);
         self.coupling.angles_into(&q[..n.min(q.len())], &mut walk.theta);
         if !self.compliance.is_empty() {
             self.compliance
@@ -661,28 +671,50 @@ impl SpatialArm {
             self.compliance
                 .deflections_into(self.n(), &errors.compliance, &walk.levers.h, &mut walk.deflection);
         }
+        let (theta, deflection) = (&walk.theta, &walk.deflection);
+        let angle = |j: usize| {
+            theta[j] + errors.offsets.get(j).copied().unwrap_or(0.0) + deflection.get(j).copied().unwrap_or(0.0)
+        };
         let sites = &mut walk.sites;
-        sites.clear();
-        let mut t = Frame::identity();
-        match &errors.base {
-            Some(e) => {
-                let after = e.frame;
-                sites.push(Site { before: t, after });
-                t = after;
+        let (first, mut t) = if held {
+            // θ_0 … θ_{k−1} unchanged: the sites of joints 0 … k are kept, and the walk
+            // goes on from joint k's motion.
+            let k = theta
+                .iter()
+                .zip(&walk.previous)
+                .take_while(|(a, b)| a == b)
+                .count()
+                .min(n - 1);
+            sites.truncate(k + 2);
+            (k + 1, self.chain.joints[k].after(&sites[k + 1].after, angle(k)))
+        } else {
+            sites.clear();
+            let base = Frame::identity();
+            match &errors.base {
+                Some(e) => {
+                    sites.push(Site {
+                        before: base,
+                        after: e.frame,
+                    });
+                    (0, e.frame)
+                }
+                None => {
+                    sites.push(Site {
+                        before: base,
+                        after: base,
+                    });
+                    (0, base)
+                }
             }
-            None => sites.push(Site { before: t, after: t }),
-        }
-        for (j, joint) in self.chain.joints.iter().enumerate() {
+        };
+        for (j, joint) in self.chain.joints.iter().enumerate().skip(first) {
             let before = t * joint.origin;
             let after = match errors.joints.get(j) {
                 Some(e) if !e.identity => before * e.frame,
                 _ => before,
             };
-            let qj = walk.theta[j]
-                + errors.offsets.get(j).copied().unwrap_or(0.0)
-                + walk.deflection.get(j).copied().unwrap_or(0.0);
             sites.push(Site { before, after });
-            t = joint.after(&after, qj);
+            t = joint.after(&after, angle(j));
         }
         t *= self.chain.tip;
         walk.tool = errors.tool.as_ref().map(|e| Site {
@@ -1462,6 +1494,49 @@ mod tests {
                 let params = if arm.compliance.is_empty() { params } else { vec![0.0; p] };
                 let gap = crate::model::jacobian_check::check_joint_derivatives(&arm, &q, &params);
                 prop_assert!(gap < 1e-6, "{gap:e} {:?} {:?}", arm.measure, arm.errors);
+            }
+        }
+
+        /// Poses that share their first angles, as the candidates of one coordinate of
+        /// an exchange do (each coordinate moved in turn, then a pose repeated and one
+        /// moved at its first joint), evaluated together, are each evaluated alone, bit
+        /// for bit: the kept frames are the frames a fresh walk makes.
+        #[test]
+        fn poses_sharing_their_first_angles_are_each_evaluated_alone(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 4),
+            moves in prop::collection::vec(-0.5f64..0.5, 3),
+            raw in prop::collection::vec(-1.0f64..1.0, 40),
+        ) {
+            for arm in arms(&seed) {
+                let n = arm.dof();
+                let base: Vec<f64> = (0..n).map(|j| if j < 4 { q[j] } else { 2.0 }).collect();
+                let mut poses = base.clone();
+                for j in 0..n {
+                    for m in &moves {
+                        let mut pose = base.clone();
+                        pose[j] += m;
+                        poses.extend(pose);
+                    }
+                }
+                poses.extend(base.clone());
+                poses.extend(base.clone());
+                let mut first = base.clone();
+                first[0] -= 0.3;
+                poses.extend(first);
+                let m = poses.len() / n;
+                let (p, d) = (arm.param_count(), arm.obs_dim());
+                let params: Vec<f64> = (0..p).map(|j| 0.01 * raw[j % raw.len()]).collect();
+                let mut f = vec![f64::NAN; m * d];
+                let mut whole = nalgebra::DMatrix::from_element(m * d, p, f64::NAN);
+                arm.predict_many_with_jacobian(&poses, &params, &mut f, whole.as_view_mut());
+                let mut one = vec![f64::NAN; d];
+                let mut single = nalgebra::DMatrix::from_element(d, p, f64::NAN);
+                for (i, pose) in poses.chunks_exact(n).enumerate() {
+                    arm.predict_with_jacobian(pose, &params, &mut one, single.as_view_mut());
+                    prop_assert_eq!(&one[..], &f[i * d..(i + 1) * d], "pose {}", i);
+                    prop_assert_eq!(&single, &whole.rows(i * d, d).into_owned(), "pose {}", i);
+                }
             }
         }
 
