@@ -14,7 +14,7 @@
 //!
 //! So ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) = 2·tr(W·F_iᵀ·∂F_i/∂q_ij): from the model's
 //! derivatives of its Jacobian along the joints when the whitening is a constant scale
-//! per row ([`CalibrationModel::param_jacobian_joint_derivatives`], in closed form for a
+//! per row ([`CalibrationModel::param_jacobian_with_joint_derivatives`], in closed form for a
 //! rigid spatial arm, central differences of J otherwise), and under a whitening that
 //! moves with the pose (encoder noise, a correlated device) with ∂A taken by central
 //! differences (step h = ε^{1/3} rad). A step moves every coordinate along the gradient, clamped into the
@@ -290,7 +290,7 @@ fn gradient<M: CalibrationModel + ?Sized>(
 /// ∂φ/∂q_ij = tr(W·∂A(q_i)/∂q_ij) = 2·tr(W·F_iᵀ·∂F_i/∂q_ij) = 2·Σ (F_i·W) ⊙ ∂F_i/∂q_ij
 /// (W symmetric), with F_i = D_r·J(q_i)·S the pose's factor under a whitening D_r that
 /// is a constant scale per row (`rows`, or none) and ∂F_i/∂q_ij = D_r·(∂J/∂q_j)·S from
-/// the model ([`CalibrationModel::param_jacobian_joint_derivatives`]): one evaluation
+/// the model ([`CalibrationModel::param_jacobian_with_joint_derivatives`]): one evaluation
 /// per pose instead of 2·n shifted ones, blocks of [`GRADIENT_BLOCK_POSES`] poses in
 /// parallel.
 fn analytic_gradient<M: CalibrationModel + ?Sized>(
@@ -303,15 +303,14 @@ fn analytic_gradient<M: CalibrationModel + ?Sized>(
     use rayon::prelude::*;
     let (n, d, p) = (model.dof(), model.obs_dim(), scales.len());
     let zero = vec![0.0; p];
-    let row_scale = |r: usize| rows.map_or(1.0, |s| s[r % d]);
+    let row_scale = |r: usize| rows.map_or(1.0, |s| s[r]);
     let block = |poses: &[Vec<f64>]| -> Vec<Vec<f64>> {
         let mut f = DMatrix::zeros(d, p);
         let mut derivatives = DMatrix::zeros(n * d, p);
         poses
             .iter()
             .map(|qi| {
-                model.param_jacobian(qi, &zero, f.as_view_mut());
-                model.param_jacobian_joint_derivatives(qi, &zero, derivatives.as_view_mut());
+                model.param_jacobian_with_joint_derivatives(qi, &zero, f.as_view_mut(), derivatives.as_view_mut());
                 for c in 0..p {
                     for r in 0..d {
                         f[(r, c)] *= row_scale(r) * scales[c];

@@ -116,7 +116,7 @@ impl ParamLayout {
 /// ∂J/∂q_j by central differences of the identification Jacobian,
 /// (J(q + h·e_j) − J(q − h·e_j))/(2h) with h = ε^{1/3}·max(1, |q_j|): error O(h²) from
 /// truncation and O(ε/h) from rounding, both about ε^{2/3} ≈ 4·10⁻¹¹ relative to J
-/// ([`CalibrationModel::param_jacobian_joint_derivatives`]; `out` is n·d × p). A
+/// ([`CalibrationModel::param_jacobian_with_joint_derivatives`]; `out` is n·d × p). A
 /// coordinate with levels (a payload) is an input chosen from its levels, never moved:
 /// its rows are zero.
 pub fn joint_derivatives_by_differences<M: CalibrationModel + ?Sized>(
@@ -252,14 +252,22 @@ pub trait CalibrationModel: Sync {
     /// The joint Jacobian ∂f/∂q (d × n) at (q, π) into `out`.
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>);
 
-    /// The derivatives of the identification Jacobian along the joint coordinates,
-    /// ∂J/∂q_j = ∂²f/∂π∂q_j (d × p each) at (q, π), stacked into `out` (n·d × p, rows
-    /// j·d… for coordinate j): what the refinement's gradient of a design criterion
-    /// needs (`design::refine`). By default central differences of
-    /// [`param_jacobian`](Self::param_jacobian) ([`joint_derivatives_by_differences`]);
-    /// a model with them in closed form overrides it.
-    fn param_jacobian_joint_derivatives(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
-        joint_derivatives_by_differences(self, q, params, out)
+    /// The identification Jacobian J (d × p) into `jacobian` and its derivatives along
+    /// the joint coordinates, ∂J/∂q_j = ∂²f/∂π∂q_j (d × p each) at (q, π), stacked into
+    /// `derivatives` (n·d × p, rows j·d… for coordinate j): what the refinement's
+    /// gradient of a design criterion needs (`design::refine`), from one walk of the
+    /// chain. By default [`param_jacobian`](Self::param_jacobian) and central
+    /// differences of it ([`joint_derivatives_by_differences`]); a model with the
+    /// derivatives in closed form overrides it.
+    fn param_jacobian_with_joint_derivatives(
+        &self,
+        q: &[f64],
+        params: &[f64],
+        jacobian: DMatrixViewMut<'_, f64>,
+        derivatives: DMatrixViewMut<'_, f64>,
+    ) {
+        self.param_jacobian(q, params, jacobian);
+        joint_derivatives_by_differences(self, q, params, derivatives)
     }
 
     /// The residual y ⊖ f of an observation `observed` against a prediction

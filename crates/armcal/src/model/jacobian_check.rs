@@ -71,14 +71,19 @@ pub fn check_jacobians<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], param
 }
 
 /// The largest difference between a model's derivatives of its identification Jacobian
-/// along the joints ([`CalibrationModel::param_jacobian_joint_derivatives`]) and central
-/// differences of that Jacobian ([`joint_derivatives_by_differences`]), relative to
-/// the largest derivative (or 1).
+/// along the joints ([`CalibrationModel::param_jacobian_with_joint_derivatives`]) and
+/// central differences of that Jacobian ([`joint_derivatives_by_differences`]),
+/// relative to the largest derivative (or 1), or the largest difference between the
+/// Jacobian given with them and [`CalibrationModel::param_jacobian`]'s, relative to its
+/// largest entry, whichever is larger.
 pub fn check_joint_derivatives<M: CalibrationModel + ?Sized>(model: &M, q: &[f64], params: &[f64]) -> f64 {
-    let rows = q.len() * model.obs_dim();
-    let mut analytic = DMatrix::zeros(rows, params.len());
-    model.param_jacobian_joint_derivatives(q, params, analytic.as_view_mut());
-    let mut differences = DMatrix::zeros(rows, params.len());
+    let (d, p) = (model.obs_dim(), params.len());
+    let (mut jacobian, mut alone) = (DMatrix::zeros(d, p), DMatrix::zeros(d, p));
+    let mut analytic = DMatrix::zeros(q.len() * d, p);
+    model.param_jacobian_with_joint_derivatives(q, params, jacobian.as_view_mut(), analytic.as_view_mut());
+    model.param_jacobian(q, params, alone.as_view_mut());
+    let mut differences = DMatrix::zeros(q.len() * d, p);
     joint_derivatives_by_differences(model, q, params, differences.as_view_mut());
-    (&analytic - &differences).amax() / analytic.amax().max(1.0)
+    let rel = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() / a.amax().max(1.0);
+    rel(&analytic, &differences).max(rel(&alone, &jacobian))
 }

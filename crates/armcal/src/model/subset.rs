@@ -93,13 +93,26 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for Subset<'_, M> {
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
         self.model.joint_jacobian(q, &self.expand(params), out)
     }
-    /// The full model's derivatives, the kept columns of them.
-    fn param_jacobian_joint_derivatives(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
-        let mut all = nalgebra::DMatrix::zeros(out.nrows(), self.model.param_count());
-        self.model
-            .param_jacobian_joint_derivatives(q, &self.expand(params), all.as_view_mut());
+    /// The full model's Jacobian and derivatives, the kept columns of them.
+    fn param_jacobian_with_joint_derivatives(
+        &self,
+        q: &[f64],
+        params: &[f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+        mut derivatives: DMatrixViewMut<'_, f64>,
+    ) {
+        let p = self.model.param_count();
+        let mut whole = nalgebra::DMatrix::zeros(jacobian.nrows(), p);
+        let mut all = nalgebra::DMatrix::zeros(derivatives.nrows(), p);
+        self.model.param_jacobian_with_joint_derivatives(
+            q,
+            &self.expand(params),
+            whole.as_view_mut(),
+            all.as_view_mut(),
+        );
         for (c, &k) in self.kept.iter().enumerate() {
-            out.column_mut(c).copy_from(&all.column(k));
+            jacobian.column_mut(c).copy_from(&whole.column(k));
+            derivatives.column_mut(c).copy_from(&all.column(k));
         }
     }
     fn residual(&self, observed: &[f64], predicted: &[f64], out: &mut [f64]) {

@@ -1205,8 +1205,15 @@ impl CalibrationModel for SpatialArm {
     /// for the readings θ = C·q. By differences under compliance, whose levers move
     /// with every angle. A payload coordinate moves nothing of a rigid arm: its rows
     /// are zero.
-    fn param_jacobian_joint_derivatives(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
+    fn param_jacobian_with_joint_derivatives(
+        &self,
+        q: &[f64],
+        params: &[f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+        mut out: DMatrixViewMut<'_, f64>,
+    ) {
         if !self.compliance.is_empty() {
+            self.param_jacobian(q, params, jacobian);
             return joint_derivatives_by_differences(self, q, params, out);
         }
         let (d, n) = (self.obs_dim(), self.n());
@@ -1215,6 +1222,7 @@ impl CalibrationModel for SpatialArm {
         let points = self.points(&walk.end, &errors);
         let mut jac = nalgebra::DMatrix::zeros(d, out.ncols());
         self.jacobian_of(&walk, &errors, &points, &mut None, Columns::All, &mut jac.as_view_mut());
+        jacobian.copy_from(&jac);
         let mut theta = nalgebra::DMatrix::zeros(d, n);
         if self.error_blocks().offsets.is_some() {
             for j in 0..n {
@@ -1436,6 +1444,30 @@ mod tests {
         out
     }
 
+    /// A random pose of `arm` (a compliant arm's ends with its payload, kg) and random
+    /// errors of every kind at their scale, from proptest's draws.
+    fn pose_and_errors(arm: &SpatialArm, seed: &[f64], q: &[f64], raw: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let mut q = q.to_vec();
+        if arm.payload().is_some() {
+            q.push(5.0 * (seed[0] + 1.0));
+        }
+        let layout = arm.layout();
+        let params = (0..arm.param_count())
+            .map(|j| {
+                raw[j % raw.len()]
+                    * match layout.params[j].kind {
+                        ParamKind::Length => 2.0,
+                        // Up to 0.1 rad of deflection at a lever of 500.
+                        ParamKind::Compliance => 200.0,
+                        // Up to about 0.1 rad under some 100 N·m.
+                        ParamKind::TorqueCompliance => 1000.0,
+                        _ => 0.02,
+                    }
+            })
+            .collect();
+        (q, params)
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
         /// Both Jacobians against central differences, over random chains (one prismatic
@@ -1447,25 +1479,7 @@ mod tests {
             raw in prop::collection::vec(-1.0f64..1.0, 40),
         ) {
             for arm in arms(&seed) {
-                // A pose of a compliant arm ends with its payload (kg).
-                let mut q = q.clone();
-                if arm.payload().is_some() {
-                    q.push(5.0 * (seed[0] + 1.0));
-                }
-                let p = arm.param_count();
-                let params: Vec<f64> = (0..p)
-                    .map(|j| {
-                        raw[j % raw.len()]
-                            * match arm.layout().params[j].kind {
-                                ParamKind::Length => 2.0,
-                                // Up to 0.1 rad of deflection at a lever of 500.
-                                ParamKind::Compliance => 200.0,
-                                // Up to about 0.1 rad under some 100 N·m.
-                                ParamKind::TorqueCompliance => 1000.0,
-                                _ => 0.02,
-                            }
-                    })
-                    .collect();
+                let (q, params) = pose_and_errors(&arm, &seed, &q, &raw);
                 let check = check_jacobians(&arm, &q, &params);
                 prop_assert!(check.param < 1e-6, "param {:?} {:?}", check, arm.measure);
                 prop_assert!(check.joint < 1e-6, "joint {:?} {:?}", check, arm.measure);
@@ -1482,16 +1496,7 @@ mod tests {
             raw in prop::collection::vec(-1.0f64..1.0, 40),
         ) {
             for arm in arms(&seed) {
-                let mut q = q.clone();
-                if arm.payload().is_some() {
-                    q.push(5.0 * (seed[0] + 1.0));
-                }
-                let p = arm.param_count();
-                let layout = arm.layout();
-                let params: Vec<f64> = (0..p)
-                    .map(|j| raw[j % raw.len()] * if layout.params[j].kind == ParamKind::Length { 2.0 } else { 0.02 })
-                    .collect();
-                let params = if arm.compliance.is_empty() { params } else { vec![0.0; p] };
+                let (q, params) = pose_and_errors(&arm, &seed, &q, &raw);
                 let gap = crate::model::jacobian_check::check_joint_derivatives(&arm, &q, &params);
                 prop_assert!(gap < 1e-6, "{gap:e} {:?} {:?}", arm.measure, arm.errors);
             }
