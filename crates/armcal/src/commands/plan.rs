@@ -371,17 +371,20 @@ fn design_model(
                 &ExchangeOptions {
                     criterion: opts.criterion,
                     starts: opts.starts,
-                    // Eight sweeps find the basin (measured on the UR5: 0.9964 of the
-                    // estimated optimum; thirty reach 0.9991 in four times the work),
-                    // the refinement below polishes it to 0.9996.
-                    sweeps: 8,
+                    // Three sweeps find the basin and the refinement below (L-BFGS on
+                    // all poses) climbs it. Measured on 25 plans (UR5, Panda, LR Mate;
+                    // m = 20–60; five seeds) against eight sweeps and the steepest
+                    // ascent used before: (1/p)·log det higher in 24 (by 10⁻⁵ to
+                    // 5.6·10⁻³), lower in one (Panda, m = 20, by 3.5·10⁻³), in half the
+                    // time.
+                    sweeps: 3,
                     seed: opts.seed,
                     cancel,
                     progress: ProgressHook(Some(&exchange_progress)),
                 },
             )?;
-            // The exchange finds the basin; a gradient step on all poses together
-            // polishes it, on the plan's own criterion (D or A).
+            // The exchange finds the basin; a quasi-Newton ascent on all poses
+            // together climbs it, on the plan's own criterion (D or A).
             let criterion = match opts.criterion {
                 Criterion::A => RefineCriterion::A,
                 _ => RefineCriterion::D,

@@ -1444,3 +1444,63 @@ fn a_large_file_read_in_pieces_is_the_file_read_in_one_pass() {
         });
     }
 }
+
+/// The continuous refinement of a UR5 plan ends where the criterion's gradient
+/// vanishes: from 30 random poses, (1/p)·log det M is stationary at the refined plan in
+/// every coordinate not held at a limit, by central differences (h = 10⁻⁵ rad, error
+/// O(h²) ≈ 10⁻¹⁰), to 10⁻³ of the gradient at the start (it falls to 1.7·10⁻⁴; the
+/// steepest ascent the refinement used before stopped at 5.5·10⁻³ after its 200 steps).
+#[test]
+fn the_ur5_refinement_ends_where_the_gradient_vanishes() {
+    use armcal::design::refine::{refine_d, RefineOptions};
+    use armcal::information::matrix::information_matrix;
+    use armcal::model::subset::Subset;
+    let robot = ur5("ur5.toml");
+    let set = identified_set(&robot, 2011).unwrap();
+    let model = Subset {
+        model: arm(&robot),
+        kept: set.kept.clone(),
+    };
+    let noise = robot.noise(sigma(&robot));
+    let p = model.param_count();
+    let zero = vec![0.0; p];
+    let scales = model.scales();
+    let value = |rows: &[Vec<f64>]| -> f64 {
+        let plan = Plan::from_rows(robot.n(), rows).unwrap();
+        let mut m = information_matrix(&model, &plan, &zero, Some(&noise)).unwrap();
+        for i in 0..p {
+            for j in 0..p {
+                m[(i, j)] *= scales[i] * scales[j];
+            }
+        }
+        let l = m.cholesky().unwrap();
+        2.0 * l.l().diagonal().iter().map(|d| d.ln()).sum::<f64>() / p as f64
+    };
+    let largest_slope = |plan: &Plan| -> f64 {
+        let rows: Vec<Vec<f64>> = plan.poses().map(|q| q.to_vec()).collect();
+        let h = 1e-5;
+        let mut worst = 0.0f64;
+        for i in 0..rows.len() {
+            for (j, r) in model.joints().iter().enumerate() {
+                let a = rows[i][j];
+                if a - h < r.min || a + h > r.max {
+                    continue;
+                }
+                let (mut up, mut down) = (rows.clone(), rows.clone());
+                up[i][j] += h;
+                down[i][j] -= h;
+                worst = worst.max(((value(&up) - value(&down)) / (2.0 * h)).abs());
+            }
+        }
+        worst
+    };
+    let start = random_plan(&robot, 30, 3);
+    let (refined, v) = refine_d(&model, &start, Some(&noise), &RefineOptions::default()).unwrap();
+    let rows: Vec<Vec<f64>> = refined.poses().map(|q| q.to_vec()).collect();
+    assert!((v - value(&rows)).abs() < 1e-9);
+    let (before, after) = (largest_slope(&start), largest_slope(&refined));
+    assert!(
+        after < 1e-3 * before,
+        "the slope fell from {before:e} to {after:e} only"
+    );
+}
