@@ -266,6 +266,24 @@ fn at_every_payload(robot: &Robot, pool: &Plan) -> Result<Plan> {
     Ok(Plan::from_flat(pool.n(), q)?)
 }
 
+/// Sweeps of each start of the coordinate exchange before the continuous refinement
+/// polishes its best plan. In the joint box three find the basin and the refinement
+/// (L-BFGS on all poses, `design/refine.rs`) climbs it: measured on 25 plans (UR5,
+/// Panda, LR Mate with its coupled motors; m = 20–60; five seeds) against eight sweeps
+/// and the steepest ascent used before, (1/p)·log det M was higher in 24 (by 10⁻⁵ to
+/// 5.6·10⁻³) and lower in one (Panda, m = 20, by 3.5·10⁻³), in half the time; for the
+/// test poses (UR5, 10 of them, seeds 1–3) the worst variance was 0.3–0.9 % lower in
+/// 0.43 of the time. Under a field of view eight: poses held at the region's edge are
+/// moved by the exchange, not by the refinement (UR5 in a box of the workspace, seeds
+/// 1–3: three sweeps ended 0.007–0.012 lower, eight 10⁻⁴ higher than before).
+fn exchange_sweeps(robot: &Robot) -> usize {
+    if robot.has_region() {
+        8
+    } else {
+        3
+    }
+}
+
 /// A generic design of m poses on the identified set `kept` (module docs): from the
 /// pool, at random, or in the joint box; refused when it does not identify the set.
 fn design_model(
@@ -346,7 +364,7 @@ fn design_model(
             let options = ExchangeOptions {
                 criterion: Criterion::D,
                 starts: opts.starts,
-                sweeps: 8,
+                sweeps: exchange_sweeps(robot),
                 seed: opts.seed,
                 cancel,
                 progress: ProgressHook(Some(&exchange_progress)),
@@ -371,13 +389,7 @@ fn design_model(
                 &ExchangeOptions {
                     criterion: opts.criterion,
                     starts: opts.starts,
-                    // Three sweeps find the basin and the refinement below (L-BFGS on
-                    // all poses) climbs it. Measured on 25 plans (UR5, Panda, LR Mate;
-                    // m = 20–60; five seeds) against eight sweeps and the steepest
-                    // ascent used before: (1/p)·log det higher in 24 (by 10⁻⁵ to
-                    // 5.6·10⁻³), lower in one (Panda, m = 20, by 3.5·10⁻³), in half the
-                    // time.
-                    sweeps: 3,
+                    sweeps: exchange_sweeps(robot),
                     seed: opts.seed,
                     cancel,
                     progress: ProgressHook(Some(&exchange_progress)),

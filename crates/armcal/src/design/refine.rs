@@ -21,7 +21,7 @@
 //!
 //! A step moves the coordinates not held at a limit along the L-BFGS direction H·∇φ
 //! ([`ascend`]), clamped into the joint ranges, a pose that would leave the allowed
-//! set staying where it is; it is accepted when φ increases by Armijo's condition
+//! set taking a half, a quarter … of its step, or staying where it is; it is accepted when φ increases by Armijo's condition
 //! (c = 10⁻⁴), else halved, so φ never decreases (nor, for the test poses, the true
 //! maximum, by the check at the end). The exchange finds the basin, this climbs it:
 //! coordinate moves alone stall where the optimum couples the joints, and the
@@ -405,6 +405,10 @@ const MEMORY: usize = 30;
 /// coordinate by [`FIRST_MOVE`].
 const MAX_MOVE: f64 = 0.2;
 
+/// Halvings of one pose's own step when the whole step would take it out of the
+/// allowed set (a region's edge), before it is kept where it is.
+const POSE_HALVINGS: usize = 6;
+
 /// The first step's largest move (module docs).
 const FIRST_MOVE: f64 = 0.05;
 
@@ -454,7 +458,8 @@ fn quasi_newton_direction(g: &[f64], free: &[bool], pairs: &[(Vec<f64>, Vec<f64>
 /// range are fixed, and the others move along the L-BFGS direction d = H·∇φ (two-loop
 /// recursion, [`MEMORY`] pairs), shortened so that no coordinate moves more than
 /// [`MAX_MOVE`]. In the trial Q(t) each pose moves to clamp(q_i + t·d_i) when that
-/// pose is allowed and stays at q_i when not; Q(t) is accepted when Armijo's condition
+/// pose is allowed, else to the first allowed clamp(q_i + 2⁻ᵏ·t·d_i), k ≤
+/// [`POSE_HALVINGS`], else stays at q_i; Q(t) is accepted when Armijo's condition
 /// φ(Q(t)) ≥ φ(Q) + c·∇φ·(Q(t) − Q) holds (c = 10⁻⁴) and φ rises, else t is halved. The pair (s, y) = (Q(t) − Q, ∇φ(Q) − ∇φ(Q(t))) is kept when its
 /// curvature sᵀy is positive (φ concave along s), so H stays positive definite and
 /// d an ascent direction; a direction that is not (∇φ·d ≤ 0) is replaced by the
@@ -537,17 +542,20 @@ fn ascend<M: CalibrationModel + ?Sized>(
                     .iter()
                     .zip(d.chunks_exact(n.max(1)))
                     .map(|(qi, di)| {
-                        let moved: Vec<f64> = qi
-                            .iter()
-                            .zip(di)
-                            .zip(ranges)
-                            .map(|((a, dv), r)| (a + t * dv).clamp(r.min, r.max))
-                            .collect();
-                        if model.pose_allowed(&moved) {
-                            moved
-                        } else {
-                            qi.clone()
+                        let mut share = t;
+                        for _ in 0..=POSE_HALVINGS {
+                            let moved: Vec<f64> = qi
+                                .iter()
+                                .zip(di)
+                                .zip(ranges)
+                                .map(|((a, dv), r)| (a + share * dv).clamp(r.min, r.max))
+                                .collect();
+                            if model.pose_allowed(&moved) {
+                                return moved;
+                            }
+                            share /= 2.0;
                         }
+                        qi.clone()
                     })
                     .collect();
                 let tf = if trial != *q {
@@ -645,6 +653,53 @@ mod tests {
         let (refined, v) = refine_d(&arm, &start, None, &RefineOptions::default()).unwrap();
         assert!((v - value(&refined)).abs() < 1e-12);
         assert!(v > best - 1e-7 && v < best + 1e-9, "{v} against the optimum {best}");
+    }
+
+    /// Under a field of view the refinement keeps every pose in the region and takes
+    /// poses to its edge, where the optimum lies (docs/theory.md §4): a 2R arm whose
+    /// tip must stay in a square of side 400, from 20 random poses inside it. A pose
+    /// whose step would leave the region takes a fraction of it (all 20 end within 1
+    /// of the edge; kept in place instead, 7 did).
+    #[test]
+    fn the_refinement_keeps_the_region_and_reaches_its_edge() {
+        use crate::model::planar::region::Region;
+        use rand::{Rng, SeedableRng};
+        let arm = PlanarArm::new(PlanarArmSpec {
+            lengths: vec![300.0, 200.0],
+            base_offset: true,
+            region: Some(Region {
+                x: [100.0, 500.0],
+                y: [100.0, 500.0],
+            }),
+            ..PlanarArmSpec::default()
+        })
+        .unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut rows = vec![];
+        while rows.len() < 20 {
+            let q: Vec<f64> = (0..2).map(|_| rng.random_range(-3.0..3.0)).collect();
+            if arm.pose_allowed(&q) {
+                rows.push(q);
+            }
+        }
+        let start = Plan::from_rows(2, &rows).unwrap();
+        let scales = arm.scales();
+        let v0 =
+            log_det_spd(&information(&factors(&arm, &rows, &scales, None).unwrap())).unwrap() / scales.len() as f64;
+        let (refined, v) = refine_d(&arm, &start, None, &RefineOptions::default()).unwrap();
+        assert!(v > v0 + 1e-2, "{v0} -> {v}");
+        assert!(refined.poses().all(|q| arm.pose_allowed(q)));
+        let zero = vec![0.0; scales.len()];
+        let mut tip = vec![0.0; arm.obs_dim()];
+        let at_edge = refined
+            .poses()
+            .filter(|q| {
+                arm.predict(q, &zero, &mut tip);
+                let gap = [tip[0] - 100.0, 500.0 - tip[0], tip[1] - 100.0, 500.0 - tip[1]];
+                gap.iter().copied().fold(f64::INFINITY, f64::min) < 1.0
+            })
+            .count();
+        assert!(at_edge >= 15, "{at_edge} of 20 poses within 1 of the region's edge");
     }
 
     /// The gradient's blocks of poses run in parallel, and the refined plan is the same,
