@@ -131,6 +131,9 @@ pub(crate) struct ExchangeProblem<'a> {
     pub value: &'a (dyn Fn(&DMatrix<f64>) -> f64 + Sync),
     /// `Some(c)` when `value` is (log det)/c: the rank-k update applies.
     pub log_det: Option<f64>,
+    /// `Some(c)` when `value` is −tr M⁻¹/c (the A criterion): its rank-k update
+    /// ([`inverse_trace_updates`]) applies.
+    pub inverse_trace: Option<f64>,
     /// Polled at every pose: a set flag ends the sweeps with no plan.
     pub cancel: CancelFlag<'a>,
     /// Told the fraction of all starts' sweeps done ([`ExchangeOptions::progress`]).
@@ -150,6 +153,30 @@ fn log_det_updates(log_det: f64, inverse: &DMatrix<f64>, stacked: &DMatrix<f64>,
             let entry =
                 |a: usize, b: usize| f64::from(u8::from(a == b)) + product.row(c * k + a).dot(&stacked.row(c * k + b));
             small_log_det_spd(k, entry).map_or(f64::NEG_INFINITY, |ld| log_det + ld)
+        })
+        .collect()
+}
+
+/// −tr((M + F_cᵀF_c)⁻¹) for each k × p factor F_c of one coordinate's candidates, from
+/// tr M⁻¹ and M⁻¹ by the Sherman–Morrison–Woodbury identity: with U_c = F_c·M⁻¹ and
+/// S_c = I_k + U_c·F_cᵀ, (M + F_cᵀF_c)⁻¹ = M⁻¹ − U_cᵀ·S_c⁻¹·U_c, so
+/// tr((M + F_cᵀF_c)⁻¹) = tr M⁻¹ − tr(S_c⁻¹·U_c·U_cᵀ) (O(k·p²) each, against O(p³) for a
+/// factorisation of M + F_cᵀF_c). As in [`log_det_updates`] the factors come stacked, so
+/// that the U_c are one blocked matrix product; S_c is factored by Cholesky (it is
+/// positive definite: I plus a Gram matrix), and −∞ marks a candidate whose S_c is not
+/// (rounding at a singular M).
+fn inverse_trace_updates(trace: f64, inverse: &DMatrix<f64>, stacked: &DMatrix<f64>, k: usize) -> Vec<f64> {
+    let product = stacked * inverse;
+    (0..stacked.nrows() / k.max(1))
+        .map(|c| {
+            let u = product.rows(c * k, k);
+            let f = stacked.rows(c * k, k);
+            let s = DMatrix::from_fn(k, k, |a, b| f64::from(u8::from(a == b)) + u.row(a).dot(&f.row(b)));
+            let gram = DMatrix::from_fn(k, k, |a, b| u.row(a).dot(&u.row(b)));
+            match s.cholesky() {
+                Some(chol) => -(trace - chol.solve(&gram).trace()),
+                None => f64::NEG_INFINITY,
+            }
         })
         .collect()
 }
@@ -232,6 +259,13 @@ fn sweep(
                     (ld, c.inverse(), div)
                 })
             });
+            // The A criterion's update: tr M₋ᵢ⁻¹ and M₋ᵢ⁻¹, once per pose.
+            let woodbury = pb.inverse_trace.filter(|_| lemma.is_none()).and_then(|div| {
+                rest.clone()
+                    .cholesky()
+                    .map(|c| c.inverse())
+                    .map(|inv| (inv.trace(), inv, div))
+            });
             for j in 0..pb.joints.len() {
                 let cur = q[i][j];
                 let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
@@ -240,12 +274,16 @@ fn sweep(
                     None => candidates(&pb.joints[j], pb.turns[j], cur, rng),
                 };
                 let k = candidate_factors(pb, &q[i], j, values, &mut stack, &mut tried);
-                let scores: Vec<f64> = match &lemma {
-                    Some((ld, inv, div)) => log_det_updates(*ld, inv, &stack, k)
+                let scores: Vec<f64> = match (&lemma, &woodbury) {
+                    (Some((ld, inv, div)), _) => log_det_updates(*ld, inv, &stack, k)
                         .into_iter()
                         .map(|v| v / div)
                         .collect(),
-                    None => (0..tried.len())
+                    (None, Some((trace, inv, div))) => inverse_trace_updates(*trace, inv, &stack, k)
+                        .into_iter()
+                        .map(|v| v / div)
+                        .collect(),
+                    (None, None) => (0..tried.len())
                         .map(|c| (pb.value)(&(&rest + gram(&stack.rows(c * k, k).into_owned()))))
                         .collect(),
                 };
@@ -399,6 +437,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
     options: &ExchangeOptions,
     value: &(dyn Fn(&DMatrix<f64>) -> f64 + Sync),
     log_det: bool,
+    inverse_trace: bool,
     warm_d: bool,
 ) -> Result<(f64, Plan)> {
     let scales = model.layout().scales();
@@ -422,6 +461,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         poses: Some(&batch),
         value,
         log_det: log_det.then_some(p),
+        inverse_trace: inverse_trace.then_some(p),
         cancel: options.cancel,
         progress: options.progress,
     };
@@ -435,6 +475,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         poses: Some(&batch),
         value: &d_value,
         log_det: Some(p),
+        inverse_trace: None,
         cancel: options.cancel,
         progress: ProgressHook::default(),
     };
@@ -473,7 +514,8 @@ pub fn exchange<M: CalibrationModel + ?Sized>(
         }
     };
     let d = criterion == Criterion::D;
-    let (value, plan) = model_exchange_core(model, m, noise, options, &value, d, !d)?;
+    let a = criterion == Criterion::A;
+    let (value, plan) = model_exchange_core(model, m, noise, options, &value, d, a, !d)?;
     Ok(ModelDesign {
         plan,
         value: if criterion == Criterion::A { -value } else { value },
@@ -522,7 +564,7 @@ pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
             })
             .fold(0.0, f64::max)
     };
-    let (value, plan) = model_exchange_core(model, m, noise, options, &worst, false, true)?;
+    let (value, plan) = model_exchange_core(model, m, noise, options, &worst, false, false, true)?;
     Ok(ModelDesign { plan, value: -value })
 }
 
@@ -584,5 +626,57 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The Woodbury update of tr M⁻¹ (the A criterion) equals a factorisation of
+    /// M + FᵀF, for k = 1, 2, 3 and 6 on random positive definite M, three candidates
+    /// stacked; and the A exchange that uses it ends with the value of its own plan.
+    #[test]
+    fn rank_k_inverse_trace_update_matches_recomputation() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for (p, k) in [(6, 1), (8, 2), (12, 3), (30, 6)] {
+            let a = DMatrix::from_fn(p + 3, p, |_, _| rng.random_range(-1.0f64..1.0));
+            let m = a.transpose() * &a;
+            let f = DMatrix::from_fn(k, p, |_, _| rng.random_range(-2.0f64..2.0));
+            let g = DMatrix::from_fn(k, p, |_, _| rng.random_range(-2.0f64..2.0));
+            let inverse = m.clone().cholesky().unwrap().inverse();
+            let stacked = DMatrix::from_fn(3 * k, p, |r, c| if r / k == 1 { g[(r % k, c)] } else { f[(r % k, c)] });
+            let updated = inverse_trace_updates(inverse.trace(), &inverse, &stacked, k);
+            assert_eq!(updated.len(), 3);
+            for (x, updated) in [&f, &g, &f].into_iter().zip(updated) {
+                let direct = -criterion_value(Criterion::A, &(&m + x.transpose() * x)).unwrap() * p as f64;
+                assert!(
+                    (updated - direct).abs() < 1e-10 * direct.abs(),
+                    "p={p} k={k}: {updated} vs {direct}"
+                );
+            }
+        }
+        use crate::model::planar::arm::{PlanarArm, PlanarArmSpec};
+        let arm = PlanarArm::new(PlanarArmSpec {
+            lengths: vec![260.0, 180.0, 120.0],
+            ..PlanarArmSpec::default()
+        })
+        .unwrap();
+        let options = ExchangeOptions {
+            criterion: Criterion::A,
+            starts: 2,
+            sweeps: 4,
+            ..ExchangeOptions::default()
+        };
+        let design = exchange(&arm, 8, None, &options).unwrap();
+        let scales = arm.layout().scales();
+        let info = design
+            .plan
+            .poses()
+            .map(|q| pose_factor(&arm, q, &scales, None).unwrap())
+            .fold(DMatrix::zeros(scales.len(), scales.len()), |acc, f| {
+                acc + f.transpose() * f
+            });
+        let direct = criterion_value(Criterion::A, &info).unwrap();
+        assert!(
+            (design.value - direct).abs() < 1e-10 * direct,
+            "{} vs {direct}",
+            design.value
+        );
     }
 }

@@ -571,7 +571,10 @@ fn ascend<M: CalibrationModel + ?Sized>(
                         *q = trial;
                         *f = tf;
                         value = v;
-                        if gain < options.tolerance {
+                        // A short gradient step (no curvature yet, or after a failed
+                        // quasi-Newton step) says little of how far the top is: only
+                        // a quasi-Newton step's small gain ends the ascent.
+                        if gain < options.tolerance && quasi && k == 0 {
                             return Some(());
                         }
                         last = Some((s, grad.clone()));

@@ -49,6 +49,7 @@ pub fn optimize_weighted(arm: &PlanarArm, m: usize, noise: &NoiseModel, options:
         poses: None,
         value: &value,
         log_det: matches!(criterion, Criterion::D).then_some(1.0),
+        inverse_trace: None,
         cancel: crate::design::options::CancelFlag::default(),
         progress: crate::design::options::ProgressHook::default(),
     };
