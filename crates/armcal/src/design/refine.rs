@@ -20,7 +20,7 @@
 //! differences (step h = ε^{1/3} rad).
 //!
 //! A step moves the coordinates not held at a limit along the L-BFGS direction H·∇φ
-//! ([`ascend`]), clamped into the joint ranges, a pose that would leave the allowed
+//! (`ascend`), clamped into the joint ranges, a pose that would leave the allowed
 //! set taking a half, a quarter … of its step, or staying where it is; it is accepted when φ increases by Armijo's condition
 //! (c = 10⁻⁴), else halved, so φ never decreases (nor, for the test poses, the true
 //! maximum, by the check at the end). The exchange finds the basin, this climbs it:
