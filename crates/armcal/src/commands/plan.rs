@@ -270,10 +270,10 @@ fn at_every_payload(robot: &Robot, pool: &Plan) -> Result<Plan> {
 /// polishes its best plan. In the joint box three find the basin and the refinement
 /// (L-BFGS on all poses, `design/refine.rs`) climbs it: measured on 25 plans (UR5,
 /// Panda, LR Mate with its coupled motors; m = 20–60; five seeds) against eight sweeps
-/// and the steepest ascent used before, (1/p)·log det M was higher in 24 (by 10⁻⁵ to
+/// and the steepest ascent used before, (1/p)·log det M was higher in 24 (by 8·10⁻⁶ to
 /// 5.6·10⁻³) and lower in one (Panda, m = 20, by 3.5·10⁻³), in half the time; for the
 /// test poses (UR5, 10 of them, seeds 1–3) the worst variance was 0.3–0.9 % lower in
-/// 0.43 of the time. Under a field of view eight: poses held at the region's edge are
+/// 0.43 of the time; for A (UR5 seeds 1–3, Panda seeds 1–2) tr M⁻¹ was lower in all. Under a field of view eight: poses held at the region's edge are
 /// moved by the exchange, not by the refinement (UR5 in a box of the workspace, seeds
 /// 1–3: three sweeps ended 0.007–0.012 lower, eight 10⁻⁴ higher than before).
 fn exchange_sweeps(robot: &Robot) -> usize {

@@ -20,14 +20,15 @@
 //! differences (step h = ε^{1/3} rad).
 //!
 //! A step moves the coordinates not held at a limit along the L-BFGS direction H·∇φ
-//! (`ascend`), clamped into the joint ranges, a pose that would leave the allowed
-//! set taking a half, a quarter … of its step, or staying where it is; it is accepted when φ increases by Armijo's condition
-//! (c = 10⁻⁴), else halved, so φ never decreases (nor, for the test poses, the true
-//! maximum, by the check at the end). The exchange finds the basin, this climbs it:
-//! coordinate moves alone stall where the optimum couples the joints, and the
-//! steepest ascent this replaced had not reached the top of the UR5's basin in 200
-//! steps, where L-BFGS stops within them (measured: (1/p)·log det M 0.0005 higher
-//! after 3 exchange sweeps than steepest ascent after 8).
+//! (`ascend`), clamped into the joint ranges, a pose that would leave the allowed set
+//! taking a half, a quarter … of its step, or staying where it is; it is accepted when
+//! φ increases by Armijo's condition (c = 10⁻⁴), else halved, so φ never decreases
+//! (nor, for the test poses, the true maximum, by the check at the end). The exchange
+//! finds the basin, this climbs it: coordinate moves alone stall where the optimum
+//! couples the joints, and the steepest ascent this replaced had not reached the top
+//! of the UR5's basin in its 200 steps, where L-BFGS stops within them (measured on the
+//! UR5, seeds 1–9: (1/p)·log det M 3.7–5.6·10⁻⁴ higher after 3 exchange sweeps than the
+//! steepest ascent after 8).
 
 use crate::design::options::{CancelFlag, ProgressHook};
 use nalgebra::DMatrix;
@@ -460,10 +461,12 @@ fn quasi_newton_direction(g: &[f64], free: &[bool], pairs: &[(Vec<f64>, Vec<f64>
 /// [`MAX_MOVE`]. In the trial Q(t) each pose moves to clamp(q_i + t·d_i) when that
 /// pose is allowed, else to the first allowed clamp(q_i + 2⁻ᵏ·t·d_i), k ≤
 /// [`POSE_HALVINGS`], else stays at q_i; Q(t) is accepted when Armijo's condition
-/// φ(Q(t)) ≥ φ(Q) + c·∇φ·(Q(t) − Q) holds (c = 10⁻⁴) and φ rises, else t is halved. The pair (s, y) = (Q(t) − Q, ∇φ(Q) − ∇φ(Q(t))) is kept when its
-/// curvature sᵀy is positive (φ concave along s), so H stays positive definite and
-/// d an ascent direction; a direction that is not (∇φ·d ≤ 0) is replaced by the
-/// gradient. The ascent stops when a step raises φ by less than the tolerance
+/// φ(Q(t)) ≥ φ(Q) + c·∇φ·(Q(t) − Q) holds (c = 10⁻⁴) and φ rises, else t is halved.
+/// The pair (s, y) = (Q(t) − Q, ∇φ(Q) − ∇φ(Q(t))) is kept when its curvature sᵀy is
+/// positive (φ concave along s), so H stays positive definite and d an ascent
+/// direction; a direction that is not (∇φ·d ≤ 0), or that finds no accepted step, is
+/// replaced by the gradient (its largest move [`FIRST_MOVE`]) and the pairs dropped.
+/// The ascent stops when a quasi-Newton step raises φ by less than the tolerance
 /// ([`Objective::gain`]), when no step is accepted, or after `max_iterations` steps.
 /// L-BFGS-B proper (Byrd, Lu, Nocedal and Zhu) bends its path at the limits; the
 /// feasible set here also has constraints known only by membership (a region, the
@@ -537,7 +540,8 @@ fn ascend<M: CalibrationModel + ?Sized>(
             let largest = d.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let mut t = if largest > longest { longest / largest } else { 1.0 };
             while t * largest > 1e-12 {
-                // A pose the step would take out of the allowed set stays where it is.
+                // A pose the step would take out of the allowed set takes a fraction
+                // of it, or stays where it is.
                 let trial: Vec<Vec<f64>> = q
                     .iter()
                     .zip(d.chunks_exact(n.max(1)))
