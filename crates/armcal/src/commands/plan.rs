@@ -296,11 +296,12 @@ fn design_model(
 ) -> Result<PlanOutcome> {
     let cancel = CancelFlag(hooks.cancel);
     let opts = &request.options;
-    // The progress of the stages, as parts of the whole (measured on the UR5, m = 30:
-    // the exchange about half the time, the refinement a sixth, the reference design a
-    // third; a pool's approximate design half, its exact selection the rest).
+    // The progress of the stages, as parts of the whole (measured on the UR5 and the
+    // Panda, one thread: the exchange 0.16–0.29 s, the refinement 0.14–0.21 s, the
+    // reference design 0.25–0.85 s the first time for a robot and 10 ms once stored;
+    // a pool's approximate design half, its exact selection the rest).
     let stage = |lo: f64, hi: f64| move |f: f64| ProgressHook(hooks.progress).report(lo + (hi - lo) * f);
-    let (exchanged, refined) = if opts.certify { (0.5, 0.65) } else { (0.75, 1.0) };
+    let (exchanged, refined) = if opts.certify { (0.35, 0.65) } else { (0.55, 1.0) };
     let exchange_progress = stage(0.0, exchanged);
     let refine_progress = stage(exchanged, refined);
     let reference_progress = stage(refined, 1.0);
