@@ -181,6 +181,15 @@ fn inverse_trace_updates(trace: f64, inverse: &DMatrix<f64>, stacked: &DMatrix<f
         .collect()
 }
 
+/// What the rank-k update of one pose's candidates needs of M₋ᵢ besides its inverse
+/// (computed once per pose, [`sweep`]).
+enum RankUpdate {
+    /// log det M₋ᵢ ([`log_det_updates`]).
+    LogDet(f64),
+    /// tr M₋ᵢ⁻¹ ([`inverse_trace_updates`]).
+    InverseTrace(f64),
+}
+
 /// The candidates' factors of one coordinate stacked into `stacked`, k rows each (the
 /// problem's batch evaluation when it has one, else one pose at a time), and the
 /// candidate values kept: those whose pose is allowed and has a factor. Returns k.
@@ -253,19 +262,17 @@ fn sweep(
             // needs it regular; its log det and inverse serve every candidate of every
             // coordinate of the pose.
             let rest = &total - gram(&f[i]);
-            let lemma = pb.log_det.and_then(|div| {
-                rest.clone().cholesky().map(|c| {
+            let update = match (pb.log_det, pb.inverse_trace) {
+                (Some(div), _) => rest.clone().cholesky().map(|c| {
                     let ld: f64 = c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
-                    (ld, c.inverse(), div)
-                })
-            });
-            // The A criterion's update: tr M₋ᵢ⁻¹ and M₋ᵢ⁻¹, once per pose.
-            let woodbury = pb.inverse_trace.filter(|_| lemma.is_none()).and_then(|div| {
-                rest.clone()
-                    .cholesky()
-                    .map(|c| c.inverse())
-                    .map(|inv| (inv.trace(), inv, div))
-            });
+                    (RankUpdate::LogDet(ld), c.inverse(), div)
+                }),
+                (None, Some(div)) => rest.clone().cholesky().map(|c| {
+                    let inv = c.inverse();
+                    (RankUpdate::InverseTrace(inv.trace()), inv, div)
+                }),
+                (None, None) => None,
+            };
             for j in 0..pb.joints.len() {
                 let cur = q[i][j];
                 let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
@@ -274,16 +281,15 @@ fn sweep(
                     None => candidates(&pb.joints[j], pb.turns[j], cur, rng),
                 };
                 let k = candidate_factors(pb, &q[i], j, values, &mut stack, &mut tried);
-                let scores: Vec<f64> = match (&lemma, &woodbury) {
-                    (Some((ld, inv, div)), _) => log_det_updates(*ld, inv, &stack, k)
-                        .into_iter()
-                        .map(|v| v / div)
-                        .collect(),
-                    (None, Some((trace, inv, div))) => inverse_trace_updates(*trace, inv, &stack, k)
-                        .into_iter()
-                        .map(|v| v / div)
-                        .collect(),
-                    (None, None) => (0..tried.len())
+                let scores: Vec<f64> = match &update {
+                    Some((kind, inv, div)) => match kind {
+                        RankUpdate::LogDet(ld) => log_det_updates(*ld, inv, &stack, k),
+                        RankUpdate::InverseTrace(trace) => inverse_trace_updates(*trace, inv, &stack, k),
+                    }
+                    .into_iter()
+                    .map(|v| v / div)
+                    .collect(),
+                    None => (0..tried.len())
                         .map(|c| (pb.value)(&(&rest + gram(&stack.rows(c * k, k).into_owned()))))
                         .collect(),
                 };

@@ -57,6 +57,15 @@ fn ur5(file: &str) -> SpatialRobot {
     armcal::io::read_robot_file(&examples().join(file)).expect("the example robot reads")
 }
 
+/// The robot's arm on its identified set (`identified_set` at seed 2011): the model
+/// `plan`, `identify` and `simulate` work on.
+fn identified_model(robot: &SpatialRobot) -> armcal::model::subset::Subset<'_, SpatialArm> {
+    armcal::model::subset::Subset {
+        model: arm(robot),
+        kept: identified_set(robot, 2011).unwrap().kept,
+    }
+}
+
 fn random_plan(robot: &SpatialRobot, m: usize, seed: u64) -> Plan {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let rows: Vec<Vec<f64>> = (0..m)
@@ -647,13 +656,8 @@ fn predicted_error_at_the_plan_poses_sums_to_p() {
 #[test]
 fn test_pose_plan_beats_the_d_plan_at_its_test_poses() {
     use armcal::design::exchange::{exchange, exchange_for_test_poses, ExchangeOptions};
-    use armcal::model::subset::Subset;
     let robot = ur5("ur5.toml");
-    let set = identified_set(&robot, 2011).unwrap();
-    let model = Subset {
-        model: arm(&robot),
-        kept: set.kept.clone(),
-    };
+    let model = identified_model(&robot);
     let noise = robot.noise(sigma(&robot));
     // Test poses in a corner of the workspace: the first three joints near their limits.
     let test = Plan::from_rows(
@@ -1334,14 +1338,8 @@ fn a_fit_in_parallel_chunks_is_exact_and_the_same_whatever_the_threads() {
 #[test]
 fn the_fit_is_exact_on_normal_equations_and_on_qr() {
     use armcal::estimate::identification::IterativeOptions;
-    use armcal::model::subset::Subset;
     let robot = ur5("ur5.toml");
-    let a = arm(&robot);
-    let set = identified_set(&robot, 2011).unwrap();
-    let model = Subset {
-        model: a,
-        kept: set.kept.clone(),
-    };
+    let model = identified_model(&robot);
     let noise = robot.noise(sigma(&robot));
     let never = std::sync::atomic::AtomicBool::new(false);
     let spread = random_plan(&robot, 60, 21);
@@ -1358,8 +1356,8 @@ fn the_fit_is_exact_on_normal_equations_and_on_qr() {
     let clustered = Plan::from_rows(centre.len(), &rows).unwrap();
     let mut conditions = vec![];
     for plan in [&spread, &clustered] {
-        let truth = random_truth(&robot, &set.kept, 23);
-        let kept: Vec<f64> = set.kept.iter().map(|&k| truth[k]).collect();
+        let truth = random_truth(&robot, &model.kept, 23);
+        let kept: Vec<f64> = model.kept.iter().map(|&k| truth[k]).collect();
         let exact = synth(&robot, plan, &truth, 0.0, 1);
         let fit = armcal::estimate::iterative::fit(
             &model,
@@ -1372,7 +1370,7 @@ fn the_fit_is_exact_on_normal_equations_and_on_qr() {
         .unwrap();
         let scales = model.scales();
         for (j, (x, t)) in fit.params.iter().zip(&kept).enumerate() {
-            assert!((x - t).abs() * scales[j] < 1e-9 * a.length_scale(), "{j}");
+            assert!((x - t).abs() * scales[j] < 1e-9 * model.model.length_scale(), "{j}");
         }
         let factor = armcal::information::matrix::plan_factor(&model, plan, &fit.params, Some(&noise), &never).unwrap();
         // (RᵀR)⁻¹ = R⁻¹R⁻ᵀ, from triangular solves (the condition is not squared).
@@ -1454,13 +1452,8 @@ fn a_large_file_read_in_pieces_is_the_file_read_in_one_pass() {
 fn the_ur5_refinement_ends_where_the_gradient_vanishes() {
     use armcal::design::refine::{refine_d, RefineOptions};
     use armcal::information::matrix::information_matrix;
-    use armcal::model::subset::Subset;
     let robot = ur5("ur5.toml");
-    let set = identified_set(&robot, 2011).unwrap();
-    let model = Subset {
-        model: arm(&robot),
-        kept: set.kept.clone(),
-    };
+    let model = identified_model(&robot);
     let noise = robot.noise(sigma(&robot));
     let p = model.param_count();
     let zero = vec![0.0; p];
