@@ -108,7 +108,23 @@ impl WhitenedSystem {
         observations: Option<&[f64]>,
         noise: Option<&ObservationNoise>,
     ) -> Result<(), DataError> {
-        self.fill_poses(model, plan, 0..plan.m(), params, observations, noise)
+        self.fill_poses_with(model, plan, None, 0..plan.m(), params, observations, noise)
+    }
+
+    /// [`fill`](Self::fill) with (sin, cos) of every coordinate of `plan` given
+    /// ([`pose_trig`](crate::model::calibration_model::pose_trig) of it, made once for
+    /// a plan filled again and again): the same system, bit for bit, without the turns'
+    /// sines and cosines ([`CalibrationModel::predict_many_with_jacobian_trig`]).
+    pub fn fill_with_trig<M: CalibrationModel + ?Sized>(
+        &mut self,
+        model: &M,
+        plan: &Plan,
+        trig: &[(f64, f64)],
+        params: &[f64],
+        observations: Option<&[f64]>,
+        noise: Option<&ObservationNoise>,
+    ) -> Result<(), DataError> {
+        self.fill_poses_with(model, plan, Some(trig), 0..plan.m(), params, observations, noise)
     }
 
     /// Fills the first k·d rows of J̃ and r̃ with the poses `poses` (k of them) of
@@ -124,11 +140,31 @@ impl WhitenedSystem {
         observations: Option<&[f64]>,
         noise: Option<&ObservationNoise>,
     ) -> Result<(), DataError> {
+        self.fill_poses_with(model, plan, None, poses, params, observations, noise)
+    }
+
+    /// [`fill_poses`](Self::fill_poses), with the plan's trig when given
+    /// ([`fill_with_trig`](Self::fill_with_trig)).
+    fn fill_poses_with<M: CalibrationModel + ?Sized>(
+        &mut self,
+        model: &M,
+        plan: &Plan,
+        trig: Option<&[(f64, f64)]>,
+        poses: std::ops::Range<usize>,
+        params: &[f64],
+        observations: Option<&[f64]>,
+        noise: Option<&ObservationNoise>,
+    ) -> Result<(), DataError> {
         let (d, n) = (model.obs_dim(), plan.n());
         let k = poses.len();
-        let flat = &plan.as_flat()[poses.start * n..poses.end * n];
+        let coordinates = poses.start * n..poses.end * n;
+        let flat = &plan.as_flat()[coordinates.clone()];
         let mut jacobian = self.jacobian.rows_mut(0, k * d);
-        model.predict_many_with_jacobian(flat, params, &mut self.predicted[..k * d], jacobian.as_view_mut());
+        let f = &mut self.predicted[..k * d];
+        match trig.and_then(|t| t.get(coordinates)) {
+            Some(trig) => model.predict_many_with_jacobian_trig(flat, trig, params, None, f, jacobian.as_view_mut()),
+            None => model.predict_many_with_jacobian(flat, params, f, jacobian.as_view_mut()),
+        }
         // A noise the same at every pose is a scaling of rows, applied column by column.
         let uniform = noise.and_then(ObservationNoise::row_scales);
         if let Some(scales) = &uniform {
@@ -202,13 +238,14 @@ fn whiten_pose<M: CalibrationModel + ?Sized>(
 }
 
 impl WhitenedSystem {
-    /// The system of `start` (J̃ and f at its parameters, [`fill`](Self::fill)ed
-    /// without observations) with the whitened residuals r̃ = L⁻¹(y ⊖ f) of
-    /// `observations`: J̃ copied, r̃ computed as [`fill`](Self::fill) computes it, so the
-    /// system is the one `fill` would give at those parameters, bit for bit. For a
-    /// noise whose whitening does not depend on the pose's readings, the only kind for
-    /// which a plan's J̃ can be reused with new observations (no encoder noise).
-    pub fn start_from<M: CalibrationModel + ?Sized>(
+    /// The residuals of new observations at `start`'s parameters: f copied from
+    /// `start` (a system [`fill`](Self::fill)ed without observations) and r̃ = L⁻¹(y ⊖ f)
+    /// of `observations` computed as `fill` computes it, bit for bit. J̃ is `start`'s,
+    /// read from `start` by the caller (a Monte Carlo trial's first step);
+    /// `self.jacobian` is left as it was. For a noise whose whitening does not depend on
+    /// the pose's readings, the only kind for which a plan's J̃ can be reused with new
+    /// observations (no encoder noise).
+    pub fn residuals_from<M: CalibrationModel + ?Sized>(
         &mut self,
         start: &WhitenedSystem,
         model: &M,
@@ -218,7 +255,6 @@ impl WhitenedSystem {
         noise: Option<&ObservationNoise>,
     ) -> Result<(), DataError> {
         let (d, n) = (model.obs_dim(), plan.n());
-        self.jacobian.copy_from(&start.jacobian);
         self.predicted.copy_from_slice(&start.predicted);
         let uniform = noise.and_then(ObservationNoise::row_scales);
         for (i, q) in plan.as_flat().chunks_exact(n.max(1)).enumerate() {

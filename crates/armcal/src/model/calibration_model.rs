@@ -23,6 +23,12 @@ use crate::model::joint::JointRange;
 /// as fast).
 pub const CHUNK_POSES_OF_COLUMNS: usize = 64;
 
+/// (sin x, cos x) of every coordinate x of `poses` (m poses back to back), for
+/// [`CalibrationModel::predict_many_with_jacobian_trig`].
+pub fn pose_trig(poses: &[f64]) -> Vec<(f64, f64)> {
+    poses.iter().map(|x| x.sin_cos()).collect()
+}
+
 /// The poses of `poses`, n coordinates each and back to back, as the many-pose
 /// methods of [`CalibrationModel`] take them: a non-empty slice shorter than one pose
 /// is one pose without its optional coordinates (a payload the model fills in, as its
@@ -246,6 +252,29 @@ pub trait CalibrationModel: Sync {
                     .view_mut((at, c), (rows, 1))
                     .copy_from(&view.view((0, k), (rows, 1)));
             }
+        }
+    }
+
+    /// [`predict_many_with_jacobian_columns`](Self::predict_many_with_jacobian_columns)
+    /// (every column, as [`predict_many_with_jacobian`](Self::predict_many_with_jacobian),
+    /// when `columns` is `None`) for poses whose coordinates' sines and cosines are
+    /// known: `trig[k] = (sin poses[k], cos poses[k])`, computed once for a plan that
+    /// is evaluated again and again (the trials of a Monte Carlo, [`pose_trig`]). A
+    /// model whose joints turn by a coordinate reads them there instead of computing
+    /// them again, with the same result bit for bit; by default they are ignored.
+    fn predict_many_with_jacobian_trig(
+        &self,
+        poses: &[f64],
+        trig: &[(f64, f64)],
+        params: &[f64],
+        columns: Option<&[usize]>,
+        f: &mut [f64],
+        jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let _ = trig;
+        match columns {
+            None => self.predict_many_with_jacobian(poses, params, f, jacobian),
+            Some(columns) => self.predict_many_with_jacobian_columns(poses, params, columns, f, jacobian),
         }
     }
 

@@ -90,6 +90,22 @@ impl<M: CalibrationModel + ?Sized> CalibrationModel for Subset<'_, M> {
         self.model
             .predict_many_with_jacobian_columns(poses, &self.expand(params), &chosen, f, jacobian);
     }
+    fn predict_many_with_jacobian_trig(
+        &self,
+        poses: &[f64],
+        trig: &[(f64, f64)],
+        params: &[f64],
+        columns: Option<&[usize]>,
+        f: &mut [f64],
+        jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let chosen: Vec<usize> = match columns {
+            Some(columns) => columns.iter().map(|&c| self.kept[c]).collect(),
+            None => self.kept.clone(),
+        };
+        self.model
+            .predict_many_with_jacobian_trig(poses, trig, &self.expand(params), Some(&chosen), f, jacobian);
+    }
     fn joint_jacobian(&self, q: &[f64], params: &[f64], out: DMatrixViewMut<'_, f64>) {
         self.model.joint_jacobian(q, &self.expand(params), out)
     }

@@ -641,7 +641,14 @@ impl SpatialArm {
 
     /// The frames of the chain at q, with the error frames of π precomputed.
     fn walk_with(&self, q: &[f64], errors: &ErrorFrames) -> Walk {
-        let mut walk = Walk {
+        let mut walk = self.empty_walk();
+        self.walk_into(q, None, errors, &mut walk);
+        walk
+    }
+
+    /// A walk with no pose in it yet, for [`walk_into`](Self::walk_into).
+    fn empty_walk(&self) -> Walk {
+        Walk {
             sites: Vec::with_capacity(self.n() + 1),
             tool: None,
             end: Frame::identity(),
@@ -649,9 +656,7 @@ impl SpatialArm {
             levers: Levers::default(),
             deflection: Vec::new(),
             previous: Vec::with_capacity(self.n()),
-        };
-        self.walk_into(q, errors, &mut walk);
-        walk
+        }
     }
 
     /// [`walk_with`](Self::walk_with) into a reused walk (the loop over a plan's poses).
@@ -660,7 +665,10 @@ impl SpatialArm {
     /// before the first joint whose angle θ_j changed: the frames up to joint j's own
     /// site depend on θ_0 … θ_{j−1} alone, so they are the same numbers (the
     /// candidates of one coordinate of an exchange share all of them before it).
-    fn walk_into(&self, q: &[f64], errors: &ErrorFrames, walk: &mut Walk) {
+    /// `trig`, when given, holds (sin q_i, cos q_i) of the pose's coordinates: a joint
+    /// that turns by its coordinate alone (θ_j = q_j, no offset or deflection) reads
+    /// them ([`ChainJoint::after_turned`]).
+    fn walk_into(&self, q: &[f64], trig: Option<&[(f64, f64)]>, errors: &ErrorFrames, walk: &mut Walk) {
         let n = self.n();
         let held = self.compliance.is_empty() && n > 0 && walk.sites.len() == n + 1 && walk.theta.len() == n;
         std::mem::swap(&mut walk.theta, &mut walk.previous);
@@ -675,6 +683,13 @@ impl SpatialArm {
         let angle = |j: usize| {
             theta[j] + errors.offsets.get(j).copied().unwrap_or(0.0) + deflection.get(j).copied().unwrap_or(0.0)
         };
+        // (sin, cos) of joint j's angle a when the pose's trig holds them: a = q_j
+        // (a non-zero a equal to q_j is q_j bit for bit).
+        let turned = |j: usize, a: f64| {
+            trig.and_then(|t| t.get(j))
+                .copied()
+                .filter(|_| a != 0.0 && q.get(j) == Some(&a))
+        };
         let sites = &mut walk.sites;
         let (first, mut t) = if held {
             // θ_0 … θ_{k−1} unchanged: the sites of joints 0 … k are kept, and the walk
@@ -686,7 +701,11 @@ impl SpatialArm {
                 .count()
                 .min(n - 1);
             sites.truncate(k + 2);
-            (k + 1, self.chain.joints[k].after(&sites[k + 1].after, angle(k)))
+            let a = angle(k);
+            (
+                k + 1,
+                self.chain.joints[k].after_turned(&sites[k + 1].after, a, turned(k, a)),
+            )
         } else {
             sites.clear();
             let base = Frame::identity();
@@ -714,7 +733,8 @@ impl SpatialArm {
                 _ => before,
             };
             sites.push(Site { before, after });
-            t = joint.after(&after, angle(j));
+            let a = angle(j);
+            t = joint.after_turned(&after, a, turned(j, a));
         }
         t *= self.chain.tip;
         walk.tool = errors.tool.as_ref().map(|e| Site {
@@ -725,6 +745,38 @@ impl SpatialArm {
             t = tool.after;
         }
         walk.end = t;
+    }
+
+    /// Whether the observed points of the nominal arm (π = 0) at readings q lie in
+    /// `region`: the frames of [`walk_with`](Self::walk_with) at π = 0, T = O_1·M_1(θ_1)·…
+    /// ·O_n·M_n(θ_n)·T_tip with θ = C·q, without its buffers or its error frames
+    /// (identities at π = 0, as the deflections of a compliant arm are zero). The
+    /// numbers are the walk's up to the sign of a zero, which no comparison sees (a
+    /// test checks the points against the walk's). The region test of every pose of an
+    /// exchange under a field of view.
+    fn nominal_points_in(&self, q: &[f64], region: &Box3) -> bool {
+        let t = self.nominal_end(q);
+        match &self.measure {
+            Measure::Position { markers } => markers.iter().all(|p| region.contains(&(t * Point3::from(*p)).coords)),
+            Measure::Pose => region.contains(&t.translation.vector),
+        }
+    }
+
+    /// T(q, 0), as [`nominal_points_in`](Self::nominal_points_in) makes it.
+    fn nominal_end(&self, q: &[f64]) -> Frame {
+        let mut t = Frame::identity();
+        for (j, joint) in self.chain.joints.iter().enumerate() {
+            // θ_j = q_j + Σ factor·q_plus over the terms of joint j, in the terms' order
+            // (`Coupling::angles_into`), and + 0.0 as the walk adds the zero offset.
+            let theta = self
+                .coupling
+                .terms
+                .iter()
+                .filter(|t| t.joint == j)
+                .fold(q[j], |a, t| a + t.factor * q[t.plus]);
+            t = joint.after(&(t * joint.origin), theta + 0.0);
+        }
+        t * self.chain.tip
     }
 
     /// The payload (kg) of pose q: its last coordinate, when the arm has one.
@@ -1018,9 +1070,13 @@ impl SpatialArm {
     /// f and the columns of ∂f/∂π that `columns` asks for at every pose of `poses`
     /// (pose i's d observations and rows at i·d), the error frames of π computed once;
     /// without `jacobian`, f alone.
+    ///
+    /// `trig`, when given, holds (sin, cos) of every coordinate of the poses, back to
+    /// back as they are ([`pose_trig`](crate::model::calibration_model::pose_trig)).
     fn evaluate_poses<'q>(
         &self,
         poses: impl IntoIterator<Item = &'q [f64]>,
+        trig: Option<&[(f64, f64)]>,
         params: &[f64],
         columns: Columns<'_>,
         f: &mut [f64],
@@ -1030,13 +1086,20 @@ impl SpatialArm {
         let errors = self.error_frames(params);
         let mut walk: Option<Walk> = None;
         let mut scratch = Scratch::default();
+        let mut at = 0;
         for (i, q) in poses.into_iter().enumerate() {
+            let pose_trig = trig.and_then(|t| t.get(at..at + q.len()));
+            at += q.len();
             let walk = match &mut walk {
                 Some(w) => {
-                    self.walk_into(q, &errors, w);
+                    self.walk_into(q, pose_trig, &errors, w);
                     w
                 }
-                None => walk.insert(self.walk_with(q, &errors)),
+                None => {
+                    let w = walk.insert(self.empty_walk());
+                    self.walk_into(q, pose_trig, &errors, w);
+                    w
+                }
             };
             self.points_into(&walk.end, &errors, &mut scratch.points);
             self.observe(&walk.end, &scratch.points, &mut f[i * d..(i + 1) * d]);
@@ -1124,15 +1187,15 @@ impl CalibrationModel for SpatialArm {
     }
 
     fn predict(&self, q: &[f64], params: &[f64], out: &mut [f64]) {
-        self.evaluate_poses([q], params, Columns::All, out, None);
+        self.evaluate_poses([q], None, params, Columns::All, out, None);
     }
 
     fn predict_many(&self, poses: &[f64], params: &[f64], f: &mut [f64]) {
-        self.evaluate_poses(poses_of(poses, self.dof()), params, Columns::All, f, None);
+        self.evaluate_poses(poses_of(poses, self.dof()), None, params, Columns::All, f, None);
     }
 
     fn predict_with_jacobian(&self, q: &[f64], params: &[f64], f: &mut [f64], mut jacobian: DMatrixViewMut<'_, f64>) {
-        self.evaluate_poses([q], params, Columns::All, f, Some(&mut jacobian));
+        self.evaluate_poses([q], None, params, Columns::All, f, Some(&mut jacobian));
     }
 
     fn predict_many_with_jacobian(
@@ -1143,7 +1206,7 @@ impl CalibrationModel for SpatialArm {
         mut jacobian: DMatrixViewMut<'_, f64>,
     ) {
         let poses = poses_of(poses, self.dof());
-        self.evaluate_poses(poses, params, Columns::All, f, Some(&mut jacobian));
+        self.evaluate_poses(poses, None, params, Columns::All, f, Some(&mut jacobian));
     }
 
     /// Only the columns asked for are computed: a subset's identified set skips the
@@ -1161,12 +1224,43 @@ impl CalibrationModel for SpatialArm {
             map[k] = Some(c);
         }
         let poses = poses_of(poses, self.dof());
-        self.evaluate_poses(poses, params, Columns::Chosen(&map), f, Some(&mut jacobian));
+        self.evaluate_poses(poses, None, params, Columns::Chosen(&map), f, Some(&mut jacobian));
+    }
+
+    /// The turns of the joints whose angle is the pose's coordinate read from `trig`
+    /// (`walk_into`); the columns as in
+    /// [`predict_many_with_jacobian_columns`](CalibrationModel::predict_many_with_jacobian_columns).
+    fn predict_many_with_jacobian_trig(
+        &self,
+        poses: &[f64],
+        trig: &[(f64, f64)],
+        params: &[f64],
+        columns: Option<&[usize]>,
+        f: &mut [f64],
+        mut jacobian: DMatrixViewMut<'_, f64>,
+    ) {
+        let map = columns.map(|columns| {
+            let mut map = vec![None; self.param_count()];
+            for (c, &k) in columns.iter().enumerate() {
+                map[k] = Some(c);
+            }
+            map
+        });
+        let columns = map.as_deref().map_or(Columns::All, Columns::Chosen);
+        let trig = (trig.len() == poses.len()).then_some(trig);
+        self.evaluate_poses(
+            poses_of(poses, self.dof()),
+            trig,
+            params,
+            columns,
+            f,
+            Some(&mut jacobian),
+        );
     }
 
     fn param_jacobian(&self, q: &[f64], params: &[f64], mut out: DMatrixViewMut<'_, f64>) {
         let mut f = vec![0.0; self.obs_dim()];
-        self.evaluate_poses([q], params, Columns::All, &mut f, Some(&mut out));
+        self.evaluate_poses([q], None, params, Columns::All, &mut f, Some(&mut out));
     }
 
     /// ∂f/∂q of the readings: the columns ∂f/∂θ times (I + D)·C, with
@@ -1308,9 +1402,7 @@ impl CalibrationModel for SpatialArm {
         let Some(region) = &self.region else {
             return true;
         };
-        let errors = self.error_frames(&vec![0.0; self.param_count()]);
-        let end = self.walk_with(q, &errors).end;
-        self.points(&end, &errors).iter().all(|p| region.contains(p))
+        self.nominal_points_in(q, region)
     }
 }
 
@@ -1598,6 +1690,74 @@ mod tests {
                     prop_assert_eq!(&one, &h);
                     for (c, &k) in columns.iter().enumerate() {
                         prop_assert_eq!(chosen_short.column(c), whole_short.column(k));
+                    }
+                }
+            }
+        }
+
+        /// The nominal end frame of the region test (`nominal_end`) is the walk's at
+        /// π = 0, entry for entry (as numbers: a zero's sign aside), over every error
+        /// model, both measurements, a coupling and a compliance (whose deflections
+        /// vanish at π = 0).
+        #[test]
+        fn the_region_test_sees_the_walk_at_zero_errors(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 4),
+            raw in prop::collection::vec(-1.0f64..1.0, 40),
+        ) {
+            for arm in arms(&seed) {
+                let (q, _) = pose_and_errors(&arm, &seed, &q, &raw);
+                let walked = arm.walk(&q, &vec![0.0; arm.param_count()]).end;
+                let lean = arm.nominal_end(&q);
+                prop_assert!(walked.to_homogeneous() == lean.to_homogeneous(), "{walked} vs {lean}");
+            }
+        }
+
+        /// Known sines and cosines of the poses' coordinates
+        /// ([`CalibrationModel::predict_many_with_jacobian_trig`]) give f and J bit for
+        /// bit, every column or chosen ones: on chains that turn about ±x, ±y and ±z (the
+        /// joints that read them), with a coordinate at 0, for every error model (offsets
+        /// move an angle off its coordinate, where they are not read), a coupling, a
+        /// compliance, both measurements, and π = 0 as well as random.
+        #[test]
+        fn known_sines_and_cosines_change_nothing(
+            seed in prop::collection::vec(-1.0f64..1.0, 28),
+            q in prop::collection::vec(-3.0f64..3.0, 12),
+            raw in prop::collection::vec(-1.0f64..1.0, 40),
+            axes in prop::collection::vec(0usize..6, 4),
+            pick in prop::collection::vec(any::<bool>(), 64),
+            zero in 0usize..12,
+        ) {
+            for mut arm in arms(&seed) {
+                for (joint, &k) in arm.chain.joints.iter_mut().zip(&axes) {
+                    let mut a = Vector3::zeros();
+                    a[k % 3] = if k < 3 { 1.0 } else { -1.0 };
+                    joint.axis = Unit::new_unchecked(a);
+                }
+                let n = arm.dof();
+                let mut poses = Vec::with_capacity(3 * n);
+                for i in 0..3 {
+                    poses.extend((0..n).map(|j| if j < 4 { q[4 * i + j] } else { 2.0 + i as f64 }));
+                }
+                poses[zero % (3 * n)] = 0.0;
+                let trig = crate::model::calibration_model::pose_trig(&poses);
+                let (p, d) = (arm.param_count(), arm.obs_dim());
+                let columns: Vec<usize> = (0..p).filter(|&k| pick[k % pick.len()]).collect();
+                let random: Vec<f64> = (0..p).map(|j| 0.01 * raw[j % raw.len()]).collect();
+                for params in [vec![0.0; p], random] {
+                    for chosen in [None, Some(&columns[..])] {
+                        let width = chosen.map_or(p, <[usize]>::len);
+                        let (mut f, mut g) = (vec![f64::NAN; 3 * d], vec![f64::NAN; 3 * d]);
+                        let mut plain = nalgebra::DMatrix::from_element(3 * d, width, f64::NAN);
+                        let mut known = plain.clone();
+                        match chosen {
+                            None => arm.predict_many_with_jacobian(&poses, &params, &mut f, plain.as_view_mut()),
+                            Some(c) => arm.predict_many_with_jacobian_columns(&poses, &params, c, &mut f, plain.as_view_mut()),
+                        }
+                        arm.predict_many_with_jacobian_trig(&poses, &trig, &params, chosen, &mut g, known.as_view_mut());
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        prop_assert_eq!(bits(&f), bits(&g));
+                        prop_assert_eq!(bits(plain.as_slice()), bits(known.as_slice()), "{:?}", arm.errors);
                     }
                 }
             }

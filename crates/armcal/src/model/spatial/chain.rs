@@ -86,6 +86,15 @@ impl ChainJoint {
     /// that returns a frame through memory stalled the walk on the frame's reload.
     #[inline]
     pub fn after(&self, frame: &Frame, q: f64) -> Frame {
+        self.after_turned(frame, q, None)
+    }
+
+    /// [`after`](Self::after) with (sin q, cos q) given when known (a plan's
+    /// coordinates evaluated again and again): a revolute joint about a coordinate
+    /// axis reads them instead of computing them, the same frame bit for bit (sin is
+    /// odd, so a negative axis takes −sin q).
+    #[inline]
+    pub fn after_turned(&self, frame: &Frame, q: f64, trig: Option<(f64, f64)>) -> Frame {
         let a = self.axis.into_inner();
         let r = frame.rotation.matrix();
         match self.kind {
@@ -99,7 +108,10 @@ impl ChainJoint {
                     (true, true, false) if a.z.abs() == 1.0 => 2,
                     _ => return frame * self.motion(q),
                 };
-                let (s, c) = (a[k] * q).sin_cos();
+                let (s, c) = match trig {
+                    Some((s, c)) => (a[k] * s, c),
+                    None => (a[k] * q).sin_cos(),
+                };
                 // Each axis its own expression, so that the columns stay in registers
                 // (columns written at a computed index went through the stack, and
                 // their reload as a whole missed store forwarding: 13 % of the walk).
