@@ -102,9 +102,9 @@ impl Preconditioner {
     /// [`SPREAD_TOLERANCE`]·min_j s_j·σ_j). [`SharedFit::iterate`] stops when its
     /// bound on max_j s_j·|π_j − π̂_j| is below τ, so every parameter's numerical error
     /// is at most 10⁻⁵ of its own predicted standard error σ_j (or within `fit`'s
-    /// tolerance, whichever is looser). `fit`'s own tolerance, ε^{3/4}·L, is some 10⁻⁸
-    /// of σ_j on a 0.01 mm device: the trials would pay a third Jacobian each for
-    /// digits the statistics cannot show.
+    /// tolerance, whichever is looser). `fit`'s own tolerance, ε^{3/4}·L, is 4·10⁻⁷ of
+    /// the smallest σ_j on the UR5 example (2.5·10⁻⁹ mm against 6.9·10⁻³ mm): there
+    /// the trials paid a third Jacobian each for digits the statistics cannot show.
     pub(crate) fn trial_tolerance<M: CalibrationModel + ?Sized>(&self, model: &M, options: &IterativeOptions) -> f64 {
         (options.step_tolerance * model.length_scale()).max(SPREAD_TOLERANCE * self.least_scaled_std)
     }
