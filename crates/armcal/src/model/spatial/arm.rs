@@ -752,8 +752,8 @@ impl SpatialArm {
     /// ·O_n·M_n(θ_n)·T_tip with θ = C·q, without its buffers or its error frames
     /// (identities at π = 0, as the deflections of a compliant arm are zero). The
     /// numbers are the walk's up to the sign of a zero, which no comparison sees (a
-    /// test checks the points against the walk's). The region test of every pose of an
-    /// exchange under a field of view.
+    /// test checks the end frame against the walk's). The region test of every pose of
+    /// an exchange under a field of view.
     fn nominal_points_in(&self, q: &[f64], region: &Box3) -> bool {
         let t = self.nominal_end(q);
         match &self.measure {
