@@ -129,11 +129,9 @@ pub(crate) struct ExchangeProblem<'a> {
     pub poses: Option<&'a BatchFactors<'a>>,
     /// The value to maximise.
     pub value: &'a (dyn Fn(&DMatrix<f64>) -> f64 + Sync),
-    /// `Some(c)` when `value` is (log det)/c: the rank-k update applies.
-    pub log_det: Option<f64>,
-    /// `Some(c)` when `value` is −tr M⁻¹/c (the A criterion): its rank-k update
-    /// ([`inverse_trace_updates`]) applies.
-    pub inverse_trace: Option<f64>,
+    /// `Some((kind, c))` when `value` is (log det M)/c or −tr M⁻¹/c: the rank-k update
+    /// of that kind scores a pose's candidates ([`RankUpdate`]).
+    pub update: Option<(RankUpdate, f64)>,
     /// Polled at every pose: a set flag ends the sweeps with no plan.
     pub cancel: CancelFlag<'a>,
     /// Told the fraction of all starts' sweeps done ([`ExchangeOptions::progress`]).
@@ -181,13 +179,14 @@ fn inverse_trace_updates(trace: f64, inverse: &DMatrix<f64>, stacked: &DMatrix<f
         .collect()
 }
 
-/// What the rank-k update of one pose's candidates needs of M₋ᵢ besides its inverse
-/// (computed once per pose, [`sweep`]).
-enum RankUpdate {
-    /// log det M₋ᵢ ([`log_det_updates`]).
-    LogDet(f64),
-    /// tr M₋ᵢ⁻¹ ([`inverse_trace_updates`]).
-    InverseTrace(f64),
+/// The criteria whose value after a pose's rank-k change follows from M₋ᵢ⁻¹ and one
+/// number of M₋ᵢ (computed once per pose, [`sweep`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RankUpdate {
+    /// log det, from log det M₋ᵢ ([`log_det_updates`]).
+    LogDet,
+    /// −tr M⁻¹ (the A criterion), from tr M₋ᵢ⁻¹ ([`inverse_trace_updates`]).
+    InverseTrace,
 }
 
 /// The candidates' factors of one coordinate stacked into `stacked`, k rows each (the
@@ -262,17 +261,16 @@ fn sweep(
             // needs it regular; its log det and inverse serve every candidate of every
             // coordinate of the pose.
             let rest = &total - gram(&f[i]);
-            let update = match (pb.log_det, pb.inverse_trace) {
-                (Some(div), _) => rest.clone().cholesky().map(|c| {
-                    let ld: f64 = c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum();
-                    (RankUpdate::LogDet(ld), c.inverse(), div)
-                }),
-                (None, Some(div)) => rest.clone().cholesky().map(|c| {
+            let update = pb.update.and_then(|(kind, div)| {
+                rest.clone().cholesky().map(|c| {
                     let inv = c.inverse();
-                    (RankUpdate::InverseTrace(inv.trace()), inv, div)
-                }),
-                (None, None) => None,
-            };
+                    let base = match kind {
+                        RankUpdate::LogDet => c.l_dirty().diagonal().iter().map(|v| 2.0 * v.ln()).sum(),
+                        RankUpdate::InverseTrace => inv.trace(),
+                    };
+                    (kind, base, inv, div)
+                })
+            });
             for j in 0..pb.joints.len() {
                 let cur = q[i][j];
                 let mut best: (f64, f64, Option<DMatrix<f64>>) = (val, cur, None);
@@ -282,9 +280,9 @@ fn sweep(
                 };
                 let k = candidate_factors(pb, &q[i], j, values, &mut stack, &mut tried);
                 let scores: Vec<f64> = match &update {
-                    Some((kind, inv, div)) => match kind {
-                        RankUpdate::LogDet(ld) => log_det_updates(*ld, inv, &stack, k),
-                        RankUpdate::InverseTrace(trace) => inverse_trace_updates(*trace, inv, &stack, k),
+                    Some((kind, base, inv, div)) => match kind {
+                        RankUpdate::LogDet => log_det_updates(*base, inv, &stack, k),
+                        RankUpdate::InverseTrace => inverse_trace_updates(*base, inv, &stack, k),
                     }
                     .into_iter()
                     .map(|v| v / div)
@@ -434,16 +432,16 @@ fn batch_factors<M: CalibrationModel + ?Sized>(
 }
 
 /// The exchange of a generic model for the criterion `value` (larger is better) of the
-/// scaled information: `log_det` when `value` is (1/p)·log det (the rank-k update
-/// applies), and with each start first running the D exchange when `warm_d`.
+/// scaled information: `update` when `value` is (1/p)·log det or −(1/p)·tr M⁻¹ (that
+/// rank-k update applies), and with each start first running the D exchange when
+/// `warm_d`.
 fn model_exchange_core<M: CalibrationModel + ?Sized>(
     model: &M,
     m: usize,
     noise: Option<&ObservationNoise>,
     options: &ExchangeOptions,
     value: &(dyn Fn(&DMatrix<f64>) -> f64 + Sync),
-    log_det: bool,
-    inverse_trace: bool,
+    update: Option<RankUpdate>,
     warm_d: bool,
 ) -> Result<(f64, Plan)> {
     let scales = model.layout().scales();
@@ -466,8 +464,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         pose: &pose,
         poses: Some(&batch),
         value,
-        log_det: log_det.then_some(p),
-        inverse_trace: inverse_trace.then_some(p),
+        update: update.map(|kind| (kind, p)),
         cancel: options.cancel,
         progress: options.progress,
     };
@@ -480,8 +477,7 @@ fn model_exchange_core<M: CalibrationModel + ?Sized>(
         pose: &pose,
         poses: Some(&batch),
         value: &d_value,
-        log_det: Some(p),
-        inverse_trace: None,
+        update: Some((RankUpdate::LogDet, p)),
         cancel: options.cancel,
         progress: ProgressHook::default(),
     };
@@ -519,9 +515,13 @@ pub fn exchange<M: CalibrationModel + ?Sized>(
             _ => v.unwrap_or(f64::NEG_INFINITY),
         }
     };
-    let d = criterion == Criterion::D;
-    let a = criterion == Criterion::A;
-    let (value, plan) = model_exchange_core(model, m, noise, options, &value, d, a, !d)?;
+    let update = match criterion {
+        Criterion::D => Some(RankUpdate::LogDet),
+        Criterion::A => Some(RankUpdate::InverseTrace),
+        _ => None,
+    };
+    let warm_d = criterion != Criterion::D;
+    let (value, plan) = model_exchange_core(model, m, noise, options, &value, update, warm_d)?;
     Ok(ModelDesign {
         plan,
         value: if criterion == Criterion::A { -value } else { value },
@@ -570,7 +570,7 @@ pub fn exchange_for_test_poses<M: CalibrationModel + ?Sized>(
             })
             .fold(0.0, f64::max)
     };
-    let (value, plan) = model_exchange_core(model, m, noise, options, &worst, false, false, true)?;
+    let (value, plan) = model_exchange_core(model, m, noise, options, &worst, None, true)?;
     Ok(ModelDesign { plan, value: -value })
 }
 

@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use rand::RngCore;
 
-use crate::design::exchange::{exchange_core, ExchangeProblem};
+use crate::design::exchange::{exchange_core, ExchangeProblem, RankUpdate};
 use crate::error::infeasibility::Infeasibility;
 use crate::error::{Error, Result};
 use crate::information::criterion::Criterion;
@@ -48,8 +48,7 @@ pub fn optimize_weighted(arm: &PlanarArm, m: usize, noise: &NoiseModel, options:
         pose: &pose,
         poses: None,
         value: &value,
-        log_det: matches!(criterion, Criterion::D).then_some(1.0),
-        inverse_trace: None,
+        update: matches!(criterion, Criterion::D).then_some((RankUpdate::LogDet, 1.0)),
         cancel: crate::design::options::CancelFlag::default(),
         progress: crate::design::options::ProgressHook::default(),
     };
